@@ -1,0 +1,66 @@
+#include "app_common.hpp"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <iostream>
+
+#include "facetrack/error.hpp"
+#include "facetrack/model_file.hpp"
+
+namespace fs = std::filesystem;
+
+namespace facetrack::apps {
+
+fs::path shared_data_root() {
+  const char* env = std::getenv("FACETRACK_DATA");
+  return env && *env ? fs::path(env) : fs::path("../shared");
+}
+
+int run_tool(const char* tool, const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const std::exception& e) {
+    std::cerr << tool << ": error: " << e.what() << std::endl;
+    return 1;
+  }
+}
+
+void check_model_output(const fs::path& path) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) return;
+  if (fs::is_directory(path, ec)) throw Error(path.string() + ": output is a folder");
+  std::ifstream in(path, std::ios::binary);
+  char magic[8] = {};
+  in.read(magic, sizeof magic);
+  if (!std::equal(std::begin(magic), std::end(magic), ModelFile::kMagic.begin()))
+    throw Error(path.string() + ": exists and is not a facetrack model; refusing to overwrite it");
+}
+
+Progress::Progress(std::string stage, int total)
+    : stage_(std::move(stage)), total_(total), tty_(isatty(STDERR_FILENO) != 0) {
+  start_ = last_ = std::chrono::steady_clock::now();
+}
+
+void Progress::update(int done) {
+  const auto now = std::chrono::steady_clock::now();
+  const int decile = total_ > 0 ? done * 10 / total_ : 10;
+  if (tty_) {
+    if (now - last_ < std::chrono::milliseconds(200) && done < total_) return;
+    std::fprintf(stderr, "\r%s: %d/%d", stage_.c_str(), done, total_);
+  } else {
+    if (decile == last_decile_) return;
+    std::fprintf(stderr, "%s: %d/%d\n", stage_.c_str(), done, total_);
+  }
+  last_decile_ = decile;
+  last_ = now;
+}
+
+void Progress::finish() {
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
+  std::fprintf(stderr, "%s%s: done in %.1f s\n", tty_ ? "\r" : "", stage_.c_str(), seconds);
+}
+
+}  // namespace facetrack::apps

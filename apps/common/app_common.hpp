@@ -1,0 +1,38 @@
+#pragma once
+// What every ft-* tool shares: the data folder default, progress lines on stderr, and the
+// top-level error handling that turns a facetrack::Error into one line and exit code 1.
+
+#include <chrono>
+#include <filesystem>
+#include <functional>
+#include <string>
+
+namespace facetrack::apps {
+
+// $FACETRACK_DATA, else "../shared" (relative to the working directory).
+std::filesystem::path shared_data_root();
+
+// Runs `body`; prints "<tool>: error: <message>" for facetrack::Error and other exceptions
+// and returns 1, or returns what `body` returns.
+int run_tool(const char* tool, const std::function<int()>& body);
+
+// Refuses (with Error) to write over an existing file that is not a facetrack model.
+void check_model_output(const std::filesystem::path& path);
+
+// A progress line on stderr, redrawn in place at most every 0.2 s when stderr is a terminal
+// and printed every 10% otherwise (so logs stay short).
+class Progress {
+ public:
+  Progress(std::string stage, int total);
+  void update(int done);
+  void finish();
+
+ private:
+  std::string stage_;
+  int total_;
+  int last_decile_ = -1;
+  bool tty_;
+  std::chrono::steady_clock::time_point start_, last_;
+};
+
+}  // namespace facetrack::apps

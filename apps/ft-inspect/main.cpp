@@ -1,0 +1,62 @@
+// ft-inspect: prints what a facetrack model file holds, and draws its figures.
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <opencv2/imgcodecs.hpp>
+
+#include "app_common.hpp"
+#include "facetrack/error.hpp"
+#include "facetrack/model_figures.hpp"
+#include "facetrack/model_file.hpp"
+#include "facetrack/shape_model.hpp"
+#include "facetrack/texture_model.hpp"
+
+using namespace facetrack;
+
+namespace {
+
+void write_png(const std::filesystem::path& path, const cv::Mat& image) {
+  std::vector<std::uint8_t> bytes;
+  if (!cv::imencode(".png", image, bytes)) throw Error(path.string() + ": PNG encoding failed");
+  write_file_atomically(path, bytes);
+  std::printf("wrote %s\n", path.string().c_str());
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"ft-inspect: describe a facetrack model file and draw its figures"};
+  std::filesystem::path model_path;
+  std::filesystem::path figures;
+  app.add_option("model", model_path, "Model file (.ftm)")->required();
+  app.add_option("--figures", figures,
+                 "Folder to write shape_model.png (mean shape, triangulation, eye/lip mask) and "
+                 "texture_model.png (mean texture and first modes at -/+2 sd)");
+  CLI11_PARSE(app, argc, argv);
+
+  return apps::run_tool("ft-inspect", [&] {
+    const ModelFile file = ModelFile::load(model_path);
+    std::printf("%s: facetrack model, format version %u\n", model_path.string().c_str(), ModelFile::kFormatVersion);
+    for (const auto& s : file.sections())
+      std::printf("  section %s v%u, %zu bytes\n", tag_string(s.tag).c_str(), s.version, s.payload.size());
+    const ShapeModel shape = ShapeModel::read(file);
+    std::printf("shape model: %d points, %d modes, %.1f%% of variance, %d training shapes\n", shape.num_points(),
+                shape.num_modes(), 100 * shape.variance_fraction(), shape.training_shapes());
+    if (file.has(make_tag("TEXR"))) {
+      const TextureModel texture = TextureModel::read(file);
+      std::printf("texture model: %d x %d frame, %zu triangles, %d pixels, %d modes, %.1f%% of variance, %d images\n",
+                  texture.warp().frame_size().width, texture.warp().frame_size().height,
+                  texture.warp().triangles().size(), texture.num_pixels(), texture.num_modes(),
+                  100 * texture.variance_fraction(), texture.training_images());
+      if (!figures.empty()) {
+        std::error_code ec;
+        std::filesystem::create_directories(figures, ec);
+        write_png(figures / "shape_model.png", draw_shape_figure(texture));
+        write_png(figures / "texture_model.png", draw_texture_figure(texture));
+      }
+    } else if (!figures.empty()) {
+      throw Error(model_path.string() + ": no texture model, so no figures to draw");
+    }
+    return 0;
+  });
+}

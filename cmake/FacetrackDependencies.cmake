@@ -1,0 +1,11 @@
+# Third-party packages, all from Debian 12. Why each one is here: docs/dependencies.md.
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(OpenMP REQUIRED COMPONENTS CXX)
+find_package(ZLIB REQUIRED)
+if(FACETRACK_BUILD_APPS)
+  find_package(CLI11 REQUIRED)
+endif()
+if(FACETRACK_BUILD_TESTS)
+  find_package(Catch2 2 REQUIRED)
+endif()

@@ -1,0 +1,18 @@
+#pragma once
+// Image input: everything the library processes is 8-bit single-channel (grey).
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+
+namespace facetrack {
+
+// Converts any image OpenCV holds (1, 3 or 4 channels; 8-, 16-bit or float) to 8-bit grey.
+// 16-bit images are scaled by 1/256, float images are taken to be in [0, 1].
+// Throws Error for an empty image or an unsupported depth.
+cv::Mat to_gray8(const cv::Mat& image);
+
+// Reads an image file as 8-bit grey (any bit depth). Throws Error naming the file if it is
+// missing or cannot be decoded.
+cv::Mat read_gray_image(const std::filesystem::path& path);
+
+}  // namespace facetrack

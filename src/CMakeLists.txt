@@ -1,0 +1,9 @@
+# One static library per module; each may use only the ones above it (docs/architecture.md).
+add_subdirectory(core)
+add_subdirectory(models)
+
+# The umbrella target users link: facetrack::facetrack.
+get_property(facetrack_libraries GLOBAL PROPERTY FACETRACK_LIBRARIES)
+add_library(facetrack INTERFACE)
+add_library(facetrack::facetrack ALIAS facetrack)
+target_link_libraries(facetrack INTERFACE ${facetrack_libraries})

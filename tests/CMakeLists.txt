@@ -1,0 +1,17 @@
+# The shared Catch2 main and the helpers that find ../shared (FACETRACK_DATA).
+add_library(facetrack_test_support STATIC support/test_main.cpp support/test_data.cpp)
+target_include_directories(facetrack_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(facetrack_test_support PUBLIC Catch2::Catch2 facetrack::facetrack opencv_imgproc opencv_imgcodecs)
+target_compile_definitions(facetrack_test_support PUBLIC FACETRACK_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+add_subdirectory(core)
+add_subdirectory(models)
+if(FACETRACK_BUILD_APPS)
+  add_subdirectory(apps)
+endif()
+
+# The installed package works for a program outside this tree (examples/consumer).
+add_test(NAME install_consumer
+  COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+          -DWORK_DIR=${PROJECT_BINARY_DIR}/install-test -P ${PROJECT_SOURCE_DIR}/cmake/TestInstall.cmake)
+set_tests_properties(install_consumer PROPERTIES LABELS install)

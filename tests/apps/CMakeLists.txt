@@ -1,0 +1,4 @@
+# End-to-end tests of the command-line tools: they run the built executables.
+facetrack_add_test(NAME test_apps SOURCES test_ft_train.cpp LABELS apps)
+add_dependencies(test_apps ft-train ft-inspect)
+target_compile_definitions(test_apps PRIVATE FACETRACK_BIN_DIR="${PROJECT_BINARY_DIR}/bin")

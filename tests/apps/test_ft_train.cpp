@@ -1,0 +1,127 @@
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+
+#include "facetrack/landmarks.hpp"
+#include "facetrack/model_file.hpp"
+#include "facetrack/shape_model.hpp"
+#include "facetrack/texture_model.hpp"
+#include "test_data.hpp"
+
+using namespace facetrack;
+using facetrack::testing::TempDir;
+
+namespace {
+
+struct Run {
+  int exit_code;
+  std::string output;  // stdout and stderr
+};
+
+Run run(const std::string& arguments) {
+  const std::string command = std::string(FACETRACK_BIN_DIR) + "/" + arguments + " 2>&1";
+  Run result{-1, {}};
+  FILE* pipe = popen(command.c_str(), "r");
+  REQUIRE(pipe);
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe)) result.output += buffer;
+  const int status = pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+// A small training folder made from the first `n` shared images.
+bool make_small_dataset(const TempDir& dir, int n) {
+  const auto list = facetrack::testing::shared_data("data/300w-train-fit.txt");
+  if (!list) return false;
+  std::ifstream in(*list);
+  std::string name;
+  for (int i = 0; i < n && std::getline(in, name); ++i) {
+    const auto folder = list->parent_path() / "300w-train";
+    std::filesystem::copy_file(folder / (name + ".pts"), dir / (name + ".pts"));
+    std::filesystem::copy_file(folder / (name + ".jpg"), dir / (name + ".jpg"));
+  }
+  return true;
+}
+
+}  // namespace
+
+TEST_CASE("ft-train --help lists its options") {
+  const Run r = run("ft-train --help");
+  CHECK(r.exit_code == 0);
+  for (const char* option : {"--data", "--list", "--out", "--seed", "--skip-bad", "--shape-variance"})
+    CHECK_THAT(r.output, Catch::Contains(option));
+}
+
+TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]") {
+  TempDir data;
+  if (!make_small_dataset(data, 40)) return;
+  TempDir out;
+  const Run train = run("ft-train --data " + data.path().string() + " --out " + (out / "m.ftm").string());
+  INFO(train.output);
+  REQUIRE(train.exit_code == 0);
+  CHECK_THAT(train.output, Catch::Contains("40 used, 0 skipped"));
+  CHECK_THAT(train.output, Catch::Contains("shape model: 68 points"));
+  const ModelFile file = ModelFile::load(out / "m.ftm");
+  CHECK(ShapeModel::read(file).num_modes() > 3);
+  CHECK(TextureModel::read(file).num_modes() > 3);
+
+  const Run inspect = run("ft-inspect " + (out / "m.ftm").string() + " --figures " + (out / "fig").string());
+  INFO(inspect.output);
+  CHECK(inspect.exit_code == 0);
+  CHECK(cv::imread((out / "fig" / "shape_model.png").string()).cols > 100);
+  CHECK(cv::imread((out / "fig" / "texture_model.png").string()).cols > 100);
+}
+
+TEST_CASE("ft-train reports bad files, and goes on only with --skip-bad", "[shared]") {
+  TempDir data;
+  if (!make_small_dataset(data, 12)) return;
+  std::ofstream(data / "zz_bad.pts") << "1 2\n";
+  std::ofstream(data / "zz_bad.jpg") << "x";
+  TempDir out;
+  const Run strict = run("ft-train --data " + data.path().string() + " --out " + (out / "m.ftm").string());
+  CHECK(strict.exit_code == 1);
+  CHECK_THAT(strict.output, Catch::Contains("ft-train: error:") && Catch::Contains("zz_bad.pts"));
+  CHECK_FALSE(std::filesystem::exists(out / "m.ftm"));
+
+  const Run lenient = run("ft-train --skip-bad --data " + data.path().string() + " --out " + (out / "m.ftm").string());
+  INFO(lenient.output);
+  CHECK(lenient.exit_code == 0);
+  CHECK_THAT(lenient.output, Catch::Contains("12 used, 1 skipped") && Catch::Contains("zz_bad"));
+}
+
+TEST_CASE("ft-train refuses bad input with one clear line") {
+  TempDir dir;
+  SECTION("missing folder") {
+    const Run r = run("ft-train --data " + (dir / "none").string() + " --out " + (dir / "m.ftm").string());
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Catch::Contains("none: dataset folder not found"));
+  }
+  SECTION("empty folder") {
+    const Run r = run("ft-train --data " + dir.path().string() + " --out " + (dir / "m.ftm").string());
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Catch::Contains("no labelled images"));
+  }
+  SECTION("never overwrites a file that is not a model") {
+    std::ofstream(dir / "precious.jpg") << "user data";
+    write_pts(dir / "a.pts", Shape2D::Zero(68, 2));
+    const Run r = run("ft-train --data " + dir.path().string() + " --out " + (dir / "precious.jpg").string());
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Catch::Contains("refusing to overwrite"));
+    std::ifstream in(dir / "precious.jpg");
+    std::string content;
+    std::getline(in, content);
+    CHECK(content == "user data");
+  }
+  SECTION("missing --out") {
+    const Run r = run("ft-train --data " + dir.path().string());
+    CHECK(r.exit_code != 0);
+  }
+  SECTION("ft-inspect on a file that is not a model") {
+    std::ofstream(dir / "x.ftm") << "hello";
+    const Run r = run("ft-inspect " + (dir / "x.ftm").string());
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Catch::Contains("not a facetrack model"));
+  }
+}

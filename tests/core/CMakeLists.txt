@@ -1,0 +1,3 @@
+facetrack_add_test(NAME test_core
+  SOURCES test_geometry.cpp test_landmarks.cpp test_dataset.cpp test_model_file.cpp test_image.cpp
+  LABELS core)

@@ -4,3 +4,7 @@ target_link_libraries(ft_app_common PUBLIC facetrack::facetrack)
 
 add_subdirectory(ft-train)
 add_subdirectory(ft-inspect)
+add_subdirectory(ft-track)
+add_subdirectory(ft-eval)
+add_subdirectory(ft-train-prior)
+add_subdirectory(ft-retarget)

@@ -1,6 +1,12 @@
 # One static library per module; each may use only the ones above it (docs/architecture.md).
 add_subdirectory(core)
 add_subdirectory(models)
+add_subdirectory(patches)
+add_subdirectory(fit)
+add_subdirectory(track)
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/retarget/CMakeLists.txt)  # TEMP while retarget is written
+  add_subdirectory(retarget)
+endif()
 
 # The umbrella target users link: facetrack::facetrack.
 get_property(facetrack_libraries GLOBAL PROPERTY FACETRACK_LIBRARIES)

@@ -6,6 +6,8 @@ target_compile_definitions(facetrack_test_support PUBLIC FACETRACK_SOURCE_DIR="$
 
 add_subdirectory(core)
 add_subdirectory(models)
+add_subdirectory(patches)
+add_subdirectory(fit)
 if(FACETRACK_BUILD_APPS)
   add_subdirectory(apps)
 endif()
@@ -15,3 +17,4 @@ add_test(NAME install_consumer
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
           -DWORK_DIR=${PROJECT_BINARY_DIR}/install-test -P ${PROJECT_SOURCE_DIR}/cmake/TestInstall.cmake)
 set_tests_properties(install_consumer PROPERTIES LABELS install)
+add_subdirectory(retarget)

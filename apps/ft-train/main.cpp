@@ -3,29 +3,36 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <iostream>
+#include <memory>
 
 #include "app_common.hpp"
 #include "facetrack/dataset.hpp"
+#include "facetrack/face_model.hpp"
 #include "facetrack/model_file.hpp"
+#include "facetrack/patch_expert_training.hpp"
 #include "facetrack/shape_model_training.hpp"
 #include "facetrack/texture_model_training.hpp"
 
 using namespace facetrack;
 
 int main(int argc, char** argv) {
-  CLI::App app{"ft-train: train a facetrack model (shape and texture PCA models) from labelled face images"};
+  CLI::App app{
+      "ft-train: train a facetrack model (shape and texture PCA models, patch experts, detector-box initialiser) "
+      "from labelled face images"};
   DatasetOptions dataset_options;
   dataset_options.directory = apps::shared_data_root() / "data" / "300w-train";
   ShapeModelTrainingOptions shape_options;
   TextureModelTrainingOptions texture_options;
+  PatchTrainingOptions patch_options;
+  FaceDetectorOptions detector_options;
   std::filesystem::path out;
-  unsigned seed = 1;
 
   app.add_option("--data", dataset_options.directory, "Folder of images with .pts files beside them")
       ->capture_default_str();
   app.add_option("--list", dataset_options.list_file, "File of image names to use (default: every .pts in --data)");
   app.add_option("--out", out, "Model file to write (.ftm); an existing model is replaced")->required();
-  app.add_option("--seed", seed, "Seed for the random choices of training (sampling)")->capture_default_str();
+  app.add_option("--seed", patch_options.seed, "Seed for the random choices of training (negatives, held-out set)")
+      ->capture_default_str();
   app.add_flag("--skip-bad", dataset_options.skip_bad,
                "Report unusable images and train on the rest (default: stop at the first)");
   app.add_option("--shape-variance", shape_options.variance_fraction, "Shape PCA: fraction of variance kept")
@@ -42,17 +49,36 @@ int main(int argc, char** argv) {
   app.add_option("--texture-margin", texture_options.region_margin,
                  "Eye and lip regions grown by this fraction of the inter-ocular distance")
       ->capture_default_str();
+  app.add_option("--patch-scales", patch_options.scales,
+                 "Patch expert reference scales, coarse to fine, as inter-ocular distances in pixels")
+      ->capture_default_str();
+  app.add_option("--patch-size", patch_options.patch_size, "Patch expert size in pixels (odd)")->capture_default_str();
+  app.add_option("--svm-cost", patch_options.svm_cost, "Linear SVM cost C of the patch experts")->capture_default_str();
+  app.add_option("--close-negatives", patch_options.close_negatives,
+                 "Negatives 1.5-4 px from each landmark, per image (reference px)")
+      ->capture_default_str();
+  app.add_option("--near-negatives", patch_options.near_negatives, "Negatives 4-10 px from each landmark, per image")
+      ->capture_default_str();
+  app.add_option("--far-negatives", patch_options.far_negatives, "Negatives 10-20 px from each landmark, per image")
+      ->capture_default_str();
+  app.add_option("--cascade", detector_options.frontal_cascade, "OpenCV cascade of the frontal face detector")
+      ->capture_default_str();
+  std::filesystem::path initialiser_from;
+  app.add_option("--initialiser-from", initialiser_from,
+                 "Take the detector-box initialiser from this model instead of running the detector over the "
+                 "training images again (it depends only on the detector and the data)");
   bool no_mirror = false;
   app.add_flag("--no-mirror", no_mirror, "Do not add mirrored copies of the training data");
   CLI11_PARSE(app, argc, argv);
 
   return apps::run_tool("ft-train", [&] {
-    shape_options.add_mirrored = texture_options.add_mirrored = !no_mirror;
+    shape_options.add_mirrored = texture_options.add_mirrored = patch_options.add_mirrored = !no_mirror;
     dataset_options.validate();
     shape_options.validate();
     texture_options.validate();
+    patch_options.validate();
+    detector_options.validate();
     apps::check_model_output(out);
-    (void)seed;  // nothing in the PCA models is random; the patch experts will use it
 
     std::fprintf(stderr, "loading %s ...\n", dataset_options.directory.string().c_str());
     const Dataset dataset = load_dataset(dataset_options);
@@ -61,18 +87,40 @@ int main(int argc, char** argv) {
     apps::Progress shape_progress("shape model", 1);
     std::vector<Shape2D> shapes;
     for (const auto& item : dataset.items) shapes.push_back(item.shape);
-    const ShapeModel shape_model = train_shape_model(shapes, shape_options);
+    FaceModel model;
+    model.shape = train_shape_model(shapes, shape_options);
     shape_progress.finish();
+    const ShapeModel& shape_model = model.shape;
 
     apps::Progress texture_progress("texture model: sampling images", static_cast<int>(dataset.items.size()));
-    const TextureModel texture_model = train_texture_model(dataset.items, shape_model, texture_options,
-                                                           [&](int done, int) { texture_progress.update(done); });
+    model.texture = train_texture_model(dataset.items, shape_model, texture_options,
+                                        [&](int done, int) { texture_progress.update(done); });
     texture_progress.finish();
+    const TextureModel& texture_model = model.texture;
 
-    ModelFile file;
-    shape_model.write(file);
-    texture_model.write(file);
-    file.save(out);
+    std::unique_ptr<apps::Progress> patch_progress;
+    std::string patch_stage;
+    model.patches = train_patch_experts(dataset.items, shape_model, patch_options,
+                                        [&](const std::string& stage, int done, int total) {
+                                          if (stage != patch_stage) {
+                                            if (patch_progress) patch_progress->finish();
+                                            patch_progress = std::make_unique<apps::Progress>(stage, total);
+                                            patch_stage = stage;
+                                          }
+                                          patch_progress->update(done);
+                                        });
+    if (patch_progress) patch_progress->finish();
+
+    if (!initialiser_from.empty()) {
+      model.initialiser = FaceInitialiser::read(ModelFile::load(initialiser_from));
+    } else {
+      apps::Progress detector_progress("face detector on the training images", static_cast<int>(dataset.items.size()));
+      model.initialiser = train_face_initialiser(dataset.items, shape_model, detector_options,
+                                                 [&](int done, int) { detector_progress.update(done); });
+      detector_progress.finish();
+    }
+
+    model.save(out);
 
     std::printf("model written to %s\n", out.string().c_str());
     std::printf("training images: %zu used, %zu skipped\n", dataset.items.size(), dataset.problems.size());
@@ -84,6 +132,13 @@ int main(int argc, char** argv) {
                 texture_model.warp().frame_size().width, texture_model.warp().frame_size().height,
                 static_cast<int>(texture_model.warp().triangles().size()), texture_model.num_pixels(),
                 texture_model.num_modes(), 100.0 * texture_model.variance_fraction());
+    std::printf("patch experts: %d landmarks x %d scales (IOD", model.patches.num_landmarks(),
+                model.patches.num_scales());
+    for (int s = 0; s < model.patches.num_scales(); ++s) std::printf(" %g", model.patches.scale(s).frame.inter_ocular);
+    std::printf(" px), %d x %d patches\n", model.patches.patch_size(), model.patches.patch_size());
+    std::printf("face detector: found %.1f%% of the training faces (%d frontal, %d profile boxes learned from)\n",
+                100.0 * model.initialiser.training_detection_rate(), model.initialiser.frontal().samples,
+                model.initialiser.profile().samples);
     return 0;
   });
 }

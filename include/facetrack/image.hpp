@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <opencv2/core.hpp>
+#include <vector>
 
 namespace facetrack {
 
@@ -14,5 +15,18 @@ cv::Mat to_gray8(const cv::Mat& image);
 // Reads an image file as 8-bit grey (any bit depth). Throws Error naming the file if it is
 // missing or cannot be decoded.
 cv::Mat read_gray_image(const std::filesystem::path& path);
+
+}  // namespace facetrack
+
+namespace facetrack {
+
+// The images of a set: every image file (.jpg .jpeg .png .bmp .tif .tiff .pgm .ppm, any case)
+// in a folder, sorted by name; or, for a text file, one image per line ('#' comments and blank
+// lines skipped), relative paths taken from `root` (default: the list file's folder), names
+// without an extension completed with the first image extension that exists. Throws Error for
+// a missing path or an empty set; listed files that do not exist are kept (the caller reports
+// them per image).
+std::vector<std::filesystem::path> list_images(const std::filesystem::path& folder_or_list,
+                                               const std::filesystem::path& root = {});
 
 }  // namespace facetrack

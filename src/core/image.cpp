@@ -3,7 +3,11 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "facetrack/dataset.hpp"
 #include "facetrack/error.hpp"
+
+#include <algorithm>
+#include <cctype>
 
 namespace facetrack {
 
@@ -56,6 +60,54 @@ cv::Mat read_gray_image(const std::filesystem::path& path) {
   } catch (const Error& e) {
     throw Error(path.string() + ": " + e.what());
   }
+}
+
+}  // namespace facetrack
+
+namespace facetrack {
+
+namespace {
+
+bool is_image_extension(std::string ext) {
+  for (auto& c : ext) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return ext == ".jpg" || ext == ".jpeg" || ext == ".png" || ext == ".bmp" || ext == ".tif" || ext == ".tiff" ||
+         ext == ".pgm" || ext == ".ppm";
+}
+
+}  // namespace
+
+std::vector<std::filesystem::path> list_images(const std::filesystem::path& folder_or_list,
+                                               const std::filesystem::path& root) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  std::vector<fs::path> images;
+  if (fs::is_directory(folder_or_list, ec)) {
+    for (const auto& entry : fs::directory_iterator(folder_or_list))
+      if (entry.is_regular_file() && is_image_extension(entry.path().extension().string()))
+        images.push_back(entry.path());
+    std::sort(images.begin(), images.end());
+    if (images.empty()) throw Error(folder_or_list.string() + ": no images in this folder");
+    return images;
+  }
+  if (!fs::is_regular_file(folder_or_list, ec)) throw Error(folder_or_list.string() + ": no such folder or list file");
+  if (is_image_extension(folder_or_list.extension().string())) return {folder_or_list};
+  const fs::path base = root.empty() ? folder_or_list.parent_path() : root;
+  for (const auto& name : read_name_list(folder_or_list)) {
+    fs::path p = fs::path(name).is_absolute() ? fs::path(name) : base / name;
+    if (!is_image_extension(p.extension().string())) {
+      for (const char* ext : {".jpg", ".png", ".jpeg", ".bmp"}) {
+        fs::path candidate = p;
+        candidate += ext;
+        if (fs::is_regular_file(candidate, ec)) {
+          p = candidate;
+          break;
+        }
+      }
+    }
+    images.push_back(p);
+  }
+  if (images.empty()) throw Error(folder_or_list.string() + ": the list names no images");
+  return images;
 }
 
 }  // namespace facetrack

@@ -1,0 +1,121 @@
+// ft-eval: measures per-image landmark results (results CSV files, facetrack/results_csv.hpp)
+// against the true iBUG landmarks, and compares several tools on the images all of them found.
+
+#include <CLI/CLI.hpp>
+#include <cstdio>
+
+#include "app_common.hpp"
+#include "ced_plot.hpp"
+#include "evaluate.hpp"
+#include "facetrack/error.hpp"
+#include "report.hpp"
+
+namespace fs = std::filesystem;
+using namespace facetrack;
+using namespace facetrack::eval;
+
+namespace {
+
+struct Options {
+  fs::path truth;
+  std::vector<fs::path> csvs;
+  fs::path plot;
+  fs::path per_image;
+  double threshold = kDefaultFailureThreshold;
+  bool skip_missing = false;
+};
+
+void print_legend(const Options& options) {
+  const std::string t = percent_label(options.threshold);
+  std::printf("truth: %s\n", options.truth.string().c_str());
+  std::printf(
+      "NME: mean point-to-point error over the 68 points / distance of the true outer eye corners, in %%;\n"
+      "failed: NME > %s or no face found; AUC: area under the cumulative error distribution up to %s;\n"
+      "regions: mean NME of their points; RMSE: root mean square point error in pixels; IOD: face size in pixels.\n",
+      t.c_str(), t.c_str());
+}
+
+void print_section(const std::string& title, const std::vector<std::string>& labels,
+                   const std::vector<std::vector<ImageEvaluation>>& image_sets, double threshold) {
+  std::vector<Statistics> rows;
+  for (const auto& images : image_sets) rows.push_back(statistics(images, threshold));
+  std::printf("\n%s\n", title.c_str());
+  print_statistics_table(stdout, labels, rows, threshold);
+}
+
+void print_all_rows(const std::vector<std::string>& labels, const std::vector<CsvEvaluation>& evaluations,
+                    double threshold) {
+  std::vector<std::vector<ImageEvaluation>> sets;
+  for (const auto& evaluation : evaluations) sets.push_back(evaluation.images);
+  print_section("All rows of each CSV", labels, sets, threshold);
+  for (std::size_t i = 0; i < evaluations.size(); ++i)
+    if (!evaluations[i].skipped.empty())
+      std::printf("(%s: %zu rows without a truth file left out, --skip-missing)\n", labels[i].c_str(),
+                  evaluations[i].skipped.size());
+}
+
+// The same statistics on the images every CSV found: the like-for-like comparison of accuracy.
+void print_common_subset(const std::vector<std::string>& labels, const std::vector<CsvEvaluation>& evaluations,
+                         double threshold) {
+  const std::set<std::string> common = found_by_all(evaluations);
+  const std::string title = "Common subset: the " + std::to_string(common.size()) + " images found by every CSV";
+  if (common.empty()) {
+    std::printf("\n%s (none, so no comparison)\n", title.c_str());
+    return;
+  }
+  std::vector<std::vector<ImageEvaluation>> sets;
+  for (const auto& evaluation : evaluations) sets.push_back(restricted_to(evaluation.images, common));
+  print_section(title, labels, sets, threshold);
+}
+
+void write_plot(const fs::path& path, const std::vector<std::string>& labels,
+                const std::vector<CsvEvaluation>& evaluations, double threshold) {
+  std::vector<PlotCurve> curves;
+  for (std::size_t i = 0; i < evaluations.size(); ++i) {
+    const ImageErrors errors = errors_of(evaluations[i].images);
+    curves.push_back(
+        {labels[i], cumulative_error_curve(errors, threshold, 400), summarise_errors(errors, threshold).auc});
+  }
+  write_png(path, draw_ced_plot(curves, threshold));
+  std::printf("\ncumulative error curves written to %s\n", path.string().c_str());
+}
+
+int evaluate(const Options& options) {
+  if (!(options.threshold > 0 && options.threshold < 1))
+    throw Error("--threshold " + std::to_string(options.threshold) +
+                ": must be a fraction of the inter-ocular distance between 0 and 1 (e.g. 0.08)");
+  TruthFolder truth(options.truth);
+  std::vector<CsvEvaluation> evaluations;
+  for (const auto& csv : options.csvs) evaluations.push_back(evaluate_csv(csv, truth, options.skip_missing));
+  const std::vector<std::string> labels = display_labels(options.csvs);
+
+  print_legend(options);
+  print_all_rows(labels, evaluations, options.threshold);
+  print_common_subset(labels, evaluations, options.threshold);
+  if (!options.per_image.empty()) {
+    write_per_image_csv(options.per_image, labels, evaluations);
+    std::printf("\nper-image errors written to %s\n", options.per_image.string().c_str());
+  }
+  if (!options.plot.empty()) write_plot(options.plot, labels, evaluations, options.threshold);
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"ft-eval: inter-ocular NME, failure rate and AUC of landmark results CSVs against iBUG .pts truth"};
+  Options options;
+  app.add_option("--truth", options.truth, "Folder of STEM.pts truth files, matched to each row's file stem")
+      ->required();
+  app.add_option("--csv", options.csvs, "Results CSV files (file,success,confidence,x_0..x_67,y_0..y_67)")
+      ->required()
+      ->expected(1, -1);
+  app.add_option("--plot", options.plot, "Write the cumulative error curves of all CSVs to this PNG");
+  app.add_option("--per-image", options.per_image, "Write every row's errors to this CSV");
+  app.add_option("--threshold", options.threshold, "Failure threshold, as a fraction of the inter-ocular distance")
+      ->capture_default_str();
+  app.add_flag("--skip-missing", options.skip_missing, "Leave out rows without a truth file (default: error)");
+  CLI11_PARSE(app, argc, argv);
+
+  return apps::run_tool("ft-eval", [&] { return evaluate(options); });
+}

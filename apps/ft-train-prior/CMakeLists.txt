@@ -1,0 +1,1 @@
+facetrack_add_app(NAME ft-train-prior SOURCES main.cpp)

@@ -1,0 +1,126 @@
+// Fitting benchmark on labelled images: detects each face once, then fits from the detection
+// with the given options, and prints the accuracy (inter-ocular NME) of the initial shape and
+// of the fit, per region, and the fit time per face on one thread.
+//
+//   build/bin/bench_fit --model MODEL [--data ROOT] [--list data/300w-train-dev.txt] [fit options]
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+
+#include "facetrack/dataset.hpp"
+#include "facetrack/error.hpp"
+#include "facetrack/evaluation.hpp"
+#include "facetrack/face_model.hpp"
+#include "facetrack/image_aligner.hpp"
+#include "facetrack/landmarks.hpp"
+
+using namespace facetrack;
+
+namespace {
+
+void report(const char* label, const std::vector<double>& nme, int images,
+            const std::vector<std::array<double, 5>>& regions) {
+  std::vector<double> sorted = nme;
+  std::sort(sorted.begin(), sorted.end());
+  double mean = 0;
+  for (double e : sorted) mean += e;
+  mean /= std::max<std::size_t>(1, sorted.size());
+  const auto failures = std::count_if(sorted.begin(), sorted.end(), [](double e) { return e > 0.08; });
+  std::array<double, 5> region_mean{};
+  for (const auto& r : regions)
+    for (int k = 0; k < 5; ++k) region_mean[k] += r[k] / std::max<std::size_t>(1, regions.size());
+  std::printf(
+      "%-10s found %3zu/%d  NME mean %5.2f%%  median %5.2f%%  >8%%: %3ld  | jaw %5.2f brows %5.2f nose %5.2f eyes "
+      "%5.2f lips %5.2f\n",
+      label, sorted.size(), images, 100 * mean, sorted.empty() ? 0.0 : 100 * sorted[sorted.size() / 2],
+      static_cast<long>(failures), 100 * region_mean[0], 100 * region_mean[1], 100 * region_mean[2],
+      100 * region_mean[3], 100 * region_mean[4]);
+}
+
+std::array<double, 5> region_errors(const Shape2D& estimate, const Shape2D& truth) {
+  const ibug68::Region regions[5] = {
+      {"jaw", 0, 17}, {"brows", 17, 27}, {"nose", 27, 36}, {"eyes", 36, 48}, {"lips", 48, 68}};
+  std::array<double, 5> out{};
+  for (int k = 0; k < 5; ++k) out[k] = region_nme(estimate, truth, regions[k]);
+  return out;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"bench_fit: accuracy and speed of the fitter from detections on labelled images"};
+  std::filesystem::path model_path, data = "../shared", list = "data/300w-train-dev.txt";
+  FitOptions fit_options;
+  std::string approximation = "gaussian", final_approximation = "gaussian";
+  int repeats = 1;
+  bool per_image = false;
+  std::string init_mode = "detector";
+  app.add_option("--model", model_path, "Model file")->required();
+  app.add_option("--data", data, "The shared data root")->capture_default_str();
+  app.add_option("--list", list, "Image list, relative to --data")->capture_default_str();
+  app.add_option("--windows", fit_options.windows)->capture_default_str();
+  app.add_option("--rigid-iterations", fit_options.rigid_iterations)->capture_default_str();
+  app.add_option("--iterations", fit_options.iterations)->capture_default_str();
+  app.add_option("--prior-weight", fit_options.prior_weight)->capture_default_str();
+  app.add_option("--covariance-floor", fit_options.covariance_floor)->capture_default_str();
+  app.add_option("--kde-sigma", fit_options.kde_sigma)->capture_default_str();
+  app.add_option("--response", approximation)->check(CLI::IsMember({"gaussian", "kde"}))->capture_default_str();
+  app.add_option("--init", init_mode,
+                 "Start from the detector box, or (to measure the patch experts alone) from the truth's "
+                 "similarity pose or its full projection")
+      ->check(CLI::IsMember({"detector", "truth-pose", "truth"}))
+      ->capture_default_str();
+  app.add_flag("--per-image", per_image, "Print every image's initial and fitted error");
+  app.add_option("--final-response", final_approximation)
+      ->check(CLI::IsMember({"gaussian", "kde"}))
+      ->capture_default_str();
+  app.add_option("--repeats", repeats, "Fit each face this many times for the timing")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+  try {
+    fit_options.approximation =
+        approximation == "kde" ? ResponseApproximation::KdeMeanShift : ResponseApproximation::Gaussian;
+    fit_options.final_approximation =
+        final_approximation == "kde" ? ResponseApproximation::KdeMeanShift : ResponseApproximation::Gaussian;
+    const FaceModel model = FaceModel::load(model_path);
+    DatasetOptions options{data / "data" / "300w-train", data / list};
+    const Dataset dataset = load_dataset(options);
+    ImageAligner aligner(model, fit_options);
+    const Fitter fitter(model.shape, model.patches, fit_options);
+    std::vector<double> init_nme, fit_nme;
+    std::vector<std::array<double, 5>> init_regions, fit_regions;
+    double fit_seconds = 0.0;
+    int fits = 0;
+    for (const auto& item : dataset.items) {
+      const auto detections = aligner.detector().detect(item.image);
+      const int k = match_detection(detections, item.shape);
+      if (k < 0) continue;
+      ShapeParameters init = model.initialiser.initial(detections[k]);
+      if (init_mode == "truth") init = model.shape.project(item.shape);
+      if (init_mode == "truth-pose") init = {Eigen::VectorXd(), align_similarity(model.shape.mean_shape(), item.shape)};
+      const Shape2D init_shape = model.shape.instance(init.params, init.pose);
+      init_nme.push_back(inter_ocular_nme(init_shape, item.shape));
+      init_regions.push_back(region_errors(init_shape, item.shape));
+      ImageAlignment a;
+      const auto t0 = std::chrono::steady_clock::now();
+      for (int r = 0; r < repeats; ++r) a.fit = fitter.fit(item.image, init);
+      fit_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      fits += repeats;
+      fit_nme.push_back(inter_ocular_nme(a.fit.shape, item.shape));
+      fit_regions.push_back(region_errors(a.fit.shape, item.shape));
+      if (per_image)
+        std::printf("%-32s view %d  box %4.0f  init %6.2f%%  fit %6.2f%%  confidence %.3f  iterations %d\n",
+                    item.name.c_str(), static_cast<int>(detections[k].view), detections[k].box.width,
+                    100 * init_nme.back(), 100 * fit_nme.back(), a.fit.confidence, a.fit.iterations);
+    }
+    const int images = static_cast<int>(dataset.items.size());
+    report("initial", init_nme, images, init_regions);
+    report("fitted", fit_nme, images, fit_regions);
+    std::printf("fit time %.2f ms per face (one thread, %d fits)\n", 1000.0 * fit_seconds / std::max(1, fits), fits);
+  } catch (const Error& e) {
+    std::fprintf(stderr, "bench_fit: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,32 @@
+#pragma once
+// Everything ft-train learns, in one file: the shape model, the texture model, the patch
+// experts and the detector-box initialiser (docs/model-format.md lists the sections).
+
+#include <filesystem>
+
+#include "facetrack/face_initialiser.hpp"
+#include "facetrack/patch_experts.hpp"
+#include "facetrack/shape_model.hpp"
+#include "facetrack/texture_model.hpp"
+
+namespace facetrack {
+
+struct FaceModel {
+  ShapeModel shape;
+  TextureModel texture;  // may be empty in models trained without it
+  PatchExperts patches;
+  FaceInitialiser initialiser;
+
+  // Reads and checks every section; throws Error naming the file and what is wrong (not a
+  // model, a model without patch experts, newer or corrupt sections, parts that disagree).
+  static FaceModel load(const std::filesystem::path& path);
+  // Written to a temporary name and renamed.
+  void save(const std::filesystem::path& path) const;
+};
+
+// The shipped model: $FACETRACK_MODEL if set, else share/facetrack/models/face68.ftm beside the
+// running executable's install prefix, else models/face68.ftm in the source tree. Throws Error
+// listing the places looked at when none exists.
+std::filesystem::path default_model_path();
+
+}  // namespace facetrack

@@ -1,0 +1,181 @@
+#include "facetrack/fitter.hpp"
+
+#include <Eigen/Dense>
+#include <cmath>
+
+#include "facetrack/error.hpp"
+#include "response_targets.hpp"
+
+namespace facetrack {
+
+void FitOptions::validate() const {
+  if (windows.empty()) throw Error("fit options: at least one window size is needed");
+  for (int w : windows)
+    if (w < 3 || w > 61 || w % 2 == 0) throw Error("fit options: window sizes must be odd, in [3, 61]");
+  if (rigid_iterations < 0 || iterations < 1) throw Error("fit options: need at least one full iteration per level");
+  if (!(prior_weight >= 0.0)) throw Error("fit options: prior_weight must be >= 0");
+  if (!(clamp_sd > 0.0)) throw Error("fit options: clamp_sd must be positive");
+  if (!(tolerance >= 0.0)) throw Error("fit options: tolerance must be >= 0");
+  if (!(covariance_floor > 0.0)) throw Error("fit options: covariance_floor must be positive");
+  if (!(kde_sigma > 0.0)) throw Error("fit options: kde_sigma must be positive");
+}
+
+const char* to_string(FitStatus status) {
+  switch (status) {
+    case FitStatus::Converged:
+      return "converged";
+    case FitStatus::MaxIterations:
+      return "max_iterations";
+  }
+  return "unknown";
+}
+
+Fitter::Fitter(const ShapeModel& shape_model, const PatchExperts& patch_experts, FitOptions options)
+    : shape_model_(shape_model), patch_experts_(patch_experts), options_(std::move(options)) {
+  options_.validate();
+  if (shape_model_.empty() || patch_experts_.empty())
+    throw Error("fitter: the model has no shape model or patch experts");
+  if (patch_experts_.num_landmarks() != shape_model_.num_points())
+    throw Error("fitter: patch experts and shape model have different numbers of landmarks");
+}
+
+namespace {
+
+// The pull of every landmark for one Gauss-Newton step: a target position and a 2x2 weight
+// (inverse covariance) per landmark, in reference-frame pixels.
+struct LandmarkTargets {
+  std::vector<Eigen::Vector2d> target;
+  std::vector<Eigen::Matrix2d> weight;
+  std::vector<double> probability;  // calibrated probability at the current estimate
+};
+
+// The fit's state within one level: the model-to-frame similarity Q and the parameters p.
+struct LevelState {
+  SimilarityTransform pose;  // model -> reference frame
+  Eigen::VectorXd params;
+};
+
+// d x_i / d (a, b, tx, ty, p) for x_i = Q(m_i + B_i p), stacked for all landmarks (2N x 4+n).
+Eigen::MatrixXd jacobian(const ShapeModel& model, const LevelState& state, const Eigen::VectorXd& local) {
+  const Eigen::Index n = model.num_points();
+  const Eigen::Index modes = model.num_modes();
+  Eigen::MatrixXd j(2 * n, 4 + modes);
+  const double a = state.pose.a, b = state.pose.b;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const double x = local(2 * i), y = local(2 * i + 1);
+    j.row(2 * i).head<4>() << x, -y, 1.0, 0.0;
+    j.row(2 * i + 1).head<4>() << y, x, 0.0, 1.0;
+    j.row(2 * i).tail(modes) = a * model.basis().row(2 * i) - b * model.basis().row(2 * i + 1);
+    j.row(2 * i + 1).tail(modes) = b * model.basis().row(2 * i) + a * model.basis().row(2 * i + 1);
+  }
+  return j;
+}
+
+}  // namespace
+
+FitResult Fitter::fit(const cv::Mat& image, const ShapeParameters& initial) const {
+  if (image.empty() || image.type() != CV_8U) throw Error("fitter: the image must be 8-bit grey");
+  const ShapeModel& model = shape_model_;
+  const Eigen::Index n = model.num_points();
+  const Eigen::Index modes = model.num_modes();
+  const Eigen::VectorXd inverse_eigenvalues = model.eigenvalues().cwiseInverse();
+
+  FitResult result;
+  result.params.params =
+      initial.params.size() == modes ? model.clamp(initial.params, options_.clamp_sd) : Eigen::VectorXd::Zero(modes);
+  result.params.pose = initial.pose;
+
+  const int levels = static_cast<int>(options_.windows.size());
+  const int first_scale = std::max(0, patch_experts_.num_scales() - levels);
+  bool converged = false;
+  LandmarkTargets targets;
+  targets.target.resize(n);
+  targets.weight.resize(n);
+  targets.probability.resize(n);
+  std::vector<ResponseMap> maps(n);
+
+  for (int level = 0; level < levels; ++level) {
+    const int s = std::min(first_scale + level, patch_experts_.num_scales() - 1);
+    const int window = options_.windows[static_cast<std::size_t>(level)];
+    const ReferenceFrame& frame = patch_experts_.scale(s).frame;
+    // The image is warped once per level; within it the fit moves in the frame.
+    const SimilarityTransform image_to_frame = frame.image_to_frame(result.params.pose);
+    const cv::Mat frame_image = frame.warp(image, image_to_frame);
+    LevelState state{image_to_frame * result.params.pose, result.params.params};
+
+    const ResponseApproximation approximation =
+        level + 1 == levels ? options_.final_approximation : options_.approximation;
+    converged = false;
+    const int steps = options_.rigid_iterations + options_.iterations;
+    for (int step = 0; step < steps; ++step) {
+      const bool rigid = step < options_.rigid_iterations;
+      const Eigen::VectorXd local = model.mean() + model.basis() * state.params;
+      const Shape2D current = state.pose.apply(as_shape(local));
+
+#pragma omp parallel for if (options_.parallel) schedule(static)
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const Eigen::Vector2d x = current.row(i).transpose();
+        maps[i] = patch_experts_.response(frame_image, s, static_cast<int>(i), x, window);
+        targets.probability[i] = detail::probability_at(maps[i], x);
+        if (approximation == ResponseApproximation::Gaussian) {
+          const detail::GaussianTarget g = detail::gaussian_target(maps[i], options_.subpixel_peak);
+          targets.target[i] = g.mean;
+          targets.weight[i] = (g.covariance + options_.covariance_floor * Eigen::Matrix2d::Identity()).inverse();
+        } else {
+          targets.target[i] = detail::mean_shift_target(maps[i], x, options_.kde_sigma);
+          targets.weight[i] = Eigen::Matrix2d::Identity() / (options_.kde_sigma * options_.kde_sigma);
+        }
+      }
+
+      // Gauss-Newton on 1/2 |p|^2_{Lambda^-1} + 1/2 sum |x_i - u_i|^2_{W_i}  (eqs. 12, 17).
+      const Eigen::MatrixXd j = jacobian(model, state, local);
+      const Eigen::Index unknowns = rigid ? 4 : 4 + modes;
+      Eigen::MatrixXd h = Eigen::MatrixXd::Zero(unknowns, unknowns);
+      Eigen::VectorXd g = Eigen::VectorXd::Zero(unknowns);
+      double cost = 0.0;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        const auto ji = j.block(2 * i, 0, 2, unknowns);
+        const Eigen::Vector2d r = targets.target[i] - current.row(i).transpose();
+        const Eigen::Matrix<double, Eigen::Dynamic, 2> jt_w = ji.transpose() * targets.weight[i];
+        h.noalias() += jt_w * ji;
+        g.noalias() += jt_w * r;
+        cost += 0.5 * r.dot(targets.weight[i] * r);
+      }
+      cost += 0.5 * options_.prior_weight * state.params.dot(inverse_eigenvalues.cwiseProduct(state.params));
+      if (!rigid) {
+        h.bottomRightCorner(modes, modes).diagonal() += options_.prior_weight * inverse_eigenvalues;
+        g.tail(modes) -= options_.prior_weight * inverse_eigenvalues.cwiseProduct(state.params);
+      }
+      result.cost = cost;
+      const Eigen::VectorXd delta = h.ldlt().solve(g);
+      if (!delta.allFinite()) break;  // degenerate system (e.g. a flat image): keep the estimate
+
+      state.pose.a += delta(0);
+      state.pose.b += delta(1);
+      state.pose.tx += delta(2);
+      state.pose.ty += delta(3);
+      if (!rigid) state.params = model.clamp(state.params + delta.tail(modes), options_.clamp_sd);
+      ++result.iterations;
+
+      const Shape2D moved = state.pose.apply(as_shape(model.mean() + model.basis() * state.params));
+      const double movement = (moved - current).rowwise().norm().maxCoeff();
+      if (!rigid && movement < options_.tolerance) {
+        converged = true;
+        break;
+      }
+    }
+    result.params.pose = image_to_frame.inverse() * state.pose;
+    result.params.params = state.params;
+  }
+
+  result.shape = model.instance(result.params.params, result.params.pose);
+  double total = 0.0;
+  for (double p : targets.probability) total += p;
+  result.confidence = n > 0 ? total / static_cast<double>(n) : 0.0;
+  result.status = converged ? FitStatus::Converged : FitStatus::MaxIterations;
+  result.reason = converged ? "the landmarks moved less than the tolerance at the finest level"
+                            : "all iterations of the finest level were used";
+  return result;
+}
+
+}  // namespace facetrack

@@ -1,0 +1,21 @@
+#pragma once
+// A small wrapper over liblinear for dense binary problems (private to facetrack_patches).
+
+#include <Eigen/Core>
+#include <vector>
+
+namespace facetrack::detail {
+
+struct LinearSvm {
+  Eigen::VectorXd weights;  // one per feature
+  double bias = 0.0;
+};
+
+// Trains an L2-regularised, L2-loss linear SVM (liblinear's dual coordinate descent) on the
+// rows of `features` with labels +1 / -1. Thread-safe.
+LinearSvm train_linear_svm(const Eigen::MatrixXf& features, const std::vector<int>& labels, double cost);
+
+// Fits p(y = 1 | x) = 1 / (1 + exp(-(alpha x + beta))) by Newton's method on the log-loss.
+void fit_logistic(const std::vector<double>& x, const std::vector<int>& y, double& alpha, double& beta);
+
+}  // namespace facetrack::detail

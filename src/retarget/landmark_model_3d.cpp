@@ -1,0 +1,206 @@
+#include "facetrack/landmark_model_3d.hpp"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <fstream>
+#include <limits>
+#include <sstream>
+
+#include "facetrack/error.hpp"
+#include "facetrack/landmarks.hpp"
+
+namespace fs = std::filesystem;
+
+namespace facetrack {
+
+namespace {
+
+constexpr int kPoints = 68;
+constexpr double kDegrees = 57.29577951308232;  // per radian
+
+// The numbers of each non-comment, non-blank line.
+std::vector<std::vector<double>> read_rows(const fs::path& path, std::vector<std::size_t>& line_numbers) {
+  std::ifstream in(path);
+  if (!in) throw Error(path.string() + ": cannot open");
+  std::vector<std::vector<double>> rows;
+  std::string line;
+  std::size_t number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    line = line.substr(0, line.find('#'));
+    std::istringstream fields(line);
+    std::vector<double> values;
+    std::string token;
+    while (fields >> token) {
+      try {
+        std::size_t used = 0;
+        values.push_back(std::stod(token, &used));
+        if (used != token.size()) throw std::invalid_argument(token);
+      } catch (const std::exception&) {
+        throw Error(path.string() + ":" + std::to_string(number) + ": '" + token + "' is not a number");
+      }
+    }
+    if (values.empty()) continue;
+    rows.push_back(std::move(values));
+    line_numbers.push_back(number);
+  }
+  return rows;
+}
+
+}  // namespace
+
+Eigen::VectorXd landmark_weights(double jaw_weight) {
+  Eigen::VectorXd w = Eigen::VectorXd::Ones(kPoints);
+  w.head(17).setConstant(jaw_weight);
+  return w;
+}
+
+void LandmarkFitOptions::validate() const {
+  if (iterations < 1) throw Error("landmark fit: iterations must be at least 1");
+  if (max_modes < 0) throw Error("landmark fit: max_modes must be >= 0");
+  if (!(landmark_noise > 0)) throw Error("landmark fit: landmark_noise must be positive");
+  if (!(jaw_weight >= 0 && jaw_weight <= 1)) throw Error("landmark fit: jaw_weight must be in [0, 1]");
+}
+
+void NeutralFrameOptions::validate() const {
+  if (!(search_seconds > 0)) throw Error("neutral frame: search_seconds must be positive");
+  if (!(max_rotation_degrees > 0)) throw Error("neutral frame: max_rotation_degrees must be positive");
+  if (!(rotation_penalty >= 0)) throw Error("neutral frame: rotation_penalty must be >= 0");
+}
+
+LandmarkModel3D::LandmarkModel3D(Points3D mean, Eigen::MatrixXd basis) : mean_(std::move(mean)), basis_(std::move(basis)) {
+  if (mean_.rows() != kPoints) throw Error("3D landmark model: the mean has " + std::to_string(mean_.rows()) + " points (68 expected)");
+  if (basis_.rows() != 3 * kPoints) throw Error("3D landmark model: basis rows are not 68 x 3");
+}
+
+LandmarkModel3D LandmarkModel3D::load(const fs::path& mean_file, const fs::path& basis_file) {
+  std::vector<std::size_t> lines;
+  const auto mean_rows = read_rows(mean_file, lines);
+  if (mean_rows.size() != kPoints)
+    throw Error(mean_file.string() + ": " + std::to_string(mean_rows.size()) + " points (68 expected)");
+  Points3D mean(kPoints, 3);
+  for (int i = 0; i < kPoints; ++i) {
+    const auto& r = mean_rows[static_cast<std::size_t>(i)];
+    // "vertex_id x y z", or just "x y z".
+    if (r.size() != 4 && r.size() != 3)
+      throw Error(mean_file.string() + ":" + std::to_string(lines[static_cast<std::size_t>(i)]) +
+                  ": expected 'vertex_id x y z'");
+    for (int k = 0; k < 3; ++k) mean(i, k) = r[r.size() - 3 + static_cast<std::size_t>(k)];
+  }
+  lines.clear();
+  const auto basis_rows = read_rows(basis_file, lines);
+  if (basis_rows.empty()) throw Error(basis_file.string() + ": no identity modes");
+  Eigen::MatrixXd basis(3 * kPoints, static_cast<Eigen::Index>(basis_rows.size()));
+  for (std::size_t k = 0; k < basis_rows.size(); ++k) {
+    if (basis_rows[k].size() != 3 * kPoints)
+      throw Error(basis_file.string() + ":" + std::to_string(lines[k]) + ": " + std::to_string(basis_rows[k].size()) +
+                  " values (a mode has 68 x 3 = 204)");
+    basis.col(static_cast<Eigen::Index>(k)) = Eigen::Map<const Eigen::VectorXd>(basis_rows[k].data(), 3 * kPoints);
+  }
+  return LandmarkModel3D(std::move(mean), std::move(basis));
+}
+
+Points3D LandmarkModel3D::instance(const Eigen::VectorXd& identity) const {
+  Points3D shape = mean_;
+  if (identity.size() > 0) {
+    const Eigen::VectorXd offset = basis_.leftCols(identity.size()) * identity;
+    shape += Eigen::Map<const Points3D>(offset.data(), kPoints, 3);
+  }
+  return shape;
+}
+
+LandmarkFit LandmarkModel3D::fit(const Shape2D& shape, const LandmarkFitOptions& options) const {
+  options.validate();
+  if (shape.rows() != kPoints) throw Error("3D landmark fit: the shape has " + std::to_string(shape.rows()) + " points");
+  const int modes = options.max_modes > 0 ? std::min(options.max_modes, num_modes()) : num_modes();
+  const Eigen::VectorXd w = landmark_weights(options.jaw_weight);
+  const double iod = ibug68::inter_ocular_distance(shape);
+  const double ridge = std::pow(options.landmark_noise * iod, 2);
+
+  LandmarkFit fit;
+  fit.identity = Eigen::VectorXd::Zero(modes);
+  fit.shape = mean_;
+  fit.pose = initial_pose(fit.shape, shape, w);
+  for (int it = 0; it < options.iterations; ++it) {
+    fit.pose = fit_pose(fit.shape, shape, w, fit.pose, 10).pose;
+    // Identity with the pose fixed: min sum_i w_i |J_i a + r0_i|^2 + ridge |a|^2.
+    const Eigen::Matrix<double, 2, 3> rows = fit.pose.scale * fit.pose.model_rotation().topRows<2>();
+    Eigen::MatrixXd jtj = ridge * Eigen::MatrixXd::Identity(modes, modes);
+    Eigen::VectorXd jtr = Eigen::VectorXd::Zero(modes);
+    for (int i = 0; i < kPoints; ++i) {
+      const Eigen::MatrixXd j = rows * basis_.block(3 * i, 0, 3, modes);
+      const Eigen::Vector2d r0 = rows * mean_.row(i).transpose() + fit.pose.translation - shape.row(i).transpose();
+      jtj.noalias() += w(i) * j.transpose() * j;
+      jtr.noalias() += w(i) * j.transpose() * r0;
+    }
+    fit.identity = jtj.ldlt().solve(-jtr);
+    fit.shape = instance(fit.identity);
+  }
+  fit.pose = fit_pose(fit.shape, shape, w, fit.pose, 10).pose;
+  const Shape2D projected = fit.pose.project(fit.shape);
+  fit.residual = std::sqrt((w.asDiagonal() * (projected - shape).rowwise().squaredNorm()).sum() / w.sum()) / iod;
+  return fit;
+}
+
+NeutralFrameChoice choose_neutral_frame(const std::vector<FrameResult>& frames, const LandmarkModel3D& model,
+                                        const NeutralFrameOptions& options, const LandmarkFitOptions& fit_options) {
+  options.validate();
+  std::vector<std::size_t> window;
+  double start = 0;
+  bool any = false;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    if (!frames[i].success) continue;
+    if (!any) start = frames[i].timestamp;
+    any = true;
+    if (frames[i].timestamp < start + options.search_seconds) window.push_back(i);
+  }
+  if (!any) throw Error("no successfully tracked frame to take the user's neutral face from");
+
+  auto pick = [&](const std::vector<std::size_t>& pool, bool limit_rotation) {
+    std::vector<double> confidences;
+    for (std::size_t i : pool) confidences.push_back(frames[i].confidence);
+    std::nth_element(confidences.begin(), confidences.begin() + static_cast<long>(confidences.size() / 2),
+                     confidences.end());
+    const double median = confidences[confidences.size() / 2];
+    NeutralFrameChoice best;
+    best.score = std::numeric_limits<double>::infinity();
+    for (std::size_t i : pool) {
+      const FrameResult& f = frames[i];
+      if (f.confidence < median) continue;
+      LandmarkFit fit = model.fit(f.shape, fit_options);
+      const double yaw = std::abs(fit.pose.rotation.y()) * kDegrees;
+      const double pitch = std::abs(fit.pose.rotation.x()) * kDegrees;
+      if (limit_rotation && std::max(yaw, pitch) > options.max_rotation_degrees) continue;
+      ++best.candidates;
+      const double iod = ibug68::inter_ocular_distance(f.shape);
+      const double mouth = ((f.shape.row(61) - f.shape.row(67)).norm() + (f.shape.row(62) - f.shape.row(66)).norm() +
+                            (f.shape.row(63) - f.shape.row(65)).norm()) /
+                           (3.0 * iod);
+      const double angle = rotation_distance(fit.pose.rotation, Eigen::Vector3d::Zero()) * kDegrees;
+      const double score = fit.residual + mouth + options.rotation_penalty * angle;
+      if (score < best.score) {
+        best.score = score;
+        best.index = i;
+        best.frame = f.frame;
+        best.fit = std::move(fit);
+      }
+    }
+    return best;
+  };
+  NeutralFrameChoice choice = pick(window, true);
+  if (choice.candidates > 0) {
+    choice.reason = "best of " + std::to_string(choice.candidates) + " confident near-frontal frames in the first " +
+                    std::to_string(options.search_seconds) + " s";
+    return choice;
+  }
+  std::vector<std::size_t> all;
+  for (std::size_t i = 0; i < frames.size(); ++i)
+    if (frames[i].success) all.push_back(i);
+  choice = pick(all, false);
+  choice.reason = "no near-frontal frame in the first seconds; best of " + std::to_string(choice.candidates) +
+                  " confident frames of the whole sequence";
+  return choice;
+}
+
+}  // namespace facetrack

@@ -1,0 +1,107 @@
+#include <catch2/catch.hpp>
+
+#include "facetrack/error.hpp"
+#include "facetrack/fitter.hpp"
+#include "facetrack/patch_expert_training.hpp"
+#include "facetrack/shape_model_training.hpp"
+#include "model_fixtures.hpp"
+#include "response_targets.hpp"
+#include "synthetic_faces.hpp"
+
+using namespace facetrack;
+using namespace facetrack::testing;
+
+namespace {
+
+ResponseMap gaussian_blob_map(int window, double cx, double cy, double sigma) {
+  ResponseMap map;
+  map.probability = cv::Mat(window, window, CV_32F);
+  for (int r = 0; r < window; ++r)
+    for (int c = 0; c < window; ++c)
+      map.probability.at<float>(r, c) =
+          static_cast<float>(std::exp(-((c - cx) * (c - cx) + (r - cy) * (r - cy)) / (2 * sigma * sigma)));
+  map.origin = Eigen::Vector2d(100, 200);
+  return map;
+}
+
+struct SyntheticSetup {
+  ShapeModel model;
+  PatchExperts experts;
+};
+
+const SyntheticSetup& setup() {
+  static const SyntheticSetup s = [] {
+    SyntheticSetup out;
+    out.model = train_shape_model(synthetic_training_shapes(200, 31));
+    PatchTrainingOptions options;
+    options.scales = {25.0, 40.0};
+    out.experts = train_patch_experts(synthetic_blob_faces(out.model, 40, 32), out.model, options);
+    return out;
+  }();
+  return s;
+}
+
+}  // namespace
+
+TEST_CASE("the Gaussian target of a response map is its peak, to sub-pixel") {
+  const ResponseMap map = gaussian_blob_map(11, 4.3, 6.0, 1.0);
+  const auto g = detail::gaussian_target(map, true);
+  CHECK(g.mean.x() == Approx(104.3).margin(0.1));
+  CHECK(g.mean.y() == Approx(206.0).margin(0.05));
+  CHECK(g.covariance(0, 0) == Approx(1.0).margin(0.15));
+  CHECK(g.covariance(0, 1) == Approx(0.0).margin(0.05));
+  const auto coarse = detail::gaussian_target(map, false);
+  CHECK(coarse.mean.x() == 104.0);
+}
+
+TEST_CASE("the mean-shift target moves towards the density") {
+  const ResponseMap map = gaussian_blob_map(11, 5.0, 5.0, 1.0);
+  const Eigen::Vector2d from(103.0, 205.0);
+  const Eigen::Vector2d to = detail::mean_shift_target(map, from, 1.5);
+  CHECK(to.x() > 103.0);
+  CHECK(to.x() < 105.0 + 1e-9);
+  CHECK(to.y() == Approx(205.0).margin(1e-6));
+}
+
+TEST_CASE("fitting a synthetic face from a perturbed start recovers the truth") {
+  const auto& s = setup();
+  const auto faces = synthetic_blob_faces(s.model, 5, 33);
+  for (auto approximation : {ResponseApproximation::Gaussian, ResponseApproximation::KdeMeanShift}) {
+    FitOptions options;
+    options.windows = {15, 9};
+    options.approximation = approximation;
+    const Fitter fitter(s.model, s.experts, options);
+    for (const auto& face : faces) {
+      const ShapeParameters truth = s.model.project(face.shape);
+      ShapeParameters start{Eigen::VectorXd::Zero(s.model.num_modes()), truth.pose};
+      start.pose.tx += 5.0;
+      start.pose.ty -= 4.0;
+      start.pose = SimilarityTransform::from_scale_rotation(truth.pose.scale() * 1.07, truth.pose.rotation() + 0.08,
+                                                            start.pose.tx, start.pose.ty);
+      const double before = mean_point_error(s.model.instance(start.params, start.pose), face.shape);
+      const FitResult result = fitter.fit(face.image, start);
+      const double after = mean_point_error(result.shape, face.shape);
+      INFO("approximation " << static_cast<int>(approximation) << ": " << before << " px -> " << after << " px, "
+                            << result.reason);
+      CHECK(before > 4.0);
+      CHECK(after < 1.0);
+      CHECK(result.confidence > 0.0);
+      CHECK(result.confidence <= 1.0);
+      CHECK(result.iterations > 0);
+      CHECK_FALSE(result.reason.empty());
+    }
+  }
+}
+
+TEST_CASE("fit options are validated") {
+  FitOptions options;
+  options.windows = {8};
+  CHECK_THROWS_AS(options.validate(), Error);
+  options = {};
+  options.iterations = 0;
+  CHECK_THROWS_AS(options.validate(), Error);
+  const auto& s = setup();
+  CHECK_THROWS_AS(Fitter(s.model, PatchExperts()), Error);
+  const Fitter fitter(s.model, s.experts);
+  CHECK_THROWS_AS(fitter.fit(cv::Mat(), {}), Error);
+}

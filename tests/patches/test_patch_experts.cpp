@@ -1,0 +1,124 @@
+#include <catch2/catch.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "cross_correlation.hpp"
+#include "facetrack/error.hpp"
+#include "facetrack/model_file.hpp"
+#include "facetrack/patch_expert_training.hpp"
+#include "facetrack/shape_model_training.hpp"
+#include "linear_svm.hpp"
+#include "model_fixtures.hpp"
+#include "synthetic_faces.hpp"
+#include "test_data.hpp"
+
+using namespace facetrack;
+using namespace facetrack::testing;
+
+TEST_CASE("direct normalised cross-correlation equals OpenCV's TM_CCOEFF_NORMED") {
+  cv::RNG rng(5);
+  for (int window : {3, 9, 15}) {
+    cv::Mat region(window + 10, window + 10, CV_32F), templ(11, 11, CV_32F);
+    rng.fill(region, cv::RNG::UNIFORM, 0, 255);
+    rng.fill(templ, cv::RNG::NORMAL, 0, 1);
+    templ -= cv::mean(templ)[0];
+    cv::Mat ours, theirs;
+    detail::normalised_cross_correlation(region, templ, ours);
+    cv::matchTemplate(region, templ, theirs, cv::TM_CCOEFF_NORMED);
+    REQUIRE(ours.size() == theirs.size());
+    CHECK(cv::norm(ours, theirs, cv::NORM_INF) < 1e-4);
+  }
+  // A flat region correlates with nothing.
+  cv::Mat flat(15, 15, CV_32F, cv::Scalar(7)), templ(11, 11, CV_32F), out;
+  rng.fill(templ, cv::RNG::NORMAL, 0, 1);
+  detail::normalised_cross_correlation(flat, templ - cv::mean(templ)[0], out);
+  CHECK(cv::countNonZero(out) == 0);
+}
+
+TEST_CASE("patch normalisation gives zero mean and unit norm") {
+  cv::Mat p = (cv::Mat_<float>(2, 2) << 1, 2, 3, 4);
+  normalise_patch(p);
+  CHECK(cv::mean(p)[0] == Approx(0.0).margin(1e-6));
+  CHECK(cv::norm(p) == Approx(1.0));
+}
+
+TEST_CASE("the logistic fit recovers known parameters") {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(-1.0, 1.0), coin(0.0, 1.0);
+  std::vector<double> x;
+  std::vector<int> y;
+  for (int i = 0; i < 20000; ++i) {
+    const double v = u(rng);
+    x.push_back(v);
+    y.push_back(coin(rng) < 1.0 / (1.0 + std::exp(-(6.0 * v - 1.0))) ? 1 : 0);
+  }
+  double alpha = 0, beta = 0;
+  detail::fit_logistic(x, y, alpha, beta);
+  CHECK(alpha == Approx(6.0).epsilon(0.1));
+  CHECK(beta == Approx(-1.0).epsilon(0.15));
+}
+
+TEST_CASE("a linear SVM separates separable data with the right sign") {
+  Eigen::MatrixXf f(200, 2);
+  std::vector<int> labels;
+  for (int i = 0; i < 200; ++i) {
+    f.row(i) << (i % 2 ? 1.0f : -1.0f) + 0.01f * (i % 7), 0.1f * (i % 5);
+    labels.push_back(i % 2 ? 1 : -1);
+  }
+  const auto svm = detail::train_linear_svm(f, labels, 1.0);
+  int correct = 0;
+  for (int i = 0; i < 200; ++i)
+    correct += ((f.row(i).cast<double>() * svm.weights)(0) + svm.bias > 0) == (labels[i] > 0);
+  CHECK(correct == 200);
+}
+
+TEST_CASE("patch experts trained on synthetic faces peak at the landmarks; file round trip") {
+  const ShapeModel model = train_shape_model(synthetic_training_shapes(200, 21));
+  const auto faces = synthetic_blob_faces(model, 40, 22);
+  PatchTrainingOptions options;
+  options.scales = {30.0};
+  const PatchExperts experts = train_patch_experts(faces, model, options);
+  REQUIRE(experts.num_scales() == 1);
+  REQUIRE(experts.num_landmarks() == 68);
+
+  // On a new face, each landmark's response map peaks within a pixel of the truth.
+  const auto test_faces = synthetic_blob_faces(model, 3, 23);
+  const ReferenceFrame& frame = experts.scale(0).frame;
+  int close = 0;
+  for (const auto& face : test_faces) {
+    const SimilarityTransform to_frame = frame.image_to_frame(align_similarity(model.mean_shape(), face.shape));
+    const cv::Mat warped = frame.warp(face.image, to_frame);
+    const Shape2D truth = to_frame.apply(face.shape);
+    for (int i = 0; i < 68; ++i) {
+      const Eigen::Vector2d t = truth.row(i).transpose();
+      const ResponseMap map = experts.response(warped, 0, i, t + Eigen::Vector2d(1.0, -1.0), 7);
+      cv::Point peak;
+      cv::minMaxLoc(map.probability, nullptr, nullptr, nullptr, &peak);
+      close += (map.origin + Eigen::Vector2d(peak.x, peak.y) - t).norm() <= 1.0;
+    }
+  }
+  CHECK(close >= 0.9 * 3 * 68);
+
+  TempDir dir;
+  ModelFile file;
+  experts.write(file);
+  file.save(dir / "p.ftm");
+  const PatchExperts back = PatchExperts::read(ModelFile::load(dir / "p.ftm"));
+  REQUIRE(back.num_scales() == 1);
+  CHECK(back.patch_size() == 11);
+  CHECK(cv::norm(back.scale(0).experts[7].weights, experts.scale(0).experts[7].weights, cv::NORM_INF) == 0);
+  CHECK(back.scale(0).experts[7].alpha == experts.scale(0).experts[7].alpha);
+  CHECK(back.scale(0).frame.size == frame.size);
+  CHECK_THROWS_WITH(PatchExperts::read(ModelFile()), Catch::Contains("no PTCH section"));
+}
+
+TEST_CASE("patch training options are validated") {
+  PatchTrainingOptions options;
+  options.patch_size = 10;
+  CHECK_THROWS_AS(options.validate(), Error);
+  options = {};
+  options.scales.clear();
+  CHECK_THROWS_AS(options.validate(), Error);
+  options = {};
+  options.svm_cost = 0;
+  CHECK_THROWS_AS(options.validate(), Error);
+}

@@ -1,0 +1,110 @@
+// ft-retarget end to end: a synthetic tracking CSV of the ICT avatar's own landmarks.
+
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <fstream>
+#include <opencv2/videoio.hpp>
+#include <random>
+
+#include "facetrack/avatar.hpp"
+#include "facetrack/gltf_animation.hpp"
+#include "facetrack/tracking_csv.hpp"
+#include "facetrack/weak_perspective.hpp"
+#include "test_data.hpp"
+
+using namespace facetrack;
+using facetrack::testing::TempDir;
+
+namespace {
+
+struct Run {
+  int exit_code;
+  std::string output;
+};
+
+Run run(const std::string& arguments) {
+  const std::string command = std::string(FACETRACK_BIN_DIR) + "/" + arguments + " 2>&1";
+  Run result{-1, {}};
+  FILE* pipe = popen(command.c_str(), "r");
+  REQUIRE(pipe);
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe)) result.output += buffer;
+  const int status = pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+}  // namespace
+
+TEST_CASE("ft-retarget --help lists its options") {
+  const Run r = run("ft-retarget --help");
+  CHECK(r.exit_code == 0);
+  for (const char* option : {"--landmarks", "--avatar", "--csv", "--render", "--video", "--gltf", "--neutral-frame",
+                             "--prior", "--no-prior", "--prior-weight", "--include-gaze"})
+    CHECK_THAT(r.output, Catch::Contains(option));
+}
+
+TEST_CASE("ft-retarget writes the CSV, the glTF animation and the video; bad input is one line", "[shared]") {
+  FACETRACK_REQUIRE_SHARED(root, "avatars/ict-face/ict-face.glb");
+  const Avatar avatar = load_avatar(root);
+  TempDir dir;
+  TrackingCsv csv;
+  std::mt19937 rng(1);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  const int jaw = avatar.find("jawOpen");
+  for (int t = 0; t < 48; ++t) {
+    FrameResult f;
+    f.frame = t;
+    f.timestamp = t / 24.0;
+    f.success = t != 30;
+    f.confidence = 0.9;
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(avatar.num_blendshapes());
+    b(jaw) = t < 12 ? 0.0 : 0.6 * std::pow(std::sin((t - 12) * 0.2), 2);
+    WeakPerspectivePose pose;
+    pose.scale = 10;
+    pose.rotation = Eigen::Vector3d(0, t < 12 ? 0.0 : 0.2 * std::sin(t * 0.1), 0);
+    pose.translation = Eigen::Vector2d(160, 120);
+    if (f.success) {
+      f.shape = pose.project(avatar.landmarks(b));
+      for (Eigen::Index i = 0; i < f.shape.size(); ++i) f.shape.data()[i] += noise(rng);
+    }
+    csv.frames.push_back(f);
+  }
+  write_tracking_csv(dir / "track.csv", csv);
+
+  const std::string base = "ft-retarget --landmarks " + (dir / "track.csv").string() + " --avatar " + root.string();
+  const Run r = run(base + " --csv " + (dir / "out.csv").string() + " --gltf " + (dir / "out.glb").string() +
+                    " --render " + (dir / "out.mp4").string());
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const TrackingCsv out = read_tracking_csv(dir / "out.csv");
+  CHECK(out.coefficient_names == avatar.names());
+  REQUIRE(out.frames.size() == 48);
+  CHECK_FALSE(out.frames[30].success);
+  // jawOpen follows the truth.
+  double error = 0;
+  int count = 0;
+  for (const auto& f : out.frames) {
+    if (!f.success) continue;
+    const double truth = f.frame < 12 ? 0.0 : 0.6 * std::pow(std::sin((f.frame - 12) * 0.2), 2);
+    error += std::abs(f.coefficients[static_cast<std::size_t>(jaw)] - truth);
+    ++count;
+  }
+  CHECK(error / count < 0.08);
+  // The glTF keyframes are the CSV's successful rows.
+  const MorphAnimation animation = read_gltf_animation(dir / "out.glb");
+  REQUIRE(animation.times.size() == 47);
+  CHECK(animation.weights(40, jaw) == Approx(out.frames[41].coefficients[static_cast<std::size_t>(jaw)]).margin(1e-6));
+  cv::VideoCapture video((dir / "out.mp4").string());
+  REQUIRE(video.isOpened());
+  CHECK(video.get(cv::CAP_PROP_FRAME_COUNT) == 48);
+
+  const Run missing = run("ft-retarget --landmarks " + (dir / "out.csv").string() + " --avatar " +
+                          (dir / "nope.glb").string() + " --csv " + (dir / "x.csv").string());
+  CHECK(missing.exit_code == 1);
+  CHECK_THAT(missing.output, Catch::StartsWith("ft-retarget: error: ") && Catch::Contains("nope.glb: avatar not found"));
+  std::ofstream(dir / "bad.csv") << "frame,x_0\n1,2\n";
+  const Run bad = run("ft-retarget --landmarks " + (dir / "bad.csv").string() + " --csv " + (dir / "x.csv").string());
+  CHECK(bad.exit_code == 1);
+  CHECK_THAT(bad.output, Catch::Contains("ft-retarget: error: ") && Catch::Contains("bad.csv:1: not a tracking CSV"));
+}

@@ -56,6 +56,7 @@ int main(int argc, char** argv) {
   std::string approximation = "gaussian", final_approximation = "gaussian";
   int repeats = 1;
   bool per_image = false;
+  int hypotheses = 1;
   std::string init_mode = "detector";
   app.add_option("--model", model_path, "Model file")->required();
   app.add_option("--data", data, "The shared data root")->capture_default_str();
@@ -71,6 +72,8 @@ int main(int argc, char** argv) {
                  "Start from the detector box, or (to measure the patch experts alone) from the truth's "
                  "similarity pose or its full projection")
       ->check(CLI::IsMember({"detector", "truth-pose", "truth"}))
+      ->capture_default_str();
+  app.add_option("--hypotheses", hypotheses, "Experimental: fit from 1, 3 or 5 starting scales, keep the most confident")
       ->capture_default_str();
   app.add_flag("--per-image", per_image, "Print every image's initial and fitted error");
   app.add_option("--final-response", final_approximation)
@@ -104,7 +107,16 @@ int main(int argc, char** argv) {
       init_regions.push_back(region_errors(init_shape, item.shape));
       ImageAlignment a;
       const auto t0 = std::chrono::steady_clock::now();
-      for (int r = 0; r < repeats; ++r) a.fit = fitter.fit(item.image, init);
+      for (int r = 0; r < repeats; ++r) {
+        const double scales[] = {1.0, 0.9, 1.1, 0.8, 1.2};
+        for (int h = 0; h < hypotheses; ++h) {
+          ShapeParameters start = init;
+          start.pose.a *= scales[h];
+          start.pose.b *= scales[h];
+          FitResult f = fitter.fit(item.image, start);
+          if (h == 0 || f.confidence > a.fit.confidence) a.fit = f;
+        }
+      }
       fit_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       fits += repeats;
       fit_nme.push_back(inter_ocular_nme(a.fit.shape, item.shape));

@@ -88,7 +88,8 @@ Figures run(const Retargeter& prototype, const std::vector<Shape2D>& observed, c
   shape_error /= n;
   Eigen::Index worst = 0;
   figures.worst_shape_mae = shape_error.maxCoeff(&worst);
-  figures.worst_shape = retargeter.key_shapes().names[static_cast<std::size_t>(solved[static_cast<std::size_t>(worst)])];
+  figures.worst_shape =
+      retargeter.key_shapes().names[static_cast<std::size_t>(solved[static_cast<std::size_t>(worst)])];
   figures.mae = shape_error.mean();
   figures.pose_mean /= n;
   figures.ms_per_frame = total_ms / static_cast<double>(observed.size());
@@ -106,14 +107,22 @@ int main(int argc, char** argv) {
   double noise_px = 0.5;
   RetargetOptions options;
   for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--data")) root = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--prior")) prior_path = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--frames")) frames = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--seed")) seed = static_cast<unsigned>(std::atoi(argv[i + 1]));
-    else if (!std::strcmp(argv[i], "--noise")) noise_px = std::atof(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--alternations")) options.alternations = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--joint")) options.joint_iterations = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--prior-weight")) options.prior_weight = std::atof(argv[i + 1]);
+    if (!std::strcmp(argv[i], "--data"))
+      root = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--prior"))
+      prior_path = argv[i + 1];
+    else if (!std::strcmp(argv[i], "--frames"))
+      frames = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--seed"))
+      seed = static_cast<unsigned>(std::atoi(argv[i + 1]));
+    else if (!std::strcmp(argv[i], "--noise"))
+      noise_px = std::atof(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--alternations"))
+      options.alternations = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--joint"))
+      options.joint_iterations = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--prior-weight"))
+      options.prior_weight = std::atof(argv[i + 1]);
     else {
       std::fprintf(stderr, "bench_retarget: unknown option %s\n", argv[i]);
       return 2;
@@ -124,10 +133,9 @@ int main(int argc, char** argv) {
     const KeyShapes keys = make_key_shapes(avatar, avatar.landmark_neutral());
     double transfer_error = 0;
     for (int j = 0; j < avatar.num_blendshapes(); ++j)
-      transfer_error = std::max(transfer_error, (keys.deltas[static_cast<std::size_t>(j)] - avatar.landmark_delta(j))
-                                                    .rowwise()
-                                                    .norm()
-                                                    .maxCoeff());
+      transfer_error =
+          std::max(transfer_error,
+                   (keys.deltas[static_cast<std::size_t>(j)] - avatar.landmark_delta(j)).rowwise().norm().maxCoeff());
 
     // Truth: coefficients (gaze at 0: it is not solved) and poses.
     SyntheticAnimationOptions animation;

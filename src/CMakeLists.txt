@@ -4,9 +4,7 @@ add_subdirectory(models)
 add_subdirectory(patches)
 add_subdirectory(fit)
 add_subdirectory(track)
-if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/retarget/CMakeLists.txt)  # TEMP while retarget is written
-  add_subdirectory(retarget)
-endif()
+add_subdirectory(retarget)
 
 # The umbrella target users link: facetrack::facetrack.
 get_property(facetrack_libraries GLOBAL PROPERTY FACETRACK_LIBRARIES)

@@ -92,9 +92,7 @@ int main(int argc, char** argv) {
   RenderOptions render_options;
   int panel_height = 0;
 
-  app.add_option("--landmarks", landmarks_csv, "Tracking CSV (ft-track's format, docs/retargeting.md)")
-      ->required()
-      ->check(CLI::ExistingFile);
+  app.add_option("--landmarks", landmarks_csv, "Tracking CSV (ft-track's format, docs/retargeting.md)")->required();
   app.add_option("--avatar", avatar_path, "Avatar: a .glb/.gltf with named morph targets, or an OBJ folder")
       ->capture_default_str();
   app.add_option("--avatar-landmarks", avatar_landmarks,
@@ -149,9 +147,9 @@ int main(int argc, char** argv) {
     const TrackingCsv input = read_tracking_csv(landmarks_csv);
     if (input.frames.empty()) throw Error(landmarks_csv.string() + ": no frames");
     const Avatar avatar = load_avatar(avatar_path, avatar_landmarks);
-    const LandmarkModel3D model =
-        LandmarkModel3D::load(mean_file.empty() ? beside_avatar(avatar_path, "ibug68_mean_neutral.txt") : mean_file,
-                              basis_file.empty() ? beside_avatar(avatar_path, "ibug68_identity_basis.txt") : basis_file);
+    const LandmarkModel3D model = LandmarkModel3D::load(
+        mean_file.empty() ? beside_avatar(avatar_path, "ibug68_mean_neutral.txt") : mean_file,
+        basis_file.empty() ? beside_avatar(avatar_path, "ibug68_identity_basis.txt") : basis_file);
     AnimationPrior prior;
     if (options.prior_weight > 0) {
       prior = AnimationPrior::read(ModelFile::load(prior_path));
@@ -220,20 +218,22 @@ int main(int argc, char** argv) {
     std::vector<const FrameResult*> solved_frames;
     for (const auto& f : output)
       if (f.success && !f.coefficients.empty() && std::isfinite(f.coefficients.front())) solved_frames.push_back(&f);
-    bool timestamps_usable = solved_frames.size() > 1 || (solved_frames.size() == 1);
+    bool timestamps_usable = true;
     for (std::size_t i = 1; i < solved_frames.size(); ++i)
       timestamps_usable = timestamps_usable && solved_frames[i]->timestamp > solved_frames[i - 1]->timestamp;
     auto time_of = [&](const FrameResult& f) { return timestamps_usable ? f.timestamp : f.frame / frame_rate; };
 
     if (!out_gltf.empty()) {
-      if (solved_frames.empty()) throw Error(landmarks_csv.string() + ": no frame was retargeted; no animation to write");
+      if (solved_frames.empty())
+        throw Error(landmarks_csv.string() + ": no frame was retargeted; no animation to write");
       MorphAnimation animation;
       animation.names = avatar.names();
       animation.weights.resize(static_cast<Eigen::Index>(solved_frames.size()), avatar.num_blendshapes());
       for (std::size_t i = 0; i < solved_frames.size(); ++i) {
         animation.times.push_back(time_of(*solved_frames[i]));
         for (int j = 0; j < avatar.num_blendshapes(); ++j)
-          animation.weights(static_cast<Eigen::Index>(i), j) = solved_frames[i]->coefficients[static_cast<std::size_t>(j)];
+          animation.weights(static_cast<Eigen::Index>(i), j) =
+              solved_frames[i]->coefficients[static_cast<std::size_t>(j)];
       }
       write_gltf_animation(out_gltf, avatar, animation);
     }
@@ -256,7 +256,8 @@ int main(int argc, char** argv) {
             max_x = std::max(max_x, f.shape.col(0).maxCoeff());
             max_y = std::max(max_y, f.shape.col(1).maxCoeff());
           }
-        size = cv::Size(static_cast<int>(std::ceil(max_x * 1.1)) / 2 * 2, static_cast<int>(std::ceil(max_y * 1.1)) / 2 * 2);
+        size = cv::Size(static_cast<int>(std::ceil(max_x * 1.1)) / 2 * 2,
+                        static_cast<int>(std::ceil(max_y * 1.1)) / 2 * 2);
       }
       if (size.width <= 0 || size.height <= 0) throw Error(video.string() + ": the video has no frame size");
       const int height = panel_height > 0 ? panel_height : size.height;
@@ -322,10 +323,11 @@ int main(int argc, char** argv) {
     }
 
     const int retargeted = static_cast<int>(solved_frames.size());
-    std::printf("%d frames: %d retargeted, %d not tracked, %d solves failed; mean reprojection RMS %.2f px\n",
-                static_cast<int>(output.size()), retargeted,
-                static_cast<int>(std::count_if(output.begin(), output.end(), [](const FrameResult& f) { return !f.success; })),
-                failures, retargeted > 0 ? rms_total / retargeted : 0.0);
+    std::printf(
+        "%d frames: %d retargeted, %d not tracked, %d solves failed; mean reprojection RMS %.2f px\n",
+        static_cast<int>(output.size()), retargeted,
+        static_cast<int>(std::count_if(output.begin(), output.end(), [](const FrameResult& f) { return !f.success; })),
+        failures, retargeted > 0 ? rms_total / retargeted : 0.0);
     if (!out_csv.empty()) std::printf("coefficients written to %s\n", out_csv.string().c_str());
     if (!out_gltf.empty()) std::printf("animated avatar written to %s\n", out_gltf.string().c_str());
     if (!out_render.empty()) std::printf("side-by-side video written to %s\n", out_render.string().c_str());

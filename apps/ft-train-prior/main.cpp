@@ -63,8 +63,10 @@ int main(int argc, char** argv) {
   return apps::run_tool("ft-train-prior", [&] {
     options.validate();
     synthetic.validate();
-    if (synthetic_seconds < 0 || sequences < 1) throw Error("--synthetic-seconds must be >= 0, --synthetic-sequences >= 1");
-    if (csv_files.empty() && synthetic_seconds <= 0) throw Error("nothing to train on: give --csv and/or --synthetic-seconds");
+    if (synthetic_seconds < 0 || sequences < 1)
+      throw Error("--synthetic-seconds must be >= 0, --synthetic-sequences >= 1");
+    if (csv_files.empty() && synthetic_seconds <= 0)
+      throw Error("nothing to train on: give --csv and/or --synthetic-seconds");
     apps::check_model_output(out);
     const Avatar avatar = load_avatar(avatar_path, landmark_file);
     std::vector<std::string> names;
@@ -124,8 +126,8 @@ int main(int argc, char** argv) {
     }
 
     std::ostringstream description;
-    description << "GMM, " << options.components << " components, h = " << options.history << ", "
-                << names.size() << " blendshapes; trained by EM (cv::ml::EM) on ";
+    description << "GMM, " << options.components << " components, h = " << options.history << ", " << names.size()
+                << " blendshapes; trained by EM (cv::ml::EM) on ";
     if (csv_frames > 0) description << csv_frames << " frames from " << csv_files.size() << " CSV file(s)";
     if (csv_frames > 0 && synthetic_seconds > 0) description << " and ";
     if (synthetic_seconds > 0)

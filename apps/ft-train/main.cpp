@@ -53,6 +53,9 @@ int main(int argc, char** argv) {
                  "Patch expert reference scales, coarse to fine, as inter-ocular distances in pixels")
       ->capture_default_str();
   app.add_option("--patch-size", patch_options.patch_size, "Patch expert size in pixels (odd)")->capture_default_str();
+  app.add_option("--patch-channels", patch_options.channels,
+                 "Patch expert features: 1 = grey levels, 2 = grey levels and gradient magnitude")
+      ->capture_default_str();
   app.add_option("--svm-cost", patch_options.svm_cost, "Linear SVM cost C of the patch experts")->capture_default_str();
   app.add_option("--close-negatives", patch_options.close_negatives,
                  "Negatives 1.5-4 px from each landmark, per image (reference px)")
@@ -135,7 +138,8 @@ int main(int argc, char** argv) {
     std::printf("patch experts: %d landmarks x %d scales (IOD", model.patches.num_landmarks(),
                 model.patches.num_scales());
     for (int s = 0; s < model.patches.num_scales(); ++s) std::printf(" %g", model.patches.scale(s).frame.inter_ocular);
-    std::printf(" px), %d x %d patches\n", model.patches.patch_size(), model.patches.patch_size());
+    std::printf(" px), %d x %d patches, %d feature channel%s\n", model.patches.patch_size(), model.patches.patch_size(),
+                model.patches.num_channels(), model.patches.num_channels() == 1 ? "" : "s");
     std::printf("face detector: found %.1f%% of the training faces (%d frontal, %d profile boxes learned from)\n",
                 100.0 * model.initialiser.training_detection_rate(), model.initialiser.frontal().samples,
                 model.initialiser.profile().samples);

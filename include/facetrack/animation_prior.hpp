@@ -26,8 +26,9 @@ class AnimationPrior {
   // weights: K; means: K vectors of m (h + 1), blocks ordered (b, b_-1, ..., b_-h); covariances:
   // K symmetric positive-definite matrices. Throws Error for inconsistent sizes or a covariance
   // that is not positive-definite.
-  AnimationPrior(std::vector<std::string> names, int history, Eigen::VectorXd weights, std::vector<Eigen::VectorXd> means,
-                 std::vector<Eigen::MatrixXd> covariances, std::string description = {});
+  AnimationPrior(std::vector<std::string> names, int history, Eigen::VectorXd weights,
+                 std::vector<Eigen::VectorXd> means, std::vector<Eigen::MatrixXd> covariances,
+                 std::string description = {});
 
   bool empty() const { return names_.empty(); }
   const std::vector<std::string>& names() const { return names_; }

@@ -34,7 +34,8 @@ struct AnimationPriorTrainingOptions {
 // sequences: each frames x m (one row per frame, columns in `names` order); every window of
 // h + 1 consecutive frames is a sample (b_t, b_t-1, ..., b_t-h). Throws Error when there are
 // fewer samples than 10 per component or the sizes disagree.
-AnimationPrior train_animation_prior(const std::vector<Eigen::MatrixXd>& sequences, const std::vector<std::string>& names,
+AnimationPrior train_animation_prior(const std::vector<Eigen::MatrixXd>& sequences,
+                                     const std::vector<std::string>& names,
                                      const AnimationPriorTrainingOptions& options, std::string description);
 
 struct SyntheticAnimationOptions {

@@ -16,9 +16,9 @@ struct RenderOptions {
   // Direction towards the light in camera axes (x right, y down, z away from the camera):
   // the default lights the face from the upper left, in front.
   Eigen::Vector3d light{-0.4, -0.5, -1.0};
-  double ambient = 0.2;                            // intensity of unlit surfaces, in [0, 1]
-  cv::Vec3b colour{170, 190, 225};                 // BGR albedo (a skin tone)
-  cv::Vec3b background{40, 40, 40};                // BGR
+  double ambient = 0.2;              // intensity of unlit surfaces, in [0, 1]
+  cv::Vec3b colour{170, 190, 225};   // BGR albedo (a skin tone)
+  cv::Vec3b background{40, 40, 40};  // BGR
 
   void validate() const;  // throws Error
 };

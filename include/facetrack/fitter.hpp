@@ -30,8 +30,10 @@ struct FitOptions {
   // level of the fit per entry. Fewer entries than scales use the finest scales only.
   std::vector<int> windows{15, 11, 9};
   // Pose-only steps at the start of each level, then full steps.
-  int rigid_iterations = 2;
-  int iterations = 4;
+  // (Measured on the dev split with bench_fit: 2 + 4 steps cost 1.5x the time of 1 + 3 for
+  // 0.05 points of NME; docs/results.md.)
+  int rigid_iterations = 1;
+  int iterations = 3;
   // Weight of the shape prior ||p||^2 / Lambda against the landmark terms (1 = the paper's eq. 6).
   double prior_weight = 1.0;
   // Parameters are clamped to +- clamp_sd standard deviations after every step.

@@ -14,9 +14,9 @@
 namespace facetrack {
 
 struct MorphAnimation {
-  std::vector<double> times;         // seconds, strictly increasing
-  Eigen::MatrixXd weights;           // times.size() x blendshapes
-  std::vector<std::string> names;    // the blendshapes (the mesh's morph targets), in column order
+  std::vector<double> times;       // seconds, strictly increasing
+  Eigen::MatrixXd weights;         // times.size() x blendshapes
+  std::vector<std::string> names;  // the blendshapes (the mesh's morph targets), in column order
 };
 
 // Writes the avatar and the animation (whose names must be the avatar's, in its order) through

@@ -33,10 +33,10 @@ struct LandmarkFitOptions {
 };
 
 struct LandmarkFit {
-  Points3D shape;                   // 68 x 3, model units and axes (the user's K0)
-  Eigen::VectorXd identity;         // the identity coefficients
-  WeakPerspectivePose pose;         // image = pose.project(shape)
-  double residual = 0.0;            // weighted RMS reprojection error / inter-ocular distance
+  Points3D shape;            // 68 x 3, model units and axes (the user's K0)
+  Eigen::VectorXd identity;  // the identity coefficients
+  WeakPerspectivePose pose;  // image = pose.project(shape)
+  double residual = 0.0;     // weighted RMS reprojection error / inter-ocular distance
 };
 
 class LandmarkModel3D {
@@ -81,8 +81,8 @@ struct NeutralFrameChoice {
   int frame = 0;          // its frame number
   double score = 0.0;
   LandmarkFit fit;
-  int candidates = 0;      // frames considered
-  std::string reason;      // how it was chosen, for the log
+  int candidates = 0;  // frames considered
+  std::string reason;  // how it was chosen, for the log
 };
 
 // Picks a confident (confidence at least the median of the window's successful frames),

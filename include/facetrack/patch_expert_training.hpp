@@ -16,6 +16,8 @@ namespace facetrack {
 
 struct PatchTrainingOptions {
   int patch_size = 11;
+  // Feature channels: 1 = grey levels only, 2 = grey levels and gradient magnitude.
+  int channels = 2;
   // Reference scales, coarse to fine, as inter-ocular distances in frame pixels.
   std::vector<double> scales{25.0, 35.0, 50.0};
   // Negatives per landmark and image, in three rings around the labelled point (reference-frame
@@ -28,7 +30,7 @@ struct PatchTrainingOptions {
   // Positives are jittered by up to this many pixels (the labels are not exact either).
   double positive_jitter = 0.5;
   // SVM cost (liblinear's C).
-  double svm_cost = 0.01;
+  double svm_cost = 0.1;
   // Fraction of the images held out to calibrate the logistic (not used to train the SVMs).
   double calibration_fraction = 0.1;
   bool add_mirrored = true;

@@ -2,12 +2,16 @@
 // Patch experts (the paper's eqs. 3-4): one linear SVM per landmark on a normalised 11 x 11
 // patch, at several reference scales, with a logistic calibration of its output.
 //
-// A patch is normalised to zero mean and unit norm before the dot product, so the SVM score
-// over a search window is an affine function of the normalised cross-correlation between the
-// window and the (zero-mean) weight template: response maps are one cv::matchTemplate call
-// (TM_CCOEFF_NORMED) per landmark, and the calibration absorbs the SVM's norm and bias:
+// An expert looks at one or more feature channels of the patch (the grey levels, and their
+// gradient magnitude, which responds to edges whatever their polarity). Each channel's patch is
+// normalised to zero mean and unit norm before the dot product, so the SVM score over a search
+// window is a weighted sum of normalised cross-correlations between the window and each
+// channel's zero-mean weight template (what cv::matchTemplate's TM_CCOEFF_NORMED computes):
 //
-//     p(aligned | x) = 1 / (1 + exp(-(alpha * ncc(x) + beta)))      (alpha = -rho, beta = -eps)
+//     score(x) = sum_c |w_c| ncc(channel_c around x, w_c)        (the SVM's w^T psi, eq. 4)
+//     p(aligned | x) = 1 / (1 + exp(-(alpha * score(x) + beta)))  (eq. 3; alpha = -rho, beta = -eps)
+//
+// where the logistic absorbs the SVM's bias.
 
 #include <cstdint>
 #include <opencv2/core.hpp>
@@ -20,9 +24,17 @@ namespace facetrack {
 
 class ModelFile;
 
+// The feature channels an expert can use, in this order.
+enum class PatchChannel { Intensity = 0, GradientMagnitude = 1 };
+constexpr int kMaxPatchChannels = 2;
+
+// The feature images of a reference-frame image (CV_32F each): channel 0 the grey levels,
+// channel 1 (if num_channels > 1) the Sobel gradient magnitude.
+std::vector<cv::Mat> patch_channels(const cv::Mat& frame_image, int num_channels);
+
 struct PatchExpert {
-  cv::Mat weights;     // CV_32F, patch_size x patch_size, zero mean
-  double alpha = 1.0;  // logistic calibration of the normalised cross-correlation
+  std::vector<cv::Mat> weights;  // one CV_32F patch_size x patch_size zero-mean template per channel
+  double alpha = 1.0;            // logistic calibration of the score
   double beta = 0.0;
 };
 
@@ -42,26 +54,30 @@ struct ResponseMap {
 class PatchExperts {
  public:
   PatchExperts() = default;
-  PatchExperts(int patch_size, std::vector<PatchScale> scales);
+  PatchExperts(int patch_size, int num_channels, std::vector<PatchScale> scales);
 
   int patch_size() const { return patch_size_; }
   int num_scales() const { return static_cast<int>(scales_.size()); }
   int num_landmarks() const { return scales_.empty() ? 0 : static_cast<int>(scales_[0].experts.size()); }
+  int num_channels() const { return num_channels_; }
   const PatchScale& scale(int s) const { return scales_.at(static_cast<std::size_t>(s)); }
   bool empty() const { return scales_.empty(); }
 
   // The response map of landmark `landmark` at scale `s`, over a window x window grid of
-  // integer offsets centred on `centre` (reference-frame pixels of `frame_image`, which was
-  // warped with that scale's frame). `window` must be odd.
-  ResponseMap response(const cv::Mat& frame_image, int s, int landmark, const Eigen::Vector2d& centre,
+  // integer offsets centred on `centre`, in reference-frame pixels of `channels` (the
+  // patch_channels() of an image warped with that scale's frame). `window` must be odd.
+  ResponseMap response(const std::vector<cv::Mat>& channels, int s, int landmark, const Eigen::Vector2d& centre,
                        int window) const;
 
-  static constexpr std::uint32_t kSectionVersion = 1;
+  // Version 2 added the feature channels; version 1 files (single channel, from before any
+  // release) are refused with a request to retrain.
+  static constexpr std::uint32_t kSectionVersion = 2;
   void write(ModelFile& file) const;                // section "PTCH"
   static PatchExperts read(const ModelFile& file);  // throws Error if missing or malformed
 
  private:
   int patch_size_ = 0;
+  int num_channels_ = 1;
   std::vector<PatchScale> scales_;
 };
 

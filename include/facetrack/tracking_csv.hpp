@@ -38,7 +38,7 @@ struct FrameResult {
   double timestamp = 0.0;  // seconds
   bool success = false;
   double confidence = 0.0;
-  Shape2D shape;  // 68 x 2, 0-based pixel centres; empty unless success
+  Shape2D shape;                                       // 68 x 2, 0-based pixel centres; empty unless success
   Eigen::Vector3d rotation = Eigen::Vector3d::Zero();  // pose_Rx, pose_Ry, pose_Rz (radians)
   double scale = 0.0;
   Eigen::Vector2d translation = Eigen::Vector2d::Zero();

@@ -122,8 +122,8 @@ void TrackingCsvWriter::write(const FrameResult& frame) {
                   ": a successful frame needs 68 finite landmarks");
     if (frame.coefficients.size() != num_coefficients_)
       throw Error(path_.string() + ": frame " + std::to_string(frame.frame) + ": " +
-                  std::to_string(frame.coefficients.size()) + " coefficients for " +
-                  std::to_string(num_coefficients_) + " coefficient columns");
+                  std::to_string(frame.coefficients.size()) + " coefficients for " + std::to_string(num_coefficients_) +
+                  " coefficient columns");
     for (int axis = 0; axis < 2; ++axis) {
       for (int i = 0; i < kPoints; ++i) {
         row += ",";
@@ -197,7 +197,8 @@ TrackingCsv read_tracking_csv(const fs::path& path) {
 
   std::map<std::string, std::size_t> column;
   for (std::size_t c = 0; c < header.size(); ++c) {
-    if (header[c].empty()) fail(path, header_line, "empty column name in the header (column " + std::to_string(c + 1) + ")");
+    if (header[c].empty())
+      fail(path, header_line, "empty column name in the header (column " + std::to_string(c + 1) + ")");
     if (!column.emplace(header[c], c).second) fail(path, header_line, "column '" + header[c] + "' appears twice");
   }
   auto find = [&](const std::string& name) -> long {
@@ -210,7 +211,8 @@ TrackingCsv read_tracking_csv(const fs::path& path) {
     for (int i = 0; i < kPoints; ++i) {
       const std::string name = std::string(1, axis == 0 ? 'x' : 'y') + "_" + std::to_string(i);
       const long c = find(name);
-      if (c < 0) fail(path, header_line, "not a tracking CSV: no column " + name + " (68 landmarks x_0..x_67, y_0..y_67)");
+      if (c < 0)
+        fail(path, header_line, "not a tracking CSV: no column " + name + " (68 landmarks x_0..x_67, y_0..y_67)");
       xy[axis * kPoints + i] = static_cast<std::size_t>(c);
       known[static_cast<std::size_t>(c)] = true;
     }
@@ -247,7 +249,8 @@ TrackingCsv read_tracking_csv(const fs::path& path) {
            std::to_string(fields.size()) + " fields, the header has " + std::to_string(header.size()));
     auto number = [&](std::size_t c, double& value) {
       if (fields[c].empty()) return false;
-      if (!parse_number(fields[c], value)) fail(path, line_number, "column " + header[c] + ": '" + fields[c] + "' is not a number");
+      if (!parse_number(fields[c], value))
+        fail(path, line_number, "column " + header[c] + ": '" + fields[c] + "' is not a number");
       return true;
     };
     FrameResult frame;
@@ -255,12 +258,15 @@ TrackingCsv read_tracking_csv(const fs::path& path) {
     frame.frame = row_index;
     if (frame_col >= 0 && number(static_cast<std::size_t>(frame_col), value)) {
       if (value != std::floor(value) || value < 0 || value > std::numeric_limits<int>::max())
-        fail(path, line_number, "column frame: '" + fields[static_cast<std::size_t>(frame_col)] + "' is not a frame index");
+        fail(path, line_number,
+             "column frame: '" + fields[static_cast<std::size_t>(frame_col)] + "' is not a frame index");
       frame.frame = static_cast<int>(value);
     }
     if (time_col >= 0) number(static_cast<std::size_t>(time_col), frame.timestamp);
-    if (confidence_col >= 0) number(static_cast<std::size_t>(confidence_col), frame.confidence);
-    else frame.confidence = 1.0;
+    if (confidence_col >= 0)
+      number(static_cast<std::size_t>(confidence_col), frame.confidence);
+    else
+      frame.confidence = 1.0;
 
     const bool has_landmarks = !fields[xy[0]].empty();
     if (success_col >= 0) {
@@ -275,7 +281,8 @@ TrackingCsv read_tracking_csv(const fs::path& path) {
       for (int axis = 0; axis < 2; ++axis) {
         for (int i = 0; i < kPoints; ++i) {
           const std::size_t c = xy[axis * kPoints + i];
-          if (!number(c, frame.shape(i, axis))) fail(path, line_number, "column " + header[c] + ": empty on a success row");
+          if (!number(c, frame.shape(i, axis)))
+            fail(path, line_number, "column " + header[c] + ": empty on a success row");
         }
       }
       double pose[6] = {0, 0, 0, 0, 0, 0};

@@ -100,7 +100,8 @@ FitResult Fitter::fit(const cv::Mat& image, const ShapeParameters& initial) cons
     const ReferenceFrame& frame = patch_experts_.scale(s).frame;
     // The image is warped once per level; within it the fit moves in the frame.
     const SimilarityTransform image_to_frame = frame.image_to_frame(result.params.pose);
-    const cv::Mat frame_image = frame.warp(image, image_to_frame);
+    const std::vector<cv::Mat> channels =
+        patch_channels(frame.warp(image, image_to_frame), patch_experts_.num_channels());
     LevelState state{image_to_frame * result.params.pose, result.params.params};
 
     const ResponseApproximation approximation =
@@ -115,7 +116,7 @@ FitResult Fitter::fit(const cv::Mat& image, const ShapeParameters& initial) cons
 #pragma omp parallel for if (options_.parallel) schedule(static)
       for (Eigen::Index i = 0; i < n; ++i) {
         const Eigen::Vector2d x = current.row(i).transpose();
-        maps[i] = patch_experts_.response(frame_image, s, static_cast<int>(i), x, window);
+        maps[i] = patch_experts_.response(channels, s, static_cast<int>(i), x, window);
         targets.probability[i] = detail::probability_at(maps[i], x);
         if (approximation == ResponseApproximation::Gaussian) {
           const detail::GaussianTarget g = detail::gaussian_target(maps[i], options_.subpixel_peak);

@@ -15,6 +15,7 @@ namespace facetrack {
 
 void PatchTrainingOptions::validate() const {
   if (patch_size < 3 || patch_size % 2 == 0) throw Error("patch experts: patch_size must be odd and >= 3");
+  if (channels < 1 || channels > kMaxPatchChannels) throw Error("patch experts: channels must be 1 or 2");
   if (scales.empty()) throw Error("patch experts: at least one scale is needed");
   for (double s : scales)
     if (!(s >= 10.0 && s <= 200.0)) throw Error("patch experts: scales are inter-ocular pixels in [10, 200]");
@@ -34,8 +35,8 @@ constexpr int kFrameMargin = 24;
 
 // One training face warped into one reference scale.
 struct FrameSample {
-  cv::Mat image;   // CV_8U, the scale's frame
-  Shape2D points;  // the labelled landmarks in the frame
+  std::vector<cv::Mat> channels;  // patch_channels() of the face warped into the scale's frame
+  Shape2D points;                 // the labelled landmarks in the frame
 };
 
 cv::Mat patch_at(const cv::Mat& image, const Eigen::Vector2d& centre, int size) {
@@ -54,7 +55,7 @@ Eigen::Vector2d random_shift(std::mt19937& rng, double lo, double hi) {
 }
 
 std::vector<FrameSample> warp_samples(const std::vector<LabelledImage>& images, const ShapeModel& shape_model,
-                                      const ReferenceFrame& frame, bool add_mirrored) {
+                                      const ReferenceFrame& frame, bool add_mirrored, int channels) {
   const Shape2D mean = shape_model.mean_shape();
   const int copies = add_mirrored ? 2 : 1;
   std::vector<FrameSample> samples(images.size() * copies);
@@ -65,7 +66,8 @@ std::vector<FrameSample> warp_samples(const std::vector<LabelledImage>& images, 
       Shape2D shape = images[i].shape;
       if (copy == 1) std::tie(image, shape) = mirror(image, shape);
       const SimilarityTransform to_frame = frame.image_to_frame(align_similarity(mean, shape));
-      samples[static_cast<std::size_t>(i * copies + copy)] = {frame.warp(image, to_frame), to_frame.apply(shape)};
+      samples[static_cast<std::size_t>(i * copies + copy)] = {patch_channels(frame.warp(image, to_frame), channels),
+                                                              to_frame.apply(shape)};
     }
   }
   return samples;
@@ -77,31 +79,38 @@ PatchExpert train_expert(const std::vector<FrameSample>& samples, std::size_t ca
   const int size = options.patch_size;
   const int per_sample = 1 + options.close_negatives + options.near_negatives + options.far_negatives;
   const int training = static_cast<int>(calibration_start);
-  Eigen::MatrixXf features(training * per_sample, size * size);
+  const int channels = options.channels;
+  const int area = size * size;
+  Eigen::MatrixXf features(training * per_sample, channels * area);
   std::vector<int> labels;
   labels.reserve(features.rows());
   std::uniform_real_distribution<double> jitter(-options.positive_jitter, options.positive_jitter);
   int row = 0;
-  auto add = [&](const cv::Mat& image, const Eigen::Vector2d& at, int label) {
-    const cv::Mat patch = patch_at(image, at, size);
-    for (int k = 0; k < size * size; ++k) features(row, k) = patch.at<float>(k / size, k % size);
+  auto add = [&](const FrameSample& sample, const Eigen::Vector2d& at, int label) {
+    for (int c = 0; c < channels; ++c) {
+      const cv::Mat patch = patch_at(sample.channels[c], at, size);
+      for (int k = 0; k < area; ++k) features(row, c * area + k) = patch.at<float>(k / size, k % size);
+    }
     labels.push_back(label);
     ++row;
   };
   for (int k = 0; k < training; ++k) {
     const Eigen::Vector2d truth = samples[k].points.row(landmark).transpose();
-    add(samples[k].image, truth + Eigen::Vector2d(jitter(rng), jitter(rng)), 1);
-    for (int n = 0; n < options.close_negatives; ++n) add(samples[k].image, truth + random_shift(rng, 1.5, 4.0), -1);
-    for (int n = 0; n < options.near_negatives; ++n) add(samples[k].image, truth + random_shift(rng, 4.0, 10.0), -1);
-    for (int n = 0; n < options.far_negatives; ++n) add(samples[k].image, truth + random_shift(rng, 10.0, 20.0), -1);
+    add(samples[k], truth + Eigen::Vector2d(jitter(rng), jitter(rng)), 1);
+    for (int n = 0; n < options.close_negatives; ++n) add(samples[k], truth + random_shift(rng, 1.5, 4.0), -1);
+    for (int n = 0; n < options.near_negatives; ++n) add(samples[k], truth + random_shift(rng, 4.0, 10.0), -1);
+    for (int n = 0; n < options.far_negatives; ++n) add(samples[k], truth + random_shift(rng, 10.0, 20.0), -1);
   }
   const detail::LinearSvm svm = detail::train_linear_svm(features, labels, options.svm_cost);
 
+  // The weights of a normalised (zero-mean) patch act only through their zero-mean part.
   PatchExpert expert;
-  expert.weights = cv::Mat(size, size, CV_32F);
-  for (int k = 0; k < size * size; ++k)
-    expert.weights.at<float>(k / size, k % size) = static_cast<float>(svm.weights(k));
-  expert.weights -= cv::mean(expert.weights)[0];
+  for (int c = 0; c < channels; ++c) {
+    cv::Mat w(size, size, CV_32F);
+    for (int k = 0; k < area; ++k) w.at<float>(k / size, k % size) = static_cast<float>(svm.weights(c * area + k));
+    w -= cv::mean(w)[0];
+    expert.weights.push_back(w);
+  }
 
   // Calibration on held-out response maps: the grid position nearest the truth is "aligned",
   // every other position is not. The window's centre is jittered so the truth is not always
@@ -113,11 +122,16 @@ PatchExpert train_expert(const std::vector<FrameSample>& samples, std::size_t ca
     const Eigen::Vector2d truth = samples[k].points.row(landmark).transpose();
     const Eigen::Vector2d shift(std::round(jitter(rng) * 4), std::round(jitter(rng) * 4));
     const Eigen::Vector2d centre = truth + shift;
-    cv::Mat region, ncc;
     const int side = kCalibrationWindow + size - 1;
-    cv::getRectSubPix(samples[k].image, cv::Size(side, side),
-                      cv::Point2f(static_cast<float>(centre.x()), static_cast<float>(centre.y())), region, CV_32F);
-    cv::matchTemplate(region, expert.weights, ncc, cv::TM_CCOEFF_NORMED);
+    cv::Mat score = cv::Mat::zeros(kCalibrationWindow, kCalibrationWindow, CV_32F);
+    for (int c = 0; c < channels; ++c) {
+      cv::Mat region, ncc;
+      cv::getRectSubPix(samples[k].channels[c], cv::Size(side, side),
+                        cv::Point2f(static_cast<float>(centre.x()), static_cast<float>(centre.y())), region, CV_32F);
+      cv::matchTemplate(region, expert.weights[c], ncc, cv::TM_CCOEFF_NORMED);
+      score += cv::norm(expert.weights[c]) * ncc;
+    }
+    const cv::Mat& ncc = score;
     const int tc = half - static_cast<int>(shift.x()), tr = half - static_cast<int>(shift.y());
     for (int r = 0; r < ncc.rows; ++r) {
       for (int c = 0; c < ncc.cols; ++c) {
@@ -158,7 +172,8 @@ PatchExperts train_patch_experts(const std::vector<LabelledImage>& images, const
                               std::to_string(static_cast<int>(options.scales[s])) + " px)";
     PatchScale scale;
     scale.frame = ReferenceFrame::make(shape_model, options.scales[s], kFrameMargin);
-    const std::vector<FrameSample> samples = warp_samples(shuffled, shape_model, scale.frame, options.add_mirrored);
+    const std::vector<FrameSample> samples =
+        warp_samples(shuffled, shape_model, scale.frame, options.add_mirrored, options.channels);
     scale.experts.resize(static_cast<std::size_t>(landmarks));
     std::atomic<int> done{0};
 #pragma omp parallel for schedule(dynamic)
@@ -171,7 +186,7 @@ PatchExperts train_patch_experts(const std::vector<LabelledImage>& images, const
     }
     scales.push_back(std::move(scale));
   }
-  return PatchExperts(options.patch_size, std::move(scales));
+  return PatchExperts(options.patch_size, options.channels, std::move(scales));
 }
 
 }  // namespace facetrack

@@ -24,21 +24,41 @@ void normalise_patch(cv::Mat& patch) {
     patch.setTo(0);
 }
 
-PatchExperts::PatchExperts(int patch_size, std::vector<PatchScale> scales)
-    : patch_size_(patch_size), scales_(std::move(scales)) {
-  assert(patch_size_ % 2 == 1);
+std::vector<cv::Mat> patch_channels(const cv::Mat& frame_image, int num_channels) {
+  assert(num_channels >= 1 && num_channels <= kMaxPatchChannels);
+  std::vector<cv::Mat> channels(static_cast<std::size_t>(num_channels));
+  frame_image.convertTo(channels[0], CV_32F);
+  if (num_channels > 1) {
+    cv::Mat dx, dy;
+    cv::Sobel(channels[0], dx, CV_32F, 1, 0, 3);
+    cv::Sobel(channels[0], dy, CV_32F, 0, 1, 3);
+    cv::magnitude(dx, dy, channels[1]);
+  }
+  return channels;
 }
 
-ResponseMap PatchExperts::response(const cv::Mat& frame_image, int s, int landmark, const Eigen::Vector2d& centre,
-                                   int window) const {
+PatchExperts::PatchExperts(int patch_size, int num_channels, std::vector<PatchScale> scales)
+    : patch_size_(patch_size), num_channels_(num_channels), scales_(std::move(scales)) {
+  assert(patch_size_ % 2 == 1);
+  assert(num_channels_ >= 1 && num_channels_ <= kMaxPatchChannels);
+}
+
+ResponseMap PatchExperts::response(const std::vector<cv::Mat>& channels, int s, int landmark,
+                                   const Eigen::Vector2d& centre, int window) const {
   assert(window % 2 == 1);
+  assert(static_cast<int>(channels.size()) >= num_channels_);
   const PatchExpert& expert = scale(s).experts.at(static_cast<std::size_t>(landmark));
   const int side = window + patch_size_ - 1;
-  cv::Mat region;
-  cv::getRectSubPix(frame_image, cv::Size(side, side),
-                    cv::Point2f(static_cast<float>(centre.x()), static_cast<float>(centre.y())), region, CV_32F);
+  const cv::Point2f at(static_cast<float>(centre.x()), static_cast<float>(centre.y()));
   ResponseMap map;
-  detail::normalised_cross_correlation(region, expert.weights, map.probability);
+  cv::Mat region, ncc;
+  for (int c = 0; c < num_channels_; ++c) {
+    cv::getRectSubPix(channels[c], cv::Size(side, side), at, region, CV_32F);
+    detail::normalised_cross_correlation(region, expert.weights[c], c == 0 ? map.probability : ncc);
+    const double norm = cv::norm(expert.weights[c]);
+    if (c == 0) map.probability *= norm;
+    else map.probability += norm * ncc;
+  }
   // Calibrated probability, eq. 3. (A plain loop: cv::Mat::forEach would hand these few
   // hundred values to OpenCV's thread pool, which costs more than the work.)
   const float alpha = static_cast<float>(expert.alpha), beta = static_cast<float>(expert.beta);
@@ -54,6 +74,7 @@ ResponseMap PatchExperts::response(const cv::Mat& frame_image, int s, int landma
 void PatchExperts::write(ModelFile& file) const {
   ByteWriter out;
   out.i32(patch_size_);
+  out.i32(num_channels_);
   out.u32(static_cast<std::uint32_t>(scales_.size()));
   for (const auto& s : scales_) {
     out.f64(s.frame.inter_ocular);
@@ -65,10 +86,12 @@ void PatchExperts::write(ModelFile& file) const {
     out.i32(s.frame.size.height);
     out.u32(static_cast<std::uint32_t>(s.experts.size()));
     for (const auto& e : s.experts) {
-      Eigen::MatrixXf w(patch_size_, patch_size_);
-      for (int r = 0; r < patch_size_; ++r)
-        for (int c = 0; c < patch_size_; ++c) w(r, c) = e.weights.at<float>(r, c);
-      out.matrix_f32(w);
+      for (const cv::Mat& channel : e.weights) {
+        Eigen::MatrixXf w(patch_size_, patch_size_);
+        for (int r = 0; r < patch_size_; ++r)
+          for (int c = 0; c < patch_size_; ++c) w(r, c) = channel.at<float>(r, c);
+        out.matrix_f32(w);
+      }
       out.f64(e.alpha);
       out.f64(e.beta);
     }
@@ -77,9 +100,14 @@ void PatchExperts::write(ModelFile& file) const {
 }
 
 PatchExperts PatchExperts::read(const ModelFile& file) {
+  if (file.section(kPatchTag).version < kSectionVersion)
+    throw Error(file.source() + ", section PTCH: version " + std::to_string(file.section(kPatchTag).version) +
+                " is from a development build of facetrack; retrain the model with ft-train");
   ByteReader in = file.reader(kPatchTag, kSectionVersion);
   const int patch_size = in.i32();
   if (patch_size < 3 || patch_size > 63 || patch_size % 2 == 0) in.fail("corrupt (bad patch size)");
+  const int num_channels = in.i32();
+  if (num_channels < 1 || num_channels > kMaxPatchChannels) in.fail("corrupt (bad number of feature channels)");
   const std::uint32_t count = in.u32();
   if (count == 0 || count > 16) in.fail("corrupt (bad number of scales)");
   std::vector<PatchScale> scales(count);
@@ -98,18 +126,21 @@ PatchExperts PatchExperts::read(const ModelFile& file) {
     if (experts == 0 || experts > 1000) in.fail("corrupt (bad number of landmarks)");
     s.experts.resize(experts);
     for (auto& e : s.experts) {
-      const Eigen::MatrixXf w = in.matrix_f32();
-      if (w.rows() != patch_size || w.cols() != patch_size) in.fail("corrupt (patch expert of the wrong size)");
-      e.weights = cv::Mat(patch_size, patch_size, CV_32F);
-      for (int r = 0; r < patch_size; ++r)
-        for (int c = 0; c < patch_size; ++c) e.weights.at<float>(r, c) = w(r, c);
+      for (int channel = 0; channel < num_channels; ++channel) {
+        const Eigen::MatrixXf w = in.matrix_f32();
+        if (w.rows() != patch_size || w.cols() != patch_size) in.fail("corrupt (patch expert of the wrong size)");
+        cv::Mat weights(patch_size, patch_size, CV_32F);
+        for (int r = 0; r < patch_size; ++r)
+          for (int c = 0; c < patch_size; ++c) weights.at<float>(r, c) = w(r, c);
+        e.weights.push_back(weights);
+      }
       e.alpha = in.f64();
       e.beta = in.f64();
     }
     if (s.experts.size() != scales.front().experts.size()) in.fail("corrupt (scales with different landmark counts)");
   }
   in.expect_end();
-  return PatchExperts(patch_size, std::move(scales));
+  return PatchExperts(patch_size, num_channels, std::move(scales));
 }
 
 }  // namespace facetrack

@@ -56,9 +56,8 @@ void AnimationPrior::precompute() {
       Conditional c;
       const Eigen::MatrixXd l = llt.matrixL();
       c.joint_precision_factor = l.triangularView<Eigen::Lower>().solve(Eigen::MatrixXd::Identity(d, d));
-      c.log_normaliser =
-          std::log(weights_(static_cast<Eigen::Index>(k))) - 0.5 * (static_cast<double>(d) * kLog2Pi) -
-          l.diagonal().array().log().sum();
+      c.log_normaliser = std::log(weights_(static_cast<Eigen::Index>(k))) - 0.5 * (static_cast<double>(d) * kLog2Pi) -
+                         l.diagonal().array().log().sum();
       const Eigen::MatrixXd bb = joint.topLeftCorner(m, m);
       if (p == 0) {
         c.precision = bb.llt().solve(Eigen::MatrixXd::Identity(m, m));
@@ -96,7 +95,8 @@ Eigen::VectorXd stack(const Eigen::VectorXd& b, const std::vector<Eigen::VectorX
   Eigen::VectorXd x(m * (p + 1));
   x.head(m) = b;
   for (Eigen::Index i = 0; i < p; ++i) {
-    if (previous[static_cast<std::size_t>(i)].size() != m) throw Error("animation prior: a history vector has the wrong size");
+    if (previous[static_cast<std::size_t>(i)].size() != m)
+      throw Error("animation prior: a history vector has the wrong size");
     x.segment(m * (i + 1), m) = previous[static_cast<std::size_t>(i)];
   }
   return x;
@@ -109,14 +109,16 @@ double log_sum_exp(const Eigen::VectorXd& v) {
 
 }  // namespace
 
-double AnimationPrior::negative_log_density(const Eigen::VectorXd& b, const std::vector<Eigen::VectorXd>& previous) const {
+double AnimationPrior::negative_log_density(const Eigen::VectorXd& b,
+                                            const std::vector<Eigen::VectorXd>& previous) const {
   if (b.size() != num_shapes()) throw Error("animation prior: coefficient vector has the wrong size");
   const Eigen::VectorXd x = stack(b, previous, history_);
   const int p = static_cast<int>(x.size() / b.size()) - 1;
   return -log_sum_exp(log_responsibilities(x, p));
 }
 
-AnimationPrior::Quadratic AnimationPrior::majorizer(const Eigen::VectorXd& b0, const std::vector<Eigen::VectorXd>& previous) const {
+AnimationPrior::Quadratic AnimationPrior::majorizer(const Eigen::VectorXd& b0,
+                                                    const std::vector<Eigen::VectorXd>& previous) const {
   if (b0.size() != num_shapes()) throw Error("animation prior: coefficient vector has the wrong size");
   const auto m = b0.size();
   const Eigen::VectorXd x = stack(b0, previous, history_);

@@ -23,10 +23,12 @@ void AnimationPriorTrainingOptions::validate() const {
 void SyntheticAnimationOptions::validate() const {
   if (!(fps > 0)) throw Error("synthetic animation: fps must be positive");
   if (!(mean_gap_seconds > 0)) throw Error("synthetic animation: mean_gap_seconds must be positive");
-  if (!(talking_fraction >= 0 && talking_fraction < 1)) throw Error("synthetic animation: talking_fraction must be in [0, 1)");
+  if (!(talking_fraction >= 0 && talking_fraction < 1))
+    throw Error("synthetic animation: talking_fraction must be in [0, 1)");
 }
 
-AnimationPrior train_animation_prior(const std::vector<Eigen::MatrixXd>& sequences, const std::vector<std::string>& names,
+AnimationPrior train_animation_prior(const std::vector<Eigen::MatrixXd>& sequences,
+                                     const std::vector<std::string>& names,
                                      const AnimationPriorTrainingOptions& options, std::string description) {
   options.validate();
   const auto m = static_cast<Eigen::Index>(names.size());
@@ -37,12 +39,13 @@ AnimationPrior train_animation_prior(const std::vector<Eigen::MatrixXd>& sequenc
     if (sequences[s].cols() != m)
       throw Error("prior training: sequence " + std::to_string(s) + " has " + std::to_string(sequences[s].cols()) +
                   " columns for " + std::to_string(m) + " blendshapes");
-    if (!sequences[s].allFinite()) throw Error("prior training: sequence " + std::to_string(s) + " has non-finite values");
+    if (!sequences[s].allFinite())
+      throw Error("prior training: sequence " + std::to_string(s) + " has non-finite values");
     for (Eigen::Index t = options.history; t < sequences[s].rows(); ++t) windows.emplace_back(s, t);
   }
-  const std::size_t wanted =
-      options.max_samples > 0 ? std::min<std::size_t>(windows.size(), static_cast<std::size_t>(options.max_samples))
-                              : windows.size();
+  const std::size_t wanted = options.max_samples > 0
+                                 ? std::min<std::size_t>(windows.size(), static_cast<std::size_t>(options.max_samples))
+                                 : windows.size();
   if (wanted < static_cast<std::size_t>(10 * options.components))
     throw Error("prior training: " + std::to_string(windows.size()) + " samples are too few for " +
                 std::to_string(options.components) + " components");
@@ -79,7 +82,8 @@ AnimationPrior train_animation_prior(const std::vector<Eigen::MatrixXd>& sequenc
     Eigen::MatrixXd cov(d, d);
     for (Eigen::Index a = 0; a < d; ++a) {
       mean(a) = means.at<double>(k, static_cast<int>(a));
-      for (Eigen::Index b = 0; b < d; ++b) cov(a, b) = covs[static_cast<std::size_t>(k)].at<double>(static_cast<int>(a), static_cast<int>(b));
+      for (Eigen::Index b = 0; b < d; ++b)
+        cov(a, b) = covs[static_cast<std::size_t>(k)].at<double>(static_cast<int>(a), static_cast<int>(b));
     }
     cov = 0.5 * (cov + cov.transpose()).eval();
     cov.diagonal().array() += options.regularization;
@@ -88,9 +92,10 @@ AnimationPrior train_animation_prior(const std::vector<Eigen::MatrixXd>& sequenc
     kept_covs.push_back(std::move(cov));
   }
   if (kept_weights.empty()) throw Error("prior training: EM left no component");
-  return AnimationPrior(names, options.history,
-                        Eigen::Map<const Eigen::VectorXd>(kept_weights.data(), static_cast<Eigen::Index>(kept_weights.size())),
-                        std::move(kept_means), std::move(kept_covs), std::move(description));
+  return AnimationPrior(
+      names, options.history,
+      Eigen::Map<const Eigen::VectorXd>(kept_weights.data(), static_cast<Eigen::Index>(kept_weights.size())),
+      std::move(kept_means), std::move(kept_covs), std::move(description));
 }
 
 namespace {

@@ -128,12 +128,14 @@ Avatar::Avatar(Points3D neutral, const std::vector<Points3D>& deltas, std::vecto
   }
   for (const auto& t : triangles_)
     for (int i : t)
-      if (i < 0 || i >= v) throw Error(source_ + ": a triangle uses vertex " + std::to_string(i) + " of " + std::to_string(v));
+      if (i < 0 || i >= v)
+        throw Error(source_ + ": a triangle uses vertex " + std::to_string(i) + " of " + std::to_string(v));
   if (landmarks_.size() != 68)
     throw Error(source_ + ": " + std::to_string(landmarks_.size()) + " landmark vertices (68 expected)");
   for (int i : landmarks_)
     if (i < 0 || i >= v)
-      throw Error(source_ + ": landmark vertex " + std::to_string(i) + " outside the " + std::to_string(v) + " vertices");
+      throw Error(source_ + ": landmark vertex " + std::to_string(i) + " outside the " + std::to_string(v) +
+                  " vertices");
 }
 
 Points3D Avatar::delta(int j) const {
@@ -192,7 +194,8 @@ std::vector<int> read_landmark_indices(const fs::path& path, int num_vertices) {
       if (!parse(token, value)) fail(path, number, "'" + std::string(token) + "' is not a vertex index");
       if (value < 0 || value >= num_vertices)
         fail(path, number,
-             "vertex index " + std::to_string(value) + " outside the mesh's " + std::to_string(num_vertices) + " vertices");
+             "vertex index " + std::to_string(value) + " outside the mesh's " + std::to_string(num_vertices) +
+                 " vertices");
       indices.push_back(static_cast<int>(value));
     }
   }
@@ -245,7 +248,8 @@ Avatar load_avatar(const fs::path& path, const fs::path& landmark_file) {
   if (fs::is_directory(path, ec)) return load_obj_avatar(path, landmark_file);
   if (!fs::exists(path, ec)) fail(path, 0, "avatar not found (expected a .glb/.gltf file or an OBJ folder)");
   std::string extension = path.extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(), [](unsigned char c) { return std::tolower(c); });
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
   if (extension != ".glb" && extension != ".gltf")
     fail(path, 0, "unknown avatar format (expected a .glb/.gltf file or an OBJ folder)");
   const fs::path landmarks = landmark_file.empty() ? path.parent_path() / "landmarks_ibug68.txt" : landmark_file;

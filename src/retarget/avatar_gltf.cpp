@@ -104,8 +104,7 @@ const unsigned char* view_data(const tinygltf::Model& model, int view_index, std
 
 }  // namespace
 
-std::vector<double> read_accessor(const tinygltf::Model& model, int index, int components,
-                                  const std::string& context) {
+std::vector<double> read_accessor(const tinygltf::Model& model, int index, int components, const std::string& context) {
   if (index < 0 || index >= static_cast<int>(model.accessors.size()))
     throw Error(context + ": accessor " + std::to_string(index) + " does not exist");
   const tinygltf::Accessor& accessor = model.accessors[static_cast<std::size_t>(index)];
@@ -122,31 +121,30 @@ std::vector<double> read_accessor(const tinygltf::Model& model, int index, int c
         view_data(model, accessor.bufferView, accessor.byteOffset, accessor.count, element, stride, where);
     for (std::size_t i = 0; i < accessor.count; ++i)
       for (int k = 0; k < components; ++k)
-        values[i * components + k] =
-            component(data + i * stride + static_cast<std::size_t>(k * size), accessor.componentType, accessor.normalized);
+        values[i * components + k] = component(data + i * stride + static_cast<std::size_t>(k * size),
+                                               accessor.componentType, accessor.normalized);
   }
   if (accessor.sparse.isSparse) {
     const int count = accessor.sparse.count;
     const int index_size = size_of(accessor.sparse.indices.componentType);
     if (count < 0 || index_size < 0 || index_size > 4) throw Error(where + ": bad sparse accessor");
     std::size_t index_stride = 0, value_stride = 0;
-    const unsigned char* indices = view_data(model, accessor.sparse.indices.bufferView,
-                                             static_cast<std::size_t>(accessor.sparse.indices.byteOffset),
-                                             static_cast<std::size_t>(count), static_cast<std::size_t>(index_size),
-                                             index_stride, where + " sparse indices");
+    const unsigned char* indices = view_data(
+        model, accessor.sparse.indices.bufferView, static_cast<std::size_t>(accessor.sparse.indices.byteOffset),
+        static_cast<std::size_t>(count), static_cast<std::size_t>(index_size), index_stride, where + " sparse indices");
     const unsigned char* data =
         view_data(model, accessor.sparse.values.bufferView, static_cast<std::size_t>(accessor.sparse.values.byteOffset),
                   static_cast<std::size_t>(count), element, value_stride, where + " sparse values");
     index_stride = static_cast<std::size_t>(index_size);  // sparse data is tightly packed
     value_stride = element;
     for (int s = 0; s < count; ++s) {
-      const auto i = static_cast<std::size_t>(
-          component(indices + static_cast<std::size_t>(s) * index_stride, accessor.sparse.indices.componentType, false));
+      const auto i = static_cast<std::size_t>(component(indices + static_cast<std::size_t>(s) * index_stride,
+                                                        accessor.sparse.indices.componentType, false));
       if (i >= accessor.count) throw Error(where + ": sparse index " + std::to_string(i) + " out of range");
       for (int k = 0; k < components; ++k)
-        values[i * components + k] = component(data + static_cast<std::size_t>(s) * value_stride +
-                                                   static_cast<std::size_t>(k * size),
-                                               accessor.componentType, accessor.normalized);
+        values[i * components + k] =
+            component(data + static_cast<std::size_t>(s) * value_stride + static_cast<std::size_t>(k * size),
+                      accessor.componentType, accessor.normalized);
     }
   }
   return values;
@@ -168,7 +166,8 @@ tinygltf::Model load_model(const std::string& path) {
   tinygltf::Model model;
   std::string error, warning;
   std::string extension = fs::path(path).extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(), [](unsigned char c) { return std::tolower(c); });
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return std::tolower(c); });
   const bool ok = extension == ".glb" ? loader.LoadBinaryFromFile(&model, &error, &warning, path)
                                       : loader.LoadASCIIFromFile(&model, &error, &warning, path);
   if (!ok) {

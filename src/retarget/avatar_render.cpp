@@ -16,7 +16,8 @@ void RenderOptions::validate() const {
   if (!(ambient >= 0 && ambient <= 1)) throw Error("render: ambient must be in [0, 1]");
 }
 
-WeakPerspectivePose framing_pose(const Points3D& vertices, cv::Size size, const Eigen::Vector3d& rotation, double fill) {
+WeakPerspectivePose framing_pose(const Points3D& vertices, cv::Size size, const Eigen::Vector3d& rotation,
+                                 double fill) {
   WeakPerspectivePose pose;
   pose.rotation = rotation;
   const Eigen::RowVector3d lo = vertices.colwise().minCoeff(), hi = vertices.colwise().maxCoeff();
@@ -29,13 +30,14 @@ WeakPerspectivePose framing_pose(const Points3D& vertices, cv::Size size, const 
   return pose;
 }
 
-cv::Mat render_mesh(const Points3D& vertices, const std::vector<MeshTriangle>& triangles, const WeakPerspectivePose& pose,
-                    const RenderOptions& options) {
+cv::Mat render_mesh(const Points3D& vertices, const std::vector<MeshTriangle>& triangles,
+                    const WeakPerspectivePose& pose, const RenderOptions& options) {
   options.validate();
   const Eigen::Index n = vertices.rows();
   for (const auto& t : triangles)
     for (int i : t)
-      if (i < 0 || i >= n) throw Error("render: a triangle uses vertex " + std::to_string(i) + " of " + std::to_string(n));
+      if (i < 0 || i >= n)
+        throw Error("render: a triangle uses vertex " + std::to_string(i) + " of " + std::to_string(n));
 
   // Vertices in camera axes, and area-weighted vertex normals (model axes, then rotated).
   const Eigen::Matrix3d rotation = pose.model_rotation();
@@ -57,8 +59,8 @@ cv::Mat render_mesh(const Points3D& vertices, const std::vector<MeshTriangle>& t
 #pragma omp parallel for schedule(static)
   for (Eigen::Index i = 0; i < n; ++i) {
     const double length = normals.row(i).norm();
-    const Eigen::Vector3d normal = length > 0 ? Eigen::Vector3d(rotation * normals.row(i).transpose() / length)
-                                              : Eigen::Vector3d(0, 0, -1);
+    const Eigen::Vector3d normal =
+        length > 0 ? Eigen::Vector3d(rotation * normals.row(i).transpose() / length) : Eigen::Vector3d(0, 0, -1);
     intensity(i) = options.ambient + (1.0 - options.ambient) * std::abs(normal.dot(light));
   }
 
@@ -84,7 +86,8 @@ cv::Mat render_mesh(const Points3D& vertices, const std::vector<MeshTriangle>& t
         const double w2 = 1.0 - w0 - w1;
         if (w0 < 0 || w1 < 0 || w2 < 0) continue;
         const double z = w0 * a.z() + w1 * b.z() + w2 * c.z();
-        double& stored = depth[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)];
+        double& stored =
+            depth[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)];
         if (z >= stored) continue;
         stored = z;
         const double shade = w0 * intensity(t[0]) + w1 * intensity(t[1]) + w2 * intensity(t[2]);

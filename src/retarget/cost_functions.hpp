@@ -21,11 +21,11 @@ void projection_rows(const T* euler, T rows[6]) {
   const T cc = cos(euler[2]), sc = sin(euler[2]);
   // R = Rx Ry Rz, rows 0 and 1; then the columns 1 and 2 change sign (times F).
   rows[0] = cb * cc;
-  rows[1] = cb * sc;   // -(-cb sc)
-  rows[2] = -sb;       // -(sb)
+  rows[1] = cb * sc;  // -(-cb sc)
+  rows[2] = -sb;      // -(sb)
   rows[3] = ca * sc + sa * sb * cc;
   rows[4] = -(ca * cc - sa * sb * sc);
-  rows[5] = sa * cb;   // -(-sa cb)
+  rows[5] = sa * cb;  // -(-sa cb)
 }
 
 // Weak-perspective reprojection of fixed 3D points (the current K0 + sum b_j K_j) against the
@@ -72,8 +72,8 @@ struct PoseReprojection {
 class JointReprojection : public ceres::CostFunction {
  public:
   // neutral: 3N (x0 y0 z0 ...); basis: 3N x m; targets: 2N; sqrt_weights: N.
-  JointReprojection(const double* neutral, const Eigen::MatrixXd* basis, const double* targets, const double* sqrt_weights,
-                    int num_points, double normaliser)
+  JointReprojection(const double* neutral, const Eigen::MatrixXd* basis, const double* targets,
+                    const double* sqrt_weights, int num_points, double normaliser)
       : neutral_(neutral),
         basis_(basis),
         targets_(targets),
@@ -148,8 +148,8 @@ class LinearResidual : public ceres::CostFunction {
     Eigen::Map<Eigen::VectorXd>(residuals, jacobian_.rows()) = jacobian_ * x + offset_;
     if (jacobians && jacobians[0]) {
       // Ceres wants row-major Jacobians.
-      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
-          jacobians[0], jacobian_.rows(), jacobian_.cols()) = jacobian_;
+      Eigen::Map<Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(jacobians[0], jacobian_.rows(),
+                                                                                         jacobian_.cols()) = jacobian_;
     }
     return true;
   }

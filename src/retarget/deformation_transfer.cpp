@@ -147,7 +147,8 @@ std::vector<Points3D> deformation_transfer(const Points3D& source_neutral, const
   return result;
 }
 
-KeyShapes make_key_shapes(const Avatar& avatar, const Points3D& user_neutral, const DeformationTransferOptions& options) {
+KeyShapes make_key_shapes(const Avatar& avatar, const Points3D& user_neutral,
+                          const DeformationTransferOptions& options) {
   if (user_neutral.rows() != 68)
     throw Error("key shapes: the user's neutral shape has " + std::to_string(user_neutral.rows()) + " points");
   const Points3D source = avatar.landmark_neutral();

@@ -76,12 +76,13 @@ void write_gltf_animation(const fs::path& path, const Avatar& avatar, const Morp
 
   std::vector<float> positions(3 * v), normals(3 * v, 0.0f);
   for (std::size_t i = 0; i < v; ++i)
-    for (int k = 0; k < 3; ++k) positions[3 * i + k] = static_cast<float>(avatar.neutral()(static_cast<Eigen::Index>(i), k));
+    for (int k = 0; k < 3; ++k)
+      positions[3 * i + k] = static_cast<float>(avatar.neutral()(static_cast<Eigen::Index>(i), k));
   Points3D vertex_normals = Points3D::Zero(avatar.num_vertices(), 3);
   std::vector<std::uint32_t> indices;
   for (const auto& t : avatar.triangles()) {
-    const Eigen::RowVector3d face =
-        (avatar.neutral().row(t[1]) - avatar.neutral().row(t[0])).cross(avatar.neutral().row(t[2]) - avatar.neutral().row(t[0]));
+    const Eigen::RowVector3d face = (avatar.neutral().row(t[1]) - avatar.neutral().row(t[0]))
+                                        .cross(avatar.neutral().row(t[2]) - avatar.neutral().row(t[0]));
     for (int i : t) {
       vertex_normals.row(i) += face;
       indices.push_back(static_cast<std::uint32_t>(i));
@@ -204,7 +205,8 @@ MorphAnimation read_gltf_animation(const fs::path& path) {
       MorphAnimation result;
       if (mesh.extras.IsObject() && mesh.extras.Has("targetNames")) {
         const tinygltf::Value& list = mesh.extras.Get("targetNames");
-        for (std::size_t j = 0; j < list.ArrayLen(); ++j) result.names.push_back(list.Get(static_cast<int>(j)).Get<std::string>());
+        for (std::size_t j = 0; j < list.ArrayLen(); ++j)
+          result.names.push_back(list.Get(static_cast<int>(j)).Get<std::string>());
       }
       const tinygltf::AnimationSampler& sampler = animation.samplers[static_cast<std::size_t>(channel.sampler)];
       const std::vector<double> times = gltf::read_accessor(model, sampler.input, 1, name + ": animation input");

@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <limits>
 #include <sstream>
@@ -69,8 +70,10 @@ void NeutralFrameOptions::validate() const {
   if (!(rotation_penalty >= 0)) throw Error("neutral frame: rotation_penalty must be >= 0");
 }
 
-LandmarkModel3D::LandmarkModel3D(Points3D mean, Eigen::MatrixXd basis) : mean_(std::move(mean)), basis_(std::move(basis)) {
-  if (mean_.rows() != kPoints) throw Error("3D landmark model: the mean has " + std::to_string(mean_.rows()) + " points (68 expected)");
+LandmarkModel3D::LandmarkModel3D(Points3D mean, Eigen::MatrixXd basis)
+    : mean_(std::move(mean)), basis_(std::move(basis)) {
+  if (mean_.rows() != kPoints)
+    throw Error("3D landmark model: the mean has " + std::to_string(mean_.rows()) + " points (68 expected)");
   if (basis_.rows() != 3 * kPoints) throw Error("3D landmark model: basis rows are not 68 x 3");
 }
 
@@ -112,7 +115,8 @@ Points3D LandmarkModel3D::instance(const Eigen::VectorXd& identity) const {
 
 LandmarkFit LandmarkModel3D::fit(const Shape2D& shape, const LandmarkFitOptions& options) const {
   options.validate();
-  if (shape.rows() != kPoints) throw Error("3D landmark fit: the shape has " + std::to_string(shape.rows()) + " points");
+  if (shape.rows() != kPoints)
+    throw Error("3D landmark fit: the shape has " + std::to_string(shape.rows()) + " points");
   const int modes = options.max_modes > 0 ? std::min(options.max_modes, num_modes()) : num_modes();
   const Eigen::VectorXd w = landmark_weights(options.jaw_weight);
   const double iod = ibug68::inter_ocular_distance(shape);
@@ -190,8 +194,10 @@ NeutralFrameChoice choose_neutral_frame(const std::vector<FrameResult>& frames, 
   };
   NeutralFrameChoice choice = pick(window, true);
   if (choice.candidates > 0) {
+    char seconds[32];
+    std::snprintf(seconds, sizeof seconds, "%g", options.search_seconds);
     choice.reason = "best of " + std::to_string(choice.candidates) + " confident near-frontal frames in the first " +
-                    std::to_string(options.search_seconds) + " s";
+                    seconds + " s";
     return choice;
   }
   std::vector<std::size_t> all;

@@ -97,8 +97,7 @@ RetargetResult Retargeter::fit(const Shape2D& landmarks) {
 
 RetargetResult Retargeter::fit_frame(const Shape2D& landmarks, const std::vector<Eigen::VectorXd>& previous,
                                      const WeakPerspectivePose* initial) const {
-  if (landmarks.rows() != 68 || !landmarks.allFinite())
-    throw Error("retarget: the landmarks must be 68 finite points");
+  if (landmarks.rows() != 68 || !landmarks.allFinite()) throw Error("retarget: the landmarks must be 68 finite points");
   const auto ms = static_cast<Eigen::Index>(solved_.size());
   for (const auto& p : previous)
     if (p.size() != ms) throw Error("retarget: a previous coefficient vector has the wrong size");
@@ -221,9 +220,9 @@ RetargetResult Retargeter::fit_frame(const Shape2D& landmarks, const std::vector
     st[1] = pose.translation.x();
     st[2] = pose.translation.y();
     ceres::Problem problem;
-    problem.AddResidualBlock(new costs::JointReprojection(keys_.neutral.data(), &basis_, targets.data(),
-                                                          sqrt_w.data(), 68, normaliser),
-                             nullptr, euler, st, b.data());
+    problem.AddResidualBlock(
+        new costs::JointReprojection(keys_.neutral.data(), &basis_, targets.data(), sqrt_w.data(), 68, normaliser),
+        nullptr, euler, st, b.data());
     if (!prior_.empty() && options_.prior_weight > 0) {
       const AnimationPrior::Quadratic q = prior_.majorizer(b, used);
       const Eigen::MatrixXd j = std::sqrt(0.5 * options_.prior_weight) * Eigen::MatrixXd(q.hessian.llt().matrixU());

@@ -10,6 +10,7 @@
 
 #include "facetrack/landmarks.hpp"
 #include "facetrack/results_csv.hpp"
+#include "run_tool.hpp"
 #include "test_data.hpp"
 
 using namespace facetrack;
@@ -17,22 +18,8 @@ using facetrack::testing::TempDir;
 
 namespace {
 
-struct Run {
-  int exit_code;
-  std::string output;  // stdout and stderr
-};
-
-Run run_eval(const std::string& arguments) {
-  const std::string command = std::string(FACETRACK_BIN_DIR) + "/ft-eval " + arguments + " 2>&1";
-  Run result{-1, {}};
-  FILE* pipe = popen(command.c_str(), "r");
-  REQUIRE(pipe);
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe)) result.output += buffer;
-  const int status = pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
-}
+using Run = facetrack::testing::ToolRun;
+Run run_eval(const std::string& arguments) { return facetrack::testing::run_tool("ft-eval " + arguments); }
 
 // A 68-point face whose outer eye corners are 50 px apart, so a shift of d px is an NME of d/50.
 Shape2D truth_face(double offset) {

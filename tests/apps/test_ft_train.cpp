@@ -7,44 +7,16 @@
 #include "facetrack/model_file.hpp"
 #include "facetrack/shape_model.hpp"
 #include "facetrack/texture_model.hpp"
+#include "run_tool.hpp"
 #include "test_data.hpp"
 
 using namespace facetrack;
 using facetrack::testing::TempDir;
 
 namespace {
-
-struct Run {
-  int exit_code;
-  std::string output;  // stdout and stderr
-};
-
-Run run(const std::string& arguments) {
-  const std::string command = std::string(FACETRACK_BIN_DIR) + "/" + arguments + " 2>&1";
-  Run result{-1, {}};
-  FILE* pipe = popen(command.c_str(), "r");
-  REQUIRE(pipe);
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe)) result.output += buffer;
-  const int status = pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
-}
-
-// A small training folder made from the first `n` shared images.
-bool make_small_dataset(const TempDir& dir, int n) {
-  const auto list = facetrack::testing::shared_data("data/300w-train-fit.txt");
-  if (!list) return false;
-  std::ifstream in(*list);
-  std::string name;
-  for (int i = 0; i < n && std::getline(in, name); ++i) {
-    const auto folder = list->parent_path() / "300w-train";
-    std::filesystem::copy_file(folder / (name + ".pts"), dir / (name + ".pts"));
-    std::filesystem::copy_file(folder / (name + ".jpg"), dir / (name + ".jpg"));
-  }
-  return true;
-}
-
+using Run = facetrack::testing::ToolRun;
+Run run(const std::string& arguments) { return facetrack::testing::run_tool(arguments); }
+bool make_small_dataset(const TempDir& dir, int n) { return facetrack::testing::make_small_dataset(dir.path(), n); }
 }  // namespace
 
 TEST_CASE("ft-train --help lists its options") {

@@ -86,7 +86,7 @@ TEST_CASE("patch experts trained on synthetic faces peak at the landmarks; file 
   int close = 0;
   for (const auto& face : test_faces) {
     const SimilarityTransform to_frame = frame.image_to_frame(align_similarity(model.mean_shape(), face.shape));
-    const cv::Mat warped = frame.warp(face.image, to_frame);
+    const std::vector<cv::Mat> warped = patch_channels(frame.warp(face.image, to_frame), experts.num_channels());
     const Shape2D truth = to_frame.apply(face.shape);
     for (int i = 0; i < 68; ++i) {
       const Eigen::Vector2d t = truth.row(i).transpose();
@@ -105,7 +105,9 @@ TEST_CASE("patch experts trained on synthetic faces peak at the landmarks; file 
   const PatchExperts back = PatchExperts::read(ModelFile::load(dir / "p.ftm"));
   REQUIRE(back.num_scales() == 1);
   CHECK(back.patch_size() == 11);
-  CHECK(cv::norm(back.scale(0).experts[7].weights, experts.scale(0).experts[7].weights, cv::NORM_INF) == 0);
+  REQUIRE(back.num_channels() == experts.num_channels());
+  for (int c = 0; c < experts.num_channels(); ++c)
+    CHECK(cv::norm(back.scale(0).experts[7].weights[c], experts.scale(0).experts[7].weights[c], cv::NORM_INF) == 0);
   CHECK(back.scale(0).experts[7].alpha == experts.scale(0).experts[7].alpha);
   CHECK(back.scale(0).frame.size == frame.size);
   CHECK_THROWS_WITH(PatchExperts::read(ModelFile()), Catch::Contains("no PTCH section"));

@@ -17,8 +17,8 @@ namespace facetrack::testing {
 inline Points3D face_points() {
   Points3D p(68, 3);
   for (int i = 0; i < 68; ++i) {
-    const double u = -1.2 + 2.4 * ((i * 7) % 17) / 16.0;   // left-right
-    const double v = -1.4 + 2.8 * ((i * 5) % 13) / 12.0;   // down-up
+    const double u = -1.2 + 2.4 * ((i * 7) % 17) / 16.0;  // left-right
+    const double v = -1.4 + 2.8 * ((i * 5) % 13) / 12.0;  // down-up
     p.row(i) << 4.0 * std::sin(u), 5.0 * v / 1.4 * 0.9 + 0.05 * i / 68.0, 3.0 * std::cos(u) * std::cos(0.6 * v);
   }
   p.row(36) << -4.5, 1.5, 2.0;

@@ -1,5 +1,5 @@
-#include <catch2/catch.hpp>
 #include <Eigen/Cholesky>
+#include <catch2/catch.hpp>
 #include <cmath>
 #include <random>
 
@@ -57,9 +57,7 @@ TEST_CASE("animation prior: the majoriser bounds -ln N and touches it (value and
   const std::vector<Eigen::VectorXd> history = {Eigen::Vector2d(0.4, 0.3), Eigen::Vector2d(0.5, 0.2)};
   const Eigen::Vector2d b0(0.35, 0.6);
   const AnimationPrior::Quadratic q = prior.majorizer(b0, history);
-  auto bound = [&](const Eigen::VectorXd& b) {
-    return 0.5 * (b - q.centre).dot(q.hessian * (b - q.centre));
-  };
+  auto bound = [&](const Eigen::VectorXd& b) { return 0.5 * (b - q.centre).dot(q.hessian * (b - q.centre)); };
   const double offset = prior.negative_log_density(b0, history) - bound(b0);
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(-0.5, 1.5);
@@ -102,14 +100,15 @@ TEST_CASE("animation prior: model file round trip, version check, corrupt sectio
 }
 
 TEST_CASE("synthetic animation is smooth, in [0, 1], and trains a prior") {
-  const std::vector<std::string> names = {"jawOpen", "mouthClose", "eyeBlinkLeft", "eyeBlinkRight", "jawLeft", "jawRight"};
+  const std::vector<std::string> names = {"jawOpen",       "mouthClose", "eyeBlinkLeft",
+                                          "eyeBlinkRight", "jawLeft",    "jawRight"};
   SyntheticAnimationOptions options;
   const Eigen::MatrixXd a = synthesize_animation(names, 3000, options);
   CHECK(a.minCoeff() >= 0.0);
   CHECK(a.maxCoeff() <= 1.0);
-  CHECK(a.col(0).maxCoeff() > 0.3);                                  // the jaw moves
-  CHECK((a.col(1) - a.col(0)).maxCoeff() <= 1e-12);                  // mouthClose <= jawOpen
-  CHECK((a.col(2) - a.col(3)).cwiseAbs().mean() < 0.05);              // blinks together
+  CHECK(a.col(0).maxCoeff() > 0.3);                       // the jaw moves
+  CHECK((a.col(1) - a.col(0)).maxCoeff() <= 1e-12);       // mouthClose <= jawOpen
+  CHECK((a.col(2) - a.col(3)).cwiseAbs().mean() < 0.05);  // blinks together
   // No jumps at 30 fps (blinks, columns 2-3, close in a few frames, as real ones do).
   for (int j : {0, 1, 4, 5}) CHECK((a.col(j).tail(2999) - a.col(j).head(2999)).cwiseAbs().maxCoeff() < 0.5);
   CHECK(synthesize_animation(names, 100, options) == synthesize_animation(names, 100, options));  // seeded
@@ -119,8 +118,7 @@ TEST_CASE("synthetic animation is smooth, in [0, 1], and trains a prior") {
   training.max_samples = 2000;
   const AnimationPrior prior = train_animation_prior({a}, names, training, "synthetic");
   CHECK(prior.num_components() >= 1);
-  CHECK(std::isfinite(prior.negative_log_density(a.row(10).transpose(),
-                                                 {a.row(9).transpose(), a.row(8).transpose()})));
+  CHECK(std::isfinite(prior.negative_log_density(a.row(10).transpose(), {a.row(9).transpose(), a.row(8).transpose()})));
   training.components = 1000;
   CHECK_THROWS_WITH(train_animation_prior({a}, names, training, ""), Catch::Contains("too few"));
 }

@@ -66,8 +66,8 @@ TEST_CASE("avatar: bad input is refused with the file and the problem") {
 
   SECTION("a blendshape with another vertex count") {
     std::ofstream(dir / "obj" / "beta.obj") << "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
-    CHECK_THROWS_WITH(load_avatar(dir / "obj"), Catch::Contains("beta.obj") && Catch::Contains("3 vertices") &&
-                                                    Catch::Contains("36"));
+    CHECK_THROWS_WITH(load_avatar(dir / "obj"),
+                      Catch::Contains("beta.obj") && Catch::Contains("3 vertices") && Catch::Contains("36"));
   }
   SECTION("no neutral.obj") {
     std::filesystem::remove(dir / "obj" / "neutral.obj");
@@ -81,11 +81,12 @@ TEST_CASE("avatar: bad input is refused with the file and the problem") {
     std::vector<std::string> lines(68, "1");
     lines[10] = "36";
     write_landmarks(dir / "obj" / "landmarks_ibug68.txt", lines);
-    CHECK_THROWS_WITH(load_avatar(dir / "obj"), Catch::Contains("landmarks_ibug68.txt:11") && Catch::Contains("outside"));
+    CHECK_THROWS_WITH(load_avatar(dir / "obj"),
+                      Catch::Contains("landmarks_ibug68.txt:11") && Catch::Contains("outside"));
     lines[10] = "x1";
     write_landmarks(dir / "obj" / "landmarks_ibug68.txt", lines);
-    CHECK_THROWS_WITH(load_avatar(dir / "obj"), Catch::Contains("landmarks_ibug68.txt:11") &&
-                                                    Catch::Contains("not a vertex index"));
+    CHECK_THROWS_WITH(load_avatar(dir / "obj"),
+                      Catch::Contains("landmarks_ibug68.txt:11") && Catch::Contains("not a vertex index"));
     lines[10] = "2";
     lines.resize(67);
     write_landmarks(dir / "obj" / "landmarks_ibug68.txt", lines);

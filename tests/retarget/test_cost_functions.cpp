@@ -58,7 +58,8 @@ TEST_CASE("JointReprojection's analytic derivatives match numeric ones, and its 
   const Points3D points = face_points();
   const auto deltas = random_deltas(points, 5, 9);
   Eigen::MatrixXd basis(204, 5);
-  for (int k = 0; k < 5; ++k) basis.col(k) = Eigen::Map<const Eigen::VectorXd>(deltas[static_cast<std::size_t>(k)].data(), 204);
+  for (int k = 0; k < 5; ++k)
+    basis.col(k) = Eigen::Map<const Eigen::VectorXd>(deltas[static_cast<std::size_t>(k)].data(), 204);
   Shape2D targets(68, 2);
   std::mt19937 rng(4);
   std::uniform_real_distribution<double> u(50, 150);
@@ -80,7 +81,8 @@ TEST_CASE("JointReprojection's analytic derivatives match numeric ones, and its 
   const double* p2[] = {euler, st};
   REQUIRE(cost.Evaluate(p1, r1.data(), nullptr));
   REQUIRE(pose_cost->Evaluate(p2, r2.data(), nullptr));
-  for (int k = 0; k < 136; ++k) CHECK(r1[static_cast<std::size_t>(k)] == Approx(r2[static_cast<std::size_t>(k)]).margin(1e-10));
+  for (int k = 0; k < 136; ++k)
+    CHECK(r1[static_cast<std::size_t>(k)] == Approx(r2[static_cast<std::size_t>(k)]).margin(1e-10));
 }
 
 TEST_CASE("LinearResidual's derivatives match numeric ones") {

@@ -102,7 +102,8 @@ TEST_CASE("ft-retarget writes the CSV, the glTF animation and the video; bad inp
   const Run missing = run("ft-retarget --landmarks " + (dir / "out.csv").string() + " --avatar " +
                           (dir / "nope.glb").string() + " --csv " + (dir / "x.csv").string());
   CHECK(missing.exit_code == 1);
-  CHECK_THAT(missing.output, Catch::StartsWith("ft-retarget: error: ") && Catch::Contains("nope.glb: avatar not found"));
+  CHECK_THAT(missing.output,
+             Catch::StartsWith("ft-retarget: error: ") && Catch::Contains("nope.glb: avatar not found"));
   std::ofstream(dir / "bad.csv") << "frame,x_0\n1,2\n";
   const Run bad = run("ft-retarget --landmarks " + (dir / "bad.csv").string() + " --csv " + (dir / "x.csv").string());
   CHECK(bad.exit_code == 1);

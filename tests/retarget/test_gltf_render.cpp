@@ -33,7 +33,8 @@ TEST_CASE("glTF export: the file loads back with keyframes equal to the CSV's co
   animation.weights.resize(static_cast<Eigen::Index>(read.frames.size()), 3);
   for (std::size_t t = 0; t < read.frames.size(); ++t) {
     animation.times.push_back(read.frames[t].timestamp);
-    for (int j = 0; j < 3; ++j) animation.weights(static_cast<Eigen::Index>(t), j) = read.frames[t].coefficients[static_cast<std::size_t>(j)];
+    for (int j = 0; j < 3; ++j)
+      animation.weights(static_cast<Eigen::Index>(t), j) = read.frames[t].coefficients[static_cast<std::size_t>(j)];
   }
   write_gltf_animation(dir / "a.glb", avatar, animation);
 
@@ -45,7 +46,8 @@ TEST_CASE("glTF export: the file loads back with keyframes equal to the CSV's co
   for (std::size_t t = 0; t < 20; ++t) {
     CHECK(back.times[t] == Approx(read.frames[t].timestamp).margin(1e-6));
     for (int j = 0; j < 3; ++j)
-      CHECK(back.weights(static_cast<Eigen::Index>(t), j) == Approx(read.frames[t].coefficients[static_cast<std::size_t>(j)]).margin(1e-6));
+      CHECK(back.weights(static_cast<Eigen::Index>(t), j) ==
+            Approx(read.frames[t].coefficients[static_cast<std::size_t>(j)]).margin(1e-6));
   }
   // And it is still the avatar, for the same loader.
   write_obj_folder(avatar, dir / "obj");
@@ -120,5 +122,5 @@ TEST_CASE("render: the ICT avatar, headless", "[shared]") {
   cv::Mat grey;
   cv::cvtColor(neutral, grey, cv::COLOR_BGR2GRAY);
   CHECK(cv::countNonZero(grey != options.background[0]) > neutral.total() / 4);  // the face fills the frame
-  CHECK(cv::norm(neutral, open, cv::NORM_L1) > 1000);                         // and the jaw opens
+  CHECK(cv::norm(neutral, open, cv::NORM_L1) > 1000);                            // and the jaw opens
 }

@@ -43,8 +43,8 @@ TEST_CASE("weak perspective: Euler angles round trip, and the frontal pose is up
   Points3D p(2, 3);
   p << 1, 1, 0, 0, 0, 1;  // up and to the subject's left; towards the camera
   const Shape2D s = pose.project(p);
-  CHECK(s(0, 0) == Approx(2));   // +x model -> image right
-  CHECK(s(0, 1) == Approx(-2));  // +y model (up) -> image up (smaller y)
+  CHECK(s(0, 0) == Approx(2));            // +x model -> image right
+  CHECK(s(0, 1) == Approx(-2));           // +y model (up) -> image up (smaller y)
   CHECK(pose.depth(p)(1) == Approx(-1));  // towards the camera: nearer (smaller camera z)
 }
 

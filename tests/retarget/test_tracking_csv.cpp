@@ -41,7 +41,8 @@ std::string slurp(const std::filesystem::path& p) {
 TEST_CASE("tracking CSV: header") {
   const std::string header = tracking_csv_header({"jawOpen"});
   CHECK(header.rfind("frame,timestamp,success,confidence,x_0,x_1,", 0) == 0);
-  CHECK_THAT(header, Catch::Contains(",x_67,y_0,") && Catch::EndsWith(",y_67,pose_Rx,pose_Ry,pose_Rz,pose_scale,pose_Tx,pose_Ty,jawOpen"));
+  CHECK_THAT(header, Catch::Contains(",x_67,y_0,") &&
+                         Catch::EndsWith(",y_67,pose_Rx,pose_Ry,pose_Rz,pose_scale,pose_Tx,pose_Ty,jawOpen"));
 }
 
 TEST_CASE("tracking CSV: round trip, with failed rows and coefficient columns") {
@@ -118,7 +119,8 @@ TEST_CASE("tracking CSV: malformed input names file:line") {
                     Catch::Contains(line3) && Catch::Contains("empty on a success row"));
   CHECK_THROWS_WITH(read_tracking_csv(variant("\n1,0.040000,1,0.75,", "\n1,0.040000,1,0.75,7,")),
                     Catch::Contains(line3) && Catch::Contains("fields, the header has"));
-  CHECK_THROWS_WITH(read_tracking_csv(variant(",x_5,", ",x_five,")), Catch::Contains("bad.csv:1: ") && Catch::Contains("x_5"));
+  CHECK_THROWS_WITH(read_tracking_csv(variant(",x_5,", ",x_five,")),
+                    Catch::Contains("bad.csv:1: ") && Catch::Contains("x_5"));
   std::ofstream(dir / "empty.csv") << "";
   CHECK_THROWS_WITH(read_tracking_csv(dir / "empty.csv"), Catch::Contains("empty.csv") && Catch::Contains("no header"));
   CHECK_THROWS_WITH(read_tracking_csv(dir / "nope.csv"), Catch::Contains("nope.csv: cannot open"));

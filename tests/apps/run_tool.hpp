@@ -1,0 +1,49 @@
+#pragma once
+// Running the built command-line tools from the end-to-end tests.
+
+#include <sys/wait.h>
+
+#include <catch2/catch.hpp>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include "test_data.hpp"
+
+namespace facetrack::testing {
+
+struct ToolRun {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr together
+};
+
+// Runs "<bin>/<command line>" through the shell and collects what it printed.
+inline ToolRun run_tool(const std::string& command_line) {
+  const std::string command = std::string(FACETRACK_BIN_DIR) + "/" + command_line + " 2>&1 </dev/null";
+  ToolRun result;
+  FILE* pipe = popen(command.c_str(), "r");
+  REQUIRE(pipe);
+  char buffer[4096];
+  while (std::fgets(buffer, sizeof buffer, pipe)) result.output += buffer;
+  const int status = pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+// Links the first `n` images of the shared fit split (and their .pts) into `dir`; false (and a
+// skip message) without the shared data.
+inline bool make_small_dataset(const std::filesystem::path& dir, int n) {
+  const auto list = shared_data("data/300w-train-fit.txt");
+  if (!list) return false;
+  std::ifstream in(*list);
+  std::string name;
+  const auto folder = list->parent_path() / "300w-train";
+  for (int i = 0; i < n && std::getline(in, name); ++i) {
+    std::filesystem::create_symlink(folder / (name + ".pts"), dir / (name + ".pts"));
+    std::filesystem::create_symlink(folder / (name + ".jpg"), dir / (name + ".jpg"));
+  }
+  return true;
+}
+
+}  // namespace facetrack::testing

@@ -1,0 +1,113 @@
+#include <catch2/catch.hpp>
+#include <fstream>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "facetrack/model_file.hpp"
+#include "facetrack/results_csv.hpp"
+#include "facetrack/shape_model.hpp"
+#include "run_tool.hpp"
+#include "test_data.hpp"
+
+using namespace facetrack;
+using namespace facetrack::testing;
+
+namespace {
+
+// A small model trained once (from 60 shared images) for all the ft-track tests.
+const std::filesystem::path* small_model() {
+  static TempDir dir;
+  static bool trained = [] {
+    std::filesystem::create_directories(dir / "data");
+    if (!make_small_dataset(dir / "data", 60)) return false;
+    const ToolRun r = run_tool("ft-train --data " + (dir / "data").string() + " --out " + (dir / "m.ftm").string() +
+                               " --patch-scales 25 40");
+    INFO(r.output);
+    REQUIRE(r.exit_code == 0);
+    return true;
+  }();
+  static const std::filesystem::path path = dir / "m.ftm";
+  return trained ? &path : nullptr;
+}
+
+std::string track(const std::filesystem::path& model, const std::string& images, const std::filesystem::path& csv) {
+  return "ft-track --model " + model.string() + " --images " + images + " --csv " + csv.string();
+}
+
+}  // namespace
+
+TEST_CASE("ft-track finds the landmarks in real photos and writes one row per image", "[shared]") {
+  const auto* model = small_model();
+  if (!model) return;
+  const auto dev = shared_data("data/300w-train-dev.txt");
+  TempDir out;
+  // The first ten dev images (not used by the small model).
+  std::ofstream(out / "list.txt") << [&] {
+    std::ifstream in(*dev);
+    std::string name, text;
+    for (int i = 0; i < 10 && std::getline(in, name); ++i) text += name + "\n";
+    return text;
+  }();
+  const ToolRun r = run_tool(track(*model, (out / "list.txt").string(), out / "r.csv") + " --image-root " +
+                             (dev->parent_path() / "300w-train").string() + " --overlay " + (out / "ov").string());
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const auto rows = read_image_results_csv(out / "r.csv");
+  REQUIRE(rows.size() == 10);
+  int found = 0;
+  for (const auto& row : rows) found += row.success;
+  CHECK(found >= 8);
+  CHECK(std::filesystem::exists(out / "ov" / (std::filesystem::path(rows[0].file).stem().string() + ".overlay.jpg")));
+}
+
+TEST_CASE("ft-track gives failed rows or clear errors for bad input, never a crash", "[shared]") {
+  const auto* model = small_model();
+  if (!model) return;
+  TempDir dir;
+  SECTION("non-face, tiny, huge, grey, 16-bit and unreadable images") {
+    std::filesystem::create_directories(dir / "in");
+    cv::Mat noise(300, 400, CV_8UC3);
+    cv::randu(noise, 0, 255);
+    cv::imwrite((dir / "in" / "a_noise.png").string(), noise);
+    cv::imwrite((dir / "in" / "b_tiny.png").string(), cv::Mat(3, 2, CV_8U, cv::Scalar(9)));
+    cv::imwrite((dir / "in" / "c_huge.jpg").string(), cv::Mat(4000, 5000, CV_8U, cv::Scalar(90)));
+    cv::imwrite((dir / "in" / "d_grey.png").string(), cv::Mat(200, 200, CV_8U, cv::Scalar(128)));
+    cv::imwrite((dir / "in" / "e_deep.png").string(), cv::Mat(200, 200, CV_16U, cv::Scalar(40000)));
+    std::ofstream(dir / "in" / "f_broken.jpg") << "not a jpeg";
+    const ToolRun r = run_tool(track(*model, (dir / "in").string(), dir / "r.csv"));
+    INFO(r.output);
+    CHECK(r.exit_code == 0);
+    CHECK_THAT(r.output, Catch::Contains("f_broken.jpg") && Catch::Contains("cannot decode"));
+    const auto rows = read_image_results_csv(dir / "r.csv");
+    REQUIRE(rows.size() == 6);
+    for (const auto& row : rows) CHECK_FALSE(row.success);
+  }
+  SECTION("an empty folder") {
+    std::filesystem::create_directories(dir / "empty");
+    const ToolRun r = run_tool(track(*model, (dir / "empty").string(), dir / "r.csv"));
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Catch::Contains("no images"));
+    CHECK_FALSE(std::filesystem::exists(dir / "r.csv"));
+  }
+  SECTION("a model file of the wrong kind") {
+    cv::imwrite((dir / "x.png").string(), cv::Mat(50, 50, CV_8U, cv::Scalar(1)));
+    const ToolRun r = run_tool(track(dir / "x.png", (dir / "x.png").string(), dir / "r.csv"));
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Catch::Contains("x.png") && Catch::Contains("not a facetrack model"));
+  }
+  SECTION("a model without patch experts") {
+    ModelFile shape_only;
+    ShapeModel::read(ModelFile::load(*model)).write(shape_only);
+    shape_only.save(dir / "shape.ftm");
+    cv::imwrite((dir / "x.png").string(), cv::Mat(50, 50, CV_8U, cv::Scalar(1)));
+    const ToolRun r = run_tool(track(dir / "shape.ftm", (dir / "x.png").string(), dir / "r.csv"));
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Catch::Contains("shape.ftm") && Catch::Contains("no PTCH section"));
+  }
+  SECTION("a CSV that cannot be written") {
+    cv::imwrite((dir / "x.png").string(), cv::Mat(50, 50, CV_8U, cv::Scalar(1)));
+    const ToolRun r = run_tool(track(*model, (dir / "x.png").string(), dir / "no" / "such" / "r.csv"));
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Catch::Contains("r.csv"));
+  }
+}

@@ -7,7 +7,11 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <map>
 
 #include "facetrack/dataset.hpp"
 #include "facetrack/error.hpp"
@@ -58,6 +62,7 @@ int main(int argc, char** argv) {
   bool per_image = false;
   int hypotheses = 1;
   std::string init_mode = "detector";
+  std::string method = "clm", texture_scaling = "trace";
   app.add_option("--model", model_path, "Model file")->required();
   app.add_option("--data", data, "The shared data root")->capture_default_str();
   app.add_option("--list", list, "Image list, relative to --data")->capture_default_str();
@@ -67,14 +72,39 @@ int main(int argc, char** argv) {
   app.add_option("--prior-weight", fit_options.prior_weight)->capture_default_str();
   app.add_option("--covariance-floor", fit_options.covariance_floor)->capture_default_str();
   app.add_option("--kde-sigma", fit_options.kde_sigma)->capture_default_str();
+  app.add_option("--temperatures", fit_options.temperatures)->capture_default_str();
+  app.add_option("--method", method, "The objective: the plain CLM, or CLM plus the AAM texture term")
+      ->check(CLI::IsMember({"clm", "clm+aam"}))
+      ->capture_default_str();
+  app.add_option("--texture-weight", fit_options.texture_weight, "w of eq. 8 (w1 with --adaptive)")
+      ->capture_default_str();
+  app.add_flag("--adaptive", fit_options.adaptive_texture_weight, "Adapt the texture weight by eq. 18");
+  app.add_option("--weight-updates", fit_options.texture_weight_update_iterations,
+                 "Adaptive weight: stop updating after this many texture steps (0: never)")
+      ->capture_default_str();
+  app.add_option("--texture-scaling", texture_scaling, "How K is chosen at the initial estimate")
+      ->check(CLI::IsMember({"trace", "cost"}))
+      ->capture_default_str();
+  app.add_option("--texture-scale-factor", fit_options.texture_scale_factor, "A factor on K")->capture_default_str();
+  app.add_option("--texture-levels", fit_options.texture_levels, "Finest levels that use the texture (0: all)")
+      ->capture_default_str();
+  app.add_option("--texture-modes", fit_options.texture_modes, "Appearance modes projected out (0: all)")
+      ->capture_default_str();
+  app.add_option("--texture-blur", fit_options.texture_blur, "Gaussian sigma on the texture's image (0: none)")
+      ->capture_default_str();
   app.add_option("--response", approximation)->check(CLI::IsMember({"gaussian", "kde"}))->capture_default_str();
   app.add_option("--init", init_mode,
                  "Start from the detector box, or (to measure the patch experts alone) from the truth's "
                  "similarity pose or its full projection")
       ->check(CLI::IsMember({"detector", "truth-pose", "truth"}))
       ->capture_default_str();
-  app.add_option("--hypotheses", hypotheses, "Experimental: fit from 1, 3 or 5 starting scales, keep the most confident")
+  app.add_option("--hypotheses", hypotheses,
+                 "Experimental: fit from 1, 3 or 5 starting scales, keep the most confident")
       ->capture_default_str();
+  std::filesystem::path detections_cache;
+  app.add_option("--detections", detections_cache,
+                 "Cache of the matched detections: read if the file exists, else written (saves the detector's "
+                 "time when comparing fit options)");
   app.add_flag("--per-image", per_image, "Print every image's initial and fitted error");
   app.add_option("--final-response", final_approximation)
       ->check(CLI::IsMember({"gaussian", "kde"}))
@@ -86,18 +116,54 @@ int main(int argc, char** argv) {
         approximation == "kde" ? ResponseApproximation::KdeMeanShift : ResponseApproximation::Gaussian;
     fit_options.final_approximation =
         final_approximation == "kde" ? ResponseApproximation::KdeMeanShift : ResponseApproximation::Gaussian;
+    fit_options.method = method == "clm+aam" ? FitMethod::ClmAam : FitMethod::Clm;
+    fit_options.texture_scaling = texture_scaling == "cost" ? TextureScaling::CostRatio : TextureScaling::HessianTrace;
     const FaceModel model = FaceModel::load(model_path);
     DatasetOptions options{data / "data" / "300w-train", data / list};
     const Dataset dataset = load_dataset(options);
-    ImageAligner aligner(model, fit_options);
-    const Fitter fitter(model.shape, model.patches, fit_options);
+    // The aligner is used for its detector only; its own fitter is the plain CLM.
+    FitOptions detector_fit_options = fit_options;
+    detector_fit_options.method = FitMethod::Clm;
+    ImageAligner aligner(model, detector_fit_options);
+    const Fitter fitter(model.shape, model.patches, &model.texture, fit_options);
     std::vector<double> init_nme, fit_nme;
     std::vector<std::array<double, 5>> init_regions, fit_regions;
+    // The paper's figure: RMSE in pixels, with the face size (the truth's inter-ocular distance).
+    double init_rmse = 0.0, fit_rmse = 0.0, inter_ocular = 0.0;
     double fit_seconds = 0.0;
     int fits = 0;
+    // name -> matched detection (box and view), or absent when none matched.
+    std::map<std::string, FaceDetection> cached;
+    const bool read_cache = !detections_cache.empty() && std::filesystem::exists(detections_cache);
+    if (read_cache) {
+      std::ifstream in(detections_cache);
+      std::string name;
+      FaceDetection d;
+      int view = 0;
+      while (in >> name >> d.box.x >> d.box.y >> d.box.width >> d.box.height >> view >> d.neighbours) {
+        d.view = static_cast<FaceDetection::View>(view);
+        cached[name] = d;
+      }
+    }
+    std::ofstream cache_out;
+    if (!detections_cache.empty() && !read_cache) cache_out.open(detections_cache);
     for (const auto& item : dataset.items) {
-      const auto detections = aligner.detector().detect(item.image);
-      const int k = match_detection(detections, item.shape);
+      std::vector<FaceDetection> detections;
+      int k = -1;
+      if (read_cache) {
+        const auto it = cached.find(item.name);
+        if (it != cached.end()) {
+          detections.push_back(it->second);
+          k = 0;
+        }
+      } else {
+        detections = aligner.detector().detect(item.image);
+        k = match_detection(detections, item.shape);
+        if (k >= 0 && cache_out)
+          cache_out << std::setprecision(10) << item.name << ' ' << detections[k].box.x << ' ' << detections[k].box.y
+                    << ' ' << detections[k].box.width << ' ' << detections[k].box.height << ' '
+                    << static_cast<int>(detections[k].view) << ' ' << detections[k].neighbours << '\n';
+      }
       if (k < 0) continue;
       ShapeParameters init = model.initialiser.initial(detections[k]);
       if (init_mode == "truth") init = model.shape.project(item.shape);
@@ -121,14 +187,29 @@ int main(int argc, char** argv) {
       fits += repeats;
       fit_nme.push_back(inter_ocular_nme(a.fit.shape, item.shape));
       fit_regions.push_back(region_errors(a.fit.shape, item.shape));
-      if (per_image)
-        std::printf("%-32s view %d  box %4.0f  init %6.2f%%  fit %6.2f%%  confidence %.3f  iterations %d\n",
-                    item.name.c_str(), static_cast<int>(detections[k].view), detections[k].box.width,
-                    100 * init_nme.back(), 100 * fit_nme.back(), a.fit.confidence, a.fit.iterations);
+      init_rmse += rmse_pixels(init_shape, item.shape);
+      fit_rmse += rmse_pixels(a.fit.shape, item.shape);
+      inter_ocular += ibug68::inter_ocular_distance(item.shape);
+      if (per_image) {
+        // The start's pose against the truth's: scale ratio, rotation, and centre offset in
+        // units of the truth's scale (x right, y down).
+        const SimilarityTransform truth_pose = align_similarity(model.shape.mean_shape(), item.shape);
+        const double ts = truth_pose.scale();
+        std::printf(
+            "%-32s view %d  box %4.0f  init %6.2f%%  fit %6.2f%%  confidence %.3f  iterations %d  start scale %.3f "
+            "angle %+.2f offset %+.3f %+.3f\n",
+            item.name.c_str(), static_cast<int>(detections[k].view), detections[k].box.width, 100 * init_nme.back(),
+            100 * fit_nme.back(), a.fit.confidence, a.fit.iterations, init.pose.scale() / ts,
+            std::atan2(truth_pose.b, truth_pose.a), (init.pose.tx - truth_pose.tx) / ts,
+            (init.pose.ty - truth_pose.ty) / ts);
+      }
     }
     const int images = static_cast<int>(dataset.items.size());
     report("initial", init_nme, images, init_regions);
     report("fitted", fit_nme, images, fit_regions);
+    const double found = static_cast<double>(std::max<std::size_t>(1, fit_nme.size()));
+    std::printf("RMSE initial %.2f px  fitted %.2f px  (mean inter-ocular distance %.1f px)\n", init_rmse / found,
+                fit_rmse / found, inter_ocular / found);
     std::printf("fit time %.2f ms per face (one thread, %d fits)\n", 1000.0 * fit_seconds / std::max(1, fits), fits);
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_fit: error: %s\n", e.what());

@@ -121,6 +121,8 @@ int main(int argc, char** argv) {
       options.alternations = std::atoi(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--joint"))
       options.joint_iterations = std::atoi(argv[i + 1]);
+    else if (!std::strcmp(argv[i], "--coefficient-weight"))
+      options.coefficient_weight = std::atof(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--prior-weight"))
       options.prior_weight = std::atof(argv[i + 1]);
     else {

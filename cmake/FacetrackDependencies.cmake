@@ -1,6 +1,6 @@
 # Third-party packages, all from Debian 12. Why each one is here: docs/dependencies.md.
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs objdetect videoio)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs objdetect videoio highgui)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(ZLIB REQUIRED)
 if(FACETRACK_BUILD_APPS)

@@ -19,6 +19,14 @@ fs::path shared_data_root() {
   return env && *env ? fs::path(env) : fs::path("../shared");
 }
 
+std::filesystem::path beside_avatar(const std::filesystem::path& avatar, const std::string& name) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const fs::path folder = fs::is_directory(avatar, ec) ? avatar : avatar.parent_path();
+  if (fs::exists(folder / name, ec) || !fs::exists(folder.parent_path() / name, ec)) return folder / name;
+  return folder.parent_path() / name;
+}
+
 int run_tool(const char* tool, const std::function<int()>& body) {
   try {
     return body();

@@ -12,6 +12,9 @@ namespace facetrack::apps {
 // $FACETRACK_DATA, else "../shared" (relative to the working directory).
 std::filesystem::path shared_data_root();
 
+// A file that comes with an avatar: beside a .glb/.gltf, or in (else beside) an OBJ folder.
+std::filesystem::path beside_avatar(const std::filesystem::path& avatar, const std::string& name);
+
 // Runs `body`; prints "<tool>: error: <message>" for facetrack::Error and other exceptions
 // and returns 1, or returns what `body` returns.
 int run_tool(const char* tool, const std::function<int()>& body);

@@ -1,1 +1,2 @@
-facetrack_add_app(NAME ft-track SOURCES main.cpp DEPS OpenMP::OpenMP_CXX opencv_imgcodecs opencv_imgproc)
+facetrack_add_app(NAME ft-track SOURCES main.cpp images.cpp video.cpp
+  DEPS OpenMP::OpenMP_CXX opencv_imgcodecs opencv_imgproc opencv_videoio opencv_highgui)

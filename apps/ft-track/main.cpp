@@ -1,157 +1,122 @@
-// ft-track: finds the 68 landmarks in images (and, from issue 5, tracks them in videos).
-
-#include <omp.h>
+// ft-track: finds the 68 landmarks of the face in still images (--images), or tracks them
+// through a video or a camera (--video, --camera). Options bind straight to the library's
+// option structs; the work is in images.cpp and video.cpp.
 
 #include <CLI/CLI.hpp>
-#include <chrono>
-#include <cstdio>
-#include <map>
-#include <opencv2/imgcodecs.hpp>
-#include <opencv2/imgproc.hpp>
 
 #include "app_common.hpp"
-#include "facetrack/drawing.hpp"
 #include "facetrack/error.hpp"
-#include "facetrack/face_model.hpp"
-#include "facetrack/image.hpp"
-#include "facetrack/image_aligner.hpp"
-#include "facetrack/model_file.hpp"
-#include "facetrack/results_csv.hpp"
+#include "track_modes.hpp"
 
 using namespace facetrack;
-namespace fs = std::filesystem;
 
 namespace {
 
-struct ImageJob {
-  ImageResult result;
-  std::string problem;  // why an image could not be read
-  double fit_ms = 0.0;
-  double detect_ms = 0.0;
-};
+void add_fit_options(CLI::App& app, FitOptions& fit, std::string& approximation, const std::string& prefix,
+                     const std::string& what) {
+  app.add_option("--" + prefix + "windows", fit.windows, what + ": search window per scale, coarse to fine (odd)")
+      ->capture_default_str();
+  app.add_option("--" + prefix + "rigid-iterations", fit.rigid_iterations, what + ": pose-only steps per scale")
+      ->capture_default_str();
+  app.add_option("--" + prefix + "iterations", fit.iterations, what + ": full steps per scale")->capture_default_str();
+  app.add_option("--" + prefix + "prior-weight", fit.prior_weight, what + ": weight of the shape prior")
+      ->capture_default_str();
+  app.add_option("--" + prefix + "response", approximation,
+                 what + ": response map approximation, gaussian (the paper's eq. 5) or kde (mean-shift)")
+      ->check(CLI::IsMember({"gaussian", "kde"}))
+      ->capture_default_str();
+}
 
-void write_overlay(const fs::path& folder, const fs::path& image_path, const ImageAlignment& alignment) {
-  cv::Mat bgr = cv::imread(image_path.string(), cv::IMREAD_COLOR);
-  if (bgr.empty()) return;
-  if (alignment.found) {
-    cv::rectangle(bgr, alignment.detection.box, cv::Scalar(255, 160, 0), 1);
-    draw_landmarks(bgr, alignment.fit.shape);
-  }
-  std::vector<std::uint8_t> bytes;
-  cv::imencode(".jpg", bgr, bytes);
-  write_file_atomically(folder / (image_path.stem().string() + ".overlay.jpg"), bytes);
+ResponseApproximation approximation_of(const std::string& name) {
+  return name == "kde" ? ResponseApproximation::KdeMeanShift : ResponseApproximation::Gaussian;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"ft-track: find the 68 iBUG landmarks of the face in each image"};
-  fs::path model_path, images, image_root, csv, overlay;
-  FitOptions fit_options;
-  FaceDetectorOptions detector_options;
-  int threads = 1;
-  std::string approximation = "gaussian";
+  CLI::App app{"ft-track: find the 68 iBUG landmarks in images, or track them through a video or a camera"};
+  apps::ImageModeOptions images;
+  apps::VideoModeOptions video;
+  video.landmarks_3d = apps::shared_data_root() / "avatars" / "ict-face" / "ibug68_mean_neutral.txt";
+  std::filesystem::path model, csv;
+  std::string image_response = "gaussian", detection_response = "gaussian", tracking_response = "gaussian";
+  bool no_window = false;
 
-  app.add_option("--model", model_path, "Model file from ft-train (default: the shipped models/face68.ftm)");
-  app.add_option("--images", images, "A folder of images, an image, or a text file listing images (one per line)")
+  app.add_option("--model", model, "Model file from ft-train (default: the shipped models/face68.ftm)");
+  auto* images_option =
+      app.add_option("--images", images.images, "A folder of images, an image, or a text file listing images");
+  auto* video_option = app.add_option("--video", video.video,
+                                      "A video file (any format FFmpeg reads) or an image sequence pattern "
+                                      "such as frames/%04d.png");
+  auto* camera_option = app.add_option("--camera", video.camera, "Track live from camera N");
+  images_option->excludes(video_option)->excludes(camera_option);
+  video_option->excludes(camera_option);
+  app.add_option("--csv", csv,
+                 "Output CSV. Images: file,success,confidence,x_0..x_67,y_0..y_67. Videos: frame,timestamp,success,"
+                 "confidence,x_0..x_67,y_0..y_67,pose_Rx,pose_Ry,pose_Rz,pose_scale,pose_Tx,pose_Ty (0-based "
+                 "pixels, radians)")
       ->required();
-  app.add_option("--image-root", image_root,
-                 "Folder that relative names in an --images list are relative to "
-                 "(default: the list's folder)");
-  app.add_option("--csv", csv, "Output CSV: file,success,confidence,x_0..x_67,y_0..y_67 (0-based pixels)")->required();
-  app.add_option("--overlay", overlay, "Folder to write each image with its landmarks drawn (NAME.overlay.jpg)");
-  app.add_option("--threads", threads, "Images processed in parallel")->capture_default_str();
-  app.add_option("--windows", fit_options.windows, "Search window per scale, coarse to fine (odd, reference px)")
+
+  app.add_option("--image-root", images.image_root,
+                 "Images: folder that relative names in an --images list are relative to (default: the list's)");
+  app.add_option("--overlay", images.overlay,
+                 "Images: folder for NAME.overlay.jpg with the landmarks drawn. Videos: an .mp4 with landmarks, pose "
+                 "axes and status drawn");
+  app.add_option("--threads", images.threads, "Images: how many are processed in parallel")->capture_default_str();
+  add_fit_options(app, images.fit, image_response, "", "Images");
+
+  add_fit_options(app, video.tracker.detection_fit, detection_response, "detection-", "Videos, fit after a detection");
+  add_fit_options(app, video.tracker.tracking_fit, tracking_response, "tracking-",
+                  "Videos, fit from the previous frame");
+  app.add_option("--min-confidence", video.tracker.min_confidence,
+                 "Videos: a fit below this confidence is a lost face (re-detect)")
       ->capture_default_str();
-  app.add_option("--rigid-iterations", fit_options.rigid_iterations, "Pose-only steps per scale")
+  app.add_option("--redetect-interval", video.tracker.redetect_interval,
+                 "Videos: while lost, run the detector every N frames")
       ->capture_default_str();
-  app.add_option("--iterations", fit_options.iterations, "Full steps per scale")->capture_default_str();
-  app.add_option("--prior-weight", fit_options.prior_weight, "Weight of the shape prior")->capture_default_str();
-  app.add_option("--response", approximation,
-                 "Response map approximation: gaussian (the paper's eq. 5) or kde "
-                 "(regularised landmark mean-shift)")
-      ->check(CLI::IsMember({"gaussian", "kde"}))
+  app.add_option("--landmarks-3d", video.landmarks_3d, "Videos: 3D landmarks of a mean head, for the head pose")
       ->capture_default_str();
-  app.add_option("--kde-sigma", fit_options.kde_sigma, "Kernel width of the kde approximation (reference px)")
+  app.add_option("--max-frames", video.max_frames, "Videos: stop after this many frames (0: all)")
       ->capture_default_str();
-  app.add_option("--cascade", detector_options.frontal_cascade, "OpenCV cascade of the frontal face detector")
+  app.add_option("--avatar", video.avatar,
+                 "Videos: also retarget onto this avatar (.glb/.gltf or OBJ folder, e.g. "
+                 "$FACETRACK_DATA/avatars/ict-face/ict-face.glb) and append one coefficient column per blendshape")
+      ->check(CLI::ExistingPath);
+  app.add_option("--prior", video.prior, "Videos with --avatar: animation prior (default: the shipped one)");
+  app.add_option("--render", video.render,
+                 "Videos with --avatar: write a side-by-side .mp4 (input with landmarks | animated avatar)");
+  app.add_option("--neutral-frame", video.retarget.neutral_frame,
+                 "Videos with --avatar: the frame of the user's neutral face (default: chosen in the first seconds)")
+      ->capture_default_str();
+  app.add_option("--animation-prior-weight", video.retarget.retarget.prior_weight,
+                 "Videos with --avatar: w1 of eq. 21, the weight of the animation prior")
+      ->capture_default_str();
+  app.add_option("--coefficient-weight", video.retarget.retarget.coefficient_weight,
+                 "Videos with --avatar: weight of the ridge |b|^2 on the blendshape coefficients")
+      ->capture_default_str();
+  app.add_flag("--no-window", no_window, "Camera: do not show the live window");
+  app.add_option("--cascade", images.detector.frontal_cascade, "OpenCV cascade of the frontal face detector")
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   return apps::run_tool("ft-track", [&] {
-    fit_options.approximation =
-        approximation == "kde" ? ResponseApproximation::KdeMeanShift : ResponseApproximation::Gaussian;
-    fit_options.validate();
-    detector_options.validate();
-    if (threads < 1) throw Error("--threads must be at least 1");
-    if (model_path.empty()) model_path = default_model_path();
-    const FaceModel model = FaceModel::load(model_path);
-    const std::vector<fs::path> paths = list_images(images, image_root);
-    std::error_code ec;
-    if (!overlay.empty()) {
-      fs::create_directories(overlay, ec);
-      if (!fs::is_directory(overlay, ec)) throw Error(overlay.string() + ": cannot create the overlay folder");
+    images.model = video.model = model;
+    images.csv = video.csv = csv;
+    images.fit.approximation = approximation_of(image_response);
+    video.tracker.detection_fit.approximation = approximation_of(detection_response);
+    video.tracker.tracking_fit.approximation = approximation_of(tracking_response);
+    video.tracker.detector = images.detector;
+    video.overlay = images.overlay;
+    video.show_window = !no_window;
+    if (!images.images.empty()) {
+      images.fit.validate();
+      images.detector.validate();
+      return apps::track_images(images);
     }
-
-    std::vector<ImageJob> jobs(paths.size());
-    apps::Progress progress("images", static_cast<int>(paths.size()));
-    int done = 0;
-    const auto start = std::chrono::steady_clock::now();
-    // Construct one aligner up front so that a bad detector setup fails here, with its message.
-    { ImageAligner check(model, fit_options, detector_options); }
-#pragma omp parallel num_threads(threads)
-    {
-      ImageAligner aligner(model, fit_options, detector_options);
-#pragma omp for schedule(dynamic)
-      for (int i = 0; i < static_cast<int>(paths.size()); ++i) {
-        ImageJob& job = jobs[i];
-        job.result.file = paths[i].string();
-        try {
-          const cv::Mat gray = read_gray_image(paths[i]);
-          const auto t0 = std::chrono::steady_clock::now();
-          const auto detections = aligner.detector().detect(gray);
-          const auto t1 = std::chrono::steady_clock::now();
-          ImageAlignment alignment;
-          if (!detections.empty()) alignment = aligner.align_in_box(gray, detections.front());
-          const auto t2 = std::chrono::steady_clock::now();
-          job.detect_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
-          job.fit_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
-          job.result.success = alignment.found;
-          if (alignment.found) {
-            job.result.confidence = alignment.fit.confidence;
-            job.result.shape = alignment.fit.shape;
-          }
-          if (!overlay.empty()) write_overlay(overlay, paths[i], alignment);
-        } catch (const Error& e) {
-          job.problem = e.what();
-        }
-#pragma omp critical
-        progress.update(++done);
-      }
-    }
-    progress.finish();
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-
-    std::vector<ImageResult> results;
-    int found = 0, unreadable = 0;
-    double fit_ms = 0.0, detect_ms = 0.0;
-    for (const auto& job : jobs) {
-      if (!job.problem.empty()) {
-        std::fprintf(stderr, "ft-track: warning: %s\n", job.problem.c_str());
-        ++unreadable;
-      }
-      found += job.result.success;
-      fit_ms += job.fit_ms;
-      detect_ms += job.detect_ms;
-      results.push_back(job.result);
-    }
-    write_image_results_csv(csv, results);
-    std::fprintf(stderr,
-                 "ft-track: %zu images, face found in %d (%.1f%%), %d unreadable; %.1f s (%d thread%s), detection "
-                 "%.1f ms and fit %.2f ms per image\n",
-                 paths.size(), found, 100.0 * found / std::max<std::size_t>(1, paths.size()), unreadable, seconds,
-                 threads, threads == 1 ? "" : "s", detect_ms / std::max<std::size_t>(1, paths.size()),
-                 fit_ms / std::max(1, found));
-    return 0;
+    if (video.video.empty() && video.camera < 0) throw Error("give --images, --video or --camera");
+    video.tracker.validate();
+    video.retarget.validate();
+    if (video.avatar.empty() && !video.render.empty()) throw Error("--render needs --avatar");
+    return apps::track_video(video);
   });
 }

@@ -56,6 +56,12 @@ int main(int argc, char** argv) {
   app.add_option("--patch-channels", patch_options.channels,
                  "Patch expert features: 1 = grey levels, 2 = grey levels and gradient magnitude")
       ->capture_default_str();
+  app.add_option("--scale-jitter", patch_options.scale_jitter,
+                 "Patch expert training faces are rescaled by up to this fraction at random")
+      ->capture_default_str();
+  app.add_option("--rotation-jitter", patch_options.rotation_jitter,
+                 "Patch expert training faces are rotated by up to this many radians at random")
+      ->capture_default_str();
   app.add_option("--svm-cost", patch_options.svm_cost, "Linear SVM cost C of the patch experts")->capture_default_str();
   app.add_option("--close-negatives", patch_options.close_negatives,
                  "Negatives 1.5-4 px from each landmark, per image (reference px)")

@@ -28,5 +28,8 @@ struct FaceModel {
 // running executable's install prefix, else models/face68.ftm in the source tree. Throws Error
 // listing the places looked at when none exists.
 std::filesystem::path default_model_path();
+// The shipped animation prior (models/animation-prior.ftm, made by ft-train-prior), found the
+// same way; $FACETRACK_PRIOR overrides it.
+std::filesystem::path default_animation_prior_path();
 
 }  // namespace facetrack

@@ -9,7 +9,15 @@
 // current landmarks, approximates each by a Gaussian (eq. 5) or a kernel density (regularised
 // landmark mean-shift), and takes one regularised Gauss-Newton step (eqs. 12 and 17): first
 // rigid steps (pose only), then full steps (pose and shape).
+//
+// With FitMethod::ClmAam (the paper's improved CLM) each step also linearises the AAM texture
+// term Q_aam (eq. 9) of the eye and lip pixels through the piecewise-affine warp of the current
+// shape, with the appearance basis projected out (eq. 14), and solves the combined system
+// H = (1 - w) H_c + w K H_a, g = (1 - w) g_c + w K g_a (eqs. 11 and 15). The shape prior is
+// added to H at full weight, as in the plain CLM, so that w = 1 (texture only) stays
+// regularised.
 
+#include <memory>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -17,12 +25,30 @@
 #include "facetrack/geometry.hpp"
 #include "facetrack/patch_experts.hpp"
 #include "facetrack/shape_model.hpp"
+#include "facetrack/texture_model.hpp"
 
 namespace facetrack {
+
+namespace detail {
+class TextureTerm;
+}
 
 enum class ResponseApproximation {
   Gaussian,      // the paper's eq. 5: mean at the peak, probability-weighted covariance
   KdeMeanShift,  // Saragih et al.'s regularised landmark mean-shift: Gaussian-kernel density
+};
+
+enum class FitMethod {
+  Clm,     // the patch experts and the shape prior only (the paper's eq. 6)
+  ClmAam,  // plus the AAM global texture term (eq. 8); needs a texture model
+};
+
+// How K of eq. 8 makes Q_aam commensurate with Q_clm. It is chosen once per fit, at the first
+// step that uses the texture (the initial estimate), from the two terms' Gauss-Newton
+// quantities there, and then held fixed so that the objective does not change under the fit.
+enum class TextureScaling {
+  HessianTrace,  // K = trace(H_c) / trace(H_a): the two terms pull equally hard per unit step
+  CostRatio,     // K = Q_clm / Q_aam (the landmark part of Q_clm, without the prior)
 };
 
 struct FitOptions {
@@ -50,8 +76,33 @@ struct FitOptions {
   bool subpixel_peak = true;
   // KDE mean-shift: the kernel's standard deviation (reference-frame pixels).
   double kde_sigma = 1.5;
+  // The calibrated maps are sharp (they are fitted to say "this pixel" against all others); a
+  // temperature above 1 flattens them, per level (coarse to fine; the last entry repeats), so
+  // that a wrong peak in a coarse map does not pull as hard as a right one in a fine map.
+  std::vector<double> temperatures{1.0};
   // Compute the landmarks' response maps in parallel (OpenMP).
   bool parallel = false;
+
+  // The objective. ClmAam needs the Fitter constructor that takes a texture model.
+  FitMethod method = FitMethod::Clm;
+  // w of eq. 8 in [0, 1]: 0 is the plain CLM's objective, 1 the texture's alone (plus the prior).
+  // With adaptive_texture_weight it is w1, the weight of the first texture step.
+  double texture_weight = 0.6;
+  // The paper's eq. 18: w_i = exp(-a (Q_aam(i-1) / Q_0)^2) with a = -ln w1 (eq. 19), so that the
+  // texture pulls harder as it comes to match.
+  bool adaptive_texture_weight = false;
+  // Adaptive weight: stop updating w after this many texture steps and keep the last value
+  // (the paper's speed trick); 0 = update at every step.
+  int texture_weight_update_iterations = 0;
+  TextureScaling texture_scaling = TextureScaling::HessianTrace;
+  // A constant factor on K, for experiments (1 = K as chosen by texture_scaling).
+  double texture_scale_factor = 1.0;
+  // The texture term is used at this many of the finest levels (0 or more than there are: all).
+  int texture_levels = 0;
+  // Appearance modes projected out of the texture term (0 = all of the model's).
+  int texture_modes = 0;
+  // Gaussian smoothing (level-frame pixels, 0 = none) of the image the texture is sampled from.
+  double texture_blur = 0.0;
 
   void validate() const;  // throws Error
 };
@@ -63,11 +114,16 @@ enum class FitStatus {
 
 struct FitResult {
   FitStatus status = FitStatus::MaxIterations;
-  std::string reason;       // one sentence saying why the fit stopped
-  Shape2D shape;            // the fitted landmarks in image coordinates
-  ShapeParameters params;   // p (clamped) and the model-to-image pose q
-  int iterations = 0;       // Gauss-Newton steps taken over all levels
-  double cost = 0.0;        // Q_clm of eq. 6 at the end of the finest level
+  std::string reason;      // one sentence saying why the fit stopped
+  Shape2D shape;           // the fitted landmarks in image coordinates
+  ShapeParameters params;  // p (clamped) and the model-to-image pose q
+  int iterations = 0;      // Gauss-Newton steps taken over all levels
+  double cost = 0.0;       // Q_clm of eq. 6 at the end of the finest level
+  // ClmAam only (0 otherwise): Q_aam of eq. 9 at the last texture step, the weight w and the
+  // scale K used there.
+  double texture_cost = 0.0;
+  double texture_weight = 0.0;
+  double texture_scale = 0.0;
   double confidence = 0.0;  // mean calibrated patch probability at the fitted landmarks, [0, 1]
 };
 
@@ -77,7 +133,12 @@ class Fitter {
  public:
   // The models must outlive the fitter. Throws Error if the options are invalid or the models
   // do not belong together.
+  // The plain CLM: options.method must be Clm.
   Fitter(const ShapeModel& shape_model, const PatchExperts& patch_experts, FitOptions options = {});
+  // With a texture model (may be null, or empty, when options.method is Clm); it must be over
+  // the same landmarks as the shape model and outlive the fitter.
+  Fitter(const ShapeModel& shape_model, const PatchExperts& patch_experts, const TextureModel* texture_model,
+         FitOptions options = {});
 
   // Fits from `initial` (model parameters and model-to-image pose) in `image` (8-bit grey).
   FitResult fit(const cv::Mat& image, const ShapeParameters& initial) const;
@@ -88,6 +149,8 @@ class Fitter {
   const ShapeModel& shape_model_;
   const PatchExperts& patch_experts_;
   FitOptions options_;
+  // The texture term's precomputed per-pixel warp data (ClmAam only; shared by copies).
+  std::shared_ptr<const detail::TextureTerm> texture_term_;
 };
 
 }  // namespace facetrack

@@ -61,6 +61,13 @@ class LandmarkModel3D {
   Eigen::MatrixXd basis_;
 };
 
+// The 3D points that project exactly onto `image` under `pose`, each at the camera depth of the
+// corresponding point of `model_points`: the observed shape lifted to 3D by the model's depth.
+// Used for the user's K0, so that the neutral frame itself is reproduced with all coefficients
+// 0 (what the identity model cannot explain would otherwise be taken up by the blendshapes in
+// every frame). Throws Error for mismatched sizes.
+Points3D lift_to_3d(const Shape2D& image, const Points3D& model_points, const WeakPerspectivePose& pose);
+
 // Per-landmark weights of the squared residuals: 1, and jaw_weight for points 0-16.
 Eigen::VectorXd landmark_weights(double jaw_weight);
 

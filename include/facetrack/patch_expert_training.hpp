@@ -29,6 +29,11 @@ struct PatchTrainingOptions {
   int far_negatives = 2;
   // Positives are jittered by up to this many pixels (the labels are not exact either).
   double positive_jitter = 0.5;
+  // Each training face is warped into the frame with its pose perturbed by up to this relative
+  // scale and this in-plane rotation (radians), uniformly, so that the experts also work while
+  // the fitter has not found the pose exactly.
+  double scale_jitter = 0.08;
+  double rotation_jitter = 0.14;
   // SVM cost (liblinear's C).
   double svm_cost = 0.1;
   // Fraction of the images held out to calibrate the logistic (not used to train the SVMs).

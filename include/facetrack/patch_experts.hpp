@@ -66,8 +66,9 @@ class PatchExperts {
   // The response map of landmark `landmark` at scale `s`, over a window x window grid of
   // integer offsets centred on `centre`, in reference-frame pixels of `channels` (the
   // patch_channels() of an image warped with that scale's frame). `window` must be odd.
+  // `temperature` > 1 flattens the calibrated map (its logit is divided by it).
   ResponseMap response(const std::vector<cv::Mat>& channels, int s, int landmark, const Eigen::Vector2d& centre,
-                       int window) const;
+                       int window, double temperature = 1.0) const;
 
   // Version 2 added the feature channels; version 1 files (single channel, from before any
   // release) are refused with a request to retrain.

@@ -27,6 +27,11 @@ struct RetargetOptions {
   // units; with E normalised as below, 0.1 is the best of 0.1, 0.5 and 2 on the synthetic
   // benchmark (docs/retargeting.md), so that is the default.
   double prior_weight = 0.1;
+  // Weight lambda of a ridge term lambda |b|^2 (same units as E). 68 landmarks do not tell apart
+  // every one of 51 shapes: some pairs nearly cancel (eyeWide against eyeSquint), and without
+  // the ridge the solve uses both at once. docs/retargeting.md has the measurements behind the
+  // default.
+  double coefficient_weight = 3.0;
   // E is measured in pixels of a face whose 3D inter-ocular distance (K0's points 36-45) would
   // project to this many pixels, so that prior_weight means the same at any image resolution.
   double reference_inter_ocular = 100.0;

@@ -1,4 +1,4 @@
 facetrack_add_library(NAME facetrack_fit
-  SOURCES fitter.cpp response_targets.cpp
+  SOURCES fitter.cpp response_targets.cpp texture_term.cpp
   PUBLIC_DEPS facetrack_patches facetrack_models opencv_core
   PRIVATE_DEPS opencv_imgproc OpenMP::OpenMP_CXX)

@@ -5,6 +5,7 @@
 
 #include "facetrack/error.hpp"
 #include "response_targets.hpp"
+#include "texture_term.hpp"
 
 namespace facetrack {
 
@@ -18,6 +19,21 @@ void FitOptions::validate() const {
   if (!(tolerance >= 0.0)) throw Error("fit options: tolerance must be >= 0");
   if (!(covariance_floor > 0.0)) throw Error("fit options: covariance_floor must be positive");
   if (!(kde_sigma > 0.0)) throw Error("fit options: kde_sigma must be positive");
+  if (temperatures.empty()) throw Error("fit options: at least one temperature is needed");
+  for (double t : temperatures)
+    if (!(t > 0.0)) throw Error("fit options: temperatures must be positive");
+  if (method != FitMethod::Clm && method != FitMethod::ClmAam) throw Error("fit options: unknown method");
+  if (!(texture_weight >= 0.0 && texture_weight <= 1.0)) throw Error("fit options: texture_weight must be in [0, 1]");
+  if (adaptive_texture_weight && !(texture_weight > 0.0))
+    throw Error("fit options: the adaptive texture weight needs texture_weight (w1) > 0");
+  if (texture_weight_update_iterations < 0) throw Error("fit options: texture_weight_update_iterations must be >= 0");
+  if (texture_scaling != TextureScaling::HessianTrace && texture_scaling != TextureScaling::CostRatio)
+    throw Error("fit options: unknown texture scaling");
+  if (!(texture_scale_factor > 0.0 && std::isfinite(texture_scale_factor)))
+    throw Error("fit options: texture_scale_factor must be positive");
+  if (texture_levels < 0) throw Error("fit options: texture_levels must be >= 0");
+  if (texture_modes < 0) throw Error("fit options: texture_modes must be >= 0");
+  if (!(texture_blur >= 0.0 && texture_blur <= 10.0)) throw Error("fit options: texture_blur must be in [0, 10]");
 }
 
 const char* to_string(FitStatus status) {
@@ -31,12 +47,23 @@ const char* to_string(FitStatus status) {
 }
 
 Fitter::Fitter(const ShapeModel& shape_model, const PatchExperts& patch_experts, FitOptions options)
+    : Fitter(shape_model, patch_experts, nullptr, std::move(options)) {}
+
+Fitter::Fitter(const ShapeModel& shape_model, const PatchExperts& patch_experts, const TextureModel* texture_model,
+               FitOptions options)
     : shape_model_(shape_model), patch_experts_(patch_experts), options_(std::move(options)) {
   options_.validate();
   if (shape_model_.empty() || patch_experts_.empty())
     throw Error("fitter: the model has no shape model or patch experts");
   if (patch_experts_.num_landmarks() != shape_model_.num_points())
     throw Error("fitter: patch experts and shape model have different numbers of landmarks");
+  if (options_.method == FitMethod::ClmAam) {
+    if (!texture_model || texture_model->empty())
+      throw Error("fitter: the clm+aam method needs a texture model (this model has none)");
+    if (texture_model->warp().reference().rows() != shape_model_.num_points())
+      throw Error("fitter: texture model and shape model have different numbers of landmarks");
+    texture_term_ = std::make_shared<const detail::TextureTerm>(*texture_model, options_.texture_modes);
+  }
 }
 
 namespace {
@@ -94,16 +121,32 @@ FitResult Fitter::fit(const cv::Mat& image, const ShapeParameters& initial) cons
   targets.probability.resize(n);
   std::vector<ResponseMap> maps(n);
 
+  // The texture term (ClmAam): the finest `texture_levels` levels use it. K and Q_0 (eq. 18)
+  // are fixed at the first texture step, the initial estimate; w follows eq. 18 if adaptive.
+  const bool use_texture = options_.method == FitMethod::ClmAam && texture_term_;
+  const int texture_levels = options_.texture_levels <= 0 ? levels : std::min(levels, options_.texture_levels);
+  const double adaptive_a = options_.adaptive_texture_weight ? -std::log(options_.texture_weight) : 0.0;
+  double texture_scale = 0.0;         // K
+  double initial_texture_cost = 0.0;  // Q_0
+  double texture_weight = options_.texture_weight;
+  int texture_steps = 0;
+
   for (int level = 0; level < levels; ++level) {
     const int s = std::min(first_scale + level, patch_experts_.num_scales() - 1);
     const int window = options_.windows[static_cast<std::size_t>(level)];
     const ReferenceFrame& frame = patch_experts_.scale(s).frame;
     // The image is warped once per level; within it the fit moves in the frame.
     const SimilarityTransform image_to_frame = frame.image_to_frame(result.params.pose);
-    const std::vector<cv::Mat> channels =
-        patch_channels(frame.warp(image, image_to_frame), patch_experts_.num_channels());
+    const cv::Mat warped = frame.warp(image, image_to_frame);
+    const std::vector<cv::Mat> channels = patch_channels(warped, patch_experts_.num_channels());
     LevelState state{image_to_frame * result.params.pose, result.params.params};
+    // The texture is sampled from the same warped image as the patches, so that the shape, the
+    // Jacobians and the image derivatives are all in this level's frame pixels.
+    const bool level_texture = use_texture && level >= levels - texture_levels;
+    const detail::TextureImage texture_image =
+        level_texture ? detail::make_texture_image(warped, options_.texture_blur) : detail::TextureImage{};
 
+    const double temperature = options_.temperatures[std::min<std::size_t>(level, options_.temperatures.size() - 1)];
     const ResponseApproximation approximation =
         level + 1 == levels ? options_.final_approximation : options_.approximation;
     converged = false;
@@ -116,7 +159,7 @@ FitResult Fitter::fit(const cv::Mat& image, const ShapeParameters& initial) cons
 #pragma omp parallel for if (options_.parallel) schedule(static)
       for (Eigen::Index i = 0; i < n; ++i) {
         const Eigen::Vector2d x = current.row(i).transpose();
-        maps[i] = patch_experts_.response(channels, s, static_cast<int>(i), x, window);
+        maps[i] = patch_experts_.response(channels, s, static_cast<int>(i), x, window, temperature);
         targets.probability[i] = detail::probability_at(maps[i], x);
         if (approximation == ResponseApproximation::Gaussian) {
           const detail::GaussianTarget g = detail::gaussian_target(maps[i], options_.subpixel_peak);
@@ -141,6 +184,42 @@ FitResult Fitter::fit(const cv::Mat& image, const ShapeParameters& initial) cons
         h.noalias() += jt_w * ji;
         g.noalias() += jt_w * r;
         cost += 0.5 * r.dot(targets.weight[i] * r);
+      }
+      if (level_texture) {
+        // The texture's full-size terms are needed once, at the initial estimate, for K.
+        const bool first = texture_steps == 0;
+        const detail::TextureLinearisation texture =
+            texture_term_->linearise(texture_image, current, j, first ? 4 + modes : unknowns);
+        if (texture.valid) {
+          if (first) {
+            double landmark_trace = 0.0;
+            for (Eigen::Index i = 0; i < n; ++i) {
+              const auto ji = j.block(2 * i, 0, 2, 4 + modes);
+              landmark_trace += (ji.transpose() * targets.weight[i] * ji).trace();
+            }
+            const double k = options_.texture_scaling == TextureScaling::HessianTrace
+                                 ? landmark_trace / texture.hessian.trace()
+                                 : cost / texture.cost;
+            texture_scale = std::isfinite(k) && k > 0.0 ? options_.texture_scale_factor * k : 0.0;
+            initial_texture_cost = texture.cost;
+          }
+          const bool update = options_.texture_weight_update_iterations == 0 ||
+                              texture_steps < options_.texture_weight_update_iterations;
+          if (options_.adaptive_texture_weight && update && initial_texture_cost > 0.0) {
+            const double ratio = texture.cost / initial_texture_cost;
+            texture_weight = std::exp(-adaptive_a * ratio * ratio);
+          }
+          ++texture_steps;
+          // Eqs. 11 and 15; g is the negative gradient here, hence the minus on SD^T r.
+          const double wk = texture_weight * texture_scale;
+          h *= 1.0 - texture_weight;
+          g *= 1.0 - texture_weight;
+          h.noalias() += wk * texture.hessian.topLeftCorner(unknowns, unknowns);
+          g.noalias() -= wk * texture.gradient.head(unknowns);
+          result.texture_cost = texture.cost;
+          result.texture_weight = texture_weight;
+          result.texture_scale = texture_scale;
+        }
       }
       cost += 0.5 * options_.prior_weight * state.params.dot(inverse_eigenvalues.cwiseProduct(state.params));
       if (!rigid) {

@@ -23,6 +23,9 @@ void PatchTrainingOptions::validate() const {
       close_negatives + near_negatives + far_negatives == 0)
     throw Error("patch experts: need some negatives");
   if (!(svm_cost > 0.0)) throw Error("patch experts: svm_cost must be positive");
+  if (!(scale_jitter >= 0.0 && scale_jitter < 0.5)) throw Error("patch experts: scale_jitter must be in [0, 0.5)");
+  if (!(rotation_jitter >= 0.0 && rotation_jitter < 1.0))
+    throw Error("patch experts: rotation_jitter must be in [0, 1) radians");
   if (!(calibration_fraction > 0.0 && calibration_fraction < 0.5))
     throw Error("patch experts: calibration_fraction must be in (0, 0.5)");
 }
@@ -55,8 +58,17 @@ Eigen::Vector2d random_shift(std::mt19937& rng, double lo, double hi) {
 }
 
 std::vector<FrameSample> warp_samples(const std::vector<LabelledImage>& images, const ShapeModel& shape_model,
-                                      const ReferenceFrame& frame, bool add_mirrored, int channels) {
+                                      const ReferenceFrame& frame, const PatchTrainingOptions& options,
+                                      unsigned seed) {
   const Shape2D mean = shape_model.mean_shape();
+  const bool add_mirrored = options.add_mirrored;
+  const int channels = options.channels;
+  // The jitter of each sample's frame pose is drawn up front so that it does not depend on
+  // the threads' schedule.
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  std::vector<std::pair<double, double>> jitter(images.size() * 2);
+  for (auto& j : jitter) j = {1.0 + options.scale_jitter * unit(rng), options.rotation_jitter * unit(rng)};
   const int copies = add_mirrored ? 2 : 1;
   std::vector<FrameSample> samples(images.size() * copies);
 #pragma omp parallel for schedule(dynamic)
@@ -65,7 +77,12 @@ std::vector<FrameSample> warp_samples(const std::vector<LabelledImage>& images, 
       cv::Mat image = images[i].image;
       Shape2D shape = images[i].shape;
       if (copy == 1) std::tie(image, shape) = mirror(image, shape);
-      const SimilarityTransform to_frame = frame.image_to_frame(align_similarity(mean, shape));
+      // The fitter sees faces whose pose it has not found exactly yet, so the experts learn
+      // from faces slightly off in scale and in-plane rotation too (about the face's centre).
+      SimilarityTransform pose = align_similarity(mean, shape);
+      const auto [scale, angle] = jitter[static_cast<std::size_t>(i * 2 + copy)];
+      pose = pose * SimilarityTransform::from_scale_rotation(scale, angle, 0.0, 0.0);
+      const SimilarityTransform to_frame = frame.image_to_frame(pose);
       samples[static_cast<std::size_t>(i * copies + copy)] = {patch_channels(frame.warp(image, to_frame), channels),
                                                               to_frame.apply(shape)};
     }
@@ -173,7 +190,7 @@ PatchExperts train_patch_experts(const std::vector<LabelledImage>& images, const
     PatchScale scale;
     scale.frame = ReferenceFrame::make(shape_model, options.scales[s], kFrameMargin);
     const std::vector<FrameSample> samples =
-        warp_samples(shuffled, shape_model, scale.frame, options.add_mirrored, options.channels);
+        warp_samples(shuffled, shape_model, scale.frame, options, options.seed * 31u + static_cast<unsigned>(s));
     scale.experts.resize(static_cast<std::size_t>(landmarks));
     std::atomic<int> done{0};
 #pragma omp parallel for schedule(dynamic)

@@ -44,7 +44,7 @@ PatchExperts::PatchExperts(int patch_size, int num_channels, std::vector<PatchSc
 }
 
 ResponseMap PatchExperts::response(const std::vector<cv::Mat>& channels, int s, int landmark,
-                                   const Eigen::Vector2d& centre, int window) const {
+                                   const Eigen::Vector2d& centre, int window, double temperature) const {
   assert(window % 2 == 1);
   assert(static_cast<int>(channels.size()) >= num_channels_);
   const PatchExpert& expert = scale(s).experts.at(static_cast<std::size_t>(landmark));
@@ -61,7 +61,8 @@ ResponseMap PatchExperts::response(const std::vector<cv::Mat>& channels, int s, 
   }
   // Calibrated probability, eq. 3. (A plain loop: cv::Mat::forEach would hand these few
   // hundred values to OpenCV's thread pool, which costs more than the work.)
-  const float alpha = static_cast<float>(expert.alpha), beta = static_cast<float>(expert.beta);
+  const float alpha = static_cast<float>(expert.alpha / temperature);
+  const float beta = static_cast<float>(expert.beta / temperature);
   for (int r = 0; r < map.probability.rows; ++r) {
     float* row = map.probability.ptr<float>(r);
     for (int c = 0; c < map.probability.cols; ++c) row[c] = 1.0f / (1.0f + std::exp(-(alpha * row[c] + beta)));

@@ -147,6 +147,23 @@ LandmarkFit LandmarkModel3D::fit(const Shape2D& shape, const LandmarkFitOptions&
   return fit;
 }
 
+Points3D lift_to_3d(const Shape2D& image, const Points3D& model_points, const WeakPerspectivePose& pose) {
+  if (image.rows() != model_points.rows() || image.cols() != 2)
+    throw Error("lift to 3D: " + std::to_string(image.rows()) + " image points for " +
+                std::to_string(model_points.rows()) + " model points");
+  if (!(pose.scale > 0)) throw Error("lift to 3D: the pose's scale must be positive");
+  // image = s (M p)_xy + t with M = R F a rotation: in camera axes q = M p, q_xy from the image
+  // and q_z from the model point, and back p = M^T q.
+  const Eigen::Matrix3d m = pose.model_rotation();
+  Points3D lifted(model_points.rows(), 3);
+  for (Eigen::Index i = 0; i < model_points.rows(); ++i) {
+    Eigen::Vector3d q = m * model_points.row(i).transpose();
+    q.head<2>() = (image.row(i).transpose() - pose.translation) / pose.scale;
+    lifted.row(i) = (m.transpose() * q).transpose();
+  }
+  return lifted;
+}
+
 NeutralFrameChoice choose_neutral_frame(const std::vector<FrameResult>& frames, const LandmarkModel3D& model,
                                         const NeutralFrameOptions& options, const LandmarkFitOptions& fit_options) {
   options.validate();

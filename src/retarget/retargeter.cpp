@@ -13,6 +13,7 @@ namespace facetrack {
 
 void RetargetOptions::validate() const {
   if (!(prior_weight >= 0)) throw Error("retarget: prior_weight must be >= 0");
+  if (!(coefficient_weight >= 0)) throw Error("retarget: coefficient_weight must be >= 0");
   if (!(reference_inter_ocular > 0)) throw Error("retarget: reference_inter_ocular must be positive");
   if (!(jaw_weight >= 0 && jaw_weight <= 1)) throw Error("retarget: jaw_weight must be in [0, 1]");
   if (alternations < 1) throw Error("retarget: alternations must be at least 1");
@@ -188,6 +189,14 @@ RetargetResult Retargeter::fit_frame(const Shape2D& landmarks, const std::vector
       jacobian.bottomRows(ms) = j;
       offset.tail(ms) = -j * q.centre;
     }
+    if (options_.coefficient_weight > 0) {
+      // The ridge sqrt(lambda) b: of two shapes that cancel out, neither is used.
+      const Eigen::Index rows_so_far = jacobian.rows();
+      jacobian.conservativeResize(rows_so_far + ms, Eigen::NoChange);
+      offset.conservativeResize(rows_so_far + ms);
+      jacobian.bottomRows(ms) = std::sqrt(options_.coefficient_weight) * Eigen::MatrixXd::Identity(ms, ms);
+      offset.tail(ms).setZero();
+    }
     // |J b + r0|^2 = |R b + Q^T r0|^2 + const for J = QR: the same problem with ms residuals
     // instead of 136 + ms, which makes every Ceres iteration cheaper.
     Eigen::HouseholderQR<Eigen::MatrixXd> qr(jacobian);
@@ -227,6 +236,10 @@ RetargetResult Retargeter::fit_frame(const Shape2D& landmarks, const std::vector
       const AnimationPrior::Quadratic q = prior_.majorizer(b, used);
       const Eigen::MatrixXd j = std::sqrt(0.5 * options_.prior_weight) * Eigen::MatrixXd(q.hessian.llt().matrixU());
       problem.AddResidualBlock(new costs::LinearResidual(j, -j * q.centre), nullptr, b.data());
+    }
+    if (options_.coefficient_weight > 0) {
+      const Eigen::MatrixXd ridge = std::sqrt(options_.coefficient_weight) * Eigen::MatrixXd::Identity(ms, ms);
+      problem.AddResidualBlock(new costs::LinearResidual(ridge, Eigen::VectorXd::Zero(ms)), nullptr, b.data());
     }
     for (Eigen::Index s = 0; s < ms; ++s) {
       problem.SetParameterLowerBound(b.data(), static_cast<int>(s), 0.0);

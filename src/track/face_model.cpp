@@ -3,6 +3,8 @@
 #include <unistd.h>
 
 #include <cstdlib>
+#include <string>
+#include <vector>
 
 #include "facetrack/error.hpp"
 #include "facetrack/model_file.hpp"
@@ -34,24 +36,36 @@ void FaceModel::save(const fs::path& path) const {
   file.save(path);
 }
 
-fs::path default_model_path() {
+namespace {
+
+// A file shipped in models/: $<env_variable> if set, else <prefix>/share/facetrack/models/ beside
+// the running executable's install prefix (<prefix>/bin/ft-track), else the source tree's models/
+// (a build tree). Throws Error listing the places looked at.
+fs::path find_shipped_model(const std::string& file_name, const char* env_variable, const char* what) {
+  if (const char* env = std::getenv(env_variable); env && *env) return env;
   std::vector<fs::path> candidates;
-  if (const char* env = std::getenv("FACETRACK_MODEL"); env && *env) return env;
   std::error_code ec;
   const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-  if (!ec) {
-    // <prefix>/bin/ft-track -> <prefix>/share/facetrack/models/face68.ftm
-    candidates.push_back(exe.parent_path().parent_path() / "share" / "facetrack" / "models" / "face68.ftm");
-  }
+  if (!ec) candidates.push_back(exe.parent_path().parent_path() / "share" / "facetrack" / "models" / file_name);
 #ifdef FACETRACK_SOURCE_MODEL_DIR
-  candidates.push_back(fs::path(FACETRACK_SOURCE_MODEL_DIR) / "face68.ftm");
+  candidates.push_back(fs::path(FACETRACK_SOURCE_MODEL_DIR) / file_name);
 #endif
   for (const auto& c : candidates)
     if (fs::is_regular_file(c, ec)) return c;
   std::string looked;
   for (const auto& c : candidates) looked += " " + c.string();
-  throw Error("no model given and the shipped model was not found (looked at:" + looked +
-              "); pass --model or set FACETRACK_MODEL");
+  throw Error(std::string("the shipped ") + what + " was not found (looked at:" + looked + "); pass its path or set " +
+              env_variable);
+}
+
+}  // namespace
+
+fs::path default_model_path() {
+  return find_shipped_model("face68.ftm", "FACETRACK_MODEL", "model");
+}
+
+fs::path default_animation_prior_path() {
+  return find_shipped_model("animation-prior.ftm", "FACETRACK_PRIOR", "animation prior");
 }
 
 }  // namespace facetrack

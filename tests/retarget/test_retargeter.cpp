@@ -66,7 +66,9 @@ TEST_CASE("retargeter: known coefficients and pose from one noise-free frame, co
   truth << 0.2, 0.0, 0.7, 1.0, 0.4, 0.05;
   const WeakPerspectivePose pose = some_pose();
   const Shape2D image = pose.project(keys.evaluate(truth));
-  Retargeter retargeter(keys, RetargetOptions{});
+  RetargetOptions exact;
+  exact.coefficient_weight = 0;  // no ridge: the noise-free solution is then exact
+  Retargeter retargeter(keys, exact);
   const RetargetResult r = retargeter.fit(image);
   REQUIRE(r.success);
   INFO(r.message);
@@ -125,6 +127,22 @@ TEST_CASE("retargeter: a sequence with noise, bounds and a prior; the stateless 
   // These random key shapes include rotation-like motions, which trade off with the pose.
   CHECK(mean_pose < 1.0);
   CHECK(worst_pose < 4.0);
+}
+
+TEST_CASE("retargeter: the ridge splits two indistinguishable shapes evenly instead of using both arbitrarily") {
+  KeyShapes keys = synthetic_keys(2);
+  keys.deltas[1] = keys.deltas[0];  // the landmarks cannot tell them apart
+  const WeakPerspectivePose pose = some_pose();
+  const Shape2D image = pose.project(keys.neutral + 0.6 * keys.deltas[0]);
+  RetargetOptions options;
+  options.coefficient_weight = 1.0;
+  const RetargetResult r = Retargeter(keys, options).fit(image);
+  REQUIRE(r.success);
+  CHECK(std::abs(r.coefficients(0) - r.coefficients(1)) < 1e-3);
+  // The ridge costs a little of the total (it is small against the landmark residuals).
+  CHECK(r.coefficients.sum() == Approx(0.6).margin(0.02));
+  options.coefficient_weight = -1;
+  CHECK_THROWS_AS(options.validate(), Error);
 }
 
 TEST_CASE("retargeter: excluded shapes are 0; a prior over other shapes and bad landmarks are refused") {

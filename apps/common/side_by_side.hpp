@@ -1,0 +1,45 @@
+#pragma once
+// The side-by-side video of ft-retarget --render and ft-track --render: on the left the input
+// frame with its landmarks, on the right the avatar animated by the frame's coefficients
+// (turning with the head, centred and at a fixed size). Written to a temporary name beside the
+// output and renamed by close(); destroying it unclosed removes the temporary file.
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "facetrack/avatar.hpp"
+#include "facetrack/avatar_render.hpp"
+#include "facetrack/tracking_csv.hpp"
+
+namespace facetrack::apps {
+
+class SideBySideWriter {
+ public:
+  // frame_size: the input frames'; panel_height: each half's height (0: the input's). The
+  // avatar must outlive the writer. Throws Error when the file cannot be created.
+  SideBySideWriter(std::filesystem::path path, const Avatar& avatar, cv::Size frame_size, double fps,
+                   int panel_height = 0, RenderOptions render = {});
+  ~SideBySideWriter();
+  SideBySideWriter(const SideBySideWriter&) = delete;
+  SideBySideWriter& operator=(const SideBySideWriter&) = delete;
+
+  // One frame (BGR or grey) and its result (nullptr or unsuccessful: "no face", and the avatar
+  // holds its last expression).
+  void write(const cv::Mat& frame, const FrameResult* result);
+  // The size a frame may be shrunk to before write() without losing anything (the panel size).
+  cv::Size panel_size() const { return render_.size; }
+  void close();
+
+ private:
+  std::filesystem::path path_, temporary_;
+  const Avatar& avatar_;
+  RenderOptions render_;
+  WeakPerspectivePose framing_;
+  cv::VideoWriter writer_;
+  Eigen::VectorXd held_coefficients_;
+  Eigen::Vector3d held_rotation_ = Eigen::Vector3d::Zero();
+  bool closed_ = false;
+};
+
+}  // namespace facetrack::apps

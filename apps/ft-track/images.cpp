@@ -1,0 +1,120 @@
+// ft-track --images: the landmarks of every image of a set, one CSV row per image.
+
+#include <omp.h>
+
+#include <chrono>
+#include <cstdio>
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "app_common.hpp"
+#include "facetrack/drawing.hpp"
+#include "facetrack/error.hpp"
+#include "facetrack/face_model.hpp"
+#include "facetrack/image.hpp"
+#include "facetrack/image_aligner.hpp"
+#include "facetrack/model_file.hpp"
+#include "facetrack/results_csv.hpp"
+#include "track_modes.hpp"
+
+namespace fs = std::filesystem;
+
+namespace facetrack::apps {
+
+namespace {
+
+struct ImageJob {
+  ImageResult result;
+  std::string problem;  // why an image could not be read
+  double fit_ms = 0.0;
+  double detect_ms = 0.0;
+};
+
+void write_overlay(const fs::path& folder, const fs::path& image_path, const ImageAlignment& alignment) {
+  cv::Mat bgr = cv::imread(image_path.string(), cv::IMREAD_COLOR);
+  if (bgr.empty()) return;
+  if (alignment.found) {
+    cv::rectangle(bgr, alignment.detection.box, cv::Scalar(255, 160, 0), 1);
+    draw_landmarks(bgr, alignment.fit.shape);
+  }
+  std::vector<std::uint8_t> bytes;
+  cv::imencode(".jpg", bgr, bytes);
+  write_file_atomically(folder / (image_path.stem().string() + ".overlay.jpg"), bytes);
+}
+
+}  // namespace
+
+int track_images(const ImageModeOptions& options) {
+  if (options.threads < 1) throw Error("--threads must be at least 1");
+  const FaceModel model = FaceModel::load(options.model.empty() ? default_model_path() : options.model);
+  const std::vector<fs::path> paths = list_images(options.images, options.image_root);
+  std::error_code ec;
+  if (!options.overlay.empty()) {
+    fs::create_directories(options.overlay, ec);
+    if (!fs::is_directory(options.overlay, ec))
+      throw Error(options.overlay.string() + ": cannot create the overlay folder");
+  }
+
+  std::vector<ImageJob> jobs(paths.size());
+  Progress progress("images", static_cast<int>(paths.size()));
+  int done = 0;
+  const auto start = std::chrono::steady_clock::now();
+  // One aligner up front, so that a bad detector setup fails here with its message.
+  { ImageAligner check(model, options.fit, options.detector); }
+#pragma omp parallel num_threads(options.threads)
+  {
+    ImageAligner aligner(model, options.fit, options.detector);
+#pragma omp for schedule(dynamic)
+    for (int i = 0; i < static_cast<int>(paths.size()); ++i) {
+      ImageJob& job = jobs[i];
+      job.result.file = paths[i].string();
+      try {
+        const cv::Mat gray = read_gray_image(paths[i]);
+        const auto t0 = std::chrono::steady_clock::now();
+        const auto detections = aligner.detector().detect(gray);
+        const auto t1 = std::chrono::steady_clock::now();
+        ImageAlignment alignment;
+        if (!detections.empty()) alignment = aligner.align_in_box(gray, detections.front());
+        const auto t2 = std::chrono::steady_clock::now();
+        job.detect_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+        job.fit_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
+        job.result.success = alignment.found;
+        if (alignment.found) {
+          job.result.confidence = alignment.fit.confidence;
+          job.result.shape = alignment.fit.shape;
+        }
+        if (!options.overlay.empty()) write_overlay(options.overlay, paths[i], alignment);
+      } catch (const Error& e) {
+        job.problem = e.what();
+      }
+#pragma omp critical
+      progress.update(++done);
+    }
+  }
+  progress.finish();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+
+  std::vector<ImageResult> results;
+  int found = 0, unreadable = 0;
+  double fit_ms = 0.0, detect_ms = 0.0;
+  for (const auto& job : jobs) {
+    if (!job.problem.empty()) {
+      std::fprintf(stderr, "ft-track: warning: %s\n", job.problem.c_str());
+      ++unreadable;
+    }
+    found += job.result.success;
+    fit_ms += job.fit_ms;
+    detect_ms += job.detect_ms;
+    results.push_back(job.result);
+  }
+  write_image_results_csv(options.csv, results);
+  const double images = static_cast<double>(std::max<std::size_t>(1, paths.size()));
+  std::fprintf(stderr,
+               "ft-track: %zu images, face found in %d (%.1f%%), %d unreadable; %.1f s (%d thread%s), detection "
+               "%.1f ms and fit %.2f ms per image\n",
+               paths.size(), found, 100.0 * found / images, unreadable, seconds, options.threads,
+               options.threads == 1 ? "" : "s", detect_ms / images, fit_ms / std::max(1, found));
+  return 0;
+}
+
+}  // namespace facetrack::apps

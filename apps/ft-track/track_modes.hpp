@@ -1,0 +1,34 @@
+#pragma once
+// ft-track's two modes, each a function of the parsed options (main.cpp parses them).
+
+#include <filesystem>
+#include <string>
+
+#include "facetrack/face_detector.hpp"
+#include "facetrack/fitter.hpp"
+#include "facetrack/sequence_retargeter.hpp"
+#include "facetrack/tracker.hpp"
+
+namespace facetrack::apps {
+
+struct ImageModeOptions {
+  std::filesystem::path model, images, image_root, csv, overlay;
+  FitOptions fit;
+  FaceDetectorOptions detector;
+  int threads = 1;
+};
+int track_images(const ImageModeOptions& options);
+
+struct VideoModeOptions {
+  std::filesystem::path model, video, csv, overlay, landmarks_3d;
+  int camera = -1;  // >= 0: read this camera instead of a file
+  bool show_window = true;
+  int max_frames = 0;  // 0: all
+  TrackerOptions tracker;
+  // Retargeting in the same pass (when avatar is set).
+  std::filesystem::path avatar, prior, render;
+  SequenceRetargetOptions retarget;
+};
+int track_video(const VideoModeOptions& options);
+
+}  // namespace facetrack::apps

@@ -1,0 +1,252 @@
+// ft-track --video / --camera: tracks the face through a video, one CSV row per frame.
+
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <map>
+#include <memory>
+#include <opencv2/core/utils/logger.hpp>
+#include <opencv2/highgui.hpp>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+#include <random>
+
+#include "app_common.hpp"
+#include "facetrack/animation_prior.hpp"
+#include "facetrack/avatar.hpp"
+#include "facetrack/drawing.hpp"
+#include "facetrack/error.hpp"
+#include "facetrack/face_model.hpp"
+#include "facetrack/image.hpp"
+#include "facetrack/landmarks.hpp"
+#include "facetrack/model_file.hpp"
+#include "facetrack/tracker.hpp"
+#include "facetrack/tracking_csv.hpp"
+#include "side_by_side.hpp"
+#include "track_modes.hpp"
+
+namespace fs = std::filesystem;
+
+namespace facetrack::apps {
+
+namespace {
+
+cv::VideoCapture open_input(const VideoModeOptions& options) {
+  // OpenCV's backends log each one they try; our own error says what went wrong.
+  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
+  cv::VideoCapture capture;
+  if (options.camera >= 0) {
+    if (!capture.open(options.camera)) throw Error("camera " + std::to_string(options.camera) + ": cannot open it");
+    return capture;
+  }
+  const std::string name = options.video.string();
+  std::error_code ec;
+  // A printf pattern ("frames/%04d.png") names an image sequence; anything else must exist.
+  const bool pattern = name.find('%') != std::string::npos;
+  if (!pattern && !fs::is_regular_file(options.video, ec)) throw Error(name + ": no such video file");
+  if (!pattern && fs::file_size(options.video, ec) == 0) throw Error(name + ": the video file is empty");
+  try {
+    capture.open(name, pattern ? cv::CAP_IMAGES : cv::CAP_FFMPEG);
+  } catch (const cv::Exception& e) {
+    throw Error(name + ": cannot open the video (" + e.msg + ")");
+  }
+  if (!capture.isOpened()) throw Error(name + ": cannot open the video (not a video, or corrupt)");
+  return capture;
+}
+
+// The overlay video: written to a hidden temporary name beside the output (with the same
+// extension, which tells OpenCV the container) and renamed when complete.
+class OverlayWriter {
+ public:
+  OverlayWriter(const fs::path& path, cv::Size size, double fps) : path_(path) {
+    std::random_device entropy;
+    temporary_ = path.parent_path() /
+                 ("." + path.stem().string() + ".partial-" + std::to_string(entropy()) + path.extension().string());
+    std::error_code ec;
+    if (!path.parent_path().empty() && !fs::is_directory(path.parent_path(), ec))
+      throw Error(path.string() + ": cannot write (folder does not exist)");
+    writer_.open(temporary_.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
+    if (!writer_.isOpened()) throw Error(path.string() + ": cannot write the overlay video");
+  }
+  ~OverlayWriter() {
+    if (!closed_) {
+      writer_.release();
+      std::error_code ec;
+      fs::remove(temporary_, ec);
+    }
+  }
+  void write(const cv::Mat& frame) { writer_.write(frame); }
+  void close() {
+    writer_.release();
+    std::error_code ec;
+    fs::rename(temporary_, path_, ec);
+    if (ec) throw Error(path_.string() + ": cannot write the overlay video: " + ec.message());
+    closed_ = true;
+  }
+
+ private:
+  fs::path path_, temporary_;
+  cv::VideoWriter writer_;
+  bool closed_ = false;
+};
+
+void draw_overlay(cv::Mat& bgr, const TrackedFrame& tracked, const HeadPoseEstimator& head_pose, int frame) {
+  if (tracked.success()) {
+    draw_landmarks(bgr, tracked.shape);
+    if (!head_pose.empty()) {
+      // Pose axes from the nose tip: x red, y green, z blue (camera axes).
+      const Eigen::Matrix3d r = HeadPoseEstimator::rotation_matrix(tracked.head_pose.rotation);
+      const cv::Point2d origin(tracked.shape(30, 0), tracked.shape(30, 1));
+      const double length = 0.6 * ibug68::inter_ocular_distance(tracked.shape);
+      const cv::Scalar colours[3] = {{0, 0, 255}, {0, 255, 0}, {255, 0, 0}};
+      for (int axis = 0; axis < 3; ++axis) {
+        const Eigen::Vector3d d = r.col(axis);
+        cv::line(bgr, origin, origin + cv::Point2d(d.x(), d.y()) * length, colours[axis], 2, cv::LINE_AA);
+      }
+    }
+  }
+  char text[128];
+  std::snprintf(text, sizeof text, "%d %s %.3f", frame, to_string(tracked.status), tracked.confidence);
+  cv::putText(bgr, text, cv::Point(8, 20), cv::FONT_HERSHEY_SIMPLEX, 0.5,
+              tracked.success() ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 0, 255), 1, cv::LINE_AA);
+}
+
+// Retargeting in the same pass (--avatar): the sequence retargeter holds frames back until it has
+// chosen the neutral frame, so the rows (and, for --render, the frames, shrunk to the panel size)
+// are written when it hands them back.
+class OnePassAnimation {
+ public:
+  explicit OnePassAnimation(const VideoModeOptions& options)
+      : avatar_(load_avatar(options.avatar)),
+        retargeter_(make_retargeter(avatar_, options)),
+        render_path_(options.render) {
+    std::fprintf(stderr, "ft-track: avatar %s, %d blendshapes\n", avatar_.source().c_str(), avatar_.num_blendshapes());
+  }
+
+  const std::vector<std::string>& names() const { return avatar_.names(); }
+
+  // Adds a tracked frame; writes the rows (and render frames) that are ready.
+  void push(FrameResult row, const cv::Mat& bgr, double fps, TrackingCsvWriter& csv) {
+    if (!render_path_.empty()) {
+      if (!render_) render_ = std::make_unique<SideBySideWriter>(render_path_, avatar_, bgr.size(), fps);
+      cv::Mat small;
+      cv::resize(bgr, small, render_->panel_size(), 0, 0, cv::INTER_AREA);
+      pending_frames_[row.frame] = small;
+    }
+    write(retargeter_.push(std::move(row)), csv);
+  }
+  void finish(TrackingCsvWriter& csv) {
+    write(retargeter_.finish(), csv);
+    if (render_) render_->close();
+    const auto& stats = retargeter_.statistics();
+    std::fprintf(stderr,
+                 "ft-track: neutral frame %d (%s); %d frames retargeted (%d of %d blendshapes solved), %d solves "
+                 "failed, reprojection RMS %.2f px\n",
+                 retargeter_.neutral()->frame, retargeter_.neutral()->reason.c_str(), stats.retargeted,
+                 retargeter_.num_solved(), avatar_.num_blendshapes(), stats.failed_solves, stats.rms_error);
+  }
+
+ private:
+  static SequenceRetargeter make_retargeter(const Avatar& avatar, const VideoModeOptions& options) {
+    const LandmarkModel3D model = LandmarkModel3D::load(beside_avatar(options.avatar, "ibug68_mean_neutral.txt"),
+                                                        beside_avatar(options.avatar, "ibug68_identity_basis.txt"));
+    AnimationPrior prior;
+    if (options.retarget.retarget.prior_weight > 0)
+      prior =
+          AnimationPrior::read(ModelFile::load(options.prior.empty() ? default_animation_prior_path() : options.prior));
+    return SequenceRetargeter(avatar, model, prior, options.retarget);
+  }
+  void write(const std::vector<FrameResult>& ready, TrackingCsvWriter& csv) {
+    for (const auto& row : ready) {
+      csv.write(row);
+      if (!render_) continue;
+      const auto it = pending_frames_.find(row.frame);
+      render_->write(it->second, &row);
+      pending_frames_.erase(it);
+    }
+  }
+
+  Avatar avatar_;
+  SequenceRetargeter retargeter_;
+  std::filesystem::path render_path_;
+  std::unique_ptr<SideBySideWriter> render_;
+  std::map<int, cv::Mat> pending_frames_;
+};
+
+}  // namespace
+
+int track_video(const VideoModeOptions& options) {
+  const FaceModel model = FaceModel::load(options.model.empty() ? default_model_path() : options.model);
+  HeadPoseEstimator head_pose;
+  std::error_code ec;
+  if (fs::is_regular_file(options.landmarks_3d, ec)) {
+    head_pose = HeadPoseEstimator::load_ict_landmarks(options.landmarks_3d);
+  } else {
+    std::fprintf(stderr, "ft-track: warning: %s not found, so no head pose (pose columns are 0)\n",
+                 options.landmarks_3d.string().c_str());
+  }
+  Tracker tracker(model, options.tracker, head_pose);
+  cv::VideoCapture capture = open_input(options);
+  const double fps = capture.get(cv::CAP_PROP_FPS) > 0 ? capture.get(cv::CAP_PROP_FPS) : 25.0;
+  const int expected = static_cast<int>(capture.get(cv::CAP_PROP_FRAME_COUNT));
+  std::unique_ptr<OnePassAnimation> animation;
+  if (!options.avatar.empty()) animation = std::make_unique<OnePassAnimation>(options);
+  TrackingCsvWriter csv(options.csv, animation ? animation->names() : std::vector<std::string>{});
+  std::unique_ptr<OverlayWriter> overlay;
+  const bool window = options.camera >= 0 && options.show_window && std::getenv("DISPLAY");
+
+  Progress progress("frames", expected > 0 ? expected : 0);
+  const auto start = std::chrono::steady_clock::now();
+  int frame = 0, longest_loss = 0, current_loss = 0;
+  cv::Mat bgr, gray;
+  while ((options.max_frames == 0 || frame < options.max_frames) && capture.read(bgr) && !bgr.empty()) {
+    gray = to_gray8(bgr);
+    const TrackedFrame tracked = tracker.track(gray);
+    FrameResult row;
+    row.frame = frame;
+    row.timestamp = frame / fps;
+    row.success = tracked.success();
+    row.confidence = tracked.confidence;
+    if (row.success) {
+      row.shape = tracked.shape;
+      row.rotation = tracked.head_pose.rotation;
+      row.scale = tracked.head_pose.scale;
+      row.translation = tracked.head_pose.translation;
+    }
+    current_loss = row.success ? 0 : current_loss + 1;
+    if (animation)
+      animation->push(std::move(row), bgr, fps, csv);
+    else
+      csv.write(row);
+    longest_loss = std::max(longest_loss, current_loss);
+    if (!options.overlay.empty() || window) {
+      if (bgr.channels() == 1) cv::cvtColor(bgr, bgr, cv::COLOR_GRAY2BGR);
+      draw_overlay(bgr, tracked, head_pose, frame);
+      if (!options.overlay.empty()) {
+        if (!overlay) overlay = std::make_unique<OverlayWriter>(options.overlay, bgr.size(), fps);
+        overlay->write(bgr);
+      }
+      if (window) {
+        cv::imshow("ft-track", bgr);
+        if (cv::waitKey(1) == 27) break;  // Esc stops a live session
+      }
+    }
+    ++frame;
+    if (expected > 0) progress.update(frame);
+  }
+  if (frame == 0) throw Error((options.camera >= 0 ? "camera" : options.video.string()) + ": no frames could be read");
+  if (animation) animation->finish(csv);
+  csv.close();
+  if (overlay) overlay->close();
+  progress.finish();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const auto& stats = tracker.statistics();
+  std::fprintf(stderr,
+               "ft-track: %d frames, %d tracked (%.2f%%), longest loss %d frames, %d re-detections, "
+               "%d detector runs; %.1f s, %.0f fps\n",
+               stats.frames, stats.tracked, 100.0 * stats.tracked / std::max(1, stats.frames), longest_loss,
+               stats.redetections, stats.detector_runs, seconds, frame / std::max(seconds, 1e-9));
+  return 0;
+}
+
+}  // namespace facetrack::apps

@@ -1,0 +1,184 @@
+// Video tracking benchmark on the demo video: frames tracked, the longest run of failed frames,
+// jitter, and the speed of the whole loop (decode, track, write the CSV) on one thread; the
+// same for dlib (HOG detection and the 68-point predictor on every frame) as the peer; and how
+// fast a face that leaves the picture is found again.
+//
+//   build/bin/bench_video --model MODEL [--video ../shared/video/talking-face.mp4] [--no-dlib]
+
+#include <omp.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <opencv2/core.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "dlib_peer.hpp"
+#include "facetrack/error.hpp"
+#include "facetrack/face_model.hpp"
+#include "facetrack/image.hpp"
+#include "facetrack/landmarks.hpp"
+#include "facetrack/tracker.hpp"
+#include "facetrack/tracking_csv.hpp"
+
+using namespace facetrack;
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+// Per frame t with faces at t-1, t and t+1: the mean over the points of
+// |x_t - (x_{t-1} + x_{t+1}) / 2|, over the inter-ocular distance at t.
+std::vector<double> jitter(const std::vector<Shape2D>& shapes) {
+  std::vector<double> out;
+  for (std::size_t t = 1; t + 1 < shapes.size(); ++t) {
+    if (shapes[t - 1].rows() == 0 || shapes[t].rows() == 0 || shapes[t + 1].rows() == 0) continue;
+    const Shape2D mid = 0.5 * (shapes[t - 1] + shapes[t + 1]);
+    out.push_back(mean_point_error(shapes[t], mid) / ibug68::inter_ocular_distance(shapes[t]));
+  }
+  return out;
+}
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+int longest_gap(const std::vector<Shape2D>& shapes) {
+  int longest = 0, run = 0;
+  for (const auto& s : shapes) {
+    run = s.rows() == 0 ? run + 1 : 0;
+    longest = std::max(longest, run);
+  }
+  return longest;
+}
+
+struct Run {
+  std::vector<Shape2D> shapes;  // empty where no face
+  double seconds = 0.0;
+};
+
+Run run_facetrack(const FaceModel& model, const HeadPoseEstimator& pose, const fs::path& video, int max_frames,
+                  TrackerStatistics& stats) {
+  cv::VideoCapture capture(video.string(), cv::CAP_FFMPEG);
+  if (!capture.isOpened()) throw Error(video.string() + ": cannot open");
+  Tracker tracker(model, {}, pose);
+  const fs::path csv_path = fs::temp_directory_path() / "bench_video_facetrack.csv";
+  TrackingCsvWriter csv(csv_path);
+  Run run;
+  cv::Mat bgr;
+  const auto start = Clock::now();
+  for (int frame = 0; (max_frames == 0 || frame < max_frames) && capture.read(bgr); ++frame) {
+    const TrackedFrame tracked = tracker.track(to_gray8(bgr));
+    FrameResult row;
+    row.frame = frame;
+    row.timestamp = frame / 24.0;
+    row.success = tracked.success();
+    row.confidence = tracked.confidence;
+    if (row.success) {
+      row.shape = tracked.shape;
+      row.rotation = tracked.head_pose.rotation;
+      row.scale = tracked.head_pose.scale;
+      row.translation = tracked.head_pose.translation;
+    }
+    csv.write(row);
+    run.shapes.push_back(tracked.shape);
+  }
+  csv.close();
+  run.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  fs::remove(csv_path);
+  stats = tracker.statistics();
+  return run;
+}
+
+Run run_dlib(const fs::path& video, int max_frames, int upsample) {
+  cv::VideoCapture capture(video.string(), cv::CAP_FFMPEG);
+  if (!capture.isOpened()) throw Error(video.string() + ": cannot open");
+  const dlib::shape_predictor predictor =
+      peer::load_shape_predictor("/usr/share/dlib/shape_predictor_68_face_landmarks.dat");
+  dlib::frontal_face_detector detector = dlib::get_frontal_face_detector();
+  Run run;
+  cv::Mat bgr;
+  const auto start = Clock::now();
+  for (int frame = 0; (max_frames == 0 || frame < max_frames) && capture.read(bgr); ++frame) {
+    const peer::RgbImage rgb = peer::to_rgb(bgr);
+    const auto face = peer::detect_largest_face(detector, rgb, upsample);
+    run.shapes.push_back(face ? peer::to_shape(predictor(rgb, face->box)) : Shape2D());
+  }
+  run.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  return run;
+}
+
+void report(const char* name, const Run& run) {
+  const auto j = jitter(run.shapes);
+  const auto tracked =
+      std::count_if(run.shapes.begin(), run.shapes.end(), [](const Shape2D& s) { return s.rows() > 0; });
+  double mean = 0;
+  for (double v : j) mean += v / std::max<std::size_t>(1, j.size());
+  std::printf(
+      "%-10s frames %zu  with a face %.2f%%  longest failure run %d  jitter median %.3f%% mean %.3f%% of IOD  "
+      "%.0f fps (%.2f ms per frame, one thread, decode included)\n",
+      name, run.shapes.size(), 100.0 * tracked / std::max<std::size_t>(1, run.shapes.size()), longest_gap(run.shapes),
+      100 * median(j), 100 * mean, run.shapes.size() / run.seconds,
+      1000 * run.seconds / std::max<std::size_t>(1, run.shapes.size()));
+}
+
+// The face leaves the picture: `gap` blank frames inserted after frame `at`; how many frames
+// after its return until the tracker has it again.
+int recovery_frames(const FaceModel& model, const fs::path& video, int at, int gap) {
+  cv::VideoCapture capture(video.string(), cv::CAP_FFMPEG);
+  Tracker tracker(model);
+  cv::Mat bgr;
+  for (int frame = 0; frame < at && capture.read(bgr); ++frame) tracker.track(to_gray8(bgr));
+  const cv::Mat blank(bgr.size(), CV_8U, cv::Scalar(128));
+  for (int k = 0; k < gap; ++k) tracker.track(blank);
+  for (int k = 0; k < 50 && capture.read(bgr); ++k)
+    if (tracker.track(to_gray8(bgr)).success()) return k;
+  return -1;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"bench_video: tracking quality and speed on a video, against dlib"};
+  fs::path model_path, video = "../shared/video/talking-face.mp4",
+                       landmarks_3d = "../shared/avatars/ict-face/ibug68_mean_neutral.txt";
+  int max_frames = 0, dlib_upsample = 0;
+  bool no_dlib = false;
+  app.add_option("--model", model_path, "Model file (default: the shipped model)");
+  app.add_option("--video", video)->capture_default_str();
+  app.add_option("--landmarks-3d", landmarks_3d)->capture_default_str();
+  app.add_option("--max-frames", max_frames, "0: all")->capture_default_str();
+  app.add_option("--dlib-upsample", dlib_upsample,
+                 "pyramid_up steps before dlib's detector (the demo video's face "
+                 "is large enough without)")
+      ->capture_default_str();
+  app.add_flag("--no-dlib", no_dlib, "Skip the peer");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    omp_set_num_threads(1);
+    cv::setNumThreads(1);
+    const FaceModel model = FaceModel::load(model_path.empty() ? default_model_path() : model_path);
+    const HeadPoseEstimator pose = HeadPoseEstimator::load_ict_landmarks(landmarks_3d);
+    TrackerStatistics stats;
+    const Run ours = run_facetrack(model, pose, video, max_frames, stats);
+    report("facetrack", ours);
+    std::printf("           re-detections %d, detector runs %d\n", stats.redetections, stats.detector_runs);
+    for (int gap : {5, 30}) {
+      const int k = recovery_frames(model, video, 1000, gap);
+      std::printf("face gone for %d blank frames after frame 1000: found again %d frames after its return\n", gap, k);
+    }
+    if (!no_dlib) {
+      const Run peer = run_dlib(video, max_frames, dlib_upsample);
+      report("dlib", peer);
+      std::printf("speed ratio facetrack / dlib: %.1fx\n",
+                  (ours.shapes.size() / ours.seconds) / (peer.shapes.size() / peer.seconds));
+    }
+  } catch (const Error& e) {
+    std::fprintf(stderr, "bench_video: error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

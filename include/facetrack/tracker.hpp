@@ -1,0 +1,96 @@
+#pragma once
+// The per-video tracker: detect the face, fit it, then follow it from frame to frame with a
+// cheap fit that starts from the previous one, check every fit, and re-detect when the face is
+// lost. All per-video state lives here; the models it reads are immutable.
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "facetrack/face_detector.hpp"
+#include "facetrack/face_model.hpp"
+#include "facetrack/fitter.hpp"
+#include "facetrack/head_pose.hpp"
+
+namespace facetrack {
+
+struct TrackerOptions {
+  // The fit after a detection: large windows, every scale.
+  FitOptions detection_fit;
+  // The fit from the previous frame: the face is close, so the finest scale with a small window.
+  FitOptions tracking_fit = [] {
+    FitOptions o;
+    o.windows = {7};
+    o.rigid_iterations = 1;
+    o.iterations = 2;
+    return o;
+  }();
+  FaceDetectorOptions detector;
+  // A fit whose confidence (mean calibrated patch probability, FitResult::confidence) is below
+  // this is a lost face.
+  double min_confidence = 0.015;
+  // While lost, run the detector every this many frames (1: every frame).
+  int redetect_interval = 1;
+  // Start each frame from the previous fit moved by the last frame's motion (constant velocity).
+  bool motion_prediction = true;
+
+  void validate() const;  // throws Error
+};
+
+enum class TrackStatus {
+  Tracked,     // followed from the previous frame
+  Redetected,  // found by the detector in this frame (first frame, or after a loss)
+  Lost,        // no face this frame
+};
+const char* to_string(TrackStatus status);
+
+struct TrackedFrame {
+  TrackStatus status = TrackStatus::Lost;
+  std::string reason;  // why, in a few words ("low confidence 0.01", "no face detected", ...)
+  double confidence = 0.0;
+  Shape2D shape;  // 68 x 2, empty when lost
+  ShapeParameters params;
+  HeadPose head_pose;  // zero when lost or without a 3D face
+  bool success() const { return status != TrackStatus::Lost; }
+};
+
+struct TrackerStatistics {
+  int frames = 0;
+  int tracked = 0;       // frames with a face (Tracked or Redetected)
+  int redetections = 0;  // detector successes after the first
+  int detector_runs = 0;
+};
+
+class Tracker {
+ public:
+  // `model` must outlive the tracker. `head_pose` may be empty (no pose is then estimated).
+  Tracker(const FaceModel& model, TrackerOptions options = {}, HeadPoseEstimator head_pose = {});
+  ~Tracker();
+  Tracker(Tracker&&) noexcept;
+
+  // Tracks one frame (8-bit grey; consecutive frames of one video).
+  TrackedFrame track(const cv::Mat& gray);
+  // Forgets the face: the next frame starts with a detection.
+  void reset();
+
+  const TrackerStatistics& statistics() const { return statistics_; }
+  const TrackerOptions& options() const { return options_; }
+
+ private:
+  TrackedFrame accept(const FitResult& fit, TrackStatus status);
+  TrackedFrame lose(std::string reason);
+
+  const FaceModel* model_;
+  TrackerOptions options_;
+  HeadPoseEstimator head_pose_;
+  std::unique_ptr<Fitter> detection_fitter_, tracking_fitter_;
+  std::unique_ptr<FaceDetector> detector_;
+  // The state of the video.
+  bool has_face_ = false;
+  ShapeParameters previous_, before_previous_;
+  bool has_velocity_ = false;
+  int frames_since_detection_attempt_ = 0;
+  TrackerStatistics statistics_;
+};
+
+}  // namespace facetrack

@@ -1,0 +1,173 @@
+#include "texture_term.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "facetrack/error.hpp"
+
+namespace facetrack::detail {
+
+TextureImage make_texture_image(const cv::Mat& image, double blur_sigma) {
+  if (image.empty() || image.channels() != 1) throw Error("texture term: the image must be one-channel");
+  TextureImage out;
+  image.convertTo(out.grey, CV_32F);
+  if (blur_sigma > 0.0)
+    cv::GaussianBlur(out.grey, out.grey, cv::Size(0, 0), blur_sigma, blur_sigma, cv::BORDER_REPLICATE);
+  cv::Sobel(out.grey, out.dx, CV_32F, 1, 0, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
+  cv::Sobel(out.grey, out.dy, CV_32F, 0, 1, 3, 1.0 / 8.0, 0.0, cv::BORDER_REPLICATE);
+  return out;
+}
+
+namespace {
+
+// Bilinear lookups of the same point in three float images of one size, clamped at the border
+// like facetrack::bilinear; the corner indices and weights are computed once for the three.
+struct BilinearPoint {
+  int x0, y0, x1, y1;
+  float fx, fy;
+
+  BilinearPoint(const cv::Mat& image, double x, double y) {
+    x = std::clamp(x, 0.0, static_cast<double>(image.cols - 1));
+    y = std::clamp(y, 0.0, static_cast<double>(image.rows - 1));
+    x0 = std::min(static_cast<int>(x), std::max(0, image.cols - 2));
+    y0 = std::min(static_cast<int>(y), std::max(0, image.rows - 2));
+    x1 = std::min(x0 + 1, image.cols - 1);
+    y1 = std::min(y0 + 1, image.rows - 1);
+    fx = static_cast<float>(x - x0);
+    fy = static_cast<float>(y - y0);
+  }
+
+  float at(const cv::Mat& image) const {
+    const float* top = image.ptr<float>(y0);
+    const float* bottom = image.ptr<float>(y1);
+    const float t = top[x0] + fx * (top[x1] - top[x0]);
+    const float b = bottom[x0] + fx * (bottom[x1] - bottom[x0]);
+    return t + fy * (b - t);
+  }
+};
+
+}  // namespace
+
+TextureTerm::TextureTerm(const TextureModel& model, int modes) {
+  if (model.empty()) throw Error("texture term: the texture model is empty");
+  const PiecewiseAffineWarp& warp = model.warp();
+  num_landmarks_ = static_cast<int>(warp.reference().rows());
+  vertices_.reserve(model.mask_pixels().size());
+  weights_.reserve(model.mask_pixels().size());
+  for (int index : model.mask_pixels()) {
+    const PiecewiseAffineWarp::Pixel& pixel = warp.pixels()[static_cast<std::size_t>(index)];
+    vertices_.push_back(warp.triangles()[static_cast<std::size_t>(pixel.triangle)]);
+    weights_.push_back(pixel.barycentric);
+  }
+  mean_ = model.mean().cast<double>();
+  const int kept = modes <= 0 ? model.num_modes() : std::min(modes, model.num_modes());
+  basis_ = model.basis().leftCols(kept).cast<double>();
+}
+
+Eigen::VectorXd TextureTerm::sample(const TextureImage& image, const Shape2D& shape, double* deviation,
+                                    Eigen::MatrixX2d* gradients) const {
+  if (shape.rows() != num_landmarks_) throw Error("texture term: the shape has the wrong number of landmarks");
+  const Eigen::Index n = num_pixels();
+  Eigen::VectorXd values(n);
+  if (gradients) gradients->resize(n, 2);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const auto& v = vertices_[static_cast<std::size_t>(j)];
+    const auto& w = weights_[static_cast<std::size_t>(j)];
+    const double x = w[0] * shape(v[0], 0) + w[1] * shape(v[1], 0) + w[2] * shape(v[2], 0);
+    const double y = w[0] * shape(v[0], 1) + w[1] * shape(v[1], 1) + w[2] * shape(v[2], 1);
+    const BilinearPoint p(image.grey, x, y);
+    values(j) = p.at(image.grey);
+    if (gradients) {
+      (*gradients)(j, 0) = p.at(image.dx);
+      (*gradients)(j, 1) = p.at(image.dy);
+    }
+  }
+  // Normalised as TextureModel::sample does (zero mean, unit population variance).
+  values.array() -= values.mean();
+  const double sd = n > 0 ? std::sqrt(values.squaredNorm() / static_cast<double>(n)) : 0.0;
+  if (sd > 1e-6)
+    values /= sd;
+  else
+    values.setZero();
+  if (deviation) *deviation = sd;
+  return values;
+}
+
+double TextureTerm::cost(const TextureImage& image, const Shape2D& shape) const {
+  const Eigen::VectorXd r = sample(image, shape) - mean_;
+  return 0.5 * (r - basis_ * (basis_.transpose() * r)).squaredNorm();
+}
+
+namespace {
+
+// d t / d theta transposed (U x N), given the normalised texture t, the raw samples' deviation
+// and the image derivative at each sample.
+Eigen::MatrixXd steepest_descent_transposed(const std::vector<std::array<int, 3>>& vertices,
+                                            const std::vector<std::array<double, 3>>& weights, const Eigen::VectorXd& t,
+                                            double deviation, const Eigen::MatrixX2d& gradients,
+                                            const Eigen::MatrixXd& shape_jacobian, Eigen::Index unknowns) {
+  const Eigen::Index n = t.size();
+  // Columns per landmark coordinate, so that each pixel's row is a sum of contiguous columns.
+  const Eigen::MatrixXd jt = shape_jacobian.leftCols(unknowns).transpose();
+  Eigen::MatrixXd sd(unknowns, n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    const auto& v = vertices[static_cast<std::size_t>(j)];
+    const auto& w = weights[static_cast<std::size_t>(j)];
+    const double gx = gradients(j, 0), gy = gradients(j, 1);
+    // grad I . dW/dtheta, with dW/dtheta = sum_k w_k d s_k / d theta.
+    sd.col(j) = (w[0] * gx) * jt.col(2 * v[0]) + (w[0] * gy) * jt.col(2 * v[0] + 1) + (w[1] * gx) * jt.col(2 * v[1]) +
+                (w[1] * gy) * jt.col(2 * v[1] + 1) + (w[2] * gx) * jt.col(2 * v[2]) +
+                (w[2] * gy) * jt.col(2 * v[2] + 1);
+  }
+  // Through the normalisation t = (v - mean v) / sd(v).
+  const Eigen::VectorXd mean = sd.rowwise().mean();
+  const Eigen::VectorXd along_t = sd * t / static_cast<double>(n);
+  sd.colwise() -= mean;
+  sd.noalias() -= along_t * t.transpose();
+  sd /= deviation;
+  return sd;
+}
+
+}  // namespace
+
+Eigen::MatrixXd TextureTerm::steepest_descent(const TextureImage& image, const Shape2D& shape,
+                                              const Eigen::MatrixXd& shape_jacobian, Eigen::Index unknowns) const {
+  double deviation = 0.0;
+  Eigen::MatrixX2d gradients;
+  const Eigen::VectorXd t = sample(image, shape, &deviation, &gradients);
+  if (deviation <= 1e-6) return Eigen::MatrixXd::Zero(num_pixels(), unknowns);
+  return steepest_descent_transposed(vertices_, weights_, t, deviation, gradients, shape_jacobian, unknowns)
+      .transpose();
+}
+
+TextureLinearisation TextureTerm::linearise(const TextureImage& image, const Shape2D& shape,
+                                            const Eigen::MatrixXd& shape_jacobian, Eigen::Index unknowns) const {
+  if (shape_jacobian.rows() != 2 * num_landmarks_ || shape_jacobian.cols() < unknowns)
+    throw Error("texture term: the shape Jacobian has the wrong size");
+  TextureLinearisation out;
+  double deviation = 0.0;
+  Eigen::MatrixX2d gradients;
+  const Eigen::VectorXd t = sample(image, shape, &deviation, &gradients);
+  out.hessian = Eigen::MatrixXd::Zero(unknowns, unknowns);
+  out.gradient = Eigen::VectorXd::Zero(unknowns);
+  if (deviation <= 1e-6) return out;
+
+  // Project out the appearance: r and SD lose their components in span(A) (eq. 14), so that
+  // H = SD^T (I - A A^T) SD and g = SD^T (I - A A^T) r with A orthonormal.
+  Eigen::VectorXd r = t - mean_;
+  r.noalias() -= basis_ * (basis_.transpose() * r);
+  out.cost = 0.5 * r.squaredNorm();
+  const Eigen::MatrixXd sd =
+      steepest_descent_transposed(vertices_, weights_, t, deviation, gradients, shape_jacobian, unknowns);
+  // Coefficient-wise (lazy) products: these are small, and Eigen's blocked product would start
+  // its OpenMP threads for them, which on a busy machine costs far more than it saves.
+  const Eigen::MatrixXd sd_in_basis = sd.lazyProduct(basis_);  // U x m
+  out.hessian.noalias() = sd.lazyProduct(sd.transpose());
+  out.hessian.noalias() -= sd_in_basis.lazyProduct(sd_in_basis.transpose());
+  out.gradient.noalias() = sd * r;  // r is already projected, so SD^T P r = SD^T r here
+  out.valid = true;
+  return out;
+}
+
+}  // namespace facetrack::detail

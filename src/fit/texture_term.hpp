@@ -1,0 +1,86 @@
+#pragma once
+// The AAM global texture term of the paper's section 2.2 (eqs. 9, 13, 14 and 16), private to
+// facetrack_fit (exposed here for the tests).
+//
+//   Q_aam = 1/2 || A0 + A c - t(W(x; p, q)) ||^2  over the eye and lip pixels x,
+//
+// with the appearance parameters c optimised out ("project out", eq. 14): the residual and the
+// steepest-descent images are both projected off span(A), so Q_aam depends on (q, p) only.
+//
+// t is the sampled texture normalised to zero mean and unit variance, exactly as the texture
+// model was trained. The linearisation goes through that normalisation (rather than ignoring
+// it or normalising the image gradient by the sample's deviation only): with v the raw samples,
+// mean mu and deviation sigma, dt = (dv - mean(dv) - t (t . dv) / N) / sigma. Ignoring the two
+// correction terms would let the fit "explain" a brightness or contrast change by moving the
+// shape; the exact derivative costs two extra passes over the pixels.
+
+#include <Eigen/Core>
+#include <array>
+#include <opencv2/core.hpp>
+#include <vector>
+
+#include "facetrack/geometry.hpp"
+#include "facetrack/texture_model.hpp"
+
+namespace facetrack::detail {
+
+// An image ready for the texture term: its grey levels and their derivatives, all CV_32F.
+struct TextureImage {
+  cv::Mat grey;
+  cv::Mat dx;  // d grey / d x, per pixel
+  cv::Mat dy;
+};
+// From an 8-bit (or float) grey image: central differences after a light 3x3 smoothing (the
+// Sobel operator divided by 8), so that the derivative is per pixel and matches the bilinear
+// samples' scale. `blur_sigma` > 0 first smooths the image with a Gaussian (pixels), which
+// widens the texture term's basin at the price of detail.
+TextureImage make_texture_image(const cv::Mat& image, double blur_sigma = 0.0);
+
+// The texture term's Gauss-Newton quantities at the current shape.
+struct TextureLinearisation {
+  double cost = 0.0;         // Q_aam = 1/2 |r|^2, r projected off the appearance basis
+  Eigen::MatrixXd hessian;   // SD^T SD (eq. 16), unknowns x unknowns
+  Eigen::VectorXd gradient;  // SD^T r (eq. 13): d Q_aam / d theta
+  bool valid = false;        // false when the sampled texture is flat (no information)
+};
+
+class TextureTerm {
+ public:
+  // `modes`: how many of the model's appearance modes to project out (0 or more than the model
+  // has: all of them).
+  explicit TextureTerm(const TextureModel& model, int modes = 0);
+
+  int num_pixels() const { return static_cast<int>(vertices_.size()); }
+  int num_modes() const { return static_cast<int>(basis_.cols()); }
+
+  // The normalised texture t of `image` under `shape` (landmarks in the image's coordinates),
+  // with the raw samples' deviation; `gradients` (optional) receives the image derivative at
+  // every sample (N x 2).
+  Eigen::VectorXd sample(const TextureImage& image, const Shape2D& shape, double* deviation = nullptr,
+                         Eigen::MatrixX2d* gradients = nullptr) const;
+
+  // Q_aam alone (for tests and diagnostics).
+  double cost(const TextureImage& image, const Shape2D& shape) const;
+
+  // The Gauss-Newton terms for the parameters theta whose landmark Jacobian is
+  // `shape_jacobian` (2L x U, rows x0, y0, x1, y1, ...: d landmark / d theta); only the first
+  // `unknowns` columns are used.
+  TextureLinearisation linearise(const TextureImage& image, const Shape2D& shape, const Eigen::MatrixXd& shape_jacobian,
+                                 Eigen::Index unknowns) const;
+
+  // The steepest-descent images before projection, d t / d theta (N x unknowns), exposed for
+  // the tests' comparison with numeric differences.
+  Eigen::MatrixXd steepest_descent(const TextureImage& image, const Shape2D& shape,
+                                   const Eigen::MatrixXd& shape_jacobian, Eigen::Index unknowns) const;
+
+ private:
+  // Per mask pixel, precomputed once: its triangle's three landmarks and their barycentric
+  // weights, so that the warp W(x) = sum_k w_k s_k and its derivative d W / d s_k = w_k.
+  std::vector<std::array<int, 3>> vertices_;
+  std::vector<std::array<double, 3>> weights_;
+  Eigen::VectorXd mean_;   // A0
+  Eigen::MatrixXd basis_;  // A (N x m), orthonormal columns
+  int num_landmarks_ = 0;
+};
+
+}  // namespace facetrack::detail

@@ -1,0 +1,106 @@
+#include "facetrack/tracker.hpp"
+
+#include <cstdio>
+
+#include "facetrack/error.hpp"
+
+namespace facetrack {
+
+void TrackerOptions::validate() const {
+  detection_fit.validate();
+  tracking_fit.validate();
+  detector.validate();
+  if (!(min_confidence >= 0.0 && min_confidence < 1.0)) throw Error("tracker: min_confidence must be in [0, 1)");
+  if (redetect_interval < 1) throw Error("tracker: redetect_interval must be >= 1");
+}
+
+const char* to_string(TrackStatus status) {
+  switch (status) {
+    case TrackStatus::Tracked:
+      return "tracked";
+    case TrackStatus::Redetected:
+      return "detected";
+    case TrackStatus::Lost:
+      return "lost";
+  }
+  return "unknown";
+}
+
+Tracker::Tracker(const FaceModel& model, TrackerOptions options, HeadPoseEstimator head_pose)
+    : model_(&model), options_(std::move(options)), head_pose_(std::move(head_pose)) {
+  options_.validate();
+  detection_fitter_ = std::make_unique<Fitter>(model_->shape, model_->patches, options_.detection_fit);
+  tracking_fitter_ = std::make_unique<Fitter>(model_->shape, model_->patches, options_.tracking_fit);
+  detector_ = std::make_unique<FaceDetector>(options_.detector);
+}
+
+Tracker::~Tracker() = default;
+Tracker::Tracker(Tracker&&) noexcept = default;
+
+void Tracker::reset() {
+  has_face_ = false;
+  has_velocity_ = false;
+  frames_since_detection_attempt_ = 0;
+}
+
+TrackedFrame Tracker::accept(const FitResult& fit, TrackStatus status) {
+  TrackedFrame frame;
+  frame.status = status;
+  frame.confidence = fit.confidence;
+  frame.shape = fit.shape;
+  frame.params = fit.params;
+  frame.reason = status == TrackStatus::Tracked ? "followed from the previous frame" : "found by the detector";
+  if (!head_pose_.empty()) frame.head_pose = head_pose_.estimate(fit.shape);
+  before_previous_ = previous_;
+  has_velocity_ = has_face_ && status == TrackStatus::Tracked;
+  previous_ = fit.params;
+  has_face_ = true;
+  ++statistics_.tracked;
+  return frame;
+}
+
+TrackedFrame Tracker::lose(std::string reason) {
+  has_face_ = false;
+  has_velocity_ = false;
+  TrackedFrame frame;
+  frame.reason = std::move(reason);
+  return frame;
+}
+
+TrackedFrame Tracker::track(const cv::Mat& gray) {
+  if (gray.empty() || gray.type() != CV_8U) throw Error("tracker: frames must be 8-bit grey");
+  ++statistics_.frames;
+  std::string why_lost;
+
+  if (has_face_) {
+    ShapeParameters start = previous_;
+    if (options_.motion_prediction && has_velocity_) {
+      // Constant velocity in the pose: this frame moves as the last one did.
+      const SimilarityTransform step = previous_.pose * before_previous_.pose.inverse();
+      start.pose = step * previous_.pose;
+    }
+    const FitResult fit = tracking_fitter_->fit(gray, start);
+    if (fit.confidence >= options_.min_confidence) return accept(fit, TrackStatus::Tracked);
+    char text[64];
+    std::snprintf(text, sizeof text, "lost: confidence %.3f", fit.confidence);
+    why_lost = text;
+    has_face_ = false;
+    frames_since_detection_attempt_ = options_.redetect_interval;  // try the detector right away
+  }
+
+  if (++frames_since_detection_attempt_ < options_.redetect_interval) return lose("lost: waiting to re-detect");
+  frames_since_detection_attempt_ = 0;
+  ++statistics_.detector_runs;
+  const auto detections = detector_->detect(gray);
+  if (detections.empty()) return lose(why_lost.empty() ? "no face detected" : why_lost + ", no face detected");
+  const FitResult fit = detection_fitter_->fit(gray, model_->initialiser.initial(detections.front()));
+  if (fit.confidence < options_.min_confidence) {
+    char text[80];
+    std::snprintf(text, sizeof text, "detected, but the fit's confidence %.3f is too low", fit.confidence);
+    return lose(text);
+  }
+  if (statistics_.tracked > 0) ++statistics_.redetections;
+  return accept(fit, TrackStatus::Redetected);
+}
+
+}  // namespace facetrack

@@ -1,0 +1,180 @@
+// ft-track on videos, end to end, with the shipped model: short clips cut from the demo video
+// (and doctored: blank frames for a face that leaves and returns), and bad input.
+
+#include <catch2/catch.hpp>
+#include <fstream>
+#include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
+
+#include "facetrack/tracking_csv.hpp"
+#include "run_tool.hpp"
+#include "test_data.hpp"
+
+using namespace facetrack;
+using namespace facetrack::testing;
+namespace fs = std::filesystem;
+
+namespace {
+
+// Writes `frames` frames of the demo video (from `first`) to `out`, with `blank` grey frames
+// inserted after `blank_after` of them (the face leaves the picture and comes back).
+void cut_clip(const fs::path& demo, const fs::path& out, int first, int frames, int blank_after = -1, int blank = 0) {
+  cv::VideoCapture in(demo.string());
+  REQUIRE(in.isOpened());
+  in.set(cv::CAP_PROP_POS_FRAMES, first);
+  cv::Mat bgr;
+  REQUIRE(in.read(bgr));
+  cv::VideoWriter writer(out.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 24.0, bgr.size());
+  REQUIRE(writer.isOpened());
+  for (int k = 0; k < frames; ++k) {
+    if (k == blank_after)
+      for (int b = 0; b < blank; ++b) writer.write(cv::Mat(bgr.size(), CV_8UC3, cv::Scalar(128, 128, 128)));
+    writer.write(bgr);
+    if (!in.read(bgr)) break;
+  }
+}
+
+std::string slurp(const fs::path& path) {
+  std::ifstream in(path);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+int frame_count(const fs::path& video) {
+  cv::VideoCapture in(video.string());
+  int n = 0;
+  for (cv::Mat m; in.read(m);) ++n;
+  return n;
+}
+
+}  // namespace
+
+TEST_CASE("ft-track tracks a video with the shipped model and writes one row per frame with the head pose",
+          "[shared]") {
+  FACETRACK_REQUIRE_SHARED(demo, "video/talking-face.mp4");
+  TempDir out;
+  cut_clip(demo, out / "clip.mp4", 0, 48);
+  const ToolRun r = run_tool("ft-track --video " + (out / "clip.mp4").string() + " --csv " + (out / "t.csv").string() +
+                             " --overlay " + (out / "overlay.mp4").string());
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("48 frames"));
+  const TrackingCsv csv = read_tracking_csv(out / "t.csv");
+  REQUIRE(csv.frames.size() == 48);
+  int tracked = 0;
+  for (const auto& f : csv.frames) {
+    tracked += f.success;
+    if (f.success) CHECK(f.scale > 0);
+  }
+  CHECK(tracked == 48);
+  CHECK(csv.frames[10].timestamp == Approx(10 / 24.0).margin(1e-6));
+  CHECK(frame_count(out / "overlay.mp4") == 48);
+}
+
+TEST_CASE("ft-track finds a face that left the picture within 3 frames of its return", "[shared]") {
+  FACETRACK_REQUIRE_SHARED(demo, "video/talking-face.mp4");
+  TempDir out;
+  // 30 frames, then 12 blank ones, then 20 more: the face returns at frame 42.
+  cut_clip(demo, out / "gap.mp4", 500, 50, 30, 12);
+  const ToolRun r = run_tool("ft-track --video " + (out / "gap.mp4").string() + " --csv " + (out / "t.csv").string());
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const TrackingCsv csv = read_tracking_csv(out / "t.csv");
+  REQUIRE(csv.frames.size() == 62);
+  for (int t = 0; t < 30; ++t) CHECK(csv.frames[static_cast<std::size_t>(t)].success);
+  for (int t = 30; t < 42; ++t) CHECK_FALSE(csv.frames[static_cast<std::size_t>(t)].success);
+  int first_found = -1;
+  for (int t = 42; t < 62 && first_found < 0; ++t)
+    if (csv.frames[static_cast<std::size_t>(t)].success) first_found = t;
+  CHECK(first_found >= 42);
+  CHECK(first_found <= 42 + 3);
+}
+
+TEST_CASE("ft-track --avatar retargets in the same pass: coefficient columns and the side-by-side video", "[shared]") {
+  FACETRACK_REQUIRE_SHARED(avatar, "avatars/ict-face/ict-face.glb");
+  FACETRACK_REQUIRE_SHARED(demo, "video/talking-face.mp4");
+  TempDir out;
+  cut_clip(demo, out / "clip.mp4", 100, 30);
+  const ToolRun r = run_tool("ft-track --video " + (out / "clip.mp4").string() + " --csv " + (out / "a.csv").string() +
+                             " --avatar " + avatar.string() + " --render " + (out / "side.mp4").string());
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const TrackingCsv csv = read_tracking_csv(out / "a.csv");
+  REQUIRE(csv.frames.size() == 30);
+  REQUIRE(csv.coefficient_names.size() == 51);
+  CHECK(std::find(csv.coefficient_names.begin(), csv.coefficient_names.end(), "jawOpen") !=
+        csv.coefficient_names.end());
+  for (const auto& f : csv.frames) {
+    REQUIRE(f.success);
+    REQUIRE(f.coefficients.size() == 51);
+    for (double b : f.coefficients) {
+      CHECK(b >= 0.0);
+      CHECK(b <= 1.0);
+    }
+  }
+  CHECK(frame_count(out / "side.mp4") == 30);
+}
+
+TEST_CASE("ft-track: bad videos and outputs are one-line errors or failed rows, never a crash or a clobbered file",
+          "[shared]") {
+  TempDir out;
+  const std::string csv = (out / "t.csv").string();
+  auto track = [&](const std::string& arguments) { return run_tool("ft-track " + arguments + " --csv " + csv); };
+
+  std::ofstream(out / "t.csv") << "precious\n";
+  SECTION("a missing video") {
+    const ToolRun r = track("--video " + (out / "nope.mp4").string());
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Catch::Contains("nope.mp4: no such video file"));
+  }
+  SECTION("a zero-length file") {
+    std::ofstream(out / "empty.mp4").flush();
+    const ToolRun r = track("--video " + (out / "empty.mp4").string());
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Catch::Contains("empty.mp4: the video file is empty"));
+  }
+  SECTION("a corrupt file") {
+    std::ofstream(out / "junk.mp4") << std::string(5000, 'x');
+    const ToolRun r = track("--video " + (out / "junk.mp4").string());
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Catch::Contains("junk.mp4: "));
+  }
+  SECTION("a camera that does not open") {
+    const ToolRun r = track("--camera 57 --no-window");
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Catch::Contains("camera 57: cannot open it"));
+  }
+  SECTION("--render without --avatar") {
+    const ToolRun r = track("--video x.mp4 --render " + (out / "r.mp4").string());
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Catch::Contains("--render needs --avatar"));
+  }
+  // None of these touched the existing CSV.
+  CHECK(slurp(out / "t.csv") == "precious\n");
+}
+
+TEST_CASE("ft-track: a video without a face gives failed rows; an unwritable CSV is an error", "[shared]") {
+  FACETRACK_REQUIRE_SHARED(demo, "video/talking-face.mp4");
+  TempDir out;
+  {
+    cv::VideoWriter writer((out / "grey.mp4").string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 24.0,
+                           cv::Size(320, 240));
+    REQUIRE(writer.isOpened());
+    for (int k = 0; k < 10; ++k) writer.write(cv::Mat(240, 320, CV_8UC3, cv::Scalar(90, 120, 150)));
+  }
+  const ToolRun r = run_tool("ft-track --video " + (out / "grey.mp4").string() + " --csv " + (out / "g.csv").string());
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const TrackingCsv csv = read_tracking_csv(out / "g.csv");
+  REQUIRE(csv.frames.size() == 10);
+  for (const auto& f : csv.frames) CHECK_FALSE(f.success);
+
+  const ToolRun bad =
+      run_tool("ft-track --video " + (out / "grey.mp4").string() + " --csv " + (out / "no/such/dir/g.csv").string());
+  CHECK(bad.exit_code == 1);
+  CHECK_THAT(bad.output, Catch::Contains("no/such/dir/g.csv"));
+  CHECK(std::count(bad.output.begin(), bad.output.end(), '\n') == 1);
+  // Nothing half-written left beside the outputs.
+  int files = 0;
+  for (const auto& entry : fs::directory_iterator(out.path())) files += entry.is_regular_file();
+  CHECK(files == 2);  // grey.mp4 and g.csv
+}

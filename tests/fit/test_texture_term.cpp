@@ -1,0 +1,254 @@
+// The AAM texture term (src/fit/texture_term.*) and the CLM + AAM fitter (FitMethod::ClmAam).
+
+#include <Eigen/Eigenvalues>
+#include <catch2/catch.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "facetrack/error.hpp"
+#include "facetrack/fitter.hpp"
+#include "facetrack/patch_expert_training.hpp"
+#include "facetrack/shape_model_training.hpp"
+#include "facetrack/texture_model_training.hpp"
+#include "model_fixtures.hpp"
+#include "synthetic_faces.hpp"
+#include "texture_term.hpp"
+
+using namespace facetrack;
+using namespace facetrack::testing;
+
+namespace {
+
+struct TexturedSetup {
+  ShapeModel model;
+  PatchExperts experts;
+  TextureModel texture;
+  std::vector<LabelledImage> faces;  // held-out blob faces with known shapes
+};
+
+// Shape model, patch experts and a texture model, all trained on synthetic blob faces.
+const TexturedSetup& setup() {
+  static const TexturedSetup s = [] {
+    TexturedSetup out;
+    out.model = train_shape_model(synthetic_training_shapes(200, 31));
+    const auto training = synthetic_blob_faces(out.model, 40, 32);
+    PatchTrainingOptions options;
+    options.scales = {25.0, 40.0};
+    out.experts = train_patch_experts(training, out.model, options);
+    out.texture = train_texture_model(training, out.model);
+    out.faces = synthetic_blob_faces(out.model, 4, 33);
+    return out;
+  }();
+  return s;
+}
+
+double points_error(const Shape2D& a, const Shape2D& b, int from, int to) {
+  return (a.middleRows(from, to - from) - b.middleRows(from, to - from)).rowwise().norm().mean();
+}
+
+// A start away from the truth: shifted, scaled and rotated, with the mean shape.
+ShapeParameters perturbed(const ShapeModel& model, const Shape2D& truth_shape, double shift, double scale,
+                          double angle) {
+  const ShapeParameters truth = model.project(truth_shape);
+  return {Eigen::VectorXd::Zero(model.num_modes()),
+          SimilarityTransform::from_scale_rotation(truth.pose.scale() * scale, truth.pose.rotation() + angle,
+                                                   truth.pose.tx + shift, truth.pose.ty - 0.8 * shift)};
+}
+
+// A smooth random float image, so that the bilinear samples' derivative and the image gradient
+// agree closely (the bilinear slope is a one-sided difference: its disagreement with the
+// central-difference gradient falls as 1 / smoothness, about 10% at sigma 4 and 2% at sigma 8).
+cv::Mat smooth_image(cv::Size size, unsigned seed) {
+  cv::Mat image(size, CV_32F);
+  cv::theRNG().state = seed;
+  cv::randu(image, 0.0, 255.0);
+  cv::GaussianBlur(image, image, cv::Size(0, 0), 8.0);
+  return image;
+}
+
+}  // namespace
+
+TEST_CASE("the texture term's steepest-descent images match numeric differences") {
+  const auto& s = setup();
+  const detail::TextureTerm term(s.texture);
+  REQUIRE(term.num_pixels() > 100);
+  const detail::TextureImage image = detail::make_texture_image(smooth_image(cv::Size(240, 240), 7));
+  const Shape2D shape = s.faces[0].shape;
+  // Theta = the landmark coordinates themselves, so the Jacobian is the identity.
+  const Eigen::Index unknowns = 2 * shape.rows();
+  const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(unknowns, unknowns);
+  const Eigen::MatrixXd analytic = term.steepest_descent(image, shape, identity, unknowns);
+
+  const double h = 0.25;  // a central difference over half a pixel, like the gradient's
+  Eigen::MatrixXd numeric(analytic.rows(), analytic.cols());
+  for (Eigen::Index k = 0; k < unknowns; ++k) {
+    Shape2D plus = shape, minus = shape;
+    plus(k / 2, k % 2) += h;
+    minus(k / 2, k % 2) -= h;
+    numeric.col(k) = (term.sample(image, plus) - term.sample(image, minus)) / (2 * h);
+  }
+  const double relative = (analytic - numeric).norm() / numeric.norm();
+  INFO("relative difference " << relative);
+  CHECK(numeric.norm() > 0.0);
+  CHECK(relative < 0.05);
+  // The normalised texture has zero mean and fixed norm: every steepest-descent image keeps it
+  // so (to first order), which is what linearising through the normalisation buys.
+  const Eigen::VectorXd t = term.sample(image, shape);
+  CHECK(analytic.colwise().sum().cwiseAbs().maxCoeff() < 1e-9 * analytic.norm());
+  CHECK((t.transpose() * analytic).cwiseAbs().maxCoeff() < 1e-9 * analytic.norm() * t.norm());
+}
+
+TEST_CASE("the texture term's gradient is the derivative of its cost") {
+  const auto& s = setup();
+  const detail::TextureTerm term(s.texture);
+  const detail::TextureImage image = detail::make_texture_image(s.faces[1].image);
+  // Slightly off the truth, so that the cost is not at its minimum.
+  Shape2D shape = s.faces[1].shape;
+  shape.col(0).array() += 1.5;
+  const Eigen::Index unknowns = 2 * shape.rows();
+  const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(unknowns, unknowns);
+  const detail::TextureLinearisation lin = term.linearise(image, shape, identity, unknowns);
+  REQUIRE(lin.valid);
+  CHECK(lin.cost == Approx(term.cost(image, shape)).epsilon(1e-9));
+  // The Gauss-Newton Hessian is symmetric and positive semi-definite.
+  CHECK((lin.hessian - lin.hessian.transpose()).norm() < 1e-9 * lin.hessian.norm());
+  CHECK(Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>(lin.hessian).eigenvalues().minCoeff() >
+        -1e-6 * lin.hessian.norm());
+
+  // The step -H^-1 g (regularised: the jaw landmarks are not seen) lowers the cost.
+  const Eigen::MatrixXd regularised =
+      lin.hessian + 1e-3 * lin.hessian.trace() / unknowns * Eigen::MatrixXd::Identity(unknowns, unknowns);
+  const Eigen::VectorXd step = -regularised.ldlt().solve(lin.gradient);
+  Shape2D moved = shape + as_shape(step);
+  CHECK(term.cost(image, moved) < lin.cost);
+
+  // The gradient against a numeric derivative of the cost, along that direction.
+  const double h = 1e-3;
+  const Eigen::VectorXd direction = step.normalized();
+  const double numeric =
+      (term.cost(image, shape + as_shape(h * direction)) - term.cost(image, shape - as_shape(h * direction))) / (2 * h);
+  const double analytic = lin.gradient.dot(direction);
+  INFO("directional derivative: analytic " << analytic << ", numeric " << numeric);
+  CHECK(analytic < 0.0);
+  CHECK(analytic == Approx(numeric).epsilon(0.15));
+}
+
+TEST_CASE("the texture term alone refines a face rendered from the texture model") {
+  const auto& s = setup();
+  const LabelledImage& face = s.faces[2];
+  // The model's mean texture painted into the image at the true shape, on a flat background:
+  // the texture term is the only information there is about where the face is.
+  const Eigen::VectorXf mean = s.texture.mean();
+  const cv::Mat frame_texture = s.texture.to_frame_image(mean);
+  cv::Mat painted = s.texture.warp().warp_back(frame_texture, face.shape, face.image.size());
+  cv::Mat image;
+  painted.convertTo(image, CV_8U, 40.0, 128.0);
+  cv::GaussianBlur(image, image, cv::Size(3, 3), 0.7);
+
+  FitOptions options;
+  options.windows = {9};
+  options.method = FitMethod::ClmAam;
+  options.texture_weight = 1.0;  // texture and prior only
+  options.rigid_iterations = 5;
+  options.iterations = 10;
+  const Fitter fitter(s.model, s.experts, &s.texture, options);
+  const ShapeModel& model = s.model;
+  // The texture refines a fit that is already close (the paper starts it from the CLM's
+  // result): the start is halfway to the truth's shape parameters, shifted, scaled and rotated.
+  ShapeParameters start = perturbed(model, face.shape, 2.0, 1.03, 0.03);
+  start.params = 0.5 * model.project(face.shape).params;
+  const Shape2D start_shape = model.instance(start.params, start.pose);
+  const FitResult result = fitter.fit(image, start);
+  // Eyes and lips are what the texture sees.
+  const double before = points_error(start_shape, face.shape, 36, 68);
+  const double after = points_error(result.shape, face.shape, 36, 68);
+  INFO(before << " px -> " << after << " px; texture cost " << result.texture_cost << ", K " << result.texture_scale);
+  CHECK(before > 2.0);
+  CHECK(after < 0.4 * before);
+  CHECK(result.texture_weight == 1.0);
+}
+
+TEST_CASE("CLM + AAM recovers synthetic faces from perturbed starts") {
+  const auto& s = setup();
+  for (const bool adaptive : {false, true}) {
+    FitOptions options;
+    options.windows = {15, 9};
+    options.method = FitMethod::ClmAam;
+    options.texture_weight = 0.6;
+    options.adaptive_texture_weight = adaptive;
+    const Fitter fitter(s.model, s.experts, &s.texture, options);
+    for (const auto& face : s.faces) {
+      const ShapeParameters start = perturbed(s.model, face.shape, 5.0, 1.07, 0.08);
+      const double before = mean_point_error(s.model.instance(start.params, start.pose), face.shape);
+      const FitResult result = fitter.fit(face.image, start);
+      const double after = mean_point_error(result.shape, face.shape);
+      INFO("adaptive " << adaptive << ": " << before << " px -> " << after << " px, w " << result.texture_weight
+                       << ", K " << result.texture_scale);
+      CHECK(before > 4.0);
+      // The adaptive weight grows towards 1 as the texture comes to match, which leaves the
+      // landmarks the texture does not see (jaw, brows) to the prior: a looser bound.
+      CHECK(after < (adaptive ? 1.5 : 1.0));
+      CHECK(result.texture_scale > 0.0);
+      CHECK(result.texture_weight > 0.0);
+      CHECK(result.texture_weight <= 1.0);
+      if (!adaptive) CHECK(result.texture_weight == 0.6);
+    }
+  }
+}
+
+TEST_CASE("the Clm method is unaffected by the texture model, and w = 0 is the plain CLM") {
+  const auto& s = setup();
+  FitOptions options;
+  options.windows = {15, 9};
+  const Fitter plain(s.model, s.experts, options);
+  const Fitter with_texture(s.model, s.experts, &s.texture, options);
+  options.method = FitMethod::ClmAam;
+  options.texture_weight = 0.0;
+  const Fitter zero_weight(s.model, s.experts, &s.texture, options);
+  for (const auto& face : s.faces) {
+    const ShapeParameters start = perturbed(s.model, face.shape, 4.0, 0.95, -0.05);
+    const FitResult a = plain.fit(face.image, start);
+    const FitResult b = with_texture.fit(face.image, start);
+    const FitResult c = zero_weight.fit(face.image, start);
+    CHECK(a.shape == b.shape);
+    CHECK(a.shape == c.shape);
+    CHECK(a.iterations == c.iterations);
+    CHECK(a.cost == c.cost);
+    CHECK(a.texture_cost == 0.0);
+    CHECK(c.texture_cost > 0.0);
+  }
+}
+
+TEST_CASE("texture options are validated") {
+  FitOptions options;
+  options.texture_weight = 1.5;
+  CHECK_THROWS_AS(options.validate(), Error);
+  options.texture_weight = -0.1;
+  CHECK_THROWS_AS(options.validate(), Error);
+  options = {};
+  options.adaptive_texture_weight = true;
+  options.texture_weight = 0.0;  // a = -ln 0
+  CHECK_THROWS_AS(options.validate(), Error);
+  options = {};
+  options.texture_weight_update_iterations = -1;
+  CHECK_THROWS_AS(options.validate(), Error);
+  options = {};
+  options.texture_scale_factor = 0.0;
+  CHECK_THROWS_AS(options.validate(), Error);
+  options = {};
+  options.texture_levels = -1;
+  CHECK_THROWS_AS(options.validate(), Error);
+  options = {};
+  options.texture_modes = -2;
+  CHECK_THROWS_AS(options.validate(), Error);
+
+  const auto& s = setup();
+  options = {};
+  options.method = FitMethod::ClmAam;
+  CHECK_THROWS_AS(Fitter(s.model, s.experts, options), Error);
+  CHECK_THROWS_AS(Fitter(s.model, s.experts, nullptr, options), Error);
+  const TextureModel empty;
+  CHECK_THROWS_AS(Fitter(s.model, s.experts, &empty, options), Error);
+  CHECK_NOTHROW(Fitter(s.model, s.experts, &s.texture, options));
+  options.method = FitMethod::Clm;
+  CHECK_NOTHROW(Fitter(s.model, s.experts, nullptr, options));
+}

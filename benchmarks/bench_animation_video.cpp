@@ -37,7 +37,9 @@ double pearson(const std::vector<double>& a, const std::vector<double>& b) {
   return saa > 0 && sbb > 0 ? sab / std::sqrt(saa * sbb) : 0.0;
 }
 
-double distance(const Shape2D& s, int i, int j) { return (s.row(i) - s.row(j)).norm(); }
+double distance(const Shape2D& s, int i, int j) {
+  return (s.row(i) - s.row(j)).norm();
+}
 
 // Runs [begin, end) of frames where `flag` holds.
 std::vector<std::pair<std::size_t, std::size_t>> runs(const std::vector<bool>& flag) {
@@ -112,10 +114,11 @@ int main(int argc, char** argv) {
         shown += peak > p95;
         peak_sum += peak;
       }
-      std::printf("%s vs lid opening: r = %.3f; %zu lid dips below 60%% of the median opening, the shape peaks above "
-                  "its 95th percentile elsewhere (%.3f) in %d of them (mean peak %.3f)\n",
-                  names[eye], pearson(blink_value[eye], lid[eye]), dips.size(), p95, shown,
-                  dips.empty() ? 0.0 : peak_sum / static_cast<double>(dips.size()));
+      std::printf(
+          "%s vs lid opening: r = %.3f; %zu lid dips below 60%% of the median opening, the shape peaks above "
+          "its 95th percentile elsewhere (%.3f) in %d of them (mean peak %.3f)\n",
+          names[eye], pearson(blink_value[eye], lid[eye]), dips.size(), p95, shown,
+          dips.empty() ? 0.0 : peak_sum / static_cast<double>(dips.size()));
     }
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_animation_video: error: %s\n", e.what());

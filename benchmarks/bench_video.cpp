@@ -3,7 +3,8 @@
 // same for dlib (HOG detection and the 68-point predictor on every frame) as the peer; and how
 // fast a face that leaves the picture is found again.
 //
-//   build/bin/bench_video --model MODEL [--video ../shared/video/talking-face.mp4] [--no-dlib]
+//   build/bin/bench_video [--model MODEL] [--video ../shared/video/talking-face.mp4] [--method clm|clm+aam]
+//                         [--no-dlib]
 
 #include <omp.h>
 
@@ -60,11 +61,11 @@ struct Run {
   double seconds = 0.0;
 };
 
-Run run_facetrack(const FaceModel& model, const HeadPoseEstimator& pose, const fs::path& video, int max_frames,
-                  TrackerStatistics& stats) {
+Run run_facetrack(const FaceModel& model, const TrackerOptions& options, const HeadPoseEstimator& pose,
+                  const fs::path& video, int max_frames, TrackerStatistics& stats) {
   cv::VideoCapture capture(video.string(), cv::CAP_FFMPEG);
   if (!capture.isOpened()) throw Error(video.string() + ": cannot open");
-  Tracker tracker(model, {}, pose);
+  Tracker tracker(model, options, pose);
   const fs::path csv_path = fs::temp_directory_path() / "bench_video_facetrack.csv";
   TrackingCsvWriter csv(csv_path);
   Run run;
@@ -127,9 +128,9 @@ void report(const char* name, const Run& run) {
 
 // The face leaves the picture: `gap` blank frames inserted after frame `at`; how many frames
 // after its return until the tracker has it again.
-int recovery_frames(const FaceModel& model, const fs::path& video, int at, int gap) {
+int recovery_frames(const FaceModel& model, const TrackerOptions& options, const fs::path& video, int at, int gap) {
   cv::VideoCapture capture(video.string(), cv::CAP_FFMPEG);
-  Tracker tracker(model);
+  Tracker tracker(model, options);
   cv::Mat bgr;
   for (int frame = 0; frame < at && capture.read(bgr); ++frame) tracker.track(to_gray8(bgr));
   const cv::Mat blank(bgr.size(), CV_8U, cv::Scalar(128));
@@ -147,6 +148,7 @@ int main(int argc, char** argv) {
                        landmarks_3d = "../shared/avatars/ict-face/ibug68_mean_neutral.txt";
   int max_frames = 0, dlib_upsample = 0;
   bool no_dlib = false;
+  std::string method = "clm+aam";
   app.add_option("--model", model_path, "Model file (default: the shipped model)");
   app.add_option("--video", video)->capture_default_str();
   app.add_option("--landmarks-3d", landmarks_3d)->capture_default_str();
@@ -156,18 +158,23 @@ int main(int argc, char** argv) {
                  "is large enough without)")
       ->capture_default_str();
   app.add_flag("--no-dlib", no_dlib, "Skip the peer");
+  app.add_option("--method", method, "Fit objective of both the detection and the tracking fits")
+      ->check(CLI::IsMember({"clm", "clm+aam"}))
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
     omp_set_num_threads(1);
     cv::setNumThreads(1);
     const FaceModel model = FaceModel::load(model_path.empty() ? default_model_path() : model_path);
     const HeadPoseEstimator pose = HeadPoseEstimator::load_ict_landmarks(landmarks_3d);
+    TrackerOptions options;
+    options.detection_fit.method = options.tracking_fit.method = method == "clm" ? FitMethod::Clm : FitMethod::ClmAam;
     TrackerStatistics stats;
-    const Run ours = run_facetrack(model, pose, video, max_frames, stats);
+    const Run ours = run_facetrack(model, options, pose, video, max_frames, stats);
     report("facetrack", ours);
     std::printf("           re-detections %d, detector runs %d\n", stats.redetections, stats.detector_runs);
     for (int gap : {5, 30}) {
-      const int k = recovery_frames(model, video, 1000, gap);
+      const int k = recovery_frames(model, options, video, 1000, gap);
       std::printf("face gone for %d blank frames after frame 1000: found again %d frames after its return\n", gap, k);
     }
     if (!no_dlib) {

@@ -22,4 +22,16 @@ message(STATUS "${out}")
 if(NOT rc EQUAL 0 OR NOT out MATCHES "consumer ok")
   message(FATAL_ERROR "the consumer did not run correctly")
 endif()
+# The installed ft-track finds the shipped model in its own prefix (not in the source tree).
+if(EXISTS ${SOURCE_DIR}/models/face68.ftm)
+  execute_process(COMMAND ${CMAKE_COMMAND} -E env --unset=FACETRACK_MODEL
+                          ${WORK_DIR}/prefix/bin/ft-track --video ${WORK_DIR}/missing.mp4 --csv ${WORK_DIR}/t.csv
+                  RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
+  if(NOT err MATCHES "model ${WORK_DIR}/prefix/share/facetrack/models/face68.ftm")
+    message(FATAL_ERROR "the installed ft-track did not use the installed model: ${err}")
+  endif()
+  if(NOT err MATCHES "missing.mp4: no such video file" OR rc EQUAL 0)
+    message(FATAL_ERROR "the installed ft-track did not refuse the missing video: ${err}")
+  endif()
+endif()
 file(REMOVE_RECURSE ${WORK_DIR})

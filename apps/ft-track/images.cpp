@@ -46,7 +46,9 @@ void write_overlay(const fs::path& folder, const fs::path& image_path, const Ima
 
 int track_images(const ImageModeOptions& options) {
   if (options.threads < 1) throw Error("--threads must be at least 1");
-  const FaceModel model = FaceModel::load(options.model.empty() ? default_model_path() : options.model);
+  const std::filesystem::path model_path = options.model.empty() ? default_model_path() : options.model;
+  const FaceModel model = FaceModel::load(model_path);
+  std::fprintf(stderr, "ft-track: model %s\n", model_path.string().c_str());
   const std::vector<fs::path> paths = list_images(options.images, options.image_root);
   std::error_code ec;
   if (!options.overlay.empty()) {

@@ -12,8 +12,17 @@ using namespace facetrack;
 
 namespace {
 
-void add_fit_options(CLI::App& app, FitOptions& fit, std::string& approximation, const std::string& prefix,
-                     const std::string& what) {
+void add_fit_options(CLI::App& app, FitOptions& fit, std::string& approximation, std::string& method,
+                     const std::string& prefix, const std::string& what) {
+  app.add_option("--" + prefix + "method", method,
+                 what + ": clm (patch experts and shape prior) or clm+aam (plus the eye and lip texture, eq. 8)")
+      ->check(CLI::IsMember({"clm", "clm+aam"}))
+      ->capture_default_str();
+  app.add_option("--" + prefix + "texture-weight", fit.texture_weight,
+                 what + ": w of eq. 8 for clm+aam (w1 with --" + prefix + "adaptive-weight)")
+      ->capture_default_str();
+  app.add_flag("--" + prefix + "adaptive-weight", fit.adaptive_texture_weight,
+               what + ": adapt w per iteration by eq. 18 (clm+aam)");
   app.add_option("--" + prefix + "windows", fit.windows, what + ": search window per scale, coarse to fine (odd)")
       ->capture_default_str();
   app.add_option("--" + prefix + "rigid-iterations", fit.rigid_iterations, what + ": pose-only steps per scale")
@@ -25,6 +34,10 @@ void add_fit_options(CLI::App& app, FitOptions& fit, std::string& approximation,
                  what + ": response map approximation, gaussian (the paper's eq. 5) or kde (mean-shift)")
       ->check(CLI::IsMember({"gaussian", "kde"}))
       ->capture_default_str();
+}
+
+FitMethod method_of(const std::string& name) {
+  return name == "clm+aam" ? FitMethod::ClmAam : FitMethod::Clm;
 }
 
 ResponseApproximation approximation_of(const std::string& name) {
@@ -40,6 +53,8 @@ int main(int argc, char** argv) {
   video.landmarks_3d = apps::shared_data_root() / "avatars" / "ict-face" / "ibug68_mean_neutral.txt";
   std::filesystem::path model, csv;
   std::string image_response = "gaussian", detection_response = "gaussian", tracking_response = "gaussian";
+  // The defaults are what measured best (docs/results.md).
+  std::string image_method = "clm+aam", detection_method = "clm+aam", tracking_method = "clm+aam";
   bool no_window = false;
 
   app.add_option("--model", model, "Model file from ft-train (default: the shipped models/face68.ftm)");
@@ -63,10 +78,11 @@ int main(int argc, char** argv) {
                  "Images: folder for NAME.overlay.jpg with the landmarks drawn. Videos: an .mp4 with landmarks, pose "
                  "axes and status drawn");
   app.add_option("--threads", images.threads, "Images: how many are processed in parallel")->capture_default_str();
-  add_fit_options(app, images.fit, image_response, "", "Images");
+  add_fit_options(app, images.fit, image_response, image_method, "", "Images");
 
-  add_fit_options(app, video.tracker.detection_fit, detection_response, "detection-", "Videos, fit after a detection");
-  add_fit_options(app, video.tracker.tracking_fit, tracking_response, "tracking-",
+  add_fit_options(app, video.tracker.detection_fit, detection_response, detection_method, "detection-",
+                  "Videos, fit after a detection");
+  add_fit_options(app, video.tracker.tracking_fit, tracking_response, tracking_method, "tracking-",
                   "Videos, fit from the previous frame");
   app.add_option("--min-confidence", video.tracker.min_confidence,
                  "Videos: a fit below this confidence is a lost face (re-detect)")
@@ -103,6 +119,9 @@ int main(int argc, char** argv) {
     images.model = video.model = model;
     images.csv = video.csv = csv;
     images.fit.approximation = approximation_of(image_response);
+    images.fit.method = method_of(image_method);
+    video.tracker.detection_fit.method = method_of(detection_method);
+    video.tracker.tracking_fit.method = method_of(tracking_method);
     video.tracker.detection_fit.approximation = approximation_of(detection_response);
     video.tracker.tracking_fit.approximation = approximation_of(tracking_response);
     video.tracker.detector = images.detector;

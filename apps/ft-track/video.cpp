@@ -176,7 +176,9 @@ class OnePassAnimation {
 }  // namespace
 
 int track_video(const VideoModeOptions& options) {
-  const FaceModel model = FaceModel::load(options.model.empty() ? default_model_path() : options.model);
+  const std::filesystem::path model_path = options.model.empty() ? default_model_path() : options.model;
+  const FaceModel model = FaceModel::load(model_path);
+  std::fprintf(stderr, "ft-track: model %s\n", model_path.string().c_str());
   HeadPoseEstimator head_pose;
   std::error_code ec;
   if (fs::is_regular_file(options.landmarks_3d, ec)) {

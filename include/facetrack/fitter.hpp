@@ -98,9 +98,13 @@ struct FitOptions {
   // A constant factor on K, for experiments (1 = K as chosen by texture_scaling).
   double texture_scale_factor = 1.0;
   // The texture term is used at this many of the finest levels (0 or more than there are: all).
-  int texture_levels = 0;
-  // Appearance modes projected out of the texture term (0 = all of the model's).
-  int texture_modes = 0;
+  // The finest only measured best on the dev split (5.73% against 5.77% for all three levels at
+  // w = 0.6, 10 modes) and costs least.
+  int texture_levels = 1;
+  // Appearance modes projected out of the texture term (0 = all of the model's). With all 188
+  // modes of a 666-pixel texture the model also explains misalignment (a 1.5 px shift raises
+  // Q_aam by 10%; with 20 modes by 60%), so the term loses its grip: 10 measured best.
+  int texture_modes = 10;
   // Gaussian smoothing (level-frame pixels, 0 = none) of the image the texture is sampled from.
   double texture_blur = 0.0;
 

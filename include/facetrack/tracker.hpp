@@ -15,11 +15,18 @@
 namespace facetrack {
 
 struct TrackerOptions {
-  // The fit after a detection: large windows, every scale.
-  FitOptions detection_fit;
+  // The fit after a detection: large windows, every scale. Both fits use the eye and lip
+  // texture (clm+aam): on the demo video it lowers the jitter (0.31% -> 0.24% of the
+  // inter-ocular distance) and lets the eyelids follow blinks (docs/results.md).
+  FitOptions detection_fit = [] {
+    FitOptions o;
+    o.method = FitMethod::ClmAam;
+    return o;
+  }();
   // The fit from the previous frame: the face is close, so the finest scale with a small window.
   FitOptions tracking_fit = [] {
     FitOptions o;
+    o.method = FitMethod::ClmAam;
     o.windows = {7};
     o.rigid_iterations = 1;
     o.iterations = 2;

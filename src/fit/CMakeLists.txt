@@ -2,3 +2,6 @@ facetrack_add_library(NAME facetrack_fit
   SOURCES fitter.cpp response_targets.cpp texture_term.cpp
   PUBLIC_DEPS facetrack_patches facetrack_models opencv_core
   PRIVATE_DEPS opencv_imgproc OpenMP::OpenMP_CXX)
+
+# Parallelism is explicit (OpenMP over landmarks); Eigen must not start threads inside a fit.
+target_compile_definitions(facetrack_fit PRIVATE EIGEN_DONT_PARALLELIZE)

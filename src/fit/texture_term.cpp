@@ -160,11 +160,11 @@ TextureLinearisation TextureTerm::linearise(const TextureImage& image, const Sha
   out.cost = 0.5 * r.squaredNorm();
   const Eigen::MatrixXd sd =
       steepest_descent_transposed(vertices_, weights_, t, deviation, gradients, shape_jacobian, unknowns);
-  // Coefficient-wise (lazy) products: these are small, and Eigen's blocked product would start
-  // its OpenMP threads for them, which on a busy machine costs far more than it saves.
-  const Eigen::MatrixXd sd_in_basis = sd.lazyProduct(basis_);  // U x m
-  out.hessian.noalias() = sd.lazyProduct(sd.transpose());
-  out.hessian.noalias() -= sd_in_basis.lazyProduct(sd_in_basis.transpose());
+  // Blocked (vectorised) products; facetrack_fit is built with EIGEN_DONT_PARALLELIZE, so they
+  // never start OpenMP threads of their own (on a busy machine that costs far more than it saves).
+  const Eigen::MatrixXd sd_in_basis = sd * basis_;  // U x m
+  out.hessian.noalias() = sd * sd.transpose();
+  out.hessian.noalias() -= sd_in_basis * sd_in_basis.transpose();
   out.gradient.noalias() = sd * r;  // r is already projected, so SD^T P r = SD^T r here
   out.valid = true;
   return out;

@@ -58,8 +58,7 @@ Eigen::Vector2d random_shift(std::mt19937& rng, double lo, double hi) {
 }
 
 std::vector<FrameSample> warp_samples(const std::vector<LabelledImage>& images, const ShapeModel& shape_model,
-                                      const ReferenceFrame& frame, const PatchTrainingOptions& options,
-                                      unsigned seed) {
+                                      const ReferenceFrame& frame, const PatchTrainingOptions& options, unsigned seed) {
   const Shape2D mean = shape_model.mean_shape();
   const bool add_mirrored = options.add_mirrored;
   const int channels = options.channels;

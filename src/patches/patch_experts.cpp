@@ -56,8 +56,10 @@ ResponseMap PatchExperts::response(const std::vector<cv::Mat>& channels, int s, 
     cv::getRectSubPix(channels[c], cv::Size(side, side), at, region, CV_32F);
     detail::normalised_cross_correlation(region, expert.weights[c], c == 0 ? map.probability : ncc);
     const double norm = cv::norm(expert.weights[c]);
-    if (c == 0) map.probability *= norm;
-    else map.probability += norm * ncc;
+    if (c == 0)
+      map.probability *= norm;
+    else
+      map.probability += norm * ncc;
   }
   // Calibrated probability, eq. 3. (A plain loop: cv::Mat::forEach would hand these few
   // hundred values to OpenCV's thread pool, which costs more than the work.)

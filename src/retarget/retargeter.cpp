@@ -4,6 +4,8 @@
 #include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
+#include <optional>
+#include <utility>
 
 #include "facetrack/error.hpp"
 #include "facetrack/landmark_model_3d.hpp"
@@ -131,6 +133,26 @@ RetargetResult Retargeter::fit_frame(const Shape2D& landmarks, const std::vector
   const std::size_t history = prior_.empty() ? 0 : std::min<std::size_t>(previous.size(), prior_.history());
   const std::vector<Eigen::VectorXd> used(previous.begin(), previous.begin() + static_cast<long>(history));
 
+  // The quadratic terms on b as one residual block r = L (b - c), 0.5 |r|^2 = 0.5 (b - c)^T A (b - c)
+  // + const: the prior's majoriser at the current b (weight w1 / 2, so that the cost is half of
+  // eq. 21 throughout) plus the ridge lambda |b|^2 / 2, folded together so that the solves get
+  // ms extra rows rather than 2 ms. None when there is neither.
+  auto quadratic_terms = [&](const Eigen::VectorXd& at, const std::vector<Eigen::VectorXd>& history_used)
+      -> std::optional<std::pair<Eigen::MatrixXd, Eigen::VectorXd>> {
+    const bool with_prior = !prior_.empty() && options_.prior_weight > 0;
+    if (!with_prior && !(options_.coefficient_weight > 0)) return std::nullopt;
+    Eigen::MatrixXd a = options_.coefficient_weight * Eigen::MatrixXd::Identity(ms, ms);
+    Eigen::VectorXd a_centre = Eigen::VectorXd::Zero(ms);  // A c
+    if (with_prior) {
+      const AnimationPrior::Quadratic q = prior_.majorizer(at, history_used);
+      a.noalias() += 0.5 * options_.prior_weight * q.hessian;
+      a_centre.noalias() += 0.5 * options_.prior_weight * (q.hessian * q.centre);
+    }
+    const Eigen::LLT<Eigen::MatrixXd> llt(a);
+    const Eigen::MatrixXd l = llt.matrixU();
+    return std::make_pair(l, Eigen::VectorXd(-l * llt.solve(a_centre)));
+  };
+
   RetargetResult result;
   ceres::Solver::Summary summary;
   double normaliser = 1.0;
@@ -179,23 +201,11 @@ RetargetResult Retargeter::fit_frame(const Shape2D& landmarks, const std::vector
       offset.segment<2>(2 * i) =
           w * (rows * keys_.neutral.row(i).transpose() + pose.translation - landmarks.row(i).transpose());
     }
-    if (!prior_.empty() && options_.prior_weight > 0) {
-      // 0.5 |r|^2 = (w1 / 2) * 0.5 (b - c)^T H (b - c): the cost is half of eq. 21 throughout.
-      const AnimationPrior::Quadratic q = prior_.majorizer(b, used);
-      const Eigen::MatrixXd u = q.hessian.llt().matrixU();
-      const Eigen::MatrixXd j = std::sqrt(0.5 * options_.prior_weight) * u;
+    if (const auto quadratic = quadratic_terms(b, used)) {
       jacobian.conservativeResize(136 + ms, Eigen::NoChange);
       offset.conservativeResize(136 + ms);
-      jacobian.bottomRows(ms) = j;
-      offset.tail(ms) = -j * q.centre;
-    }
-    if (options_.coefficient_weight > 0) {
-      // The ridge sqrt(lambda) b: of two shapes that cancel out, neither is used.
-      const Eigen::Index rows_so_far = jacobian.rows();
-      jacobian.conservativeResize(rows_so_far + ms, Eigen::NoChange);
-      offset.conservativeResize(rows_so_far + ms);
-      jacobian.bottomRows(ms) = std::sqrt(options_.coefficient_weight) * Eigen::MatrixXd::Identity(ms, ms);
-      offset.tail(ms).setZero();
+      jacobian.bottomRows(ms) = quadratic->first;
+      offset.tail(ms) = quadratic->second;
     }
     // |J b + r0|^2 = |R b + Q^T r0|^2 + const for J = QR: the same problem with ms residuals
     // instead of 136 + ms, which makes every Ceres iteration cheaper.
@@ -232,15 +242,8 @@ RetargetResult Retargeter::fit_frame(const Shape2D& landmarks, const std::vector
     problem.AddResidualBlock(
         new costs::JointReprojection(keys_.neutral.data(), &basis_, targets.data(), sqrt_w.data(), 68, normaliser),
         nullptr, euler, st, b.data());
-    if (!prior_.empty() && options_.prior_weight > 0) {
-      const AnimationPrior::Quadratic q = prior_.majorizer(b, used);
-      const Eigen::MatrixXd j = std::sqrt(0.5 * options_.prior_weight) * Eigen::MatrixXd(q.hessian.llt().matrixU());
-      problem.AddResidualBlock(new costs::LinearResidual(j, -j * q.centre), nullptr, b.data());
-    }
-    if (options_.coefficient_weight > 0) {
-      const Eigen::MatrixXd ridge = std::sqrt(options_.coefficient_weight) * Eigen::MatrixXd::Identity(ms, ms);
-      problem.AddResidualBlock(new costs::LinearResidual(ridge, Eigen::VectorXd::Zero(ms)), nullptr, b.data());
-    }
+    if (const auto quadratic = quadratic_terms(b, used))
+      problem.AddResidualBlock(new costs::LinearResidual(quadratic->first, quadratic->second), nullptr, b.data());
     for (Eigen::Index s = 0; s < ms; ++s) {
       problem.SetParameterLowerBound(b.data(), static_cast<int>(s), 0.0);
       problem.SetParameterUpperBound(b.data(), static_cast<int>(s), 1.0);

@@ -4,7 +4,7 @@ namespace facetrack {
 
 ImageAligner::ImageAligner(const FaceModel& model, FitOptions fit_options, FaceDetectorOptions detector_options)
     : model_(model),
-      fitter_(model.shape, model.patches, std::move(fit_options)),
+      fitter_(model.shape, model.patches, model.texture.empty() ? nullptr : &model.texture, std::move(fit_options)),
       detector_(std::move(detector_options)) {}
 
 ImageAlignment ImageAligner::align(const cv::Mat& gray) {

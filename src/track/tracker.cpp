@@ -29,8 +29,10 @@ const char* to_string(TrackStatus status) {
 Tracker::Tracker(const FaceModel& model, TrackerOptions options, HeadPoseEstimator head_pose)
     : model_(&model), options_(std::move(options)), head_pose_(std::move(head_pose)) {
   options_.validate();
-  detection_fitter_ = std::make_unique<Fitter>(model_->shape, model_->patches, options_.detection_fit);
-  tracking_fitter_ = std::make_unique<Fitter>(model_->shape, model_->patches, options_.tracking_fit);
+  // The texture model is given when there is one; the fit options say whether it is used.
+  const TextureModel* texture = model_->texture.empty() ? nullptr : &model_->texture;
+  detection_fitter_ = std::make_unique<Fitter>(model_->shape, model_->patches, texture, options_.detection_fit);
+  tracking_fitter_ = std::make_unique<Fitter>(model_->shape, model_->patches, texture, options_.tracking_fit);
   detector_ = std::make_unique<FaceDetector>(options_.detector);
 }
 

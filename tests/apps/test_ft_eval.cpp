@@ -19,7 +19,9 @@ using facetrack::testing::TempDir;
 namespace {
 
 using Run = facetrack::testing::ToolRun;
-Run run_eval(const std::string& arguments) { return facetrack::testing::run_tool("ft-eval " + arguments); }
+Run run_eval(const std::string& arguments) {
+  return facetrack::testing::run_tool("ft-eval " + arguments);
+}
 
 // A 68-point face whose outer eye corners are 50 px apart, so a shift of d px is an NME of d/50.
 Shape2D truth_face(double offset) {

@@ -172,7 +172,11 @@ TEST_CASE("ft-track: a video without a face gives failed rows; an unwritable CSV
       run_tool("ft-track --video " + (out / "grey.mp4").string() + " --csv " + (out / "no/such/dir/g.csv").string());
   CHECK(bad.exit_code == 1);
   CHECK_THAT(bad.output, Catch::Contains("no/such/dir/g.csv"));
-  CHECK(std::count(bad.output.begin(), bad.output.end(), '\n') == 1);
+  // One line of error, after the line naming the model.
+  CHECK_THAT(bad.output, Catch::StartsWith("ft-track: model "));
+  const std::string last_line = bad.output.substr(bad.output.find('\n') + 1);
+  CHECK_THAT(last_line, Catch::StartsWith("ft-track: error: "));
+  CHECK(std::count(last_line.begin(), last_line.end(), '\n') == 1);
   // Nothing half-written left beside the outputs.
   int files = 0;
   for (const auto& entry : fs::directory_iterator(out.path())) files += entry.is_regular_file();

@@ -15,8 +15,12 @@ using facetrack::testing::TempDir;
 
 namespace {
 using Run = facetrack::testing::ToolRun;
-Run run(const std::string& arguments) { return facetrack::testing::run_tool(arguments); }
-bool make_small_dataset(const TempDir& dir, int n) { return facetrack::testing::make_small_dataset(dir.path(), n); }
+Run run(const std::string& arguments) {
+  return facetrack::testing::run_tool(arguments);
+}
+bool make_small_dataset(const TempDir& dir, int n) {
+  return facetrack::testing::make_small_dataset(dir.path(), n);
+}
 }  // namespace
 
 TEST_CASE("ft-train --help lists its options") {

@@ -83,7 +83,7 @@ TEST_CASE("sequence retargeter: holds frames until the neutral window has passed
 TEST_CASE("sequence retargeter: with the user = the avatar, recovers the coefficients; short sequences finish") {
   const Scene scene = make_scene();
   SequenceRetargetOptions options;
-  options.neutral_frame = 0;                 // the truth's neutral frame
+  options.neutral_frame = 0;                // the truth's neutral frame
   options.retarget.coefficient_weight = 0;  // no ridge: noise-free frames are then fitted exactly
   SequenceRetargeter retargeter(scene.avatar, scene.landmark_model, {}, options);
   std::vector<Eigen::VectorXd> truth(60);

@@ -46,6 +46,15 @@ int frame_count(const fs::path& video) {
   return n;
 }
 
+// "ft-track --video VIDEO --csv CSV" with the 3D landmarks for the head pose taken from the
+// shared data (the tool's default is relative to the working directory, which the tests'
+// is not).
+std::string track_video(const fs::path& video, const fs::path& csv) {
+  const auto landmarks = shared_data("avatars/ict-face/ibug68_mean_neutral.txt");
+  return "ft-track --video " + video.string() + " --csv " + csv.string() +
+         (landmarks ? " --landmarks-3d " + landmarks->string() : std::string());
+}
+
 }  // namespace
 
 TEST_CASE("ft-track tracks a video with the shipped model and writes one row per frame with the head pose",
@@ -53,8 +62,8 @@ TEST_CASE("ft-track tracks a video with the shipped model and writes one row per
   FACETRACK_REQUIRE_SHARED(demo, "video/talking-face.mp4");
   TempDir out;
   cut_clip(demo, out / "clip.mp4", 0, 48);
-  const ToolRun r = run_tool("ft-track --video " + (out / "clip.mp4").string() + " --csv " + (out / "t.csv").string() +
-                             " --overlay " + (out / "overlay.mp4").string());
+  const ToolRun r =
+      run_tool(track_video(out / "clip.mp4", out / "t.csv") + " --overlay " + (out / "overlay.mp4").string());
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   CHECK_THAT(r.output, Catch::Contains("48 frames"));
@@ -75,7 +84,7 @@ TEST_CASE("ft-track finds a face that left the picture within 3 frames of its re
   TempDir out;
   // 30 frames, then 12 blank ones, then 20 more: the face returns at frame 42.
   cut_clip(demo, out / "gap.mp4", 500, 50, 30, 12);
-  const ToolRun r = run_tool("ft-track --video " + (out / "gap.mp4").string() + " --csv " + (out / "t.csv").string());
+  const ToolRun r = run_tool(track_video(out / "gap.mp4", out / "t.csv"));
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   const TrackingCsv csv = read_tracking_csv(out / "t.csv");
@@ -94,8 +103,8 @@ TEST_CASE("ft-track --avatar retargets in the same pass: coefficient columns and
   FACETRACK_REQUIRE_SHARED(demo, "video/talking-face.mp4");
   TempDir out;
   cut_clip(demo, out / "clip.mp4", 100, 30);
-  const ToolRun r = run_tool("ft-track --video " + (out / "clip.mp4").string() + " --csv " + (out / "a.csv").string() +
-                             " --avatar " + avatar.string() + " --render " + (out / "side.mp4").string());
+  const ToolRun r = run_tool(track_video(out / "clip.mp4", out / "a.csv") + " --avatar " + avatar.string() +
+                             " --render " + (out / "side.mp4").string());
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   const TrackingCsv csv = read_tracking_csv(out / "a.csv");
@@ -161,22 +170,22 @@ TEST_CASE("ft-track: a video without a face gives failed rows; an unwritable CSV
     REQUIRE(writer.isOpened());
     for (int k = 0; k < 10; ++k) writer.write(cv::Mat(240, 320, CV_8UC3, cv::Scalar(90, 120, 150)));
   }
-  const ToolRun r = run_tool("ft-track --video " + (out / "grey.mp4").string() + " --csv " + (out / "g.csv").string());
+  const ToolRun r = run_tool(track_video(out / "grey.mp4", out / "g.csv"));
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
   const TrackingCsv csv = read_tracking_csv(out / "g.csv");
   REQUIRE(csv.frames.size() == 10);
   for (const auto& f : csv.frames) CHECK_FALSE(f.success);
 
-  const ToolRun bad =
-      run_tool("ft-track --video " + (out / "grey.mp4").string() + " --csv " + (out / "no/such/dir/g.csv").string());
+  const ToolRun bad = run_tool(track_video(out / "grey.mp4", out / "no/such/dir/g.csv"));
   CHECK(bad.exit_code == 1);
   CHECK_THAT(bad.output, Catch::Contains("no/such/dir/g.csv"));
-  // One line of error, after the line naming the model.
+  // The error is one line, the last, after the line naming the model.
   CHECK_THAT(bad.output, Catch::StartsWith("ft-track: model "));
-  const std::string last_line = bad.output.substr(bad.output.find('\n') + 1);
+  const std::string trimmed = bad.output.substr(0, bad.output.find_last_not_of('\n') + 1);
+  const std::string last_line = trimmed.substr(trimmed.find_last_of('\n') + 1);
   CHECK_THAT(last_line, Catch::StartsWith("ft-track: error: "));
-  CHECK(std::count(last_line.begin(), last_line.end(), '\n') == 1);
+  CHECK(std::count(trimmed.begin(), trimmed.end(), '\n') == 1);
   // Nothing half-written left beside the outputs.
   int files = 0;
   for (const auto& entry : fs::directory_iterator(out.path())) files += entry.is_regular_file();

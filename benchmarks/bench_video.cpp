@@ -147,7 +147,7 @@ int main(int argc, char** argv) {
   fs::path model_path, video = "../shared/video/talking-face.mp4",
                        landmarks_3d = "../shared/avatars/ict-face/ibug68_mean_neutral.txt";
   int max_frames = 0, dlib_upsample = 0;
-  bool no_dlib = false;
+  bool no_dlib = false, no_profile_views = false;
   std::string method = "clm+aam";
   app.add_option("--model", model_path, "Model file (default: the shipped model)");
   app.add_option("--video", video)->capture_default_str();
@@ -158,6 +158,7 @@ int main(int argc, char** argv) {
                  "is large enough without)")
       ->capture_default_str();
   app.add_flag("--no-dlib", no_dlib, "Skip the peer");
+  app.add_flag("--no-profile-views", no_profile_views, "Frontal patch experts only");
   app.add_option("--method", method, "Fit objective of both the detection and the tracking fits")
       ->check(CLI::IsMember({"clm", "clm+aam"}))
       ->capture_default_str();
@@ -168,11 +169,13 @@ int main(int argc, char** argv) {
     const FaceModel model = FaceModel::load(model_path.empty() ? default_model_path() : model_path);
     const HeadPoseEstimator pose = HeadPoseEstimator::load_ict_landmarks(landmarks_3d);
     TrackerOptions options;
+    options.profile_views = !no_profile_views;
     options.detection_fit.method = options.tracking_fit.method = method == "clm" ? FitMethod::Clm : FitMethod::ClmAam;
     TrackerStatistics stats;
     const Run ours = run_facetrack(model, options, pose, video, max_frames, stats);
     report("facetrack", ours);
-    std::printf("           re-detections %d, detector runs %d\n", stats.redetections, stats.detector_runs);
+    std::printf("           re-detections %d, detector runs %d, frames in a profile view %d\n", stats.redetections,
+                stats.detector_runs, stats.profile_frames);
     for (int gap : {5, 30}) {
       const int k = recovery_frames(model, options, video, 1000, gap);
       std::printf("face gone for %d blank frames after frame 1000: found again %d frames after its return\n", gap, k);

@@ -90,7 +90,13 @@ int main(int argc, char** argv) {
   app.add_option("--redetect-interval", video.tracker.redetect_interval,
                  "Videos: while lost, run the detector every N frames")
       ->capture_default_str();
-  app.add_option("--landmarks-3d", video.landmarks_3d, "Videos: 3D landmarks of a mean head, for the head pose")
+  app.add_option("--landmarks-3d", video.landmarks_3d,
+                 "3D landmarks of a mean head: the head pose of videos, and choosing the profile views")
+      ->capture_default_str();
+  bool no_profile_views = false;
+  app.add_flag("--no-profile-views", no_profile_views, "Use the frontal patch experts only, however turned the head");
+  app.add_option("--profile-yaw", video.tracker.profile_enter_degrees,
+                 "Use a profile view beyond this yaw (degrees; videos leave it again below 0.7 x this)")
       ->capture_default_str();
   app.add_option("--max-frames", video.max_frames, "Videos: stop after this many frames (0: all)")
       ->capture_default_str();
@@ -117,6 +123,10 @@ int main(int argc, char** argv) {
 
   return apps::run_tool("ft-track", [&] {
     images.model = video.model = model;
+    images.landmarks_3d = video.landmarks_3d;
+    images.profile_views = video.tracker.profile_views = !no_profile_views;
+    images.profile_yaw = video.tracker.profile_enter_degrees;
+    video.tracker.profile_leave_degrees = 0.7 * video.tracker.profile_enter_degrees;
     images.csv = video.csv = csv;
     images.fit.approximation = approximation_of(image_response);
     images.fit.method = method_of(image_method);

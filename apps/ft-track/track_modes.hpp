@@ -13,6 +13,9 @@ namespace facetrack::apps {
 
 struct ImageModeOptions {
   std::filesystem::path model, images, image_root, csv, overlay;
+  std::filesystem::path landmarks_3d;  // for the profile-view second pass (ImageAligner)
+  bool profile_views = true;
+  double profile_yaw = 25.0;
   FitOptions fit;
   FaceDetectorOptions detector;
   int threads = 1;

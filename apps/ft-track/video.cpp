@@ -244,10 +244,10 @@ int track_video(const VideoModeOptions& options) {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const auto& stats = tracker.statistics();
   std::fprintf(stderr,
-               "ft-track: %d frames, %d tracked (%.2f%%), longest loss %d frames, %d re-detections, "
-               "%d detector runs; %.1f s, %.0f fps\n",
-               stats.frames, stats.tracked, 100.0 * stats.tracked / std::max(1, stats.frames), longest_loss,
-               stats.redetections, stats.detector_runs, seconds, frame / std::max(seconds, 1e-9));
+               "ft-track: %d frames, %d tracked (%.2f%%, %d in a profile view), longest loss %d frames, %d "
+               "re-detections, %d detector runs; %.1f s, %.0f fps\n",
+               stats.frames, stats.tracked, 100.0 * stats.tracked / std::max(1, stats.frames), stats.profile_frames,
+               longest_loss, stats.redetections, stats.detector_runs, seconds, frame / std::max(seconds, 1e-9));
   return 0;
 }
 

@@ -10,6 +10,7 @@
 #include "facetrack/face_model.hpp"
 #include "facetrack/model_file.hpp"
 #include "facetrack/patch_expert_training.hpp"
+#include "facetrack/profile_views.hpp"
 #include "facetrack/shape_model_training.hpp"
 #include "facetrack/texture_model_training.hpp"
 
@@ -72,6 +73,19 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--cascade", detector_options.frontal_cascade, "OpenCV cascade of the frontal face detector")
       ->capture_default_str();
+  ProfileViewOptions profile_options;
+  bool no_profile_views = false;
+  std::filesystem::path landmarks_3d = apps::shared_data_root() / "avatars" / "ict-face" / "ibug68_mean_neutral.txt";
+  app.add_option("--profile-yaw", profile_options.min_yaw_degrees,
+                 "Profile views: train them on the faces turned beyond this yaw (degrees), either way")
+      ->capture_default_str();
+  app.add_option("--profile-min-faces", profile_options.min_faces,
+                 "Profile views: train none when fewer faces than this are turned that far")
+      ->capture_default_str();
+  app.add_flag("--no-profile-views", no_profile_views, "Train no profile views (frontal patch experts only)");
+  app.add_option("--landmarks-3d", landmarks_3d,
+                 "3D landmarks of a mean head (ICT format), to estimate the training faces' yaw for the profile views")
+      ->capture_default_str();
   std::filesystem::path initialiser_from;
   app.add_option("--initialiser-from", initialiser_from,
                  "Take the detector-box initialiser from this model instead of running the detector over the "
@@ -86,6 +100,7 @@ int main(int argc, char** argv) {
     shape_options.validate();
     texture_options.validate();
     patch_options.validate();
+    profile_options.validate();
     detector_options.validate();
     apps::check_model_output(out);
 
@@ -97,6 +112,7 @@ int main(int argc, char** argv) {
     std::vector<Shape2D> shapes;
     for (const auto& item : dataset.items) shapes.push_back(item.shape);
     FaceModel model;
+    int profile_faces = -1;  // -1: profile views not attempted
     model.shape = train_shape_model(shapes, shape_options);
     shape_progress.finish();
     const ShapeModel& shape_model = model.shape;
@@ -119,6 +135,29 @@ int main(int argc, char** argv) {
                                           patch_progress->update(done);
                                         });
     if (patch_progress) patch_progress->finish();
+
+    if (!no_profile_views) {
+      std::error_code ec;
+      if (!std::filesystem::is_regular_file(landmarks_3d, ec)) {
+        std::fprintf(stderr, "ft-train: warning: %s not found, so no profile views\n", landmarks_3d.string().c_str());
+      } else {
+        const HeadPoseEstimator head_pose = HeadPoseEstimator::load_ict_landmarks(landmarks_3d);
+        std::unique_ptr<apps::Progress> view_progress;
+        std::string view_stage;
+        model.profiles = train_profile_views(dataset.items, shape_model, head_pose, patch_options, profile_options,
+                                             [&](const std::string& stage, int done, int total) {
+                                               if (stage != view_stage) {
+                                                 if (view_progress) view_progress->finish();
+                                                 view_progress = std::make_unique<apps::Progress>(stage, total);
+                                                 view_stage = stage;
+                                               }
+                                               view_progress->update(done);
+                                             });
+        if (view_progress) view_progress->finish();
+        profile_faces =
+            static_cast<int>(positive_yaw_faces(dataset.items, head_pose, profile_options.min_yaw_degrees).size());
+      }
+    }
 
     if (!initialiser_from.empty()) {
       model.initialiser = FaceInitialiser::read(ModelFile::load(initialiser_from));
@@ -146,6 +185,14 @@ int main(int argc, char** argv) {
     for (int s = 0; s < model.patches.num_scales(); ++s) std::printf(" %g", model.patches.scale(s).frame.inter_ocular);
     std::printf(" px), %d x %d patches, %d feature channel%s\n", model.patches.patch_size(), model.patches.patch_size(),
                 model.patches.num_channels(), model.patches.num_channels() == 1 ? "" : "s");
+    if (profile_faces < 0)
+      std::printf("profile views: not trained\n");
+    else if (model.profiles.empty())
+      std::printf("profile views: none (%d faces turned beyond %g degrees, fewer than %d)\n", profile_faces,
+                  profile_options.min_yaw_degrees, profile_options.min_faces);
+    else
+      std::printf("profile views: yaw beyond +-%g degrees, %d faces per view (mirrored to each side)\n",
+                  profile_options.min_yaw_degrees, profile_faces);
     std::printf("face detector: found %.1f%% of the training faces (%d frontal, %d profile boxes learned from)\n",
                 100.0 * model.initialiser.training_detection_rate(), model.initialiser.frontal().samples,
                 model.initialiser.profile().samples);

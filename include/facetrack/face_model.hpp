@@ -6,6 +6,7 @@
 
 #include "facetrack/face_initialiser.hpp"
 #include "facetrack/patch_experts.hpp"
+#include "facetrack/profile_views.hpp"
 #include "facetrack/shape_model.hpp"
 #include "facetrack/texture_model.hpp"
 
@@ -16,6 +17,7 @@ struct FaceModel {
   TextureModel texture;  // may be empty in models trained without it
   PatchExperts patches;
   FaceInitialiser initialiser;
+  ProfileViews profiles;  // may be empty (sections PTVP and PTVN, both or neither)
 
   // Reads and checks every section; throws Error naming the file and what is wrong (not a
   // model, a model without patch experts, newer or corrupt sections, parts that disagree).

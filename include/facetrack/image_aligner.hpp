@@ -1,11 +1,14 @@
 #pragma once
 // Landmarks in a still image: detect the face, place the mean shape in the box, fit.
 
+#include <memory>
 #include <opencv2/core.hpp>
 
 #include "facetrack/face_detector.hpp"
 #include "facetrack/face_model.hpp"
 #include "facetrack/fitter.hpp"
+#include "facetrack/head_pose.hpp"
+#include "facetrack/profile_views.hpp"
 
 namespace facetrack {
 
@@ -13,12 +16,22 @@ struct ImageAlignment {
   bool found = false;  // false: no face detected (fit is then empty)
   FaceDetection detection;
   FitResult fit;
+  FaceView view = FaceView::Frontal;  // the patch experts of the final fit
+};
+
+// The second pass of a still-image fit for a turned head: when the model has profile views and
+// a 3D face is given, a frontal fit whose head pose is turned beyond min_yaw_degrees is fitted
+// again, from where it ended, with that side's profile experts.
+struct ProfileRefitOptions {
+  HeadPoseEstimator head_pose;  // empty: no second pass
+  double min_yaw_degrees = 25.0;
 };
 
 class ImageAligner {
  public:
   // `model` must outlive the aligner.
-  explicit ImageAligner(const FaceModel& model, FitOptions fit_options = {}, FaceDetectorOptions detector_options = {});
+  explicit ImageAligner(const FaceModel& model, FitOptions fit_options = {}, FaceDetectorOptions detector_options = {},
+                        ProfileRefitOptions profile_refit = {});
 
   // The largest face of an 8-bit grey image.
   ImageAlignment align(const cv::Mat& gray);
@@ -31,6 +44,8 @@ class ImageAligner {
   const FaceModel& model_;
   Fitter fitter_;
   FaceDetector detector_;
+  ProfileRefitOptions profile_refit_;
+  std::unique_ptr<Fitter> positive_yaw_fitter_, negative_yaw_fitter_;
 };
 
 }  // namespace facetrack

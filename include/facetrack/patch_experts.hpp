@@ -15,6 +15,7 @@
 
 #include <cstdint>
 #include <opencv2/core.hpp>
+#include <string>
 #include <vector>
 
 #include "facetrack/geometry.hpp"
@@ -73,8 +74,11 @@ class PatchExperts {
   // Version 2 added the feature channels; version 1 files (single channel, from before any
   // release) are refused with a request to retrain.
   static constexpr std::uint32_t kSectionVersion = 2;
-  void write(ModelFile& file) const;                // section "PTCH"
-  static PatchExperts read(const ModelFile& file);  // throws Error if missing or malformed
+  // Section "PTCH" for the frontal experts; profile views use the same layout under their own
+  // tags ("PTVP", "PTVN": profile_views.hpp).
+  void write(ModelFile& file, const char (&tag)[5] = "PTCH") const;
+  // Throws Error if missing or malformed.
+  static PatchExperts read(const ModelFile& file, const char (&tag)[5] = "PTCH");
 
  private:
   int patch_size_ = 0;

@@ -11,6 +11,7 @@
 #include "facetrack/face_model.hpp"
 #include "facetrack/fitter.hpp"
 #include "facetrack/head_pose.hpp"
+#include "facetrack/profile_views.hpp"
 
 namespace facetrack {
 
@@ -40,6 +41,13 @@ struct TrackerOptions {
   int redetect_interval = 1;
   // Start each frame from the previous fit moved by the last frame's motion (constant velocity).
   bool motion_prediction = true;
+  // Profile views (when the model has them and there is a 3D face for the head pose): the
+  // tracking fit uses the profile experts of the side the head is turned to once the yaw of the
+  // previous frame is beyond profile_enter_degrees, and goes back to the frontal ones below
+  // profile_leave_degrees. The fit after a detection is always frontal (the detector is).
+  bool profile_views = true;
+  double profile_enter_degrees = 25.0;
+  double profile_leave_degrees = 17.5;
 
   void validate() const;  // throws Error
 };
@@ -57,14 +65,16 @@ struct TrackedFrame {
   double confidence = 0.0;
   Shape2D shape;  // 68 x 2, empty when lost
   ShapeParameters params;
-  HeadPose head_pose;  // zero when lost or without a 3D face
+  HeadPose head_pose;                 // zero when lost or without a 3D face
+  FaceView view = FaceView::Frontal;  // the patch experts this frame was fitted with
   bool success() const { return status != TrackStatus::Lost; }
 };
 
 struct TrackerStatistics {
   int frames = 0;
-  int tracked = 0;       // frames with a face (Tracked or Redetected)
-  int redetections = 0;  // detector successes after the first
+  int tracked = 0;         // frames with a face (Tracked or Redetected)
+  int redetections = 0;    // detector successes after the first
+  int profile_frames = 0;  // frames fitted with a profile view
   int detector_runs = 0;
 };
 
@@ -84,16 +94,19 @@ class Tracker {
   const TrackerOptions& options() const { return options_; }
 
  private:
-  TrackedFrame accept(const FitResult& fit, TrackStatus status);
+  TrackedFrame accept(const FitResult& fit, TrackStatus status, FaceView view);
+  const Fitter& tracking_fitter(FaceView view) const;
   TrackedFrame lose(std::string reason);
 
   const FaceModel* model_;
   TrackerOptions options_;
   HeadPoseEstimator head_pose_;
   std::unique_ptr<Fitter> detection_fitter_, tracking_fitter_;
+  std::unique_ptr<Fitter> positive_yaw_fitter_, negative_yaw_fitter_;  // set when profile views are used
   std::unique_ptr<FaceDetector> detector_;
   // The state of the video.
   bool has_face_ = false;
+  FaceView view_ = FaceView::Frontal;  // for the next tracking fit
   ShapeParameters previous_, before_previous_;
   bool has_velocity_ = false;
   int frames_since_detection_attempt_ = 0;

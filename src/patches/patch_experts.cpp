@@ -10,9 +10,7 @@
 
 namespace facetrack {
 
-namespace {
-const SectionTag kPatchTag = make_tag("PTCH");
-}
+namespace {}
 
 void normalise_patch(cv::Mat& patch) {
   assert(patch.type() == CV_32F);
@@ -74,7 +72,8 @@ ResponseMap PatchExperts::response(const std::vector<cv::Mat>& channels, int s, 
   return map;
 }
 
-void PatchExperts::write(ModelFile& file) const {
+void PatchExperts::write(ModelFile& file, const char (&tag)[5]) const {
+  const SectionTag section = make_tag(tag);
   ByteWriter out;
   out.i32(patch_size_);
   out.i32(num_channels_);
@@ -99,14 +98,16 @@ void PatchExperts::write(ModelFile& file) const {
       out.f64(e.beta);
     }
   }
-  file.add(kPatchTag, kSectionVersion, out);
+  file.add(section, kSectionVersion, out);
 }
 
-PatchExperts PatchExperts::read(const ModelFile& file) {
-  if (file.section(kPatchTag).version < kSectionVersion)
-    throw Error(file.source() + ", section PTCH: version " + std::to_string(file.section(kPatchTag).version) +
+PatchExperts PatchExperts::read(const ModelFile& file, const char (&tag)[5]) {
+  const SectionTag section = make_tag(tag);
+  if (file.section(section).version < kSectionVersion)
+    throw Error(file.source() + ", section " + std::string(tag) + ": version " +
+                std::to_string(file.section(section).version) +
                 " is from a development build of facetrack; retrain the model with ft-train");
-  ByteReader in = file.reader(kPatchTag, kSectionVersion);
+  ByteReader in = file.reader(section, kSectionVersion);
   const int patch_size = in.i32();
   if (patch_size < 3 || patch_size > 63 || patch_size % 2 == 0) in.fail("corrupt (bad patch size)");
   const int num_channels = in.i32();

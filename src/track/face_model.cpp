@@ -20,6 +20,15 @@ FaceModel FaceModel::load(const fs::path& path) {
   model.patches = PatchExperts::read(file);
   model.initialiser = FaceInitialiser::read(file);
   if (file.has(make_tag("TEXR"))) model.texture = TextureModel::read(file);
+  if (file.has(make_tag("PTVP")) != file.has(make_tag("PTVN")))
+    throw Error(path.string() + ": corrupt model (only one of the two profile views)");
+  if (file.has(make_tag("PTVP"))) {
+    model.profiles.positive_yaw = PatchExperts::read(file, "PTVP");
+    model.profiles.negative_yaw = PatchExperts::read(file, "PTVN");
+    for (const PatchExperts* view : {&model.profiles.positive_yaw, &model.profiles.negative_yaw})
+      if (view->num_landmarks() != model.shape.num_points())
+        throw Error(path.string() + ": corrupt model (a profile view and the shape model disagree on the landmarks)");
+  }
   if (model.patches.num_landmarks() != model.shape.num_points())
     throw Error(path.string() + ": corrupt model (patch experts and shape model disagree on the landmarks)");
   if (!model.texture.empty() && model.texture.warp().reference().rows() != model.shape.num_points())
@@ -32,6 +41,10 @@ void FaceModel::save(const fs::path& path) const {
   shape.write(file);
   if (!texture.empty()) texture.write(file);
   patches.write(file);
+  if (!profiles.empty()) {
+    profiles.positive_yaw.write(file, "PTVP");
+    profiles.negative_yaw.write(file, "PTVN");
+  }
   initialiser.write(file);
   file.save(path);
 }

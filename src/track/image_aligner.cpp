@@ -1,11 +1,23 @@
 #include "facetrack/image_aligner.hpp"
 
+#include "facetrack/error.hpp"
+
 namespace facetrack {
 
-ImageAligner::ImageAligner(const FaceModel& model, FitOptions fit_options, FaceDetectorOptions detector_options)
+ImageAligner::ImageAligner(const FaceModel& model, FitOptions fit_options, FaceDetectorOptions detector_options,
+                           ProfileRefitOptions profile_refit)
     : model_(model),
-      fitter_(model.shape, model.patches, model.texture.empty() ? nullptr : &model.texture, std::move(fit_options)),
-      detector_(std::move(detector_options)) {}
+      fitter_(model.shape, model.patches, model.texture.empty() ? nullptr : &model.texture, fit_options),
+      detector_(std::move(detector_options)),
+      profile_refit_(std::move(profile_refit)) {
+  if (!(profile_refit_.min_yaw_degrees > 0.0 && profile_refit_.min_yaw_degrees < 90.0))
+    throw Error("image aligner: the profile refit's min_yaw_degrees must be in (0, 90)");
+  if (!profile_refit_.head_pose.empty() && !model.profiles.empty()) {
+    const TextureModel* texture = model.texture.empty() ? nullptr : &model.texture;
+    positive_yaw_fitter_ = std::make_unique<Fitter>(model.shape, model.profiles.positive_yaw, texture, fit_options);
+    negative_yaw_fitter_ = std::make_unique<Fitter>(model.shape, model.profiles.negative_yaw, texture, fit_options);
+  }
+}
 
 ImageAlignment ImageAligner::align(const cv::Mat& gray) {
   const auto detections = detector_.detect(gray);
@@ -18,6 +30,12 @@ ImageAlignment ImageAligner::align_in_box(const cv::Mat& gray, const FaceDetecti
   result.found = true;
   result.detection = detection;
   result.fit = fitter_.fit(gray, model_.initialiser.initial(detection));
+  if (positive_yaw_fitter_) {
+    const double yaw = profile_refit_.head_pose.estimate(result.fit.shape).rotation.y();
+    result.view = choose_view(yaw, FaceView::Frontal, profile_refit_.min_yaw_degrees, profile_refit_.min_yaw_degrees);
+    if (result.view == FaceView::PositiveYaw) result.fit = positive_yaw_fitter_->fit(gray, result.fit.params);
+    if (result.view == FaceView::NegativeYaw) result.fit = negative_yaw_fitter_->fit(gray, result.fit.params);
+  }
   return result;
 }
 

@@ -12,6 +12,8 @@ void TrackerOptions::validate() const {
   detector.validate();
   if (!(min_confidence >= 0.0 && min_confidence < 1.0)) throw Error("tracker: min_confidence must be in [0, 1)");
   if (redetect_interval < 1) throw Error("tracker: redetect_interval must be >= 1");
+  if (!(profile_leave_degrees > 0.0 && profile_leave_degrees <= profile_enter_degrees && profile_enter_degrees < 90.0))
+    throw Error("tracker: need 0 < profile_leave_degrees <= profile_enter_degrees < 90");
 }
 
 const char* to_string(TrackStatus status) {
@@ -34,6 +36,18 @@ Tracker::Tracker(const FaceModel& model, TrackerOptions options, HeadPoseEstimat
   detection_fitter_ = std::make_unique<Fitter>(model_->shape, model_->patches, texture, options_.detection_fit);
   tracking_fitter_ = std::make_unique<Fitter>(model_->shape, model_->patches, texture, options_.tracking_fit);
   detector_ = std::make_unique<FaceDetector>(options_.detector);
+  if (options_.profile_views && !model_->profiles.empty() && !head_pose_.empty()) {
+    positive_yaw_fitter_ =
+        std::make_unique<Fitter>(model_->shape, model_->profiles.positive_yaw, texture, options_.tracking_fit);
+    negative_yaw_fitter_ =
+        std::make_unique<Fitter>(model_->shape, model_->profiles.negative_yaw, texture, options_.tracking_fit);
+  }
+}
+
+const Fitter& Tracker::tracking_fitter(FaceView view) const {
+  if (view == FaceView::PositiveYaw && positive_yaw_fitter_) return *positive_yaw_fitter_;
+  if (view == FaceView::NegativeYaw && negative_yaw_fitter_) return *negative_yaw_fitter_;
+  return *tracking_fitter_;
 }
 
 Tracker::~Tracker() = default;
@@ -41,18 +55,24 @@ Tracker::Tracker(Tracker&&) noexcept = default;
 
 void Tracker::reset() {
   has_face_ = false;
+  view_ = FaceView::Frontal;
   has_velocity_ = false;
   frames_since_detection_attempt_ = 0;
 }
 
-TrackedFrame Tracker::accept(const FitResult& fit, TrackStatus status) {
+TrackedFrame Tracker::accept(const FitResult& fit, TrackStatus status, FaceView view) {
   TrackedFrame frame;
   frame.status = status;
+  frame.view = view;
+  if (view != FaceView::Frontal) ++statistics_.profile_frames;
   frame.confidence = fit.confidence;
   frame.shape = fit.shape;
   frame.params = fit.params;
   frame.reason = status == TrackStatus::Tracked ? "followed from the previous frame" : "found by the detector";
   if (!head_pose_.empty()) frame.head_pose = head_pose_.estimate(fit.shape);
+  if (positive_yaw_fitter_)
+    view_ = choose_view(frame.head_pose.rotation.y(), view_, options_.profile_enter_degrees,
+                        options_.profile_leave_degrees);
   before_previous_ = previous_;
   has_velocity_ = has_face_ && status == TrackStatus::Tracked;
   previous_ = fit.params;
@@ -63,6 +83,7 @@ TrackedFrame Tracker::accept(const FitResult& fit, TrackStatus status) {
 
 TrackedFrame Tracker::lose(std::string reason) {
   has_face_ = false;
+  view_ = FaceView::Frontal;
   has_velocity_ = false;
   TrackedFrame frame;
   frame.reason = std::move(reason);
@@ -81,12 +102,14 @@ TrackedFrame Tracker::track(const cv::Mat& gray) {
       const SimilarityTransform step = previous_.pose * before_previous_.pose.inverse();
       start.pose = step * previous_.pose;
     }
-    const FitResult fit = tracking_fitter_->fit(gray, start);
-    if (fit.confidence >= options_.min_confidence) return accept(fit, TrackStatus::Tracked);
+    const FaceView view = view_;
+    const FitResult fit = tracking_fitter(view).fit(gray, start);
+    if (fit.confidence >= options_.min_confidence) return accept(fit, TrackStatus::Tracked, view);
     char text[64];
     std::snprintf(text, sizeof text, "lost: confidence %.3f", fit.confidence);
     why_lost = text;
     has_face_ = false;
+    view_ = FaceView::Frontal;
     frames_since_detection_attempt_ = options_.redetect_interval;  // try the detector right away
   }
 
@@ -102,7 +125,7 @@ TrackedFrame Tracker::track(const cv::Mat& gray) {
     return lose(text);
   }
   if (statistics_.tracked > 0) ++statistics_.redetections;
-  return accept(fit, TrackStatus::Redetected);
+  return accept(fit, TrackStatus::Redetected, FaceView::Frontal);
 }
 
 }  // namespace facetrack

@@ -20,10 +20,20 @@ const std::filesystem::path* small_model() {
   static bool trained = [] {
     std::filesystem::create_directories(dir / "data");
     if (!make_small_dataset(dir / "data", 60)) return false;
+    // With profile views from the few turned faces among them, so that their sections are
+    // written, read back and used by the ft-track tests below.
+    const auto landmarks = shared_data("avatars/ict-face/ibug68_mean_neutral.txt");
     const ToolRun r = run_tool("ft-train --data " + (dir / "data").string() + " --out " + (dir / "m.ftm").string() +
-                               " --patch-scales 25 40");
+                               " --patch-scales 25 40 --profile-min-faces 3" +
+                               (landmarks ? " --landmarks-3d " + landmarks->string() : std::string()));
     INFO(r.output);
     REQUIRE(r.exit_code == 0);
+    if (landmarks) {
+      CHECK_THAT(r.output, Catch::Contains("profile views: yaw beyond"));
+      const ModelFile file = ModelFile::load(dir / "m.ftm");
+      CHECK(file.has(make_tag("PTVP")));
+      CHECK(file.has(make_tag("PTVN")));
+    }
     return true;
   }();
   static const std::filesystem::path path = dir / "m.ftm";
@@ -31,7 +41,10 @@ const std::filesystem::path* small_model() {
 }
 
 std::string track(const std::filesystem::path& model, const std::string& images, const std::filesystem::path& csv) {
-  return "ft-track --model " + model.string() + " --images " + images + " --csv " + csv.string();
+  // The 3D landmarks let ft-track choose a profile view for turned faces (the second pass).
+  const auto landmarks = shared_data("avatars/ict-face/ibug68_mean_neutral.txt");
+  return "ft-track --model " + model.string() + " --images " + images + " --csv " + csv.string() +
+         (landmarks ? " --landmarks-3d " + landmarks->string() : std::string());
 }
 
 }  // namespace

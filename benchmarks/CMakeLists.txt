@@ -18,7 +18,8 @@ add_executable(bench_retarget bench_retarget.cpp)
 target_link_libraries(bench_retarget PRIVATE facetrack::facetrack)
 
 add_executable(bench_video bench_video.cpp)
-target_link_libraries(bench_video PRIVATE dlib_peer CLI11::CLI11 OpenMP::OpenMP_CXX opencv_videoio)
+find_package(Threads REQUIRED)
+target_link_libraries(bench_video PRIVATE dlib_peer CLI11::CLI11 OpenMP::OpenMP_CXX opencv_videoio Threads::Threads)
 
 add_executable(bench_animation_video bench_animation_video.cpp)
 target_link_libraries(bench_animation_video PRIVATE facetrack::facetrack CLI11::CLI11)

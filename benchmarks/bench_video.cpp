@@ -4,16 +4,18 @@
 // fast a face that leaves the picture is found again.
 //
 //   build/bin/bench_video [--model MODEL] [--video ../shared/video/talking-face.mp4] [--method clm|clm+aam]
-//                         [--no-dlib]
+//                         [--no-dlib] [--no-profile-views] [--threads N] [--videos N]
 
 #include <omp.h>
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>
+#include <thread>
 
 #include "dlib_peer.hpp"
 #include "facetrack/error.hpp"
@@ -66,7 +68,9 @@ Run run_facetrack(const FaceModel& model, const TrackerOptions& options, const H
   cv::VideoCapture capture(video.string(), cv::CAP_FFMPEG);
   if (!capture.isOpened()) throw Error(video.string() + ": cannot open");
   Tracker tracker(model, options, pose);
-  const fs::path csv_path = fs::temp_directory_path() / "bench_video_facetrack.csv";
+  static std::atomic<int> runs_started{0};
+  const fs::path csv_path =
+      fs::temp_directory_path() / ("bench_video_facetrack_" + std::to_string(runs_started++) + ".csv");
   TrackingCsvWriter csv(csv_path);
   Run run;
   cv::Mat bgr;
@@ -112,7 +116,7 @@ Run run_dlib(const fs::path& video, int max_frames, int upsample) {
   return run;
 }
 
-void report(const char* name, const Run& run) {
+void report(const char* name, const Run& run, int threads = 1) {
   const auto j = jitter(run.shapes);
   const auto tracked =
       std::count_if(run.shapes.begin(), run.shapes.end(), [](const Shape2D& s) { return s.rows() > 0; });
@@ -120,10 +124,10 @@ void report(const char* name, const Run& run) {
   for (double v : j) mean += v / std::max<std::size_t>(1, j.size());
   std::printf(
       "%-10s frames %zu  with a face %.2f%%  longest failure run %d  jitter median %.3f%% mean %.3f%% of IOD  "
-      "%.0f fps (%.2f ms per frame, one thread, decode included)\n",
+      "%.0f fps (%.2f ms per frame, %d thread%s, decode included)\n",
       name, run.shapes.size(), 100.0 * tracked / std::max<std::size_t>(1, run.shapes.size()), longest_gap(run.shapes),
       100 * median(j), 100 * mean, run.shapes.size() / run.seconds,
-      1000 * run.seconds / std::max<std::size_t>(1, run.shapes.size()));
+      1000 * run.seconds / std::max<std::size_t>(1, run.shapes.size()), threads, threads == 1 ? "" : "s");
 }
 
 // The face leaves the picture: `gap` blank frames inserted after frame `at`; how many frames
@@ -148,6 +152,7 @@ int main(int argc, char** argv) {
                        landmarks_3d = "../shared/avatars/ict-face/ibug68_mean_neutral.txt";
   int max_frames = 0, dlib_upsample = 0;
   bool no_dlib = false, no_profile_views = false;
+  int fit_threads = 1, videos = 1;
   std::string method = "clm+aam";
   app.add_option("--model", model_path, "Model file (default: the shipped model)");
   app.add_option("--video", video)->capture_default_str();
@@ -159,23 +164,52 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--no-dlib", no_dlib, "Skip the peer");
   app.add_flag("--no-profile-views", no_profile_views, "Frontal patch experts only");
+  app.add_option("--threads", fit_threads, "OpenMP threads within each fit (over the landmarks); 1 is the reference")
+      ->capture_default_str();
+  app.add_option("--videos", videos,
+                 "Also track this many copies of the video at once (one Tracker each, one shared model, one "
+                 "thread each) and report the total frames per second")
+      ->capture_default_str();
   app.add_option("--method", method, "Fit objective of both the detection and the tracking fits")
       ->check(CLI::IsMember({"clm", "clm+aam"}))
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
-    omp_set_num_threads(1);
+    if (fit_threads < 1 || videos < 1) throw Error("--threads and --videos must be at least 1");
+    omp_set_num_threads(fit_threads);
     cv::setNumThreads(1);
     const FaceModel model = FaceModel::load(model_path.empty() ? default_model_path() : model_path);
     const HeadPoseEstimator pose = HeadPoseEstimator::load_ict_landmarks(landmarks_3d);
     TrackerOptions options;
     options.profile_views = !no_profile_views;
+    options.detection_fit.parallel = options.tracking_fit.parallel = fit_threads > 1;
     options.detection_fit.method = options.tracking_fit.method = method == "clm" ? FitMethod::Clm : FitMethod::ClmAam;
     TrackerStatistics stats;
     const Run ours = run_facetrack(model, options, pose, video, max_frames, stats);
-    report("facetrack", ours);
+    report("facetrack", ours, fit_threads);
     std::printf("           re-detections %d, detector runs %d, frames in a profile view %d\n", stats.redetections,
                 stats.detector_runs, stats.profile_frames);
+    if (videos > 1) {
+      // Several videos at once: the models are immutable and shared, each thread has its own
+      // Tracker (all per-video state).
+      std::vector<Run> runs(static_cast<std::size_t>(videos));
+      std::vector<TrackerStatistics> run_stats(static_cast<std::size_t>(videos));
+      TrackerOptions single = options;
+      single.detection_fit.parallel = single.tracking_fit.parallel = false;
+      const auto start = Clock::now();
+      std::vector<std::thread> threads;
+      for (int v = 0; v < videos; ++v)
+        threads.emplace_back([&, v] {
+          runs[static_cast<std::size_t>(v)] =
+              run_facetrack(model, single, pose, video, max_frames, run_stats[static_cast<std::size_t>(v)]);
+        });
+      for (auto& t : threads) t.join();
+      const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+      std::size_t frames = 0;
+      for (const auto& r : runs) frames += r.shapes.size();
+      std::printf("%d videos at once (one thread each): %zu frames in %.1f s, %.0f fps in total\n", videos, frames,
+                  seconds, frames / seconds);
+    }
     for (int gap : {5, 30}) {
       const int k = recovery_frames(model, options, video, 1000, gap);
       std::printf("face gone for %d blank frames after frame 1000: found again %d frames after its return\n", gap, k);

@@ -52,15 +52,20 @@ Progress::Progress(std::string stage, int total)
   start_ = last_ = std::chrono::steady_clock::now();
 }
 
-void Progress::update(int done) {
+void Progress::update(int done, const std::string& detail) {
   const auto now = std::chrono::steady_clock::now();
-  const int decile = total_ > 0 ? done * 10 / total_ : 10;
+  // Without a known total (a camera) a log gets a line every 10 s.
+  const int decile =
+      total_ > 0 ? done * 10 / total_ : static_cast<int>(std::chrono::duration<double>(now - start_).count() / 10.0);
+  std::string count = std::to_string(done);
+  if (total_ > 0) count += "/" + std::to_string(total_);
+  if (!detail.empty()) count += " (" + detail + ")";
   if (tty_) {
-    if (now - last_ < std::chrono::milliseconds(200) && done < total_) return;
-    std::fprintf(stderr, "\r%s: %d/%d", stage_.c_str(), done, total_);
+    if (now - last_ < std::chrono::milliseconds(200) && (total_ <= 0 || done < total_)) return;
+    std::fprintf(stderr, "\r%s: %s   ", stage_.c_str(), count.c_str());
   } else {
     if (decile == last_decile_) return;
-    std::fprintf(stderr, "%s: %d/%d\n", stage_.c_str(), done, total_);
+    std::fprintf(stderr, "%s: %s\n", stage_.c_str(), count.c_str());
   }
   last_decile_ = decile;
   last_ = now;

@@ -27,7 +27,8 @@ void check_model_output(const std::filesystem::path& path);
 class Progress {
  public:
   Progress(std::string stage, int total);
-  void update(int done);
+  // `detail` (optional) follows the count in brackets, e.g. "412 fps, 3 lost".
+  void update(int done, const std::string& detail = {});
   void finish();
 
  private:

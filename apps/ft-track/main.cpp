@@ -77,7 +77,9 @@ int main(int argc, char** argv) {
   app.add_option("--overlay", images.overlay,
                  "Images: folder for NAME.overlay.jpg with the landmarks drawn. Videos: an .mp4 with landmarks, pose "
                  "axes and status drawn");
-  app.add_option("--threads", images.threads, "Images: how many are processed in parallel")->capture_default_str();
+  app.add_option("--threads", images.threads,
+                 "Images: how many are processed in parallel. Videos: threads for each fit (OpenMP over the landmarks)")
+      ->capture_default_str();
   add_fit_options(app, images.fit, image_response, image_method, "", "Images");
 
   add_fit_options(app, video.tracker.detection_fit, detection_response, detection_method, "detection-",
@@ -143,6 +145,9 @@ int main(int argc, char** argv) {
       return apps::track_images(images);
     }
     if (video.video.empty() && video.camera < 0) throw Error("give --images, --video or --camera");
+    if (images.threads < 1) throw Error("--threads must be at least 1");
+    video.threads = images.threads;
+    video.tracker.detection_fit.parallel = video.tracker.tracking_fit.parallel = images.threads > 1;
     video.tracker.validate();
     video.retarget.validate();
     if (video.avatar.empty() && !video.render.empty()) throw Error("--render needs --avatar");

@@ -27,6 +27,7 @@ struct VideoModeOptions {
   int camera = -1;  // >= 0: read this camera instead of a file
   bool show_window = true;
   int max_frames = 0;  // 0: all
+  int threads = 1;     // OpenMP threads for the fits' landmarks (tracker.*_fit.parallel)
   TrackerOptions tracker;
   // Retargeting in the same pass (when avatar is set).
   std::filesystem::path avatar, prior, render;

@@ -1,5 +1,7 @@
 // ft-track --video / --camera: tracks the face through a video, one CSV row per frame.
 
+#include <omp.h>
+
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -176,6 +178,7 @@ class OnePassAnimation {
 }  // namespace
 
 int track_video(const VideoModeOptions& options) {
+  omp_set_num_threads(options.threads);
   const std::filesystem::path model_path = options.model.empty() ? default_model_path() : options.model;
   const FaceModel model = FaceModel::load(model_path);
   std::fprintf(stderr, "ft-track: model %s\n", model_path.string().c_str());
@@ -234,7 +237,11 @@ int track_video(const VideoModeOptions& options) {
       }
     }
     ++frame;
-    if (expected > 0) progress.update(frame);
+    char detail[64];
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::snprintf(detail, sizeof detail, "%.0f fps, %d lost", frame / std::max(elapsed, 1e-9),
+                  tracker.statistics().frames - tracker.statistics().tracked);
+    progress.update(frame, detail);
   }
   if (frame == 0) throw Error((options.camera >= 0 ? "camera" : options.video.string()) + ": no frames could be read");
   if (animation) animation->finish(csv);

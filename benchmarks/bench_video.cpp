@@ -77,17 +77,7 @@ Run run_facetrack(const FaceModel& model, const TrackerOptions& options, const H
   const auto start = Clock::now();
   for (int frame = 0; (max_frames == 0 || frame < max_frames) && capture.read(bgr); ++frame) {
     const TrackedFrame tracked = tracker.track(to_gray8(bgr));
-    FrameResult row;
-    row.frame = frame;
-    row.timestamp = frame / 24.0;
-    row.success = tracked.success();
-    row.confidence = tracked.confidence;
-    if (row.success) {
-      row.shape = tracked.shape;
-      row.rotation = tracked.head_pose.rotation;
-      row.scale = tracked.head_pose.scale;
-      row.translation = tracked.head_pose.translation;
-    }
+    FrameResult row = to_frame_result(tracked, frame, frame / 24.0);
     csv.write(row);
     run.shapes.push_back(tracked.shape);
   }

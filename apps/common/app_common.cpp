@@ -57,16 +57,12 @@ void Progress::update(int done, const std::string& detail) {
   // Without a known total (a camera) a log gets a line every 10 s.
   const int decile =
       total_ > 0 ? done * 10 / total_ : static_cast<int>(std::chrono::duration<double>(now - start_).count() / 10.0);
+  if (tty_ ? now - last_ < std::chrono::milliseconds(200) && (total_ <= 0 || done < total_) : decile == last_decile_)
+    return;
   std::string count = std::to_string(done);
   if (total_ > 0) count += "/" + std::to_string(total_);
   if (!detail.empty()) count += " (" + detail + ")";
-  if (tty_) {
-    if (now - last_ < std::chrono::milliseconds(200) && (total_ <= 0 || done < total_)) return;
-    std::fprintf(stderr, "\r%s: %s   ", stage_.c_str(), count.c_str());
-  } else {
-    if (decile == last_decile_) return;
-    std::fprintf(stderr, "%s: %s\n", stage_.c_str(), count.c_str());
-  }
+  std::fprintf(stderr, tty_ ? "\r%s: %s   " : "%s: %s\n", stage_.c_str(), count.c_str());
   last_decile_ = decile;
   last_ = now;
 }
@@ -74,6 +70,20 @@ void Progress::update(int done, const std::string& detail) {
 void Progress::finish() {
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   std::fprintf(stderr, "%s%s: done in %.1f s\n", tty_ ? "\r" : "", stage_.c_str(), seconds);
+}
+
+void StagedProgress::operator()(const std::string& stage, int done, int total) {
+  if (!current_ || stage != stage_) {
+    if (current_) current_->finish();
+    current_ = std::make_unique<Progress>(stage, total);
+    stage_ = stage;
+  }
+  current_->update(done);
+}
+
+void StagedProgress::finish() {
+  if (current_) current_->finish();
+  current_.reset();
 }
 
 }  // namespace facetrack::apps

@@ -5,6 +5,7 @@
 #include <chrono>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <string>
 
 namespace facetrack::apps {
@@ -37,6 +38,18 @@ class Progress {
   int last_decile_ = -1;
   bool tty_;
   std::chrono::steady_clock::time_point start_, last_;
+};
+
+// A `progress(stage, done, total)` callback for the training functions: one Progress line per
+// stage, each finished when the next begins (and the last by finish()).
+class StagedProgress {
+ public:
+  void operator()(const std::string& stage, int done, int total);
+  void finish();
+
+ private:
+  std::unique_ptr<Progress> current_;
+  std::string stage_;
 };
 
 }  // namespace facetrack::apps

@@ -1,16 +1,12 @@
 // ft-retarget: blendshape coefficients for an avatar from tracked 68-point landmarks (a tracking
 // CSV from ft-track or any tool), as a CSV, a side-by-side video and/or an animated glTF.
 
-#include <unistd.h>
-
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
-#include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
-#include <random>
 
 #include "app_common.hpp"
 #include "facetrack/animation_prior.hpp"
@@ -19,7 +15,6 @@
 #include "facetrack/error.hpp"
 #include "facetrack/face_model.hpp"
 #include "facetrack/gltf_animation.hpp"
-#include "facetrack/key_shapes.hpp"
 #include "facetrack/landmark_model_3d.hpp"
 #include "facetrack/model_file.hpp"
 #include "facetrack/retargeter.hpp"

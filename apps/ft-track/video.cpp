@@ -207,17 +207,7 @@ int track_video(const VideoModeOptions& options) {
   while ((options.max_frames == 0 || frame < options.max_frames) && capture.read(bgr) && !bgr.empty()) {
     gray = to_gray8(bgr);
     const TrackedFrame tracked = tracker.track(gray);
-    FrameResult row;
-    row.frame = frame;
-    row.timestamp = frame / fps;
-    row.success = tracked.success();
-    row.confidence = tracked.confidence;
-    if (row.success) {
-      row.shape = tracked.shape;
-      row.rotation = tracked.head_pose.rotation;
-      row.scale = tracked.head_pose.scale;
-      row.translation = tracked.head_pose.translation;
-    }
+    FrameResult row = to_frame_result(tracked, frame, frame / fps);
     current_loss = row.success ? 0 : current_loss + 1;
     if (animation)
       animation->push(std::move(row), bgr, fps, csv);

@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <functional>
 #include <iostream>
 #include <memory>
 
@@ -123,18 +124,9 @@ int main(int argc, char** argv) {
     texture_progress.finish();
     const TextureModel& texture_model = model.texture;
 
-    std::unique_ptr<apps::Progress> patch_progress;
-    std::string patch_stage;
-    model.patches = train_patch_experts(dataset.items, shape_model, patch_options,
-                                        [&](const std::string& stage, int done, int total) {
-                                          if (stage != patch_stage) {
-                                            if (patch_progress) patch_progress->finish();
-                                            patch_progress = std::make_unique<apps::Progress>(stage, total);
-                                            patch_stage = stage;
-                                          }
-                                          patch_progress->update(done);
-                                        });
-    if (patch_progress) patch_progress->finish();
+    apps::StagedProgress patch_progress;
+    model.patches = train_patch_experts(dataset.items, shape_model, patch_options, std::ref(patch_progress));
+    patch_progress.finish();
 
     if (!no_profile_views) {
       std::error_code ec;
@@ -142,20 +134,11 @@ int main(int argc, char** argv) {
         std::fprintf(stderr, "ft-train: warning: %s not found, so no profile views\n", landmarks_3d.string().c_str());
       } else {
         const HeadPoseEstimator head_pose = HeadPoseEstimator::load_ict_landmarks(landmarks_3d);
-        std::unique_ptr<apps::Progress> view_progress;
-        std::string view_stage;
+        apps::StagedProgress view_progress;
         model.profiles = train_profile_views(dataset.items, shape_model, head_pose, patch_options, profile_options,
-                                             [&](const std::string& stage, int done, int total) {
-                                               if (stage != view_stage) {
-                                                 if (view_progress) view_progress->finish();
-                                                 view_progress = std::make_unique<apps::Progress>(stage, total);
-                                                 view_stage = stage;
-                                               }
-                                               view_progress->update(done);
-                                             });
-        if (view_progress) view_progress->finish();
-        profile_faces =
-            static_cast<int>(positive_yaw_faces(dataset.items, head_pose, profile_options.min_yaw_degrees).size());
+                                             std::ref(view_progress));
+        view_progress.finish();
+        profile_faces = model.profiles.training_faces;
       }
     }
 

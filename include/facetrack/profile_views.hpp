@@ -28,6 +28,9 @@ const char* to_string(FaceView view);
 struct ProfileViews {
   PatchExperts positive_yaw;
   PatchExperts negative_yaw;
+  // Faces per view that train_profile_views found (set by training, also when too few to train;
+  // not stored in the model file).
+  int training_faces = 0;
   bool empty() const { return positive_yaw.empty() || negative_yaw.empty(); }
   // The experts of `view` (the frontal ones are not held here: nullptr).
   const PatchExperts* experts(FaceView view) const;
@@ -49,7 +52,8 @@ std::vector<LabelledImage> positive_yaw_faces(const std::vector<LabelledImage>& 
                                               const HeadPoseEstimator& head_pose, double min_yaw_degrees);
 
 // Trains both views (patch_options.add_mirrored is ignored: the views are made by mirroring on
-// purpose). Returns empty views when there are fewer than options.min_faces profile faces.
+// purpose). Returns empty views (with training_faces set) when there are fewer than
+// options.min_faces profile faces.
 ProfileViews train_profile_views(const std::vector<LabelledImage>& images, const ShapeModel& shape_model,
                                  const HeadPoseEstimator& head_pose, const PatchTrainingOptions& patch_options,
                                  const ProfileViewOptions& options = {},

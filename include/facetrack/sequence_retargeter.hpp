@@ -77,6 +77,7 @@ class SequenceRetargeter {
   AnimationPrior prior_;
   SequenceRetargetOptions options_;
   std::vector<FrameResult> held_;
+  bool held_tracked_ = false;  // some held frame has a face
   std::optional<NeutralFrameChoice> neutral_;
   std::unique_ptr<Retargeter> retargeter_;
   SequenceRetargetStatistics statistics_;

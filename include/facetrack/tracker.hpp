@@ -12,6 +12,7 @@
 #include "facetrack/fitter.hpp"
 #include "facetrack/head_pose.hpp"
 #include "facetrack/profile_views.hpp"
+#include "facetrack/tracking_csv.hpp"
 
 namespace facetrack {
 
@@ -69,6 +70,9 @@ struct TrackedFrame {
   FaceView view = FaceView::Frontal;  // the patch experts this frame was fitted with
   bool success() const { return status != TrackStatus::Lost; }
 };
+
+// The tracking-CSV row of a tracked frame (landmarks and head pose on success, empty otherwise).
+FrameResult to_frame_result(const TrackedFrame& tracked, int frame, double timestamp);
 
 struct TrackerStatistics {
   int frames = 0;

@@ -110,12 +110,12 @@ std::vector<FrameResult> SequenceRetargeter::release_held() {
 std::vector<FrameResult> SequenceRetargeter::push(FrameResult frame) {
   ++statistics_.frames;
   if (retargeter_) return {retarget(std::move(frame))};
+  held_tracked_ = held_tracked_ || frame.success;
   held_.push_back(std::move(frame));
   if (!ready_to_choose(held_.back())) return {};
   // Automatic choice needs a tracked frame; keep waiting (choose_neutral_frame widens to the
   // whole sequence at finish()) while none has come.
-  const bool any_tracked = std::any_of(held_.begin(), held_.end(), [](const FrameResult& f) { return f.success; });
-  if (options_.neutral_frame < 0 && !any_tracked) return {};
+  if (options_.neutral_frame < 0 && !held_tracked_) return {};
   choose_neutral();
   return release_held();
 }
@@ -123,8 +123,7 @@ std::vector<FrameResult> SequenceRetargeter::push(FrameResult frame) {
 std::vector<FrameResult> SequenceRetargeter::finish() {
   if (held_.empty()) return {};
   if (!retargeter_) {
-    if (options_.neutral_frame < 0 &&
-        std::none_of(held_.begin(), held_.end(), [](const FrameResult& f) { return f.success; }))
+    if (options_.neutral_frame < 0 && !held_tracked_)
       throw Error("no frame was tracked, so there is no neutral face to retarget from");
     choose_neutral();
   }

@@ -67,7 +67,9 @@ ProfileViews train_profile_views(const std::vector<LabelledImage>& images, const
                                  const std::function<void(const std::string&, int, int)>& progress) {
   options.validate();
   const std::vector<LabelledImage> positive = positive_yaw_faces(images, head_pose, options.min_yaw_degrees);
-  if (static_cast<int>(positive.size()) < options.min_faces) return {};
+  ProfileViews views;
+  views.training_faces = static_cast<int>(positive.size());
+  if (views.training_faces < options.min_faces) return views;
   std::vector<LabelledImage> negative;
   negative.reserve(positive.size());
   for (const auto& item : positive) {
@@ -82,7 +84,6 @@ ProfileViews train_profile_views(const std::vector<LabelledImage>& images, const
       if (progress) progress(std::string(view) + " " + stage, done, total);
     };
   };
-  ProfileViews views;
   views.positive_yaw = train_patch_experts(positive, shape_model, view_options, tagged("profile view yaw+:"));
   views.negative_yaw = train_patch_experts(negative, shape_model, view_options, tagged("profile view yaw-:"));
   return views;

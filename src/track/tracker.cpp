@@ -28,6 +28,21 @@ const char* to_string(TrackStatus status) {
   return "unknown";
 }
 
+FrameResult to_frame_result(const TrackedFrame& tracked, int frame, double timestamp) {
+  FrameResult row;
+  row.frame = frame;
+  row.timestamp = timestamp;
+  row.success = tracked.success();
+  row.confidence = tracked.confidence;
+  if (row.success) {
+    row.shape = tracked.shape;
+    row.rotation = tracked.head_pose.rotation;
+    row.scale = tracked.head_pose.scale;
+    row.translation = tracked.head_pose.translation;
+  }
+  return row;
+}
+
 Tracker::Tracker(const FaceModel& model, TrackerOptions options, HeadPoseEstimator head_pose)
     : model_(&model), options_(std::move(options)), head_pose_(std::move(head_pose)) {
   options_.validate();

@@ -94,9 +94,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--response", approximation)->check(CLI::IsMember({"gaussian", "kde"}))->capture_default_str();
   app.add_option("--init", init_mode,
-                 "Start from the detector box, or (to measure the patch experts alone) from the truth's "
-                 "similarity pose or its full projection")
-      ->check(CLI::IsMember({"detector", "truth-pose", "truth"}))
+                 "Start from the detector box moved by the model's start regressor (detector), the box placement "
+                 "alone (box), or (to measure the patch experts alone) from the truth's similarity pose or its full "
+                 "projection")
+      ->check(CLI::IsMember({"detector", "box", "truth-pose", "truth"}))
       ->capture_default_str();
   app.add_option("--hypotheses", hypotheses,
                  "Experimental: fit from 1, 3 or 5 starting scales, keep the most confident")
@@ -130,7 +131,7 @@ int main(int argc, char** argv) {
     std::vector<std::array<double, 5>> init_regions, fit_regions;
     // The paper's figure: RMSE in pixels, with the face size (the truth's inter-ocular distance).
     double init_rmse = 0.0, fit_rmse = 0.0, inter_ocular = 0.0;
-    double fit_seconds = 0.0;
+    double fit_seconds = 0.0, start_seconds = 0.0;
     int fits = 0;
     // name -> matched detection (box and view), or absent when none matched.
     std::map<std::string, FaceDetection> cached;
@@ -165,7 +166,10 @@ int main(int argc, char** argv) {
                     << static_cast<int>(detections[k].view) << ' ' << detections[k].neighbours << '\n';
       }
       if (k < 0) continue;
-      ShapeParameters init = model.initialiser.initial(detections[k]);
+      const auto start_t0 = std::chrono::steady_clock::now();
+      ShapeParameters init = init_mode == "box" ? model.initialiser.initial(detections[k])
+                                                : initial_estimate(model, item.image, detections[k]);
+      start_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_t0).count();
       if (init_mode == "truth") init = model.shape.project(item.shape);
       if (init_mode == "truth-pose") init = {Eigen::VectorXd(), align_similarity(model.shape.mean_shape(), item.shape)};
       const Shape2D init_shape = model.shape.instance(init.params, init.pose);
@@ -210,7 +214,11 @@ int main(int argc, char** argv) {
     const double found = static_cast<double>(std::max<std::size_t>(1, fit_nme.size()));
     std::printf("RMSE initial %.2f px  fitted %.2f px  (mean inter-ocular distance %.1f px)\n", init_rmse / found,
                 fit_rmse / found, inter_ocular / found);
-    std::printf("fit time %.2f ms per face (one thread, %d fits)\n", 1000.0 * fit_seconds / std::max(1, fits), fits);
+    std::printf(
+        "start %.2f ms per face (box placement and start regressor), fit %.2f ms per face, total %.2f ms "
+        "(one thread, %d fits)\n",
+        1000.0 * start_seconds / found, 1000.0 * fit_seconds / std::max(1, fits),
+        1000.0 * (start_seconds / found + fit_seconds / std::max(1, fits)), fits);
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_fit: error: %s\n", e.what());
     return 1;

@@ -5,6 +5,7 @@
 #include <functional>
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include "app_common.hpp"
 #include "facetrack/dataset.hpp"
@@ -91,6 +92,37 @@ int main(int argc, char** argv) {
   app.add_option("--initialiser-from", initialiser_from,
                  "Take the detector-box initialiser from this model instead of running the detector over the "
                  "training images again (it depends only on the detector and the data)");
+  std::filesystem::path base_model;
+  app.add_option(
+      "--base-model", base_model,
+      "Take the shape and texture models, patch experts and profile views from this model and train only "
+      "the detector-box initialiser and the start regressor (for another detector, or to try their options)");
+  StartRegressorOptions start_options;
+  bool no_start_regressor = false;
+  app.add_option("--start-global-stages", start_options.global_stages,
+                 "Start regressor: stages on the HOG of the whole face crop")
+      ->capture_default_str();
+  app.add_option("--start-crop", start_options.crop_size, "Start regressor: global crop size in pixels (multiple of 8)")
+      ->capture_default_str();
+  app.add_option("--start-face-fraction", start_options.face_fraction,
+                 "Start regressor: the mean face's larger side as a fraction of the global crop")
+      ->capture_default_str();
+  app.add_option("--start-local-stages", start_options.local_stages,
+                 "Start regressor: stages on HOG blocks around the landmarks, after the global ones")
+      ->capture_default_str();
+  app.add_option("--start-local-crop", start_options.local_crop_size,
+                 "Start regressor: local crop size in pixels (multiple of 8)")
+      ->capture_default_str();
+  app.add_option("--start-local-face-fraction", start_options.local_face_fraction,
+                 "Start regressor: the mean face's larger side as a fraction of the local crop")
+      ->capture_default_str();
+  app.add_option("--start-modes", start_options.shape_modes, "Start regressor: shape parameters predicted")
+      ->capture_default_str();
+  app.add_option("--start-samples", start_options.starts_per_face,
+                 "Start regressor: training starts per face (the detector's and perturbed copies)")
+      ->capture_default_str();
+  app.add_flag("--no-start-regressor", no_start_regressor,
+               "Train no start regressor (the fitter starts from the box placement alone)");
   bool no_mirror = false;
   app.add_flag("--no-mirror", no_mirror, "Do not add mirrored copies of the training data");
   CLI11_PARSE(app, argc, argv);
@@ -103,52 +135,79 @@ int main(int argc, char** argv) {
     patch_options.validate();
     profile_options.validate();
     detector_options.validate();
+    start_options.validate();
     apps::check_model_output(out);
 
     std::fprintf(stderr, "loading %s ...\n", dataset_options.directory.string().c_str());
     const Dataset dataset = load_dataset(dataset_options);
     for (const auto& p : dataset.problems) std::fprintf(stderr, "skipped %s: %s\n", p.name.c_str(), p.reason.c_str());
 
-    apps::Progress shape_progress("shape model", 1);
-    std::vector<Shape2D> shapes;
-    for (const auto& item : dataset.items) shapes.push_back(item.shape);
     FaceModel model;
-    int profile_faces = -1;  // -1: profile views not attempted
-    model.shape = train_shape_model(shapes, shape_options);
-    shape_progress.finish();
-    const ShapeModel& shape_model = model.shape;
+    int profile_faces = -1;  // -1: profile views not attempted (or taken from the base model)
+    if (!base_model.empty()) {
+      model = FaceModel::load(base_model);
+      model.start_regressor = {};
+    } else {
+      apps::Progress shape_progress("shape model", 1);
+      std::vector<Shape2D> shapes;
+      for (const auto& item : dataset.items) shapes.push_back(item.shape);
+      model.shape = train_shape_model(shapes, shape_options);
+      shape_progress.finish();
 
-    apps::Progress texture_progress("texture model: sampling images", static_cast<int>(dataset.items.size()));
-    model.texture = train_texture_model(dataset.items, shape_model, texture_options,
-                                        [&](int done, int) { texture_progress.update(done); });
-    texture_progress.finish();
-    const TextureModel& texture_model = model.texture;
+      apps::Progress texture_progress("texture model: sampling images", static_cast<int>(dataset.items.size()));
+      model.texture = train_texture_model(dataset.items, model.shape, texture_options,
+                                          [&](int done, int) { texture_progress.update(done); });
+      texture_progress.finish();
 
-    apps::StagedProgress patch_progress;
-    model.patches = train_patch_experts(dataset.items, shape_model, patch_options, std::ref(patch_progress));
-    patch_progress.finish();
+      apps::StagedProgress patch_progress;
+      model.patches = train_patch_experts(dataset.items, model.shape, patch_options, std::ref(patch_progress));
+      patch_progress.finish();
 
-    if (!no_profile_views) {
-      std::error_code ec;
-      if (!std::filesystem::is_regular_file(landmarks_3d, ec)) {
-        std::fprintf(stderr, "ft-train: warning: %s not found, so no profile views\n", landmarks_3d.string().c_str());
-      } else {
-        const HeadPoseEstimator head_pose = HeadPoseEstimator::load_ict_landmarks(landmarks_3d);
-        apps::StagedProgress view_progress;
-        model.profiles = train_profile_views(dataset.items, shape_model, head_pose, patch_options, profile_options,
-                                             std::ref(view_progress));
-        view_progress.finish();
-        profile_faces = model.profiles.training_faces;
+      if (!no_profile_views) {
+        std::error_code ec;
+        if (!std::filesystem::is_regular_file(landmarks_3d, ec)) {
+          std::fprintf(stderr, "ft-train: warning: %s not found, so no profile views\n", landmarks_3d.string().c_str());
+        } else {
+          const HeadPoseEstimator head_pose = HeadPoseEstimator::load_ict_landmarks(landmarks_3d);
+          apps::StagedProgress view_progress;
+          model.profiles = train_profile_views(dataset.items, model.shape, head_pose, patch_options, profile_options,
+                                               std::ref(view_progress));
+          view_progress.finish();
+          profile_faces = model.profiles.training_faces;
+        }
       }
     }
+    const ShapeModel& shape_model = model.shape;
+    const TextureModel& texture_model = model.texture;
 
+    StartRegressorSummary start_summary;
     if (!initialiser_from.empty()) {
-      model.initialiser = FaceInitialiser::read(ModelFile::load(initialiser_from));
+      const FaceModel source = FaceModel::load(initialiser_from);
+      model.initialiser = source.initialiser;
+      if (!no_start_regressor) model.start_regressor = source.start_regressor;
     } else {
       apps::Progress detector_progress("face detector on the training images", static_cast<int>(dataset.items.size()));
-      model.initialiser = train_face_initialiser(dataset.items, shape_model, detector_options,
-                                                 [&](int done, int) { detector_progress.update(done); });
+      std::vector<std::optional<FaceDetection>> detections;
+      model.initialiser = train_face_initialiser(
+          dataset.items, shape_model, detector_options, [&](int done, int) { detector_progress.update(done); },
+          &detections);
       detector_progress.finish();
+      std::vector<StartTrainingFace> faces;
+      for (std::size_t i = 0; i < dataset.items.size(); ++i)
+        if (detections[i]) faces.push_back({&dataset.items[i], model.initialiser.initial(*detections[i])});
+      start_options.add_mirrored = !no_mirror;
+      if (!no_start_regressor && faces.size() < static_cast<std::size_t>(kStartRegressorMinFaces)) {
+        std::fprintf(stderr,
+                     "ft-train: warning: the detector found %zu training faces, fewer than the %d a start "
+                     "regressor needs, so none is trained\n",
+                     faces.size(), kStartRegressorMinFaces);
+      } else if (!no_start_regressor) {
+        apps::Progress start_progress("start regressor stages",
+                                      start_options.global_stages + start_options.local_stages);
+        model.start_regressor = train_start_regressor(faces, shape_model, start_options, &start_summary,
+                                                      [&](int done, int) { start_progress.update(done); });
+        start_progress.finish();
+      }
     }
 
     model.save(out);
@@ -168,7 +227,10 @@ int main(int argc, char** argv) {
     for (int s = 0; s < model.patches.num_scales(); ++s) std::printf(" %g", model.patches.scale(s).frame.inter_ocular);
     std::printf(" px), %d x %d patches, %d feature channel%s\n", model.patches.patch_size(), model.patches.patch_size(),
                 model.patches.num_channels(), model.patches.num_channels() == 1 ? "" : "s");
-    if (profile_faces < 0)
+    if (!base_model.empty())
+      std::printf("profile views: %s (from %s)\n", model.profiles.empty() ? "none" : "yes",
+                  base_model.string().c_str());
+    else if (profile_faces < 0)
       std::printf("profile views: not trained\n");
     else if (model.profiles.empty())
       std::printf("profile views: none (%d faces turned beyond %g degrees, fewer than %d)\n", profile_faces,
@@ -176,6 +238,20 @@ int main(int argc, char** argv) {
     else
       std::printf("profile views: yaw beyond +-%g degrees, %d faces per view (mirrored to each side)\n",
                   profile_options.min_yaw_degrees, profile_faces);
+    if (model.start_regressor.empty()) {
+      std::printf("start regressor: none\n");
+    } else {
+      std::printf("start regressor: %d global and %d local stages, %d shape modes",
+                  model.start_regressor.num_stages(StartRegressorStage::Kind::Global),
+                  model.start_regressor.num_stages(StartRegressorStage::Kind::Local),
+                  model.start_regressor.shape_modes());
+      if (!start_summary.held_out_nme.empty()) {
+        std::printf(", held-out start NME");
+        for (double nme : start_summary.held_out_nme) std::printf(" %.2f%%", 100.0 * nme);
+        std::printf(" (%d training starts)", start_summary.training_starts);
+      }
+      std::printf("\n");
+    }
     std::printf("face detector: found %.1f%% of the training faces (%d frontal, %d profile boxes learned from)\n",
                 100.0 * model.initialiser.training_detection_rate(), model.initialiser.frontal().samples,
                 model.initialiser.profile().samples);

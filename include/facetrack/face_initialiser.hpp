@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <functional>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <vector>
 
 #include "facetrack/dataset.hpp"
@@ -54,9 +55,12 @@ class FaceInitialiser {
 int match_detection(const std::vector<FaceDetection>& detections, const Shape2D& truth);
 
 // Runs the detector over the labelled images (in parallel, one detector per thread) and learns
-// the placements. `progress(done, total)` is optional.
+// the placements. `progress(done, total)` is optional. When `matched` is given it receives, per
+// image, the detection matched to its labels (std::nullopt where the detector missed the face),
+// for training what comes after the placement (the start regressor).
 FaceInitialiser train_face_initialiser(const std::vector<LabelledImage>& images, const ShapeModel& shape_model,
                                        const FaceDetectorOptions& detector_options,
-                                       const std::function<void(int, int)>& progress = {});
+                                       const std::function<void(int, int)>& progress = {},
+                                       std::vector<std::optional<FaceDetection>>* matched = nullptr);
 
 }  // namespace facetrack

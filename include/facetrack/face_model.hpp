@@ -8,6 +8,7 @@
 #include "facetrack/patch_experts.hpp"
 #include "facetrack/profile_views.hpp"
 #include "facetrack/shape_model.hpp"
+#include "facetrack/start_regressor.hpp"
 #include "facetrack/texture_model.hpp"
 
 namespace facetrack {
@@ -17,7 +18,8 @@ struct FaceModel {
   TextureModel texture;  // may be empty in models trained without it
   PatchExperts patches;
   FaceInitialiser initialiser;
-  ProfileViews profiles;  // may be empty (sections PTVP and PTVN, both or neither)
+  ProfileViews profiles;           // may be empty (sections PTVP and PTVN, both or neither)
+  StartRegressor start_regressor;  // may be empty (section SREG): the box placement alone
 
   // Reads and checks every section; throws Error naming the file and what is wrong (not a
   // model, a model without patch experts, newer or corrupt sections, parts that disagree).
@@ -25,6 +27,10 @@ struct FaceModel {
   // Written to a temporary name and renamed.
   void save(const std::filesystem::path& path) const;
 };
+
+// Where the fitter starts for a detected face: the box placement, moved by the start regressor
+// when the model has one. `gray` is the 8-bit grey image the face was detected in.
+ShapeParameters initial_estimate(const FaceModel& model, const cv::Mat& gray, const FaceDetection& detection);
 
 // The shipped model: $FACETRACK_MODEL if set, else share/facetrack/models/face68.ftm beside the
 // running executable's install prefix, else models/face68.ftm in the source tree. Throws Error

@@ -54,14 +54,19 @@ enum class TextureScaling {
 struct FitOptions {
   // Search window (odd, in reference-frame pixels) for each patch scale, coarse to fine; one
   // level of the fit per entry. Fewer entries than scales use the finest scales only.
-  std::vector<int> windows{15, 11, 9};
+  // The default suits a start from the start regressor (StartRegressor, about 5.7% NME from the
+  // truth on the dev split): the two finest scales with small windows measured 4.69% mean NME
+  // at 2.6 ms, against 5.19% at 7.3 ms for {15, 11, 9} over all three (bench_fit, dev split;
+  // docs/results.md). A start from a bare detector box needs the wide windows.
+  std::vector<int> windows{7, 5};
   // Pose-only steps at the start of each level, then full steps.
   // (Measured on the dev split with bench_fit: 2 + 4 steps cost 1.5x the time of 1 + 3 for
   // 0.05 points of NME; docs/results.md.)
   int rigid_iterations = 1;
   int iterations = 3;
   // Weight of the shape prior ||p||^2 / Lambda against the landmark terms (1 = the paper's eq. 6).
-  double prior_weight = 1.0;
+  // 2 measured best with the default windows (4.69% against 4.77% at 1 and 4.73% at 3, dev split).
+  double prior_weight = 2.0;
   // Parameters are clamped to +- clamp_sd standard deviations after every step.
   double clamp_sd = 3.0;
   // A level stops early when no landmark moves more than this (reference-frame pixels).

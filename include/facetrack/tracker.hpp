@@ -17,9 +17,9 @@
 namespace facetrack {
 
 struct TrackerOptions {
-  // The fit after a detection: large windows, every scale. Both fits use the eye and lip
-  // texture (clm+aam): on the demo video it lowers the jitter (0.31% -> 0.24% of the
-  // inter-ocular distance) and lets the eyelids follow blinks (docs/results.md).
+  // The fit after a detection, from the start regressor's estimate (FitOptions' defaults). Both
+  // fits use the eye and lip texture (clm+aam): on the demo video it lowers the jitter (0.31% ->
+  // 0.24% of the inter-ocular distance) and lets the eyelids follow blinks (docs/results.md).
   FitOptions detection_fit = [] {
     FitOptions o;
     o.method = FitMethod::ClmAam;
@@ -32,6 +32,9 @@ struct TrackerOptions {
     o.windows = {7};
     o.rigid_iterations = 1;
     o.iterations = 2;
+    // The paper's prior weight, not the stronger still-image default: on the demo video a weight
+    // of 2 damps the eyelids (51 lid closures seen at 1, 32 at 2; bench_animation_video).
+    o.prior_weight = 1.0;
     return o;
   }();
   FaceDetectorOptions detector;

@@ -7,32 +7,49 @@
 
 namespace facetrack::detail {
 
+namespace {
+
+// The correlation's multiply-adds (most of a fit's time), over the region flattened row-major
+// with stride `side`: flat output k = r * side + c gets sum_ij t_ij in[k + i side + j]. Running
+// k over whole rows, including the size - 1 columns past the window that are thrown away, makes
+// one long contiguous loop per template entry instead of many loops of window length, which the
+// compiler vectorises fully. GCC builds these functions twice, for AVX2 with FMA and for the
+// baseline, and picks one at load time by the CPU, so the binary stays portable.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+#define FACETRACK_CPU_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define FACETRACK_CPU_CLONES
+#endif
+
+FACETRACK_CPU_CLONES
+void correlate_flat(const float* region, int side, const float* templ, int size, int count, float* out) {
+  for (int k = 0; k < count; ++k) out[k] = 0.0f;
+  for (int i = 0; i < size; ++i)
+    for (int j = 0; j < size; ++j) {
+      const float w = templ[i * size + j];
+      const float* src = region + i * side + j;
+      for (int k = 0; k < count; ++k) out[k] += w * src[k];
+    }
+}
+
+}  // namespace
+
 void normalised_cross_correlation(const cv::Mat& region, const cv::Mat& templ, cv::Mat& out) {
-  assert(region.type() == CV_32F && templ.type() == CV_32F && region.isContinuous());
+  assert(region.type() == CV_32F && templ.type() == CV_32F && region.isContinuous() && templ.isContinuous());
   const int size = templ.rows;
   const int window = region.cols - size + 1;
   assert(region.rows == region.cols && window > 0);
-  out.create(window, window, CV_32F);
-  out.setTo(0);
-
-  // Correlation: for every template row and column, add a shifted copy of a region row to every
-  // output row. The innermost loop runs along an output row, contiguous, so it vectorises.
-  for (int i = 0; i < size; ++i) {
-    const float* t = templ.ptr<float>(i);
-    for (int r = 0; r < window; ++r) {
-      const float* in = region.ptr<float>(r + i);
-      float* o = out.ptr<float>(r);
-      for (int j = 0; j < size; ++j) {
-        const float w = t[j];
-        const float* src = in + j;
-        for (int c = 0; c < window; ++c) o[c] += w * src[c];
-      }
-    }
-  }
+  const int side = region.cols;
+  // Flat positions k = r * side + c of the window's top-left corners; the last row needs only
+  // its window columns, so that no patch reads past the region.
+  const int count = (window - 1) * side + window;
+  thread_local std::vector<float> correlation;
+  correlation.resize(static_cast<std::size_t>(count));
+  correlate_flat(region.ptr<float>(0), side, templ.ptr<float>(0), size, count, correlation.data());
 
   // Each position's patch norm about its mean: sums of values and squares over size x size by
-  // running sums, first along columns then along rows.
-  const int side = region.cols;
+  // running sums (in double: the squares' sums are beyond float's exact range, and the variance
+  // is their difference), first along columns then along rows.
   thread_local std::vector<double> column_sum, column_sq;
   column_sum.assign(static_cast<std::size_t>(window) * side, 0.0);
   column_sq.assign(static_cast<std::size_t>(window) * side, 0.0);
@@ -58,9 +75,11 @@ void normalised_cross_correlation(const cv::Mat& region, const cv::Mat& templ, c
     for (int j = 0; j < size; ++j) template_norm += static_cast<double>(templ.at<float>(i, j)) * templ.at<float>(i, j);
   template_norm = std::sqrt(template_norm);
   const double n = static_cast<double>(size) * size;
+  out.create(window, window, CV_32F);
   for (int r = 0; r < window; ++r) {
     const double* cs = &column_sum[static_cast<std::size_t>(r) * side];
     const double* cq = &column_sq[static_cast<std::size_t>(r) * side];
+    const float* corr = &correlation[static_cast<std::size_t>(r) * side];
     double s = 0.0, q = 0.0;
     for (int k = 0; k < size; ++k) {
       s += cs[k];
@@ -70,7 +89,7 @@ void normalised_cross_correlation(const cv::Mat& region, const cv::Mat& templ, c
     for (int c = 0; c < window; ++c) {
       const double variance = q - s * s / n;
       const double denominator = template_norm * std::sqrt(std::max(variance, 0.0));
-      o[c] = denominator > 1e-6 * n ? static_cast<float>(o[c] / denominator) : 0.0f;
+      o[c] = denominator > 1e-6 * n ? static_cast<float>(corr[c] / denominator) : 0.0f;
       if (c + 1 < window) {
         s += cs[c + size] - cs[c];
         q += cq[c + size] - cq[c];

@@ -56,7 +56,8 @@ int match_detection(const std::vector<FaceDetection>& detections, const Shape2D&
 
 FaceInitialiser train_face_initialiser(const std::vector<LabelledImage>& images, const ShapeModel& shape_model,
                                        const FaceDetectorOptions& detector_options,
-                                       const std::function<void(int, int)>& progress) {
+                                       const std::function<void(int, int)>& progress,
+                                       std::vector<std::optional<FaceDetection>>* matched) {
   if (images.empty()) throw Error("face initialiser: no training images");
   const Shape2D mean = shape_model.mean_shape();
   struct Sample {
@@ -96,6 +97,11 @@ FaceInitialiser train_face_initialiser(const std::vector<LabelledImage>& images,
     return BoxPlacement{median(scale), median(cx), median(cy), static_cast<int>(scale.size())};
   };
   const BoxPlacement frontal = learn(true), profile = learn(false);
+  if (matched) {
+    matched->assign(samples.size(), std::nullopt);
+    for (std::size_t i = 0; i < samples.size(); ++i)
+      if (samples[i].found) (*matched)[i] = samples[i].detection;
+  }
   if (frontal.samples == 0) throw Error("face initialiser: the detector found none of the training faces");
   const double rate =
       static_cast<double>(std::count_if(samples.begin(), samples.end(), [](const Sample& s) { return s.found; })) /

@@ -29,6 +29,7 @@ FaceModel FaceModel::load(const fs::path& path) {
       if (view->num_landmarks() != model.shape.num_points())
         throw Error(path.string() + ": corrupt model (a profile view and the shape model disagree on the landmarks)");
   }
+  if (file.has(make_tag("SREG"))) model.start_regressor = StartRegressor::read(file);
   if (model.patches.num_landmarks() != model.shape.num_points())
     throw Error(path.string() + ": corrupt model (patch experts and shape model disagree on the landmarks)");
   if (!model.texture.empty() && model.texture.warp().reference().rows() != model.shape.num_points())
@@ -46,7 +47,12 @@ void FaceModel::save(const fs::path& path) const {
     profiles.negative_yaw.write(file, "PTVN");
   }
   initialiser.write(file);
+  if (!start_regressor.empty()) start_regressor.write(file);
   file.save(path);
+}
+
+ShapeParameters initial_estimate(const FaceModel& model, const cv::Mat& gray, const FaceDetection& detection) {
+  return model.start_regressor.refine(gray, model.initialiser.initial(detection), model.shape);
 }
 
 namespace {

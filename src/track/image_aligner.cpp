@@ -29,7 +29,7 @@ ImageAlignment ImageAligner::align_in_box(const cv::Mat& gray, const FaceDetecti
   ImageAlignment result;
   result.found = true;
   result.detection = detection;
-  result.fit = fitter_.fit(gray, model_.initialiser.initial(detection));
+  result.fit = fitter_.fit(gray, initial_estimate(model_, gray, detection));
   if (positive_yaw_fitter_) {
     const double yaw = profile_refit_.head_pose.estimate(result.fit.shape).rotation.y();
     result.view = choose_view(yaw, FaceView::Frontal, profile_refit_.min_yaw_degrees, profile_refit_.min_yaw_degrees);

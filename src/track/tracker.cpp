@@ -133,7 +133,7 @@ TrackedFrame Tracker::track(const cv::Mat& gray) {
   ++statistics_.detector_runs;
   const auto detections = detector_->detect(gray);
   if (detections.empty()) return lose(why_lost.empty() ? "no face detected" : why_lost + ", no face detected");
-  const FitResult fit = detection_fitter_->fit(gray, model_->initialiser.initial(detections.front()));
+  const FitResult fit = detection_fitter_->fit(gray, initial_estimate(*model_, gray, detections.front()));
   if (fit.confidence < options_.min_confidence) {
     char text[80];
     std::snprintf(text, sizeof text, "detected, but the fit's confidence %.3f is too low", fit.confidence);

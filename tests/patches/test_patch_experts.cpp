@@ -5,6 +5,7 @@
 #include "facetrack/error.hpp"
 #include "facetrack/model_file.hpp"
 #include "facetrack/patch_expert_training.hpp"
+#include "facetrack/reference_frame.hpp"
 #include "facetrack/shape_model_training.hpp"
 #include "linear_svm.hpp"
 #include "model_fixtures.hpp"
@@ -123,4 +124,34 @@ TEST_CASE("patch training options are validated") {
   options = {};
   options.svm_cost = 0;
   CHECK_THROWS_AS(options.validate(), Error);
+}
+
+TEST_CASE("the reference-frame warp does not depend on how much photo lies around the face") {
+  // The warp cuts out the part of the image its frame covers before shrinking it; the same face
+  // on a small canvas and on a large one must give the same frame.
+  cv::Mat face(300, 300, CV_8U);
+  cv::randu(face, 0, 255);
+  cv::GaussianBlur(face, face, cv::Size(0, 0), 4.0);
+  cv::Mat canvas(1200, 1400, CV_8U, cv::Scalar(0));
+  const cv::Point offset(517, 402);
+  face.copyTo(canvas(cv::Rect(offset, face.size())));
+
+  ReferenceFrame frame;
+  frame.size = cv::Size(40, 40);
+  // Scales at which the rotated frame stays on the face (so that neither warp meets a border),
+  // from no shrinking to one that needs two pyramid levels.
+  for (double scale : {0.9, 0.35, 0.2}) {
+    // Image -> frame: the face's centre (150, 150) to the frame's (20, 20), turned by 0.2 rad.
+    const SimilarityTransform on_face = SimilarityTransform{1.0, 0.0, 20.0, 20.0} *
+                                        SimilarityTransform::from_scale_rotation(scale, 0.2, 0.0, 0.0) *
+                                        SimilarityTransform{1.0, 0.0, -150.0, -150.0};
+    const SimilarityTransform on_canvas =
+        on_face * SimilarityTransform{1.0, 0.0, static_cast<double>(-offset.x), static_cast<double>(-offset.y)};
+    cv::Mat a = frame.warp(face, on_face), b = frame.warp(canvas, on_canvas);
+    cv::Mat diff;
+    cv::absdiff(a, b, diff);
+    INFO("scale " << scale << ": mean " << cv::mean(diff)[0] << ", max " << cv::norm(diff, cv::NORM_INF));
+    CHECK(cv::mean(diff)[0] < 0.5);
+    CHECK(cv::norm(diff, cv::NORM_INF) <= 1.0);
+  }
 }

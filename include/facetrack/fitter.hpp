@@ -56,8 +56,8 @@ struct FitOptions {
   // level of the fit per entry. Fewer entries than scales use the finest scales only.
   // The default suits a start from the start regressor (StartRegressor, about 5.7% NME from the
   // truth on the dev split): the two finest scales with small windows measured 4.69% mean NME
-  // at 2.6 ms, against 5.19% at 7.3 ms for {15, 11, 9} over all three (bench_fit, dev split;
-  // docs/results.md). A start from a bare detector box needs the wide windows.
+  // at 2.5 ms, against 5.13% at 7.4 ms for {15, 11, 9} over all three (bench_fit, dev split,
+  // prior weight 2; docs/results.md). A start from a bare detector box needs the wide windows.
   std::vector<int> windows{7, 5};
   // Pose-only steps at the start of each level, then full steps.
   // (Measured on the dev split with bench_fit: 2 + 4 steps cost 1.5x the time of 1 + 3 for

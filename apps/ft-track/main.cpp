@@ -118,6 +118,10 @@ int main(int argc, char** argv) {
   app.add_option("--coefficient-weight", video.retarget.retarget.coefficient_weight,
                  "Videos with --avatar: weight of the ridge |b|^2 on the blendshape coefficients")
       ->capture_default_str();
+  app.add_option("--exclude-shapes", video.retarget.retarget.excluded_prefixes,
+                 "Videos with --avatar: blendshapes whose names start with these are left out of the solve and "
+                 "written as 0 (the animation prior must leave out the same ones: ft-train-prior --exclude)")
+      ->capture_default_str();
   app.add_flag("--no-window", no_window, "Camera: do not show the live window");
   app.add_option("--cascade", images.detector.frontal_cascade, "OpenCV cascade of the frontal face detector")
       ->capture_default_str();

@@ -10,8 +10,13 @@
 //
 //   build/bin/bench_retarget [--data DIR] [--prior FILE] [--frames N] [--seed S] [--noise PX]
 //                            [--alternations N] [--joint N] [--prior-weight W]
+//                            [--coefficient-weight W] [--exclude PREFIX,PREFIX,...]
 //   (defaults: $FACETRACK_DATA or ../shared; models/animation-prior.ftm; 1800; 1001; 0.5; and
-//   RetargetOptions' defaults)
+//   RetargetOptions' defaults, including the excluded shapes)
+//
+// Shapes left out of the solve are 0 in the truth: the benchmark measures how well the solved
+// shapes are recovered, not what leaving a shape out costs (that is a modelling choice, made
+// on real video: docs/results.md).
 
 #include <algorithm>
 #include <chrono>
@@ -57,7 +62,8 @@ std::vector<double> smooth_angles(int frames, double fps, double limit, std::mt1
 }
 
 struct Figures {
-  double mae = 0, worst_shape_mae = 0, pose_mean = 0, pose_max = 0, ms_per_frame = 0;
+  double mae = 0, worst_shape_mae = 0, pose_mean = 0, pose_max = 0, pose_p99 = 0, ms_per_frame = 0;
+  int pose_over_2_degrees = 0;
   std::string worst_shape;
   int failures = 0;
 };
@@ -69,6 +75,7 @@ Figures run(const Retargeter& prototype, const std::vector<Shape2D>& observed, c
   Eigen::VectorXd shape_error = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(solved.size()));
   Figures figures;
   double total_ms = 0;
+  std::vector<double> angles;
   for (std::size_t t = 0; t < observed.size(); ++t) {
     const auto start = std::chrono::steady_clock::now();
     const RetargetResult r = retargeter.fit(observed[t]);
@@ -83,6 +90,8 @@ Figures run(const Retargeter& prototype, const std::vector<Shape2D>& observed, c
     const double angle = rotation_distance(r.pose.rotation, poses[t].rotation) * kDegrees;
     figures.pose_mean += angle;
     figures.pose_max = std::max(figures.pose_max, angle);
+    figures.pose_over_2_degrees += angle > 2.0 ? 1 : 0;
+    angles.push_back(angle);
   }
   const double n = static_cast<double>(observed.size() - static_cast<std::size_t>(figures.failures));
   shape_error /= n;
@@ -92,6 +101,12 @@ Figures run(const Retargeter& prototype, const std::vector<Shape2D>& observed, c
       retargeter.key_shapes().names[static_cast<std::size_t>(solved[static_cast<std::size_t>(worst)])];
   figures.mae = shape_error.mean();
   figures.pose_mean /= n;
+  if (!angles.empty()) {
+    const std::size_t k =
+        std::min(angles.size() - 1, static_cast<std::size_t>(0.99 * static_cast<double>(angles.size())));
+    std::nth_element(angles.begin(), angles.begin() + static_cast<long>(k), angles.end());
+    figures.pose_p99 = angles[k];
+  }
   figures.ms_per_frame = total_ms / static_cast<double>(observed.size());
   return figures;
 }
@@ -125,7 +140,15 @@ int main(int argc, char** argv) {
       options.coefficient_weight = std::atof(argv[i + 1]);
     else if (!std::strcmp(argv[i], "--prior-weight"))
       options.prior_weight = std::atof(argv[i + 1]);
-    else {
+    else if (!std::strcmp(argv[i], "--exclude")) {
+      options.excluded_prefixes.clear();
+      std::string list = argv[i + 1];
+      for (std::size_t start = 0; start <= list.size();) {
+        const std::size_t comma = std::min(list.find(',', start), list.size());
+        if (comma > start) options.excluded_prefixes.push_back(list.substr(start, comma - start));
+        start = comma + 1;
+      }
+    } else {
       std::fprintf(stderr, "bench_retarget: unknown option %s\n", argv[i]);
       return 2;
     }
@@ -139,12 +162,14 @@ int main(int argc, char** argv) {
           std::max(transfer_error,
                    (keys.deltas[static_cast<std::size_t>(j)] - avatar.landmark_delta(j)).rowwise().norm().maxCoeff());
 
-    // Truth: coefficients (gaze at 0: it is not solved) and poses.
+    // Truth: coefficients (the shapes left out of the solve, eye gaze by default, at 0) and poses.
     SyntheticAnimationOptions animation;
     animation.seed = seed;
     Eigen::MatrixXd truth = synthesize_animation(avatar.names(), frames, animation);
     for (int j = 0; j < avatar.num_blendshapes(); ++j)
-      if (avatar.names()[static_cast<std::size_t>(j)].rfind("eyeLook", 0) == 0) truth.col(j).setZero();
+      for (const auto& prefix : options.excluded_prefixes)
+        if (!prefix.empty() && avatar.names()[static_cast<std::size_t>(j)].rfind(prefix, 0) == 0)
+          truth.col(j).setZero();
     std::mt19937 rng(seed);
     const auto yaw = smooth_angles(frames, animation.fps, 30 / kDegrees, rng);
     const auto pitch = smooth_angles(frames, animation.fps, 30 / kDegrees, rng);
@@ -171,10 +196,10 @@ int main(int argc, char** argv) {
     auto report = [&](const char* label, const Retargeter& retargeter) {
       const Figures f = run(retargeter, observed, truth, poses);
       std::printf(
-          "%-28s coefficient MAE %.4f over %zu solved shapes (worst %s %.4f), pose error mean %.2f max %.2f deg, "
-          "%.3f ms/frame, %d failures\n",
-          label, f.mae, retargeter.solved().size(), f.worst_shape.c_str(), f.worst_shape_mae, f.pose_mean, f.pose_max,
-          f.ms_per_frame, f.failures);
+          "%-28s coefficient MAE %.4f over %zu solved shapes (worst %s %.4f), pose error mean %.2f p99 %.2f max %.2f "
+          "deg (%d frames over 2), %.3f ms/frame, %d failures\n",
+          label, f.mae, retargeter.solved().size(), f.worst_shape.c_str(), f.worst_shape_mae, f.pose_mean, f.pose_p99,
+          f.pose_max, f.pose_over_2_degrees, f.ms_per_frame, f.failures);
     };
     report("no prior:", Retargeter(keys, options));
     std::error_code ec;

@@ -98,7 +98,10 @@ int main(int argc, char** argv) {
       throw Error("nothing to write: give --csv, --render and/or --gltf");
     if (!video.empty() && out_render.empty()) throw Error("--video is only used with --render");
     if (fps < 0) throw Error("--fps must be positive");
-    if (include_gaze) sequence.retarget.excluded_prefixes.clear();
+    if (include_gaze) {
+      auto& excluded = sequence.retarget.excluded_prefixes;
+      excluded.erase(std::remove(excluded.begin(), excluded.end(), "eyeLook"), excluded.end());
+    }
     if (no_prior) sequence.retarget.prior_weight = 0;
     sequence.validate();
     check_output(out_csv, "the CSV");

@@ -13,6 +13,7 @@
 #include "facetrack/avatar.hpp"
 #include "facetrack/error.hpp"
 #include "facetrack/model_file.hpp"
+#include "facetrack/retargeter.hpp"
 #include "facetrack/tracking_csv.hpp"
 
 using namespace facetrack;
@@ -25,7 +26,7 @@ int main(int argc, char** argv) {
   std::vector<std::filesystem::path> csv_files;
   std::filesystem::path out;
   double synthetic_seconds = 0;
-  std::vector<std::string> excluded = {"eyeLook"};
+  std::vector<std::string> excluded = RetargetOptions{}.excluded_prefixes;  // the solve's default
   AnimationPriorTrainingOptions options;
   SyntheticAnimationOptions synthetic;
   int sequences = 10;

@@ -48,8 +48,13 @@ struct RetargetOptions {
   // paper's alternation only.
   int joint_iterations = 5;
   // Blendshapes left out of the solve and written as 0: those whose name starts with one of
-  // these (eye gaze moves only eyelid skin, which 68 landmarks barely see).
-  std::vector<std::string> excluded_prefixes = {"eyeLook"};
+  // these. Eye gaze moves only eyelid skin, which 68 landmarks barely see. mouthClose closes the
+  // lips of an open jaw, so with jawOpen it can explain a chin that moved under lips that did
+  // not: the jaw's landmarks are the tracker's least accurate, and on the demo video the pair
+  // took up their noise (r(jawOpen, lip opening) 0.80 with it, 0.87 without; the synthetic
+  // benchmark's MAE is the same either way; docs/results.md). An animation prior must leave
+  // out the same shapes.
+  std::vector<std::string> excluded_prefixes = {"eyeLook", "mouthClose"};
 
   void validate() const;  // throws Error
 };

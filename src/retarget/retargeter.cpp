@@ -249,7 +249,10 @@ RetargetResult Retargeter::fit_frame(const Shape2D& landmarks, const std::vector
       problem.SetParameterUpperBound(b.data(), static_cast<int>(s), 1.0);
     }
     ceres::Solver::Options joint_options = coefficient_options;
-    joint_options.linear_solver_type = ceres::DENSE_QR;
+    // The normal equations of this small, tall system (about 180 residuals, 49 unknowns, damped
+    // by Levenberg-Marquardt) solve in a third of the time of its QR, with the same result
+    // (bench_retarget: MAE 0.0466 both ways, 1.89 -> 1.31 ms per frame).
+    joint_options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
     joint_options.max_num_iterations = joint_iterations;
     ceres::Solve(joint_options, &problem, &summary);
     if (!summary.IsSolutionUsable() || !(st[0] > 0)) {

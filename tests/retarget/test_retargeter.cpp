@@ -146,19 +146,21 @@ TEST_CASE("retargeter: the ridge splits two indistinguishable shapes evenly inst
 }
 
 TEST_CASE("retargeter: excluded shapes are 0; a prior over other shapes and bad landmarks are refused") {
-  KeyShapes keys = synthetic_keys(3);
-  keys.names = {"eyeLookUpLeft", "jawOpen", "mouthClose"};
+  // By default eye gaze and mouthClose are left out.
+  KeyShapes keys = synthetic_keys(4);
+  keys.names = {"eyeLookUpLeft", "jawOpen", "mouthSmileLeft", "mouthClose"};
   Retargeter retargeter(keys);
   REQUIRE(retargeter.solved() == std::vector<int>{1, 2});
-  Eigen::VectorXd truth(3);
-  truth << 0.8, 0.5, 0.2;
+  Eigen::VectorXd truth(4);
+  truth << 0.8, 0.5, 0.2, 0.0;
   const Shape2D image = some_pose().project(keys.evaluate(truth));
   const RetargetResult r = retargeter.fit(image);
   REQUIRE(r.success);
   CHECK(r.coefficients(0) == 0.0);
+  CHECK(r.coefficients(3) == 0.0);
   const AnimationPrior wrong({"jawOpen"}, 0, Eigen::VectorXd::Ones(1), {Eigen::VectorXd::Zero(1)},
                              {Eigen::MatrixXd::Identity(1, 1)});
-  CHECK_THROWS_WITH(Retargeter(keys, RetargetOptions{}, wrong), Catch::Contains("mouthClose"));
+  CHECK_THROWS_WITH(Retargeter(keys, RetargetOptions{}, wrong), Catch::Contains("mouthSmileLeft"));
   CHECK_THROWS_AS(retargeter.fit(Shape2D::Zero(10, 2)), Error);
   RetargetOptions bad;
   bad.jaw_weight = 2;

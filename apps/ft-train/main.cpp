@@ -137,17 +137,19 @@ int main(int argc, char** argv) {
     detector_options.validate();
     start_options.validate();
     apps::check_model_output(out);
+    // A bad base model is found before the (slow) loading of the images.
+    FaceModel model;
+    if (!base_model.empty()) {
+      model = FaceModel::load(base_model);
+      model.start_regressor = {};
+    }
 
     std::fprintf(stderr, "loading %s ...\n", dataset_options.directory.string().c_str());
     const Dataset dataset = load_dataset(dataset_options);
     for (const auto& p : dataset.problems) std::fprintf(stderr, "skipped %s: %s\n", p.name.c_str(), p.reason.c_str());
 
-    FaceModel model;
     int profile_faces = -1;  // -1: profile views not attempted (or taken from the base model)
-    if (!base_model.empty()) {
-      model = FaceModel::load(base_model);
-      model.start_regressor = {};
-    } else {
+    if (base_model.empty()) {
       apps::Progress shape_progress("shape model", 1);
       std::vector<Shape2D> shapes;
       for (const auto& item : dataset.items) shapes.push_back(item.shape);

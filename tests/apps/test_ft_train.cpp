@@ -3,6 +3,7 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
+#include "facetrack/face_model.hpp"
 #include "facetrack/landmarks.hpp"
 #include "facetrack/model_file.hpp"
 #include "facetrack/shape_model.hpp"
@@ -48,6 +49,26 @@ TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]")
   CHECK(inspect.exit_code == 0);
   CHECK(cv::imread((out / "fig" / "shape_model.png").string()).cols > 100);
   CHECK(cv::imread((out / "fig" / "texture_model.png").string()).cols > 100);
+
+  // Only the initialiser and the start regressor retrained, on top of that model.
+  const Run again = run("ft-train --data " + data.path().string() + " --base-model " + (out / "m.ftm").string() +
+                        " --out " + (out / "m2.ftm").string());
+  INFO(again.output);
+  REQUIRE(again.exit_code == 0);
+  CHECK_THAT(again.output, Catch::Contains("(from " + (out / "m.ftm").string() + ")"));
+  const FaceModel base = FaceModel::load(out / "m.ftm"), retrained = FaceModel::load(out / "m2.ftm");
+  CHECK(retrained.shape.mean() == base.shape.mean());
+  CHECK(retrained.patches.num_scales() == base.patches.num_scales());
+}
+
+TEST_CASE("ft-train refuses a bad --base-model before it loads any image") {
+  TempDir dir;
+  { std::ofstream(dir / "not-a-model.ftm") << "garbage"; }
+  const Run r = run("ft-train --data " + dir.path().string() + " --base-model " + (dir / "not-a-model.ftm").string() +
+                    " --out " + (dir / "out.ftm").string());
+  CHECK(r.exit_code != 0);
+  CHECK_THAT(r.output, Catch::Contains("not-a-model.ftm") && Catch::Contains("not a facetrack model"));
+  CHECK_FALSE(std::filesystem::exists(dir / "out.ftm"));
 }
 
 TEST_CASE("ft-train reports bad files, and goes on only with --skip-bad", "[shared]") {

@@ -91,7 +91,8 @@ int main(int argc, char** argv) {
   std::filesystem::path initialiser_from;
   app.add_option("--initialiser-from", initialiser_from,
                  "Take the detector-box initialiser from this model instead of running the detector over the "
-                 "training images again (it depends only on the detector and the data)");
+                 "training images again (it depends only on the detector and the data), and its start regressor "
+                 "when the shape models are the same");
   std::filesystem::path base_model;
   app.add_option(
       "--base-model", base_model,
@@ -186,7 +187,22 @@ int main(int argc, char** argv) {
     if (!initialiser_from.empty()) {
       const FaceModel source = FaceModel::load(initialiser_from);
       model.initialiser = source.initialiser;
-      if (!no_start_regressor) model.start_regressor = source.start_regressor;
+      // The start regressor predicts shape parameters, so it only fits the shape model it was
+      // trained with (the placement depends on the detector and the data alone).
+      const auto same = [](const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+        return a.rows() == b.rows() && a.cols() == b.cols() && a == b;
+      };
+      const bool same_shape_model =
+          same(source.shape.mean(), shape_model.mean()) && same(source.shape.basis(), shape_model.basis());
+      if (!no_start_regressor && !source.start_regressor.empty()) {
+        if (same_shape_model)
+          model.start_regressor = source.start_regressor;
+        else
+          std::fprintf(stderr,
+                       "ft-train: warning: %s's start regressor belongs to another shape model, so none is "
+                       "copied\n",
+                       initialiser_from.string().c_str());
+      }
     } else {
       apps::Progress detector_progress("face detector on the training images", static_cast<int>(dataset.items.size()));
       std::vector<std::optional<FaceDetection>> detections;

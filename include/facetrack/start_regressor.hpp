@@ -78,6 +78,7 @@ class StartRegressor {
   int num_stages() const { return static_cast<int>(stages_.size()); }
   int num_stages(StartRegressorStage::Kind kind) const;
   int shape_modes() const { return shape_modes_; }
+  int num_points() const { return num_points_; }
   const std::vector<StartRegressorStage>& stages() const { return stages_; }
 
   // The start moved by every stage. `start` is a model-to-image pose with parameters (empty

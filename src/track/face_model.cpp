@@ -29,7 +29,12 @@ FaceModel FaceModel::load(const fs::path& path) {
       if (view->num_landmarks() != model.shape.num_points())
         throw Error(path.string() + ": corrupt model (a profile view and the shape model disagree on the landmarks)");
   }
-  if (file.has(make_tag("SREG"))) model.start_regressor = StartRegressor::read(file);
+  if (file.has(make_tag("SREG"))) {
+    model.start_regressor = StartRegressor::read(file);
+    if (model.start_regressor.num_points() != model.shape.num_points() ||
+        model.start_regressor.shape_modes() > model.shape.num_modes())
+      throw Error(path.string() + ": corrupt model (start regressor and shape model disagree)");
+  }
   if (model.patches.num_landmarks() != model.shape.num_points())
     throw Error(path.string() + ": corrupt model (patch experts and shape model disagree on the landmarks)");
   if (!model.texture.empty() && model.texture.warp().reference().rows() != model.shape.num_points())

@@ -59,6 +59,16 @@ TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]")
   const FaceModel base = FaceModel::load(out / "m.ftm"), retrained = FaceModel::load(out / "m2.ftm");
   CHECK(retrained.shape.mean() == base.shape.mean());
   CHECK(retrained.patches.num_scales() == base.patches.num_scales());
+
+  // The initialiser taken from it into a model with another shape model: its start regressor
+  // (which predicts that shape model's parameters) is not.
+  REQUIRE_FALSE(base.start_regressor.empty());
+  const Run other = run("ft-train --data " + data.path().string() + " --initialiser-from " + (out / "m.ftm").string() +
+                        " --shape-variance 0.9 --no-profile-views --out " + (out / "m3.ftm").string());
+  INFO(other.output);
+  REQUIRE(other.exit_code == 0);
+  CHECK_THAT(other.output, Catch::Contains("belongs to another shape model"));
+  CHECK(FaceModel::load(out / "m3.ftm").start_regressor.empty());
 }
 
 TEST_CASE("ft-train refuses a bad --base-model before it loads any image") {

@@ -1,7 +1,5 @@
 #include "facetrack/start_regressor.hpp"
 
-#include <omp.h>
-
 #include <Eigen/Cholesky>
 #include <algorithm>
 #include <cassert>
@@ -73,8 +71,7 @@ Eigen::VectorXf stage_target(const ShapeParameters& start, const Shape2D& truth,
   y(1) = static_cast<float>(correction.b);
   y(2) = static_cast<float>(correction.tx);
   y(3) = static_cast<float>(correction.ty);
-  const Eigen::VectorXd p = shape_model.clamp(truth_in_crop.params);
-  for (int i = 0; i < shape_modes; ++i) y(kPoseOutputs + i) = static_cast<float>(i < p.size() ? p(i) : 0.0);
+  y.tail(shape_modes) = shape_model.clamp(truth_in_crop.params).head(shape_modes).cast<float>();
   return y;
 }
 
@@ -279,11 +276,13 @@ StartRegressor train_start_regressor(const std::vector<StartTrainingFace>& faces
 
   const int n = static_cast<int>(starts.size());
   const int k = kPoseOutputs + shape_modes;
-  auto held_out_nme = [&](const std::vector<ShapeParameters>& estimates) {
+  // The mean NME over the held-out starts of the estimates estimate(r).
+  auto held_out_nme = [&](const auto& estimate) {
     double sum = 0.0;
-    for (int r : held_rows)
-      sum +=
-          inter_ocular_nme(shape_model.instance(estimates[r].params, estimates[r].pose), views[starts[r].view].truth);
+    for (int r : held_rows) {
+      const ShapeParameters e = estimate(r);
+      sum += inter_ocular_nme(shape_model.instance(e.params, e.pose), views[starts[r].view].truth);
+    }
     return held_rows.empty() ? 0.0 : sum / static_cast<double>(held_rows.size());
   };
 
@@ -291,7 +290,7 @@ StartRegressor train_start_regressor(const std::vector<StartTrainingFace>& faces
   for (int r = 0; r < n; ++r) current[r] = starts[r].params;
   StartRegressorSummary local_summary;
   local_summary.training_starts = static_cast<int>(train_rows.size());
-  local_summary.held_out_nme.push_back(held_out_nme(current));
+  local_summary.held_out_nme.push_back(held_out_nme([&](int r) { return current[r]; }));
 
   const int num_stages = static_cast<int>(stages.size());
   for (int index = 0; index < num_stages; ++index) {
@@ -312,11 +311,10 @@ StartRegressor train_start_regressor(const std::vector<StartTrainingFace>& faces
     for (double lambda : options.ridge_candidates) {
       if (held_rows.empty()) break;
       const Eigen::MatrixXf W = fit_ridge(sums, lambda);
-      std::vector<ShapeParameters> moved = current;
-      for (int r : held_rows)
-        moved[r] =
-            apply_stage_output(predict(W, X.row(r).transpose()), current[r], model_to_crop, shape_modes, shape_model);
-      const double nme = held_out_nme(moved);
+      const double nme = held_out_nme([&](int r) {
+        return apply_stage_output(predict(W, X.row(r).transpose()), current[r], model_to_crop, shape_modes,
+                                  shape_model);
+      });
       if (lambda == options.ridge_candidates.front() || nme < best_nme) {
         best_nme = nme;
         best_lambda = lambda;

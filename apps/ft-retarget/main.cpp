@@ -88,8 +88,13 @@ int main(int argc, char** argv) {
   app.add_option("--joint-iterations", sequence.retarget.joint_iterations,
                  "Joint pose+coefficient Levenberg-Marquardt iterations per frame after the alternation (0: none)")
       ->capture_default_str();
+  app.add_option("--exclude-shapes", sequence.retarget.excluded_prefixes,
+                 "Blendshapes whose names start with these are left out of the solve and written as 0 (the "
+                 "animation prior must leave out the same ones: ft-train-prior --exclude, or --no-prior)")
+      ->capture_default_str();
   app.add_flag("--include-gaze", include_gaze,
-               "Also solve the eye-gaze shapes (eyeLook*; barely observable from 68 landmarks, 0 by default)");
+               "Also solve the eye-gaze shapes: removes eyeLook from --exclude-shapes (barely observable from 68 "
+               "landmarks)");
   app.add_option("--render-height", panel_height, "Height of each --render panel (default: the video's)");
   CLI11_PARSE(app, argc, argv);
 

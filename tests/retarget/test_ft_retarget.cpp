@@ -40,7 +40,7 @@ TEST_CASE("ft-retarget --help lists its options") {
   const Run r = run("ft-retarget --help");
   CHECK(r.exit_code == 0);
   for (const char* option : {"--landmarks", "--avatar", "--csv", "--render", "--video", "--gltf", "--neutral-frame",
-                             "--prior", "--no-prior", "--prior-weight", "--include-gaze"})
+                             "--prior", "--no-prior", "--prior-weight", "--include-gaze", "--exclude-shapes"})
     CHECK_THAT(r.output, Catch::Contains(option));
 }
 
@@ -98,6 +98,18 @@ TEST_CASE("ft-retarget writes the CSV, the glTF animation and the video; bad inp
   cv::VideoCapture video((dir / "out.mp4").string());
   REQUIRE(video.isOpened());
   CHECK(video.get(cv::CAP_PROP_FRAME_COUNT) == 48);
+
+  // Shapes left out of the solve are written as 0 (without the prior, which covers other shapes).
+  const Run excluded = run(base + " --no-prior --exclude-shapes eyeLook jaw --csv " + (dir / "nojaw.csv").string());
+  INFO(excluded.output);
+  REQUIRE(excluded.exit_code == 0);
+  for (const auto& f : read_tracking_csv(dir / "nojaw.csv").frames)
+    if (f.success) CHECK(f.coefficients[static_cast<std::size_t>(jaw)] == 0.0);
+  // The shipped prior leaves out other shapes than these: refused in one line.
+  const Run mismatched = run(base + " --exclude-shapes eyeLook jaw --csv " + (dir / "x.csv").string());
+  CHECK(mismatched.exit_code == 1);
+  CHECK_THAT(mismatched.output,
+             Catch::Contains("ft-retarget: error: ") && Catch::Contains("the animation prior models 'jawForward'"));
 
   const Run missing = run("ft-retarget --landmarks " + (dir / "out.csv").string() + " --avatar " +
                           (dir / "nope.glb").string() + " --csv " + (dir / "x.csv").string());

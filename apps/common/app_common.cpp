@@ -86,4 +86,14 @@ void StagedProgress::finish() {
   current_.reset();
 }
 
+ProfileRefitOptions profile_refit_options(const FaceModel& model, bool enabled, double min_yaw_degrees,
+                                          const std::filesystem::path& landmarks_3d) {
+  ProfileRefitOptions options;
+  options.min_yaw_degrees = min_yaw_degrees;
+  std::error_code ec;
+  if (enabled && !model.profiles.empty() && std::filesystem::is_regular_file(landmarks_3d, ec))
+    options.head_pose = HeadPoseEstimator::load_ict_landmarks(landmarks_3d);
+  return options;
+}
+
 }  // namespace facetrack::apps

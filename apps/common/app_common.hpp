@@ -8,6 +8,8 @@
 #include <memory>
 #include <string>
 
+#include "facetrack/image_aligner.hpp"
+
 namespace facetrack::apps {
 
 // $FACETRACK_DATA, else "../shared" (relative to the working directory).
@@ -22,6 +24,11 @@ int run_tool(const char* tool, const std::function<int()>& body);
 
 // Refuses (with Error) to write over an existing file that is not a facetrack model.
 void check_model_output(const std::filesystem::path& path);
+
+// The still-image profile second pass as ft-track and ft-eval run it: on when `enabled`, the
+// model has profile views and the 3D landmarks file exists (without it the frontal fit stands).
+ProfileRefitOptions profile_refit_options(const FaceModel& model, bool enabled, double min_yaw_degrees,
+                                          const std::filesystem::path& landmarks_3d);
 
 // A progress line on stderr, redrawn in place at most every 0.2 s when stderr is a terminal
 // and printed every 10% otherwise (so logs stay short).

@@ -13,7 +13,9 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-ImageEvaluation measure(const ImageResult& result, const std::string& stem, const Shape2D& truth) {
+}  // namespace
+
+ImageEvaluation measure_result(const ImageResult& result, const std::string& stem, const Shape2D& truth) {
   ImageEvaluation image;
   image.file = result.file;
   image.stem = stem;
@@ -25,6 +27,8 @@ ImageEvaluation measure(const ImageResult& result, const std::string& stem, cons
   image.rmse_px = rmse_pixels(result.shape, truth);
   return image;
 }
+
+namespace {
 
 // The mean of value(image) over the images with a face found (NaN if none).
 template <typename Value>
@@ -71,7 +75,7 @@ CsvEvaluation evaluate_csv(const fs::path& csv, TruthFolder& truth, bool skip_mi
                   result.file + "')");
     const Shape2D* shape = truth.find(stem);
     if (shape) {
-      evaluation.images.push_back(measure(result, stem, *shape));
+      evaluation.images.push_back(measure_result(result, stem, *shape));
     } else if (skip_missing) {
       evaluation.skipped.push_back(result.file);
     } else {

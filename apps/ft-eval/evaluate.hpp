@@ -12,6 +12,7 @@
 
 #include "facetrack/evaluation.hpp"
 #include "facetrack/landmarks.hpp"
+#include "facetrack/results_csv.hpp"
 
 namespace facetrack::eval {
 
@@ -49,6 +50,9 @@ class TruthFolder {
   std::filesystem::path folder_;
   std::map<std::string, std::optional<Shape2D>> cache_;
 };
+
+// One result measured against its truth (STEM.pts read as `truth`).
+ImageEvaluation measure_result(const ImageResult& result, const std::string& stem, const Shape2D& truth);
 
 // Reads and measures one CSV. A row whose truth is missing is an Error naming the CSV and the
 // row's file, unless skip_missing; two rows for one stem are always an Error.

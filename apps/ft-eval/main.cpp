@@ -1,5 +1,7 @@
 // ft-eval: measures per-image landmark results (results CSV files, facetrack/results_csv.hpp)
 // against the true iBUG landmarks, and compares several tools on the images all of them found.
+// With --images it also fits the images itself, once per --method from one shared detection, so
+// that methods are compared on the same model and detections (fit_images.hpp).
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -8,6 +10,7 @@
 #include "ced_plot.hpp"
 #include "evaluate.hpp"
 #include "facetrack/error.hpp"
+#include "fit_images.hpp"
 #include "report.hpp"
 
 namespace fs = std::filesystem;
@@ -19,6 +22,7 @@ namespace {
 struct Options {
   fs::path truth;
   std::vector<fs::path> csvs;
+  FitImagesOptions fitting;  // used when fitting.images is set
   fs::path plot;
   fs::path per_image;
   double threshold = kDefaultFailureThreshold;
@@ -84,10 +88,17 @@ int evaluate(const Options& options) {
   if (!(options.threshold > 0 && options.threshold < 1))
     throw Error("--threshold " + std::to_string(options.threshold) +
                 ": must be a fraction of the inter-ocular distance between 0 and 1 (e.g. 0.08)");
+  if (options.csvs.empty() && options.fitting.images.empty())
+    throw Error("nothing to evaluate: give results CSVs (--csv) and/or images to fit (--images)");
   TruthFolder truth(options.truth);
   std::vector<CsvEvaluation> evaluations;
   for (const auto& csv : options.csvs) evaluations.push_back(evaluate_csv(csv, truth, options.skip_missing));
-  const std::vector<std::string> labels = display_labels(options.csvs);
+  std::vector<std::string> labels = display_labels(options.csvs);
+  if (!options.fitting.images.empty()) {
+    for (auto& evaluation : fit_and_evaluate(options.fitting, truth, options.skip_missing))
+      evaluations.push_back(std::move(evaluation));
+    for (FitMethod method : options.fitting.methods) labels.push_back(std::string("fit:") + to_string(method));
+  }
 
   print_legend(options);
   print_all_rows(labels, evaluations, options.threshold);
@@ -108,8 +119,29 @@ int main(int argc, char** argv) {
   app.add_option("--truth", options.truth, "Folder of STEM.pts truth files, matched to each row's file stem")
       ->required();
   app.add_option("--csv", options.csvs, "Results CSV files (file,success,confidence,x_0..x_67,y_0..y_67)")
-      ->required()
       ->expected(1, -1);
+  FitImagesOptions& fitting = options.fitting;
+  fitting.landmarks_3d = apps::shared_data_root() / "avatars" / "ict-face" / "ibug68_mean_neutral.txt";
+  app.add_option("--images", fitting.images,
+                 "Also fit these images (a folder, an image, or a list file) with each --method and evaluate the "
+                 "fits; every method starts from the same detection");
+  app.add_option("--image-root", fitting.image_root,
+                 "Folder that relative names in an --images list are relative to (default: the list's)");
+  app.add_option("--model", fitting.model, "Model for --images (default: the shipped models/face68.ftm)");
+  std::vector<std::string> methods{"clm+aam"};
+  app.add_option("--method", methods,
+                 "Fitting methods for --images, one row each: clm (patch experts and shape prior) and/or clm+aam "
+                 "(plus the eye and lip texture, eq. 8)")
+      ->check(CLI::IsMember({"clm", "clm+aam"}))
+      ->expected(1, -1)
+      ->capture_default_str();
+  app.add_option("--texture-weight", fitting.fit.texture_weight, "--images: w of eq. 8 for clm+aam")
+      ->capture_default_str();
+  app.add_option("--landmarks-3d", fitting.landmarks_3d,
+                 "--images: 3D landmarks of a mean head, for choosing the profile views (as ft-track)")
+      ->capture_default_str();
+  bool no_profile_views = false;
+  app.add_flag("--no-profile-views", no_profile_views, "--images: use the frontal patch experts only");
   app.add_option("--plot", options.plot, "Write the cumulative error curves of all CSVs to this PNG");
   app.add_option("--per-image", options.per_image, "Write every row's errors to this CSV");
   app.add_option("--threshold", options.threshold, "Failure threshold, as a fraction of the inter-ocular distance")
@@ -117,5 +149,11 @@ int main(int argc, char** argv) {
   app.add_flag("--skip-missing", options.skip_missing, "Leave out rows without a truth file (default: error)");
   CLI11_PARSE(app, argc, argv);
 
-  return apps::run_tool("ft-eval", [&] { return evaluate(options); });
+  return apps::run_tool("ft-eval", [&] {
+    fitting.methods.clear();
+    for (const auto& name : methods) fitting.methods.push_back(name == "clm" ? FitMethod::Clm : FitMethod::ClmAam);
+    fitting.profile_views = !no_profile_views;
+    fitting.fit.validate();
+    return evaluate(options);
+  });
 }

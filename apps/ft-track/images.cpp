@@ -62,11 +62,8 @@ int track_images(const ImageModeOptions& options) {
   int done = 0;
   const auto start = std::chrono::steady_clock::now();
   // One aligner up front, so that a bad detector setup fails here with its message.
-  ProfileRefitOptions profile_refit;
-  profile_refit.min_yaw_degrees = options.profile_yaw;
-  std::error_code exists_ec;
-  if (options.profile_views && !model.profiles.empty() && fs::is_regular_file(options.landmarks_3d, exists_ec))
-    profile_refit.head_pose = HeadPoseEstimator::load_ict_landmarks(options.landmarks_3d);
+  const ProfileRefitOptions profile_refit =
+      profile_refit_options(model, options.profile_views, options.profile_yaw, options.landmarks_3d);
   { ImageAligner check(model, options.fit, options.detector, profile_refit); }
 #pragma omp parallel num_threads(options.threads)
   {

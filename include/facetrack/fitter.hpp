@@ -137,6 +137,7 @@ struct FitResult {
 };
 
 const char* to_string(FitStatus status);
+const char* to_string(FitMethod method);  // "clm" or "clm+aam", as on the command line
 
 class Fitter {
  public:

@@ -46,6 +46,16 @@ const char* to_string(FitStatus status) {
   return "unknown";
 }
 
+const char* to_string(FitMethod method) {
+  switch (method) {
+    case FitMethod::Clm:
+      return "clm";
+    case FitMethod::ClmAam:
+      return "clm+aam";
+  }
+  return "unknown";
+}
+
 Fitter::Fitter(const ShapeModel& shape_model, const PatchExperts& patch_experts, FitOptions options)
     : Fitter(shape_model, patch_experts, nullptr, std::move(options)) {}
 

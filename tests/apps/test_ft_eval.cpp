@@ -191,3 +191,61 @@ TEST_CASE("ft-eval refuses bad input with exit code 1 and one clear line") {
     CHECK_THAT(r.output, Catch::Contains("--threshold"));
   }
 }
+
+TEST_CASE("ft-eval --images fits real photos with each method from the same detections", "[shared]") {
+  FACETRACK_REQUIRE_SHARED(photos, "data/300w-train");
+  FACETRACK_REQUIRE_SHARED(dev_list, "data/300w-train-dev.txt");
+  TempDir dir;
+  // The first few dev images, by name relative to --image-root.
+  {
+    std::ifstream dev(dev_list);
+    std::ofstream list(dir / "few.txt");
+    int kept = 0;
+    for (std::string line; kept < 6 && std::getline(dev, line);)
+      if (!line.empty() && line[0] != '#') list << line << "\n", ++kept;
+  }
+  const std::string images =
+      "--truth " + photos.string() + " --images " + (dir / "few.txt").string() + " --image-root " + photos.string();
+  // The shipped model (the default): it was trained on all 2,012 images, these included, so the
+  // figures check that the fits work, not how well they generalise.
+  const Run r = run_eval(images + " --method clm clm+aam --per-image " + (dir / "rows.csv").string());
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  const auto clm = table_row(r.output, "All rows", "fit:clm");
+  const auto aam = table_row(r.output, "All rows", "fit:clm+aam");
+  CHECK(clm[1] == "6");
+  CHECK(aam[1] == "6");
+  // Both methods fit from one detection per image, so they find the same faces.
+  CHECK(clm[2] == aam[2]);
+  CHECK(std::stoi(clm[2]) >= 5);
+  CHECK(std::stod(clm[3]) < 6.0);
+  CHECK(std::stod(aam[3]) < 6.0);
+  // One header line and one line per image and method.
+  std::ifstream rows(dir / "rows.csv");
+  CHECK(line_count(std::string(std::istreambuf_iterator<char>(rows), {})) == 1 + 2 * 6);
+}
+
+TEST_CASE("ft-eval --images: an image without truth is one clear error, or left out with --skip-missing") {
+  Fixture f;
+  cv::imwrite(f.path("no_such_face.jpg"), cv::Mat(64, 64, CV_8U, cv::Scalar(128)));
+  const std::string images = f.truth() + " --images " + f.path("no_such_face.jpg") + " --method clm";
+  const Run missing = run_eval(images);
+  CHECK(missing.exit_code == 1);
+  CHECK_THAT(missing.output, Catch::StartsWith("ft-eval: error: ") && Catch::Contains("no_such_face.jpg: no truth") &&
+                                 Catch::Contains("no_such_face.pts not found"));
+  CHECK(line_count(missing.output) == 1);
+  // Left out, nothing is left to evaluate: still one clear line.
+  const Run skipped = run_eval(images + " --skip-missing");
+  CHECK(skipped.exit_code == 1);
+  CHECK_THAT(skipped.output, Catch::Contains("no image has a truth file"));
+}
+
+TEST_CASE("ft-eval needs results CSVs or images to fit") {
+  Fixture f;
+  const Run r = run_eval(f.truth());
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Catch::StartsWith("ft-eval: error: ") && Catch::Contains("nothing to evaluate"));
+  CHECK(line_count(r.output) == 1);
+  const Run bad_method = run_eval(f.truth() + " --images " + f.path("truth") + " --method aam");
+  CHECK(bad_method.exit_code != 0);
+}

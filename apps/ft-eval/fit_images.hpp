@@ -1,0 +1,30 @@
+#pragma once
+// ft-eval's fitting mode (--images): fits every labelled image with each requested method from
+// one shared detection, so that the methods are compared on the same model and detections in
+// one command (the comparison of issue 4 and the paper's Fig. 6).
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "evaluate.hpp"
+#include "facetrack/fitter.hpp"
+
+namespace facetrack::eval {
+
+struct FitImagesOptions {
+  std::filesystem::path model;       // empty: the shipped model
+  std::filesystem::path images;      // a folder, an image, or a list file
+  std::filesystem::path image_root;  // what relative names in a list are relative to
+  std::vector<FitMethod> methods{FitMethod::ClmAam};
+  FitOptions fit;             // each method's fit: these options with its method
+  bool profile_views = true;  // the still-image profile second pass, as ft-track
+  double profile_yaw = 25.0;
+  std::filesystem::path landmarks_3d;  // the head pose for that pass
+};
+
+// One evaluation per method, in the order of options.methods. A missing truth file is an Error
+// naming it unless skip_missing (the row is then left out); an unreadable image is an Error.
+std::vector<CsvEvaluation> fit_and_evaluate(const FitImagesOptions& options, TruthFolder& truth, bool skip_missing);
+
+}  // namespace facetrack::eval

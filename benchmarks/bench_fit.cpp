@@ -19,6 +19,7 @@
 #include "facetrack/face_model.hpp"
 #include "facetrack/image_aligner.hpp"
 #include "facetrack/landmarks.hpp"
+#include "facetrack/texture_model_training.hpp"
 
 using namespace facetrack;
 
@@ -62,6 +63,7 @@ int main(int argc, char** argv) {
   bool per_image = false;
   int hypotheses = 1;
   std::string init_mode = "detector";
+  double oracle_texture_variance = 0.0;
   std::string method = "clm", texture_scaling = "trace";
   app.add_option("--model", model_path, "Model file")->required();
   app.add_option("--data", data, "The shared data root")->capture_default_str();
@@ -110,6 +112,10 @@ int main(int argc, char** argv) {
   app.add_option("--final-response", final_approximation)
       ->check(CLI::IsMember({"gaussian", "kde"}))
       ->capture_default_str();
+  app.add_option("--oracle-texture", oracle_texture_variance,
+                 "Experiment, an upper bound and not a result: replace the model's texture model by one trained on "
+                 "the very images being fitted, keeping this fraction of the variance (e.g. 0.999; 0: off)")
+      ->check(CLI::Range(0.0, 1.0));
   app.add_option("--repeats", repeats, "Fit each face this many times for the timing")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
@@ -119,9 +125,17 @@ int main(int argc, char** argv) {
         final_approximation == "kde" ? ResponseApproximation::KdeMeanShift : ResponseApproximation::Gaussian;
     fit_options.method = method == "clm+aam" ? FitMethod::ClmAam : FitMethod::Clm;
     fit_options.texture_scaling = texture_scaling == "cost" ? TextureScaling::CostRatio : TextureScaling::HessianTrace;
-    const FaceModel model = FaceModel::load(model_path);
+    FaceModel model = FaceModel::load(model_path);
     DatasetOptions options{data / "data" / "300w-train", data / list};
     const Dataset dataset = load_dataset(options);
+    if (oracle_texture_variance > 0.0) {
+      // How much the texture term could give if its appearance model knew these faces exactly.
+      TextureModelTrainingOptions texture_options;
+      texture_options.variance_fraction = oracle_texture_variance;
+      model.texture = train_texture_model(dataset.items, model.shape, texture_options);
+      std::fprintf(stderr, "oracle texture model: %d modes trained on the %zu images being fitted\n",
+                   model.texture.num_modes(), dataset.items.size());
+    }
     // The aligner is used for its detector only; its own fitter is the plain CLM.
     FitOptions detector_fit_options = fit_options;
     detector_fit_options.method = FitMethod::Clm;

@@ -20,15 +20,19 @@ struct TrackerOptions {
   // The fit after a detection, from the start regressor's estimate (FitOptions' defaults). Both
   // fits use the eye and lip texture (clm+aam): on the demo video it lowers the jitter (0.31% ->
   // 0.24% of the inter-ocular distance) and lets the eyelids follow blinks (docs/results.md).
+  // Both keep the paper's texture weight w = 0.6, which the video was measured with (the
+  // still-image default is 0.4).
   FitOptions detection_fit = [] {
     FitOptions o;
     o.method = FitMethod::ClmAam;
+    o.texture_weight = 0.6;
     return o;
   }();
   // The fit from the previous frame: the face is close, so the finest scale with a small window.
   FitOptions tracking_fit = [] {
     FitOptions o;
     o.method = FitMethod::ClmAam;
+    o.texture_weight = 0.6;
     o.windows = {7};
     o.rigid_iterations = 1;
     o.iterations = 2;

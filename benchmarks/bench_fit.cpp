@@ -12,6 +12,7 @@
 #include <fstream>
 #include <iomanip>
 #include <map>
+#include <optional>
 
 #include "facetrack/dataset.hpp"
 #include "facetrack/error.hpp"
@@ -52,6 +53,16 @@ std::array<double, 5> region_errors(const Shape2D& estimate, const Shape2D& trut
   return out;
 }
 
+// The face's own texture at its true landmarks, sampled as the fitter samples it (from the image
+// warped into the finest patch frame), as a texture model with that mean and no modes.
+TextureModel own_texture_template(const FaceModel& model, const LabelledImage& item) {
+  const ReferenceFrame& frame = model.patches.scale(model.patches.num_scales() - 1).frame;
+  const SimilarityTransform to_frame = frame.image_to_frame(model.shape.project(item.shape).pose);
+  const Eigen::VectorXf own = model.texture.sample(frame.warp(item.image, to_frame), to_frame.apply(item.shape));
+  const TextureModel& t = model.texture;
+  return TextureModel(t.warp(), t.mask_pixels(), own, Eigen::MatrixXf(own.size(), 0), Eigen::VectorXf());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -64,6 +75,7 @@ int main(int argc, char** argv) {
   int hypotheses = 1;
   std::string init_mode = "detector";
   double oracle_texture_variance = 0.0;
+  bool oracle_template = false;
   std::string method = "clm", texture_scaling = "trace";
   app.add_option("--model", model_path, "Model file")->required();
   app.add_option("--data", data, "The shared data root")->capture_default_str();
@@ -116,6 +128,10 @@ int main(int argc, char** argv) {
                  "Experiment, an upper bound and not a result: replace the model's texture model by one trained on "
                  "the very images being fitted, keeping this fraction of the variance (e.g. 0.999; 0: off)")
       ->check(CLI::Range(0.0, 1.0));
+  app.add_flag("--oracle-template", oracle_template,
+               "Experiment, a ceiling and not a result: fit each face with its own true texture as the template "
+               "(sampled at the truth in the finest level's frame, no appearance modes), i.e. with perfect "
+               "knowledge of its appearance");
   app.add_option("--repeats", repeats, "Fit each face this many times for the timing")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
@@ -197,7 +213,13 @@ int main(int argc, char** argv) {
           ShapeParameters start = init;
           start.pose.a *= scales[h];
           start.pose.b *= scales[h];
-          FitResult f = fitter.fit(item.image, start);
+          std::optional<TextureModel> own_texture;
+          std::optional<Fitter> own_fitter;
+          if (oracle_template) {
+            own_texture = own_texture_template(model, item);
+            own_fitter.emplace(model.shape, model.patches, &*own_texture, fit_options);
+          }
+          FitResult f = own_fitter ? own_fitter->fit(item.image, start) : fitter.fit(item.image, start);
           if (h == 0 || f.confidence > a.fit.confidence) a.fit = f;
         }
       }

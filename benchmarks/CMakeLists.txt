@@ -4,7 +4,7 @@ add_executable(bench_shape_model bench_shape_model.cpp)
 target_link_libraries(bench_shape_model PRIVATE facetrack::facetrack)
 
 add_executable(bench_fit bench_fit.cpp)
-target_link_libraries(bench_fit PRIVATE facetrack::facetrack CLI11::CLI11)
+target_link_libraries(bench_fit PRIVATE ft_app_common facetrack::facetrack CLI11::CLI11)
 
 # The peers facetrack is compared with. dlib: Debian's libdlib-dev, and libdlib-data for its
 # 68-point model (/usr/share/dlib/shape_predictor_68_face_landmarks.dat).

@@ -3,6 +3,9 @@
 // of the fit, per region, and the fit time per face on one thread.
 //
 //   build/bin/bench_fit --model MODEL [--data ROOT] [--list data/300w-train-dev.txt] [fit options]
+//
+// With --sweep-plot PNG it runs the paper's Fig. 5 instead: the mean error of clm+aam for fixed
+// texture weights w = 0, 0.1, ..., 1 and for the adaptive weight (eq. 18), as a table and a plot.
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -21,6 +24,7 @@
 #include "facetrack/image_aligner.hpp"
 #include "facetrack/landmarks.hpp"
 #include "facetrack/texture_model_training.hpp"
+#include "line_plot.hpp"
 
 using namespace facetrack;
 
@@ -63,6 +67,184 @@ TextureModel own_texture_template(const FaceModel& model, const LabelledImage& i
   return TextureModel(t.warp(), t.mask_pixels(), own, Eigen::MatrixXf(own.size(), 0), Eigen::VectorXf());
 }
 
+// A face to fit: a labelled image and the detection matched to its truth.
+struct Face {
+  const LabelledImage* item;
+  FaceDetection detection;
+};
+
+// The matched detection of every image that has one. `cache` (optional) is read if it exists,
+// else written, so that comparisons of fit options need not run the detector again.
+std::vector<Face> matched_faces(const Dataset& dataset, FaceDetector& detector, const std::filesystem::path& cache) {
+  std::map<std::string, FaceDetection> cached;  // name -> matched detection
+  const bool read_cache = !cache.empty() && std::filesystem::exists(cache);
+  if (read_cache) {
+    std::ifstream in(cache);
+    std::string name;
+    FaceDetection d;
+    int view = 0;
+    while (in >> name >> d.box.x >> d.box.y >> d.box.width >> d.box.height >> view >> d.neighbours) {
+      d.view = static_cast<FaceDetection::View>(view);
+      cached[name] = d;
+    }
+  }
+  std::ofstream cache_out;
+  if (!cache.empty() && !read_cache) cache_out.open(cache);
+  std::vector<Face> faces;
+  for (const auto& item : dataset.items) {
+    if (read_cache) {
+      const auto it = cached.find(item.name);
+      if (it != cached.end()) faces.push_back({&item, it->second});
+      continue;
+    }
+    const std::vector<FaceDetection> detections = detector.detect(item.image);
+    const int k = match_detection(detections, item.shape);
+    if (k < 0) continue;
+    const FaceDetection& d = detections[static_cast<std::size_t>(k)];
+    faces.push_back({&item, d});
+    if (cache_out)
+      cache_out << std::setprecision(10) << item.name << ' ' << d.box.x << ' ' << d.box.y << ' ' << d.box.width << ' '
+                << d.box.height << ' ' << static_cast<int>(d.view) << ' ' << d.neighbours << '\n';
+  }
+  return faces;
+}
+
+// How the faces are started and fitted, beyond the fit options.
+struct RunSettings {
+  std::string init_mode = "detector";
+  int repeats = 1;
+  int hypotheses = 1;
+  bool per_image = false;
+  bool oracle_template = false;
+};
+
+struct Measurement {
+  std::vector<double> init_nme, fit_nme;
+  std::vector<std::array<double, 5>> init_regions, fit_regions;
+  // Sums over the faces: the paper's figure is the RMSE in pixels with the face size.
+  double init_rmse = 0.0, fit_rmse = 0.0, inter_ocular = 0.0;
+  double fit_seconds = 0.0, start_seconds = 0.0;
+  int fits = 0;
+
+  double mean_fit_nme() const {
+    double sum = 0.0;
+    for (double e : fit_nme) sum += e;
+    return fit_nme.empty() ? 0.0 : sum / static_cast<double>(fit_nme.size());
+  }
+  double faces() const { return static_cast<double>(std::max<std::size_t>(1, fit_nme.size())); }
+};
+
+Measurement measure(const FaceModel& model, const std::vector<Face>& faces, const FitOptions& fit_options,
+                    const RunSettings& run) {
+  const Fitter fitter(model.shape, model.patches, &model.texture, fit_options);
+  Measurement m;
+  for (const Face& face : faces) {
+    const LabelledImage& item = *face.item;
+    const auto start_t0 = std::chrono::steady_clock::now();
+    ShapeParameters init = run.init_mode == "box" ? model.initialiser.initial(face.detection)
+                                                  : initial_estimate(model, item.image, face.detection);
+    m.start_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_t0).count();
+    if (run.init_mode == "truth") init = model.shape.project(item.shape);
+    if (run.init_mode == "truth-pose")
+      init = {Eigen::VectorXd(), align_similarity(model.shape.mean_shape(), item.shape)};
+    const Shape2D init_shape = model.shape.instance(init.params, init.pose);
+    m.init_nme.push_back(inter_ocular_nme(init_shape, item.shape));
+    m.init_regions.push_back(region_errors(init_shape, item.shape));
+    FitResult best;
+    const auto t0 = std::chrono::steady_clock::now();
+    for (int r = 0; r < run.repeats; ++r) {
+      const double scales[] = {1.0, 0.9, 1.1, 0.8, 1.2};
+      for (int h = 0; h < run.hypotheses; ++h) {
+        ShapeParameters start = init;
+        start.pose.a *= scales[h];
+        start.pose.b *= scales[h];
+        std::optional<TextureModel> own_texture;
+        std::optional<Fitter> own_fitter;
+        if (run.oracle_template) {
+          own_texture = own_texture_template(model, item);
+          own_fitter.emplace(model.shape, model.patches, &*own_texture, fit_options);
+        }
+        FitResult f = own_fitter ? own_fitter->fit(item.image, start) : fitter.fit(item.image, start);
+        if (h == 0 || f.confidence > best.confidence) best = f;
+      }
+    }
+    m.fit_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    m.fits += run.repeats;
+    m.fit_nme.push_back(inter_ocular_nme(best.shape, item.shape));
+    m.fit_regions.push_back(region_errors(best.shape, item.shape));
+    m.init_rmse += rmse_pixels(init_shape, item.shape);
+    m.fit_rmse += rmse_pixels(best.shape, item.shape);
+    m.inter_ocular += ibug68::inter_ocular_distance(item.shape);
+    if (run.per_image) {
+      // The start's pose against the truth's: scale ratio, rotation, and centre offset in
+      // units of the truth's scale (x right, y down).
+      const SimilarityTransform truth_pose = align_similarity(model.shape.mean_shape(), item.shape);
+      const double ts = truth_pose.scale();
+      std::printf(
+          "%-32s view %d  box %4.0f  init %6.2f%%  fit %6.2f%%  confidence %.3f  iterations %d  start scale %.3f "
+          "angle %+.2f offset %+.3f %+.3f\n",
+          item.name.c_str(), static_cast<int>(face.detection.view), face.detection.box.width, 100 * m.init_nme.back(),
+          100 * m.fit_nme.back(), best.confidence, best.iterations, init.pose.scale() / ts,
+          std::atan2(truth_pose.b, truth_pose.a), (init.pose.tx - truth_pose.tx) / ts,
+          (init.pose.ty - truth_pose.ty) / ts);
+    }
+  }
+  return m;
+}
+
+void print_measurement(const Measurement& m, int images) {
+  report("initial", m.init_nme, images, m.init_regions);
+  report("fitted", m.fit_nme, images, m.fit_regions);
+  std::printf("RMSE initial %.2f px  fitted %.2f px  (mean inter-ocular distance %.1f px)\n", m.init_rmse / m.faces(),
+              m.fit_rmse / m.faces(), m.inter_ocular / m.faces());
+  const double start_ms = 1000.0 * m.start_seconds / m.faces();
+  const double fit_ms = 1000.0 * m.fit_seconds / std::max(1, m.fits);
+  std::printf(
+      "start %.2f ms per face (box placement and start regressor), fit %.2f ms per face, total %.2f ms "
+      "(one thread, %d fits)\n",
+      start_ms, fit_ms, start_ms + fit_ms, m.fits);
+}
+
+// The paper's Fig. 5: clm+aam at fixed w = 0, 0.1, ..., 1 and with the adaptive weight from w1.
+void sweep_texture_weight(const FaceModel& model, const std::vector<Face>& faces, FitOptions options,
+                          const RunSettings& run, double adaptive_w1, const std::filesystem::path& plot) {
+  options.method = FitMethod::ClmAam;
+  options.adaptive_texture_weight = false;
+  apps::PlotSeries fixed{"fixed w", {}, true};
+  std::printf("%-24s %8s %8s\n", "texture weight", "mean %", "RMSE px");
+  double lowest = 1e9, highest = 0.0;
+  for (int tenth = 0; tenth <= 10; ++tenth) {
+    options.texture_weight = tenth / 10.0;
+    const Measurement m = measure(model, faces, options, run);
+    std::printf("w = %-20.1f %8.2f %8.2f\n", options.texture_weight, 100 * m.mean_fit_nme(), m.fit_rmse / m.faces());
+    std::fflush(stdout);
+    fixed.points.emplace_back(options.texture_weight, 100 * m.mean_fit_nme());
+    lowest = std::min(lowest, 100 * m.mean_fit_nme());
+    highest = std::max(highest, 100 * m.mean_fit_nme());
+  }
+  options.texture_weight = adaptive_w1;
+  options.adaptive_texture_weight = true;
+  const Measurement adaptive = measure(model, faces, options, run);
+  const double adaptive_percent = 100 * adaptive.mean_fit_nme();
+  std::printf("adaptive, w1 = %-9.2f %8.2f %8.2f\n", adaptive_w1, adaptive_percent,
+              adaptive.fit_rmse / adaptive.faces());
+  lowest = std::min(lowest, adaptive_percent);
+  highest = std::max(highest, adaptive_percent);
+
+  char label[64];
+  std::snprintf(label, sizeof label, "adaptive w (eq. 18), w1 = %.2f", adaptive_w1);
+  const apps::PlotSeries adaptive_line{label, {{0.0, adaptive_percent}, {1.0, adaptive_percent}}, false};
+  apps::PlotLayout layout;
+  layout.title = "Mean error against the texture weight (the paper's Fig. 5)";
+  layout.x = {"texture weight w (0 = the plain CLM)", 0.0, 1.0, 0.1, "%.1f"};
+  const double step = highest - lowest > 2.0 ? 0.5 : 0.2;
+  layout.y = {"mean NME (% of the inter-ocular distance)", std::floor(lowest / step) * step - step,
+              std::ceil(highest / step) * step + step, step, "%.1f"};
+  layout.legend = apps::LegendCorner::UpperRight;
+  apps::write_png(plot, apps::draw_line_plot({fixed, adaptive_line}, layout));
+  std::printf("plot written to %s\n", plot.string().c_str());
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -70,12 +252,10 @@ int main(int argc, char** argv) {
   std::filesystem::path model_path, data = "../shared", list = "data/300w-train-dev.txt";
   FitOptions fit_options;
   std::string approximation = "gaussian", final_approximation = "gaussian";
-  int repeats = 1;
-  bool per_image = false;
-  int hypotheses = 1;
-  std::string init_mode = "detector";
+  RunSettings run;
   double oracle_texture_variance = 0.0;
-  bool oracle_template = false;
+  std::filesystem::path sweep_plot;
+  double adaptive_w1 = 0.6;
   std::string method = "clm", texture_scaling = "trace";
   app.add_option("--model", model_path, "Model file")->required();
   app.add_option("--data", data, "The shared data root")->capture_default_str();
@@ -107,20 +287,20 @@ int main(int argc, char** argv) {
   app.add_option("--texture-blur", fit_options.texture_blur, "Gaussian sigma on the texture's image (0: none)")
       ->capture_default_str();
   app.add_option("--response", approximation)->check(CLI::IsMember({"gaussian", "kde"}))->capture_default_str();
-  app.add_option("--init", init_mode,
+  app.add_option("--init", run.init_mode,
                  "Start from the detector box moved by the model's start regressor (detector), the box placement "
                  "alone (box), or (to measure the patch experts alone) from the truth's similarity pose or its full "
                  "projection")
       ->check(CLI::IsMember({"detector", "box", "truth-pose", "truth"}))
       ->capture_default_str();
-  app.add_option("--hypotheses", hypotheses,
+  app.add_option("--hypotheses", run.hypotheses,
                  "Experimental: fit from 1, 3 or 5 starting scales, keep the most confident")
       ->capture_default_str();
   std::filesystem::path detections_cache;
   app.add_option("--detections", detections_cache,
                  "Cache of the matched detections: read if the file exists, else written (saves the detector's "
                  "time when comparing fit options)");
-  app.add_flag("--per-image", per_image, "Print every image's initial and fitted error");
+  app.add_flag("--per-image", run.per_image, "Print every image's initial and fitted error");
   app.add_option("--final-response", final_approximation)
       ->check(CLI::IsMember({"gaussian", "kde"}))
       ->capture_default_str();
@@ -128,11 +308,16 @@ int main(int argc, char** argv) {
                  "Experiment, an upper bound and not a result: replace the model's texture model by one trained on "
                  "the very images being fitted, keeping this fraction of the variance (e.g. 0.999; 0: off)")
       ->check(CLI::Range(0.0, 1.0));
-  app.add_flag("--oracle-template", oracle_template,
+  app.add_flag("--oracle-template", run.oracle_template,
                "Experiment, a ceiling and not a result: fit each face with its own true texture as the template "
                "(sampled at the truth in the finest level's frame, no appearance modes), i.e. with perfect "
                "knowledge of its appearance");
-  app.add_option("--repeats", repeats, "Fit each face this many times for the timing")->capture_default_str();
+  app.add_option("--sweep-plot", sweep_plot,
+                 "Run the paper's Fig. 5 instead: clm+aam at w = 0, 0.1, ..., 1 and adaptive, as a table and this PNG");
+  app.add_option("--sweep-adaptive-w1", adaptive_w1, "--sweep-plot: w1 of the adaptive weight (the paper's best)")
+      ->check(CLI::Range(0.01, 1.0))
+      ->capture_default_str();
+  app.add_option("--repeats", run.repeats, "Fit each face this many times for the timing")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
     fit_options.approximation =
@@ -156,105 +341,12 @@ int main(int argc, char** argv) {
     FitOptions detector_fit_options = fit_options;
     detector_fit_options.method = FitMethod::Clm;
     ImageAligner aligner(model, detector_fit_options);
-    const Fitter fitter(model.shape, model.patches, &model.texture, fit_options);
-    std::vector<double> init_nme, fit_nme;
-    std::vector<std::array<double, 5>> init_regions, fit_regions;
-    // The paper's figure: RMSE in pixels, with the face size (the truth's inter-ocular distance).
-    double init_rmse = 0.0, fit_rmse = 0.0, inter_ocular = 0.0;
-    double fit_seconds = 0.0, start_seconds = 0.0;
-    int fits = 0;
-    // name -> matched detection (box and view), or absent when none matched.
-    std::map<std::string, FaceDetection> cached;
-    const bool read_cache = !detections_cache.empty() && std::filesystem::exists(detections_cache);
-    if (read_cache) {
-      std::ifstream in(detections_cache);
-      std::string name;
-      FaceDetection d;
-      int view = 0;
-      while (in >> name >> d.box.x >> d.box.y >> d.box.width >> d.box.height >> view >> d.neighbours) {
-        d.view = static_cast<FaceDetection::View>(view);
-        cached[name] = d;
-      }
+    const std::vector<Face> faces = matched_faces(dataset, aligner.detector(), detections_cache);
+    if (!sweep_plot.empty()) {
+      sweep_texture_weight(model, faces, fit_options, run, adaptive_w1, sweep_plot);
+    } else {
+      print_measurement(measure(model, faces, fit_options, run), static_cast<int>(dataset.items.size()));
     }
-    std::ofstream cache_out;
-    if (!detections_cache.empty() && !read_cache) cache_out.open(detections_cache);
-    for (const auto& item : dataset.items) {
-      std::vector<FaceDetection> detections;
-      int k = -1;
-      if (read_cache) {
-        const auto it = cached.find(item.name);
-        if (it != cached.end()) {
-          detections.push_back(it->second);
-          k = 0;
-        }
-      } else {
-        detections = aligner.detector().detect(item.image);
-        k = match_detection(detections, item.shape);
-        if (k >= 0 && cache_out)
-          cache_out << std::setprecision(10) << item.name << ' ' << detections[k].box.x << ' ' << detections[k].box.y
-                    << ' ' << detections[k].box.width << ' ' << detections[k].box.height << ' '
-                    << static_cast<int>(detections[k].view) << ' ' << detections[k].neighbours << '\n';
-      }
-      if (k < 0) continue;
-      const auto start_t0 = std::chrono::steady_clock::now();
-      ShapeParameters init = init_mode == "box" ? model.initialiser.initial(detections[k])
-                                                : initial_estimate(model, item.image, detections[k]);
-      start_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start_t0).count();
-      if (init_mode == "truth") init = model.shape.project(item.shape);
-      if (init_mode == "truth-pose") init = {Eigen::VectorXd(), align_similarity(model.shape.mean_shape(), item.shape)};
-      const Shape2D init_shape = model.shape.instance(init.params, init.pose);
-      init_nme.push_back(inter_ocular_nme(init_shape, item.shape));
-      init_regions.push_back(region_errors(init_shape, item.shape));
-      ImageAlignment a;
-      const auto t0 = std::chrono::steady_clock::now();
-      for (int r = 0; r < repeats; ++r) {
-        const double scales[] = {1.0, 0.9, 1.1, 0.8, 1.2};
-        for (int h = 0; h < hypotheses; ++h) {
-          ShapeParameters start = init;
-          start.pose.a *= scales[h];
-          start.pose.b *= scales[h];
-          std::optional<TextureModel> own_texture;
-          std::optional<Fitter> own_fitter;
-          if (oracle_template) {
-            own_texture = own_texture_template(model, item);
-            own_fitter.emplace(model.shape, model.patches, &*own_texture, fit_options);
-          }
-          FitResult f = own_fitter ? own_fitter->fit(item.image, start) : fitter.fit(item.image, start);
-          if (h == 0 || f.confidence > a.fit.confidence) a.fit = f;
-        }
-      }
-      fit_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      fits += repeats;
-      fit_nme.push_back(inter_ocular_nme(a.fit.shape, item.shape));
-      fit_regions.push_back(region_errors(a.fit.shape, item.shape));
-      init_rmse += rmse_pixels(init_shape, item.shape);
-      fit_rmse += rmse_pixels(a.fit.shape, item.shape);
-      inter_ocular += ibug68::inter_ocular_distance(item.shape);
-      if (per_image) {
-        // The start's pose against the truth's: scale ratio, rotation, and centre offset in
-        // units of the truth's scale (x right, y down).
-        const SimilarityTransform truth_pose = align_similarity(model.shape.mean_shape(), item.shape);
-        const double ts = truth_pose.scale();
-        std::printf(
-            "%-32s view %d  box %4.0f  init %6.2f%%  fit %6.2f%%  confidence %.3f  iterations %d  start scale %.3f "
-            "angle %+.2f offset %+.3f %+.3f\n",
-            item.name.c_str(), static_cast<int>(detections[k].view), detections[k].box.width, 100 * init_nme.back(),
-            100 * fit_nme.back(), a.fit.confidence, a.fit.iterations, init.pose.scale() / ts,
-            std::atan2(truth_pose.b, truth_pose.a), (init.pose.tx - truth_pose.tx) / ts,
-            (init.pose.ty - truth_pose.ty) / ts);
-      }
-    }
-    const int images = static_cast<int>(dataset.items.size());
-    report("initial", init_nme, images, init_regions);
-    report("fitted", fit_nme, images, fit_regions);
-    const double found = static_cast<double>(std::max<std::size_t>(1, fit_nme.size()));
-    std::printf("RMSE initial %.2f px  fitted %.2f px  (mean inter-ocular distance %.1f px)\n", init_rmse / found,
-                fit_rmse / found, inter_ocular / found);
-    std::printf(
-        "start %.2f ms per face (box placement and start regressor), fit %.2f ms per face, total %.2f ms "
-        "(one thread, %d fits)\n",
-        1000.0 * start_seconds / found, 1000.0 * fit_seconds / std::max(1, fits),
-        1000.0 * (start_seconds / found + fit_seconds / std::max(1, fits)), fits);
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_fit: error: %s\n", e.what());
     return 1;

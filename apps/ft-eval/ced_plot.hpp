@@ -1,8 +1,7 @@
 #pragma once
 // The picture of cumulative error distributions (CED): for each CSV, the fraction of images
-// whose NME is at most x, for x from 0 to the failure threshold. Drawn with OpenCV only.
+// whose NME is at most x, for x from 0 to the failure threshold (a line plot, line_plot.hpp).
 
-#include <filesystem>
 #include <opencv2/core.hpp>
 #include <string>
 #include <vector>
@@ -19,8 +18,5 @@ struct PlotCurve {
 
 // A BGR image with axes, ticks, grid, one colour per curve and a legend.
 cv::Mat draw_ced_plot(const std::vector<PlotCurve>& curves, double max_error);
-
-// Encodes to PNG in memory and writes it with write_file_atomically. Throws Error.
-void write_png(const std::filesystem::path& path, const cv::Mat& image);
 
 }  // namespace facetrack::eval

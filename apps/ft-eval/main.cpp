@@ -8,6 +8,7 @@
 
 #include "app_common.hpp"
 #include "ced_plot.hpp"
+#include "line_plot.hpp"
 #include "evaluate.hpp"
 #include "facetrack/error.hpp"
 #include "fit_images.hpp"
@@ -80,7 +81,7 @@ void write_plot(const fs::path& path, const std::vector<std::string>& labels,
     curves.push_back(
         {labels[i], cumulative_error_curve(errors, threshold, 400), summarise_errors(errors, threshold).auc});
   }
-  write_png(path, draw_ced_plot(curves, threshold));
+  apps::write_png(path, draw_ced_plot(curves, threshold));
   std::printf("\ncumulative error curves written to %s\n", path.string().c_str());
 }
 

@@ -16,6 +16,7 @@
 #include <iomanip>
 #include <map>
 #include <optional>
+#include <sstream>
 
 #include "facetrack/dataset.hpp"
 #include "facetrack/error.hpp"
@@ -80,10 +81,14 @@ std::vector<Face> matched_faces(const Dataset& dataset, FaceDetector& detector, 
   const bool read_cache = !cache.empty() && std::filesystem::exists(cache);
   if (read_cache) {
     std::ifstream in(cache);
-    std::string name;
-    FaceDetection d;
-    int view = 0;
-    while (in >> name >> d.box.x >> d.box.y >> d.box.width >> d.box.height >> view >> d.neighbours) {
+    // name x y width height view neighbours [rotation]: the rotation is absent in older caches.
+    for (std::string line; std::getline(in, line);) {
+      std::istringstream fields(line);
+      std::string name;
+      FaceDetection d;
+      int view = 0;
+      if (!(fields >> name >> d.box.x >> d.box.y >> d.box.width >> d.box.height >> view >> d.neighbours)) continue;
+      if (!(fields >> d.rotation)) d.rotation = 0.0;
       d.view = static_cast<FaceDetection::View>(view);
       cached[name] = d;
     }
@@ -104,7 +109,7 @@ std::vector<Face> matched_faces(const Dataset& dataset, FaceDetector& detector, 
     faces.push_back({&item, d});
     if (cache_out)
       cache_out << std::setprecision(10) << item.name << ' ' << d.box.x << ' ' << d.box.y << ' ' << d.box.width << ' '
-                << d.box.height << ' ' << static_cast<int>(d.view) << ' ' << d.neighbours << '\n';
+                << d.box.height << ' ' << static_cast<int>(d.view) << ' ' << d.neighbours << ' ' << d.rotation << '\n';
   }
   return faces;
 }

@@ -58,9 +58,9 @@ std::vector<CsvEvaluation> fit_and_evaluate(const FitImagesOptions& options, Tru
     for (std::size_t m = 0; m < aligners.size(); ++m) {
       ImageResult result;
       result.file = jobs[i].image.string();
-      if (!detections.empty()) {
-        const ImageAlignment alignment = aligners[m]->align_in_box(gray, detections.front());
-        result.success = alignment.found;
+      const ImageAlignment alignment = aligners[m]->align_detections(gray, detections);
+      result.success = alignment.found;
+      if (alignment.found) {
         result.shape = alignment.fit.shape;
         result.confidence = alignment.fit.confidence;
       }

@@ -77,8 +77,7 @@ int track_images(const ImageModeOptions& options) {
         const auto t0 = std::chrono::steady_clock::now();
         const auto detections = aligner.detector().detect(gray);
         const auto t1 = std::chrono::steady_clock::now();
-        ImageAlignment alignment;
-        if (!detections.empty()) alignment = aligner.align_in_box(gray, detections.front());
+        const ImageAlignment alignment = aligner.align_detections(gray, detections);
         const auto t2 = std::chrono::steady_clock::now();
         job.detect_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
         job.fit_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();

@@ -125,6 +125,9 @@ int main(int argc, char** argv) {
   app.add_flag("--no-window", no_window, "Camera: do not show the live window");
   app.add_option("--cascade", images.detector.frontal_cascade, "OpenCV cascade of the frontal face detector")
       ->capture_default_str();
+  app.add_option("--rotated-search", images.detector.rotated_search_degrees,
+                 "Where the cascades find no face, search the image turned this many degrees either way (0: off)")
+      ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
 
   return apps::run_tool("ft-track", [&] {

@@ -1,6 +1,7 @@
 #pragma once
 // Face detection for initialisation: OpenCV's Viola-Jones cascades from Debian's opencv-data,
-// frontal first and, where it finds nothing, the profile cascade on the image and its mirror.
+// frontal first and, where it finds nothing, the profile cascade on the image and its mirror,
+// and then the frontal cascade on the image turned both ways (for tilted heads).
 
 #include <filesystem>
 #include <memory>
@@ -21,14 +22,25 @@ struct FaceDetectorOptions {
   double min_face_fraction = 0.1;
   // Images are shrunk so that their longer side is at most this (speed); boxes are mapped back.
   int max_image_side = 640;
+  // Where neither cascade finds a face, the frontal one searches the image turned by this many
+  // degrees either way (0: never). The cascades tolerate about 15 degrees of head roll; on the
+  // dev split 6 of the 10 faces they missed were tilted by 20-32 degrees.
+  double rotated_search_degrees = 25.0;
+  // The rotated search finds more false faces than the upright one, so a still-image fit from
+  // one of its boxes counts only if its confidence (FitResult::confidence) reaches this: the
+  // Tracker's threshold for a lost face (TrackerOptions::min_confidence), not tuned here.
+  double rotated_min_confidence = 0.015;
 
   void validate() const;  // throws Error
 };
 
 struct FaceDetection {
+  // The face's box in the image. With a rotation, the box is turned by that angle about its
+  // centre (this is the box's size and centre; its sides are not the image's axes).
   cv::Rect2d box;
   enum class View { Frontal, LeftProfile, RightProfile } view = View::Frontal;
-  int neighbours = 0;  // the cascade's support for the box (more is surer)
+  int neighbours = 0;     // the cascade's support for the box (more is surer)
+  double rotation = 0.0;  // radians, SimilarityTransform's sense; non-zero from the rotated search
 };
 
 class FaceDetector {

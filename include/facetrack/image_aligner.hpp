@@ -33,9 +33,13 @@ class ImageAligner {
   explicit ImageAligner(const FaceModel& model, FitOptions fit_options = {}, FaceDetectorOptions detector_options = {},
                         ProfileRefitOptions profile_refit = {});
 
-  // The largest face of an 8-bit grey image.
+  // The largest face of an 8-bit grey image: align_detections on the detector's faces.
   ImageAlignment align(const cv::Mat& gray);
-  // Fits from a given detection box (for comparisons on the same detections).
+  // The first of `detections` (the detector's order, largest first) whose fit is accepted: a fit
+  // from a box of the rotated search must reach FaceDetectorOptions::rotated_min_confidence,
+  // any other is accepted. Not found when none is.
+  ImageAlignment align_detections(const cv::Mat& gray, const std::vector<FaceDetection>& detections) const;
+  // Fits from a given detection box (for comparisons on the same detections), always found.
   ImageAlignment align_in_box(const cv::Mat& gray, const FaceDetection& detection) const;
 
   FaceDetector& detector() { return detector_; }

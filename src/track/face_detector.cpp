@@ -1,6 +1,7 @@
 #include "facetrack/face_detector.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/objdetect.hpp>
 
@@ -15,6 +16,10 @@ void FaceDetectorOptions::validate() const {
   if (!(min_face_fraction > 0.0 && min_face_fraction < 1.0))
     throw Error("face detector: min_face_fraction must be in (0, 1)");
   if (max_image_side < 64) throw Error("face detector: max_image_side must be >= 64");
+  if (!(rotated_search_degrees >= 0.0 && rotated_search_degrees <= 90.0))
+    throw Error("face detector: rotated_search_degrees must be in [0, 90]");
+  if (!(rotated_min_confidence >= 0.0 && rotated_min_confidence <= 1.0))
+    throw Error("face detector: rotated_min_confidence must be in [0, 1]");
 }
 
 struct FaceDetector::Cascades {
@@ -79,6 +84,39 @@ std::vector<FaceDetection> FaceDetector::detect(const cv::Mat& gray) {
     cv::Mat flipped;
     cv::flip(equalised, flipped, 1);
     run(cascades_->profile, flipped, FaceDetection::View::RightProfile, true);
+  }
+  if (found.empty() && options_.rotated_search_degrees > 0.0) {
+    for (double degrees : {options_.rotated_search_degrees, -options_.rotated_search_degrees}) {
+      // The image turned about its centre onto a canvas that holds all of it.
+      const cv::Point2f centre(0.5f * static_cast<float>(equalised.cols - 1),
+                               0.5f * static_cast<float>(equalised.rows - 1));
+      const cv::Rect2f bounds =
+          cv::RotatedRect(centre, cv::Size2f(equalised.size()), static_cast<float>(degrees)).boundingRect2f();
+      cv::Mat turn = cv::getRotationMatrix2D(centre, degrees, 1.0);
+      turn.at<double>(0, 2) += 0.5 * bounds.width - centre.x;
+      turn.at<double>(1, 2) += 0.5 * bounds.height - centre.y;
+      cv::Mat turned;
+      cv::warpAffine(equalised, turned, turn, cv::Size(cvCeil(bounds.width), cvCeil(bounds.height)), cv::INTER_LINEAR,
+                     cv::BORDER_CONSTANT, cv::Scalar(0));
+      cv::Mat back;
+      cv::invertAffineTransform(turn, back);
+      std::vector<cv::Rect> boxes;
+      std::vector<int> neighbours;
+      cascades_->frontal.detectMultiScale(turned, boxes, neighbours, options_.scale_factor, options_.min_neighbours, 0,
+                                          min_size);
+      for (std::size_t k = 0; k < boxes.size(); ++k) {
+        // The box's centre back in the image; its size is kept and its sides turned.
+        const double cx = boxes[k].x + 0.5 * boxes[k].width, cy = boxes[k].y + 0.5 * boxes[k].height;
+        const double x = back.at<double>(0, 0) * cx + back.at<double>(0, 1) * cy + back.at<double>(0, 2);
+        const double y = back.at<double>(1, 0) * cx + back.at<double>(1, 1) * cy + back.at<double>(1, 2);
+        const double w = boxes[k].width / shrink, h = boxes[k].height / shrink;
+        FaceDetection d;
+        d.box = cv::Rect2d(x / shrink - 0.5 * w, y / shrink - 0.5 * h, w, h);
+        d.neighbours = neighbours[k];
+        d.rotation = std::atan2(back.at<double>(1, 0), back.at<double>(0, 0));
+        found.push_back(d);
+      }
+    }
   }
   std::sort(found.begin(), found.end(),
             [](const FaceDetection& a, const FaceDetection& b) { return a.box.area() > b.box.area(); });

@@ -32,6 +32,14 @@ ShapeParameters FaceInitialiser::initial(const FaceDetection& detection) const {
   ShapeParameters p;
   p.pose = {placement.scale_per_width * box.width, 0.0, box.x + placement.centre_x * box.width,
             box.y + placement.centre_y * box.height};
+  if (detection.rotation != 0.0) {
+    // A box from the rotated search: the placement turned with it about the box's centre.
+    const Eigen::Vector2d centre(box.x + 0.5 * box.width, box.y + 0.5 * box.height);
+    const SimilarityTransform about_origin = SimilarityTransform::from_scale_rotation(1.0, detection.rotation, 0, 0);
+    const Eigen::Vector2d moved = about_origin.apply(centre);
+    const SimilarityTransform turn{about_origin.a, about_origin.b, centre.x() - moved.x(), centre.y() - moved.y()};
+    p.pose = turn * p.pose;
+  }
   return p;  // params empty: the fitter starts from the mean
 }
 
@@ -86,6 +94,7 @@ FaceInitialiser train_face_initialiser(const std::vector<LabelledImage>& images,
     std::vector<double> scale, cx, cy;
     for (const auto& s : samples) {
       if (!s.found || (s.detection.view == FaceDetection::View::Frontal) != frontal) continue;
+      if (s.detection.rotation != 0.0) continue;  // placements are learned on upright boxes
       const cv::Rect2d& box = s.detection.box;
       // The mean is centred on the origin, so the pose's translation is the face's centre.
       scale.push_back(s.pose.scale() / box.width);

@@ -20,9 +20,17 @@ ImageAligner::ImageAligner(const FaceModel& model, FitOptions fit_options, FaceD
 }
 
 ImageAlignment ImageAligner::align(const cv::Mat& gray) {
-  const auto detections = detector_.detect(gray);
-  if (detections.empty()) return {};
-  return align_in_box(gray, detections.front());
+  return align_detections(gray, detector_.detect(gray));
+}
+
+ImageAlignment ImageAligner::align_detections(const cv::Mat& gray, const std::vector<FaceDetection>& detections) const {
+  for (const FaceDetection& detection : detections) {
+    ImageAlignment alignment = align_in_box(gray, detection);
+    const bool accepted =
+        detection.rotation == 0.0 || alignment.fit.confidence >= detector_.options().rotated_min_confidence;
+    if (accepted) return alignment;
+  }
+  return {};
 }
 
 ImageAlignment ImageAligner::align_in_box(const cv::Mat& gray, const FaceDetection& detection) const {

@@ -1,0 +1,95 @@
+// The face detector's rotated search for tilted heads, and the box placement that turns with it.
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <opencv2/imgproc.hpp>
+
+#include "facetrack/face_detector.hpp"
+#include "facetrack/face_initialiser.hpp"
+#include "facetrack/image.hpp"
+#include "facetrack/landmarks.hpp"
+#include "test_data.hpp"
+
+using namespace facetrack;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// `image` turned by `degrees` (OpenCV's sense: counter-clockwise as seen) onto a canvas that
+// holds all of it, and the affine map from the image to the canvas.
+std::pair<cv::Mat, cv::Mat> turned(const cv::Mat& image, double degrees) {
+  const cv::Point2f centre(0.5f * (image.cols - 1), 0.5f * (image.rows - 1));
+  const cv::Rect2f bounds =
+      cv::RotatedRect(centre, cv::Size2f(image.size()), static_cast<float>(degrees)).boundingRect2f();
+  cv::Mat map = cv::getRotationMatrix2D(centre, degrees, 1.0);
+  map.at<double>(0, 2) += 0.5 * bounds.width - centre.x;
+  map.at<double>(1, 2) += 0.5 * bounds.height - centre.y;
+  cv::Mat out;
+  cv::warpAffine(image, out, map, cv::Size(cvCeil(bounds.width), cvCeil(bounds.height)), cv::INTER_LINEAR,
+                 cv::BORDER_REPLICATE);
+  return {out, map};
+}
+
+Eigen::Vector2d apply(const cv::Mat& map, const Eigen::Vector2d& p) {
+  return {map.at<double>(0, 0) * p.x() + map.at<double>(0, 1) * p.y() + map.at<double>(0, 2),
+          map.at<double>(1, 0) * p.x() + map.at<double>(1, 1) * p.y() + map.at<double>(1, 2)};
+}
+
+}  // namespace
+
+TEST_CASE("face detector: a head tilted beyond the cascade's reach is found by the rotated search", "[shared]") {
+  FACETRACK_REQUIRE_SHARED(image_path, "data/300w-train/lfpw_trainset_image_0012.jpg");
+  FACETRACK_REQUIRE_SHARED(pts_path, "data/300w-train/lfpw_trainset_image_0012.pts");
+  const cv::Mat upright = read_gray_image(image_path);
+  const Shape2D truth = read_pts(pts_path);
+  const Eigen::Vector2d face_centre = truth.colwise().mean().transpose();
+
+  FaceDetector detector;
+  const auto found_upright = detector.detect(upright);
+  REQUIRE_FALSE(found_upright.empty());
+  CHECK(found_upright.front().rotation == 0.0);
+
+  // The face's own roll (the eye line's angle, y down), so that the turned face's is known.
+  const Eigen::RowVector2d eye_line = truth.row(ibug68::kLeftEyeOuter) - truth.row(ibug68::kRightEyeOuter);
+  const double roll = std::atan2(eye_line.y(), eye_line.x()) * 180.0 / kPi;
+  for (double target : {35.0, -35.0}) {
+    // Turning the image by d degrees (counter-clockwise as seen) turns the face by -d.
+    const double degrees = roll - target;
+    INFO("face roll " << roll << " degrees, turned to " << target);
+    const auto [image, map] = turned(upright, degrees);
+    const Eigen::Vector2d centre = apply(map, face_centre);
+
+    FaceDetectorOptions no_search;
+    no_search.rotated_search_degrees = 0.0;
+    const auto without = FaceDetector(no_search).detect(image);
+    for (const auto& d : without) CHECK_FALSE(d.box.contains({centre.x(), centre.y()}));  // the cascade misses it
+
+    const auto with = detector.detect(image);
+    REQUIRE_FALSE(with.empty());
+    const FaceDetection& d = with.front();
+    const Eigen::Vector2d box_centre(d.box.x + 0.5 * d.box.width, d.box.y + 0.5 * d.box.height);
+    CHECK((box_centre - centre).norm() < 0.25 * d.box.width);
+    CHECK(std::abs(d.rotation - target * kPi / 180.0) < 15.0 * kPi / 180.0);
+  }
+}
+
+TEST_CASE("face initialiser: the placement in a rotated box turns with it about the box's centre") {
+  const BoxPlacement placement{0.01, 0.5, 0.6, 100};
+  const FaceInitialiser initialiser(placement, BoxPlacement{}, 1.0);
+  FaceDetection upright;
+  upright.box = cv::Rect2d(100, 200, 80, 80);
+  const ShapeParameters a = initialiser.initial(upright);
+  CHECK(a.pose.rotation() == Approx(0.0));
+  CHECK(a.pose.tx == Approx(140.0));
+  CHECK(a.pose.ty == Approx(248.0));  // 0.6 of the height down
+
+  FaceDetection tilted = upright;
+  tilted.rotation = 0.5;
+  const ShapeParameters b = initialiser.initial(tilted);
+  CHECK(b.pose.rotation() == Approx(0.5));
+  CHECK(b.pose.scale() == Approx(a.pose.scale()));
+  // The face's centre, 8 px below the box's centre when upright, turned by 0.5 rad about it.
+  CHECK(b.pose.tx == Approx(140.0 - 8.0 * std::sin(0.5)));
+  CHECK(b.pose.ty == Approx(240.0 + 8.0 * std::cos(0.5)));
+}

@@ -92,8 +92,8 @@ struct FitOptions {
   FitMethod method = FitMethod::Clm;
   // w of eq. 8 in [0, 1]: 0 is the plain CLM's objective, 1 the texture's alone (plus the prior).
   // With adaptive_texture_weight it is w1, the weight of the first texture step. From the start
-  // regressor's estimate 0.4 measured best on still images (dev split: 4.19% mean NME against
-  // 4.32% at the paper's 0.6 and 4.23% for clm, `ft-eval --images ... --method clm clm+aam`);
+  // regressor's estimate 0.4 measured best on still images (dev split: 4.21% mean NME against
+  // 4.36% at the paper's 0.6 and 4.25% for clm, `ft-eval --images ... --method clm clm+aam`);
   // the Tracker keeps 0.6 (TrackerOptions).
   double texture_weight = 0.4;
   // The paper's eq. 18: w_i = exp(-a (Q_aam(i-1) / Q_0)^2) with a = -ln w1 (eq. 19), so that the

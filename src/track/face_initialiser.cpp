@@ -75,10 +75,15 @@ FaceInitialiser train_face_initialiser(const std::vector<LabelledImage>& images,
   };
   std::vector<Sample> samples(images.size());
   std::atomic<int> done{0};
-  FaceDetector first(detector_options);  // fails here, outside the parallel region, if unloadable
+  // The placements and the start regressor learn from the upright detectors' boxes only: with the
+  // rotated search's boxes among them the start regressor measured worse (dev split, fit-split
+  // model: 4.25% -> 4.51% mean NME), and they are turned at run time anyway.
+  FaceDetectorOptions upright = detector_options;
+  upright.rotated_search_degrees = 0.0;
+  FaceDetector first(upright);  // fails here, outside the parallel region, if unloadable
 #pragma omp parallel
   {
-    FaceDetector detector(detector_options);
+    FaceDetector detector(upright);
 #pragma omp for schedule(dynamic)
     for (int i = 0; i < static_cast<int>(images.size()); ++i) {
       const auto detections = detector.detect(images[i].image);
@@ -94,7 +99,6 @@ FaceInitialiser train_face_initialiser(const std::vector<LabelledImage>& images,
     std::vector<double> scale, cx, cy;
     for (const auto& s : samples) {
       if (!s.found || (s.detection.view == FaceDetection::View::Frontal) != frontal) continue;
-      if (s.detection.rotation != 0.0) continue;  // placements are learned on upright boxes
       const cv::Rect2d& box = s.detection.box;
       // The mean is centred on the origin, so the pose's translation is the face's centre.
       scale.push_back(s.pose.scale() / box.width);

@@ -34,7 +34,15 @@ void write_overlay(const fs::path& folder, const fs::path& image_path, const Ima
   cv::Mat bgr = cv::imread(image_path.string(), cv::IMREAD_COLOR);
   if (bgr.empty()) return;
   if (alignment.found) {
-    cv::rectangle(bgr, alignment.detection.box, cv::Scalar(255, 160, 0), 1);
+    // The detection's box, turned as the rotated search found it.
+    const cv::Rect2d& box = alignment.detection.box;
+    const cv::RotatedRect turned(
+        cv::Point2f(static_cast<float>(box.x + 0.5 * box.width), static_cast<float>(box.y + 0.5 * box.height)),
+        cv::Size2f(static_cast<float>(box.width), static_cast<float>(box.height)),
+        static_cast<float>(alignment.detection.rotation * 180.0 / 3.14159265358979323846));
+    cv::Point2f corners[4];
+    turned.points(corners);
+    for (int k = 0; k < 4; ++k) cv::line(bgr, corners[k], corners[(k + 1) % 4], cv::Scalar(255, 160, 0), 1);
     draw_landmarks(bgr, alignment.fit.shape);
   }
   std::vector<std::uint8_t> bytes;

@@ -55,9 +55,10 @@ class FaceInitialiser {
 int match_detection(const std::vector<FaceDetection>& detections, const Shape2D& truth);
 
 // Runs the detector over the labelled images (in parallel, one detector per thread; without its
-// rotated search, whose boxes are turned at run time) and learns the placements. `progress(done, total)` is optional. When `matched` is given it receives, per
-// image, the detection matched to its labels (std::nullopt where the detector missed the face),
-// for training what comes after the placement (the start regressor).
+// rotated search, whose boxes are turned at run time) and learns the placements.
+// `progress(done, total)` is optional. When `matched` is given it receives, per image, the
+// detection matched to its labels (std::nullopt where the detector missed the face), for training
+// what comes after the placement (the start regressor).
 FaceInitialiser train_face_initialiser(const std::vector<LabelledImage>& images, const ShapeModel& shape_model,
                                        const FaceDetectorOptions& detector_options,
                                        const std::function<void(int, int)>& progress = {},

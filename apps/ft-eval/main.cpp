@@ -8,10 +8,10 @@
 
 #include "app_common.hpp"
 #include "ced_plot.hpp"
-#include "line_plot.hpp"
 #include "evaluate.hpp"
 #include "facetrack/error.hpp"
 #include "fit_images.hpp"
+#include "line_plot.hpp"
 #include "report.hpp"
 
 namespace fs = std::filesystem;
@@ -52,7 +52,7 @@ void print_all_rows(const std::vector<std::string>& labels, const std::vector<Cs
                     double threshold) {
   std::vector<std::vector<ImageEvaluation>> sets;
   for (const auto& evaluation : evaluations) sets.push_back(evaluation.images);
-  print_section("All rows of each CSV", labels, sets, threshold);
+  print_section("All rows of each source (a CSV or a fit)", labels, sets, threshold);
   for (std::size_t i = 0; i < evaluations.size(); ++i)
     if (!evaluations[i].skipped.empty())
       std::printf("(%s: %zu rows without a truth file left out, --skip-missing)\n", labels[i].c_str(),
@@ -63,7 +63,7 @@ void print_all_rows(const std::vector<std::string>& labels, const std::vector<Cs
 void print_common_subset(const std::vector<std::string>& labels, const std::vector<CsvEvaluation>& evaluations,
                          double threshold) {
   const std::set<std::string> common = found_by_all(evaluations);
-  const std::string title = "Common subset: the " + std::to_string(common.size()) + " images found by every CSV";
+  const std::string title = "Common subset: the " + std::to_string(common.size()) + " images found by every source";
   if (common.empty()) {
     std::printf("\n%s (none, so no comparison)\n", title.c_str());
     return;

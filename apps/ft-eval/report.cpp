@@ -42,7 +42,7 @@ void print_table(std::FILE* out, const Table& table) {
 
 std::vector<std::string> header_row(double threshold) {
   std::vector<std::string> header{
-      "csv", "images", "found", "mean%", "median%", "failed%", "AUC@" + percent_label(threshold)};
+      "source", "images", "found", "mean%", "median%", "failed%", "AUC@" + percent_label(threshold)};
   for (const auto& region : kReportRegions) header.push_back(std::string(region.name) + "%");
   header.insert(header.end(), {"RMSE px", "IOD px"});
   return header;

@@ -104,7 +104,7 @@ TEST_CASE("ft-eval prints the known errors of each CSV and of the common subset"
   CHECK(b[5] == "33.3");    // the image not found
   CHECK(b[6] == "0.5417");  // ((8-1) + 0 + (8-2)) / 8 / 3
 
-  CHECK_THAT(r.output, Catch::Contains("Common subset: the 2 images found by every CSV"));
+  CHECK_THAT(r.output, Catch::Contains("Common subset: the 2 images found by every source"));
   const auto common_a = table_row(r.output, "Common subset", "a");
   CHECK(common_a[1] == "2");
   CHECK(common_a[3] == "6.00");  // s1 and s3 only

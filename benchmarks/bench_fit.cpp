@@ -331,6 +331,12 @@ int main(int argc, char** argv) {
         final_approximation == "kde" ? ResponseApproximation::KdeMeanShift : ResponseApproximation::Gaussian;
     fit_options.method = method == "clm+aam" ? FitMethod::ClmAam : FitMethod::Clm;
     fit_options.texture_scaling = texture_scaling == "cost" ? TextureScaling::CostRatio : TextureScaling::HessianTrace;
+    if (!sweep_plot.empty()) {
+      // Refused before the minutes of fitting, not after.
+      const std::filesystem::path folder = sweep_plot.parent_path().empty() ? "." : sweep_plot.parent_path();
+      if (!std::filesystem::is_directory(folder))
+        throw Error(sweep_plot.string() + ": cannot write (folder does not exist)");
+    }
     FaceModel model = FaceModel::load(model_path);
     DatasetOptions options{data / "data" / "300w-train", data / list};
     const Dataset dataset = load_dataset(options);

@@ -1,2 +1,2 @@
 facetrack_add_app(NAME ft-eval SOURCES main.cpp evaluate.cpp fit_images.cpp report.cpp ced_plot.cpp
-  DEPS opencv_imgproc opencv_imgcodecs)
+  DEPS OpenMP::OpenMP_CXX opencv_imgproc opencv_imgcodecs)

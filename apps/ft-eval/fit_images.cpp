@@ -43,32 +43,55 @@ std::vector<CsvEvaluation> fit_and_evaluate(const FitImagesOptions& options, Tru
   std::fprintf(stderr, "ft-eval: model %s\n", model_path.string().c_str());
   const ProfileRefitOptions profile_refit =
       apps::profile_refit_options(model, options.profile_views, options.profile_yaw, options.landmarks_3d);
-  std::vector<std::unique_ptr<ImageAligner>> aligners;
-  for (FitMethod method : options.methods) {
-    FitOptions fit = options.fit;
-    fit.method = method;
-    aligners.push_back(std::make_unique<ImageAligner>(model, fit, FaceDetectorOptions{}, profile_refit));
-  }
-
-  apps::Progress progress("fitting images", static_cast<int>(jobs.size()));
-  for (std::size_t i = 0; i < jobs.size(); ++i) {
-    const cv::Mat gray = read_gray_image(jobs[i].image);  // throws Error naming the file
-    // One detection for all methods: the comparison is of the fits alone.
-    const std::vector<FaceDetection> detections = aligners.front()->detector().detect(gray);
-    for (std::size_t m = 0; m < aligners.size(); ++m) {
-      ImageResult result;
-      result.file = jobs[i].image.string();
-      const ImageAlignment alignment = aligners[m]->align_detections(gray, detections);
-      result.success = alignment.found;
-      if (alignment.found) {
-        result.shape = alignment.fit.shape;
-        result.confidence = alignment.fit.confidence;
-      }
-      evaluations[m].images.push_back(measure_result(result, jobs[i].stem, *jobs[i].truth));
+  // One aligner per method; each thread has its own set (the detector keeps scratch buffers).
+  const auto make_aligners = [&] {
+    std::vector<std::unique_ptr<ImageAligner>> aligners;
+    for (FitMethod method : options.methods) {
+      FitOptions fit = options.fit;
+      fit.method = method;
+      aligners.push_back(std::make_unique<ImageAligner>(model, fit, FaceDetectorOptions{}, profile_refit));
     }
-    progress.update(static_cast<int>(i + 1));
+    return aligners;
+  };
+  make_aligners();  // a bad detector setup fails here, outside the parallel region
+
+  // results[m][i]: method m on image i, filled in any order; problems[i]: why image i failed.
+  std::vector<std::vector<ImageEvaluation>> results(options.methods.size(), std::vector<ImageEvaluation>(jobs.size()));
+  std::vector<std::string> problems(jobs.size());
+  apps::Progress progress("fitting images", static_cast<int>(jobs.size()));
+  int done = 0;
+#pragma omp parallel num_threads(options.threads)
+  {
+    const std::vector<std::unique_ptr<ImageAligner>> aligners = make_aligners();
+#pragma omp for schedule(dynamic)
+    for (int i = 0; i < static_cast<int>(jobs.size()); ++i) {
+      const Job& job = jobs[static_cast<std::size_t>(i)];
+      try {
+        const cv::Mat gray = read_gray_image(job.image);  // throws Error naming the file
+        // One detection for all methods: the comparison is of the fits alone.
+        const std::vector<FaceDetection> detections = aligners.front()->detector().detect(gray);
+        for (std::size_t m = 0; m < aligners.size(); ++m) {
+          ImageResult result;
+          result.file = job.image.string();
+          const ImageAlignment alignment = aligners[m]->align_detections(gray, detections);
+          result.success = alignment.found;
+          if (alignment.found) {
+            result.shape = alignment.fit.shape;
+            result.confidence = alignment.fit.confidence;
+          }
+          results[m][static_cast<std::size_t>(i)] = measure_result(result, job.stem, *job.truth);
+        }
+      } catch (const Error& e) {
+        problems[static_cast<std::size_t>(i)] = e.what();
+      }
+#pragma omp critical
+      progress.update(++done);
+    }
   }
   progress.finish();
+  for (const std::string& problem : problems)
+    if (!problem.empty()) throw Error(problem);  // the first bad image in the list's order
+  for (std::size_t m = 0; m < evaluations.size(); ++m) evaluations[m].images = std::move(results[m]);
   return evaluations;
 }
 

@@ -21,6 +21,7 @@ struct FitImagesOptions {
   bool profile_views = true;  // the still-image profile second pass, as ft-track
   double profile_yaw = 25.0;
   std::filesystem::path landmarks_3d;  // the head pose for that pass
+  int threads = 1;                     // images fitted in parallel (OpenMP)
 };
 
 // One evaluation per method, in the order of options.methods. A missing truth file is an Error

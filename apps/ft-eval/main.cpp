@@ -141,6 +141,9 @@ int main(int argc, char** argv) {
   app.add_option("--landmarks-3d", fitting.landmarks_3d,
                  "--images: 3D landmarks of a mean head, for choosing the profile views (as ft-track)")
       ->capture_default_str();
+  app.add_option("--threads", fitting.threads, "--images: images fitted in parallel")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
   bool no_profile_views = false;
   app.add_flag("--no-profile-views", no_profile_views, "--images: use the frontal patch experts only");
   app.add_option("--plot", options.plot, "Write the cumulative error curves of all CSVs to this PNG");

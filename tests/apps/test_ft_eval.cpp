@@ -220,6 +220,11 @@ TEST_CASE("ft-eval --images fits real photos with each method from the same dete
   CHECK(std::stoi(clm[2]) >= 5);
   CHECK(std::stod(clm[3]) < 6.0);
   CHECK(std::stod(aam[3]) < 6.0);
+  // Two threads give the same table.
+  const Run threaded = run_eval(images + " --method clm clm+aam --threads 2");
+  REQUIRE(threaded.exit_code == 0);
+  CHECK(table_row(threaded.output, "All rows", "fit:clm") == clm);
+  CHECK(table_row(threaded.output, "All rows", "fit:clm+aam") == aam);
   // One header line and one line per image and method.
   std::ifstream rows(dir / "rows.csv");
   CHECK(line_count(std::string(std::istreambuf_iterator<char>(rows), {})) == 1 + 2 * 6);

@@ -155,6 +155,14 @@ Measurement measure(const FaceModel& model, const std::vector<Face>& faces, cons
     const Shape2D init_shape = model.shape.instance(init.params, init.pose);
     m.init_nme.push_back(inter_ocular_nme(init_shape, item.shape));
     m.init_regions.push_back(region_errors(init_shape, item.shape));
+    // The oracle's per-face fitter, made once per face and outside the timing.
+    std::optional<TextureModel> own_texture;
+    std::optional<Fitter> own_fitter;
+    if (run.oracle_template) {
+      own_texture = own_texture_template(model, item);
+      own_fitter.emplace(model.shape, model.patches, &*own_texture, fit_options);
+    }
+    const Fitter& face_fitter = own_fitter ? *own_fitter : fitter;
     FitResult best;
     const auto t0 = std::chrono::steady_clock::now();
     for (int r = 0; r < run.repeats; ++r) {
@@ -163,13 +171,7 @@ Measurement measure(const FaceModel& model, const std::vector<Face>& faces, cons
         ShapeParameters start = init;
         start.pose.a *= scales[h];
         start.pose.b *= scales[h];
-        std::optional<TextureModel> own_texture;
-        std::optional<Fitter> own_fitter;
-        if (run.oracle_template) {
-          own_texture = own_texture_template(model, item);
-          own_fitter.emplace(model.shape, model.patches, &*own_texture, fit_options);
-        }
-        FitResult f = own_fitter ? own_fitter->fit(item.image, start) : fitter.fit(item.image, start);
+        FitResult f = face_fitter.fit(item.image, start);
         if (h == 0 || f.confidence > best.confidence) best = f;
       }
     }

@@ -2,10 +2,14 @@
 
 #include <unistd.h>
 
+#include <CLI/CLI.hpp>
+
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iostream>
+#include <map>
+#include <set>
 
 #include "facetrack/error.hpp"
 #include "facetrack/model_file.hpp"
@@ -27,16 +31,62 @@ std::filesystem::path beside_avatar(const std::filesystem::path& avatar, const s
   return folder.parent_path() / name;
 }
 
-int run_tool(const char* tool, const std::function<int()>& body) {
+int run_tool(const char* tool, CLI::App& app, int argc, char** argv, const std::function<int()>& body) {
+  // FFmpeg prints its own lines for a broken video ("moov atom not found") before our one-line
+  // error; OpenCV's FFmpeg backend reads its log level from here (-8: quiet). A value the user
+  // set is kept.
+  setenv("OPENCV_FFMPEG_LOGLEVEL", "-8", 0);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::CallForHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::CallForAllHelp& e) {
+    return app.exit(e);
+  } catch (const CLI::ParseError& e) {
+    std::cerr << tool << ": error: " << e.what() << " (see --help)" << std::endl;
+    return 2;
+  }
   try {
     return body();
+  } catch (const std::bad_alloc&) {
+    std::cerr << tool << ": error: out of memory (are the sizes or counts given too large?)" << std::endl;
+    return 1;
   } catch (const std::exception& e) {
     std::cerr << tool << ": error: " << e.what() << std::endl;
     return 1;
   }
 }
 
-void check_model_output(const fs::path& path) {
+namespace {
+
+// One spelling per file: links and "." / ".." resolved as far as the path exists.
+std::string same_file_key(const fs::path& path) {
+  std::error_code ec;
+  const fs::path canonical = fs::weakly_canonical(fs::absolute(path, ec), ec);
+  return (ec ? fs::absolute(path) : canonical).lexically_normal().string();
+}
+
+}  // namespace
+
+void check_outputs(const std::vector<NamedFile>& inputs, const std::vector<NamedFile>& outputs) {
+  std::map<std::string, const NamedFile*> seen;  // key -> the first file that has it
+  for (const NamedFile& input : inputs)
+    if (!input.path.empty()) seen.emplace(same_file_key(input.path), &input);
+  std::set<std::string> input_keys;
+  for (const auto& [key, file] : seen) input_keys.insert(key);
+  for (const NamedFile& output : outputs) {
+    if (output.path.empty()) continue;
+    const fs::path target = output_file(output.path);
+    const auto [at, fresh] = seen.emplace(same_file_key(target), &output);
+    if (fresh) continue;
+    const NamedFile& other = *at->second;
+    const bool is_input = input_keys.count(at->first) > 0;
+    throw Error(output.path.string() + ": " + output.option + " would write over " +
+                (is_input ? "an input (" : "another output (") + other.option + " " + other.path.string() + ")");
+  }
+}
+
+void check_model_output(const fs::path& path, const char (&kind)[5]) {
   std::error_code ec;
   if (!fs::exists(path, ec)) return;
   if (fs::is_directory(path, ec)) throw Error(path.string() + ": output is a folder");
@@ -45,6 +95,15 @@ void check_model_output(const fs::path& path) {
   in.read(magic, sizeof magic);
   if (!std::equal(std::begin(magic), std::end(magic), ModelFile::kMagic.begin()))
     throw Error(path.string() + ": exists and is not a facetrack model; refusing to overwrite it");
+  bool same_kind = false;
+  try {
+    same_kind = ModelFile::load(path).has(make_tag(kind));
+  } catch (const Error&) {
+    same_kind = true;  // a damaged model of ours may be replaced
+  }
+  if (!same_kind)
+    throw Error(path.string() + ": exists and is another kind of facetrack model (no " + kind +
+                " section); refusing to overwrite it");
 }
 
 Progress::Progress(std::string stage, int total)
@@ -90,6 +149,7 @@ ProfileRefitOptions profile_refit_options(const FaceModel& model, bool enabled, 
                                           const std::filesystem::path& landmarks_3d) {
   ProfileRefitOptions options;
   options.min_yaw_degrees = min_yaw_degrees;
+  options.validate();
   std::error_code ec;
   if (enabled && !model.profiles.empty() && std::filesystem::is_regular_file(landmarks_3d, ec))
     options.head_pose = HeadPoseEstimator::load_ict_landmarks(landmarks_3d);

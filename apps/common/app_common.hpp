@@ -7,8 +7,13 @@
 #include <functional>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "facetrack/image_aligner.hpp"
+
+namespace CLI {
+class App;
+}
 
 namespace facetrack::apps {
 
@@ -18,12 +23,28 @@ std::filesystem::path shared_data_root();
 // A file that comes with an avatar: beside a .glb/.gltf, or in (else beside) an OBJ folder.
 std::filesystem::path beside_avatar(const std::filesystem::path& avatar, const std::string& name);
 
-// Runs `body`; prints "<tool>: error: <message>" for facetrack::Error and other exceptions
-// and returns 1, or returns what `body` returns.
-int run_tool(const char* tool, const std::function<int()>& body);
+// Parses the command line into `app`'s bound options, then runs `body`. --help prints the help
+// and returns 0. A usage error (unknown option, bad value, missing required option) prints one
+// line, "<tool>: error: <message> (see --help)", and returns 2. An exception from `body` prints
+// "<tool>: error: <message>" and returns 1; otherwise what `body` returns.
+int run_tool(const char* tool, CLI::App& app, int argc, char** argv, const std::function<int()>& body);
 
-// Refuses (with Error) to write over an existing file that is not a facetrack model.
-void check_model_output(const std::filesystem::path& path);
+// A file that a run reads or writes, with the option that named it (for the messages).
+struct NamedFile {
+  std::string option;
+  std::filesystem::path path;
+};
+
+// Before any work: refuses (with Error, naming both options) an output that is the same file,
+// by whatever name, as an input or as another output, and an output that
+// facetrack::output_file() refuses (no such folder, a folder, a device, a pipe). Entries with
+// an empty path are skipped.
+void check_outputs(const std::vector<NamedFile>& inputs, const std::vector<NamedFile>& outputs);
+
+// Refuses (with Error) to write over an existing file that is not a facetrack model, or that
+// is a model without the section `kind` (a face model where an animation prior would go, or
+// the reverse).
+void check_model_output(const std::filesystem::path& path, const char (&kind)[5]);
 
 // The still-image profile second pass as ft-track and ft-eval run it: on when `enabled`, the
 // model has profile views and the 3D landmarks file exists (without it the frontal fit stands).

@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
-#include <random>
 
 #include "facetrack/error.hpp"
 
@@ -37,10 +36,6 @@ SideBySideWriter::SideBySideWriter(fs::path path, const Avatar& avatar, cv::Size
                                    int panel_height, RenderOptions render)
     : path_(std::move(path)), avatar_(avatar), render_(std::move(render)) {
   if (frame_size.width <= 0 || frame_size.height <= 0) throw Error(path_.string() + ": no frame size to render at");
-  std::error_code ec;
-  const fs::path folder = path_.has_parent_path() ? path_.parent_path() : fs::path(".");
-  if (!fs::is_directory(folder, ec)) throw Error(path_.string() + ": cannot write the video (folder does not exist)");
-  if (fs::is_directory(path_, ec)) throw Error(path_.string() + ": cannot write the video (it is a folder)");
   // Even sizes: many codecs refuse odd ones.
   const int height = (panel_height > 0 ? panel_height : frame_size.height) / 2 * 2;
   const int width =
@@ -50,20 +45,10 @@ SideBySideWriter::SideBySideWriter(fs::path path, const Avatar& avatar, cv::Size
   framing_ = framing_pose(avatar_.neutral(), render_.size, {0, 0, 0}, 0.85);
   held_coefficients_ = Eigen::VectorXd::Zero(avatar_.num_blendshapes());
 
-  std::random_device entropy;
-  temporary_ =
-      folder / ("." + path_.stem().string() + ".partial-" + std::to_string(entropy()) + path_.extension().string());
-  writer_.open(temporary_.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps > 0 ? fps : 30.0,
-               cv::Size(2 * width, height));
-  if (!writer_.isOpened()) throw Error(path_.string() + ": cannot write the video (mp4v)");
+  writer_ = std::make_unique<VideoFileWriter>(path_, cv::Size(2 * width, height), fps);
 }
 
-SideBySideWriter::~SideBySideWriter() {
-  if (closed_) return;
-  writer_.release();
-  std::error_code ec;
-  fs::remove(temporary_, ec);
-}
+SideBySideWriter::~SideBySideWriter() = default;
 
 void SideBySideWriter::write(const cv::Mat& frame, const FrameResult* result) {
   cv::Mat left = draw_landmarks(frame, result);
@@ -78,18 +63,11 @@ void SideBySideWriter::write(const cv::Mat& frame, const FrameResult* result) {
   const cv::Mat right = render_mesh(avatar_.evaluate(held_coefficients_), avatar_.triangles(), pose, render_);
   cv::Mat side;
   cv::hconcat(left, right, side);
-  writer_.write(side);
+  writer_->write(side);
 }
 
 void SideBySideWriter::close() {
-  writer_.release();
-  std::error_code ec;
-  fs::rename(temporary_, path_, ec);
-  if (ec) {
-    fs::remove(temporary_, ec);
-    throw Error(path_.string() + ": cannot replace the file: " + ec.message());
-  }
-  closed_ = true;
+  writer_->close();
 }
 
 }  // namespace facetrack::apps

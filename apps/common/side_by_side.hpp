@@ -5,12 +5,13 @@
 // output and renamed by close(); destroying it unclosed removes the temporary file.
 
 #include <filesystem>
+#include <memory>
 #include <opencv2/core.hpp>
-#include <opencv2/videoio.hpp>
 
 #include "facetrack/avatar.hpp"
 #include "facetrack/avatar_render.hpp"
 #include "facetrack/tracking_csv.hpp"
+#include "video_file_writer.hpp"
 
 namespace facetrack::apps {
 
@@ -32,14 +33,13 @@ class SideBySideWriter {
   void close();
 
  private:
-  std::filesystem::path path_, temporary_;
+  std::filesystem::path path_;
   const Avatar& avatar_;
   RenderOptions render_;
   WeakPerspectivePose framing_;
-  cv::VideoWriter writer_;
+  std::unique_ptr<VideoFileWriter> writer_;
   Eigen::VectorXd held_coefficients_;
   Eigen::Vector3d held_rotation_ = Eigen::Vector3d::Zero();
-  bool closed_ = false;
 };
 
 }  // namespace facetrack::apps

@@ -56,7 +56,11 @@ const Shape2D* TruthFolder::find(const std::string& stem) {
     const fs::path path = pts_path(stem);
     std::error_code ec;
     std::optional<Shape2D> shape;
-    if (fs::is_regular_file(path, ec)) shape = read_pts(path);
+    if (fs::is_regular_file(path, ec)) {
+      shape = read_pts(path);
+      if (!(ibug68::inter_ocular_distance(*shape) > 0.0))
+        throw Error(path.string() + ": the outer eye corners (points 37 and 46) coincide, so the error has no scale");
+    }
     entry = cache_.emplace(stem, std::move(shape)).first;
   }
   return entry->second ? &*entry->second : nullptr;

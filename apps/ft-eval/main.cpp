@@ -92,6 +92,11 @@ int evaluate(const Options& options) {
   if (options.csvs.empty() && options.fitting.images.empty())
     throw Error("nothing to evaluate: give results CSVs (--csv) and/or images to fit (--images)");
   TruthFolder truth(options.truth);
+  std::vector<apps::NamedFile> inputs{{"--model", options.fitting.model}, {"--images", options.fitting.images}};
+  for (const auto& csv : options.csvs) inputs.push_back({"--csv", csv});
+  for (const auto& output : {options.plot, options.per_image})  // a truth file of the output's name
+    if (!output.empty()) inputs.push_back({"--truth", options.truth / output.filename()});
+  apps::check_outputs(inputs, {{"--plot", options.plot}, {"--per-image", options.per_image}});
   std::vector<CsvEvaluation> evaluations;
   for (const auto& csv : options.csvs) evaluations.push_back(evaluate_csv(csv, truth, options.skip_missing));
   std::vector<std::string> labels = display_labels(options.csvs);
@@ -151,9 +156,7 @@ int main(int argc, char** argv) {
   app.add_option("--threshold", options.threshold, "Failure threshold, as a fraction of the inter-ocular distance")
       ->capture_default_str();
   app.add_flag("--skip-missing", options.skip_missing, "Leave out rows without a truth file (default: error)");
-  CLI11_PARSE(app, argc, argv);
-
-  return apps::run_tool("ft-eval", [&] {
+  return apps::run_tool("ft-eval", app, argc, argv, [&] {
     fitting.methods.clear();
     for (const auto& name : methods) fitting.methods.push_back(name == "clm" ? FitMethod::Clm : FitMethod::ClmAam);
     fitting.profile_views = !no_profile_views;

@@ -32,9 +32,7 @@ int main(int argc, char** argv) {
   app.add_option("--figures", figures,
                  "Folder to write shape_model.png (mean shape, triangulation, eye/lip mask) and "
                  "texture_model.png (mean texture and first modes at -/+2 sd)");
-  CLI11_PARSE(app, argc, argv);
-
-  return apps::run_tool("ft-inspect", [&] {
+  return apps::run_tool("ft-inspect", app, argc, argv, [&] {
     const ModelFile file = ModelFile::load(model_path);
     std::printf("%s: facetrack model, format version %u\n", model_path.string().c_str(), ModelFile::kFormatVersion);
     for (const auto& s : file.sections())
@@ -51,6 +49,8 @@ int main(int argc, char** argv) {
       if (!figures.empty()) {
         std::error_code ec;
         std::filesystem::create_directories(figures, ec);
+        if (!std::filesystem::is_directory(figures, ec))
+          throw Error(figures.string() + ": --figures must be a folder (it is a file, or cannot be made)");
         write_png(figures / "shape_model.png", draw_shape_figure(texture));
         write_png(figures / "texture_model.png", draw_texture_figure(texture));
       }

@@ -28,12 +28,24 @@ namespace fs = std::filesystem;
 
 namespace {
 
-void check_output(const fs::path& path, const char* what) {
-  if (path.empty()) return;
+// The tracked video for --render, opened before the (long) retargeting so that a bad file is
+// refused first. FFmpeg, as ft-track reads videos: other backends print their own errors.
+cv::VideoCapture open_video(const fs::path& video) {
+  cv::VideoCapture capture;
+  if (video.empty()) return capture;
   std::error_code ec;
-  const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");
-  if (!fs::is_directory(folder, ec)) throw Error(path.string() + ": cannot write " + what + " (folder does not exist)");
-  if (fs::is_directory(path, ec)) throw Error(path.string() + ": cannot write " + what + " (it is a folder)");
+  if (!fs::is_regular_file(video, ec)) throw Error(video.string() + ": no such video file");
+  try {
+    capture.open(video.string(), cv::CAP_FFMPEG);
+  } catch (const cv::Exception& e) {
+    throw Error(video.string() + ": cannot open the video (" + e.msg + ")");
+  }
+  cv::Mat first;
+  if (!capture.isOpened() || !capture.read(first) || first.empty())
+    throw Error(video.string() + ": cannot open the video (not a video, or corrupt)");
+  capture.release();  // read again from the start (seeking is not exact in every container)
+  capture.open(video.string(), cv::CAP_FFMPEG);
+  return capture;
 }
 
 }  // namespace
@@ -96,22 +108,28 @@ int main(int argc, char** argv) {
                "Also solve the eye-gaze shapes: removes eyeLook from --exclude-shapes (barely observable from 68 "
                "landmarks)");
   app.add_option("--render-height", panel_height, "Height of each --render panel (default: the video's)");
-  CLI11_PARSE(app, argc, argv);
-
-  return apps::run_tool("ft-retarget", [&] {
+  return apps::run_tool("ft-retarget", app, argc, argv, [&] {
     if (out_csv.empty() && out_render.empty() && out_gltf.empty())
       throw Error("nothing to write: give --csv, --render and/or --gltf");
     if (!video.empty() && out_render.empty()) throw Error("--video is only used with --render");
-    if (fps < 0) throw Error("--fps must be positive");
+    if (!(fps >= 0 && fps <= 1000)) throw Error("--fps must be in [0, 1000] (0: from the CSV or the video)");
+    if (panel_height != 0 && !(panel_height >= 16 && panel_height <= 4320))
+      throw Error("--render-height must be in [16, 4320] pixels (0: the video's)");
     if (include_gaze) {
       auto& excluded = sequence.retarget.excluded_prefixes;
       excluded.erase(std::remove(excluded.begin(), excluded.end(), "eyeLook"), excluded.end());
     }
     if (no_prior) sequence.retarget.prior_weight = 0;
     sequence.validate();
-    check_output(out_csv, "the CSV");
-    check_output(out_render, "the video");
-    check_output(out_gltf, "the glTF file");
+    apps::check_outputs({{"--landmarks", landmarks_csv},
+                         {"--avatar", avatar_path},
+                         {"--avatar-landmarks", avatar_landmarks},
+                         {"--landmark-mean", mean_file},
+                         {"--landmark-basis", basis_file},
+                         {"--prior", prior_path},
+                         {"--video", video}},
+                        {{"--csv", out_csv}, {"--render", out_render}, {"--gltf", out_gltf}});
+    cv::VideoCapture capture = open_video(video);
 
     const TrackingCsv input = read_tracking_csv(landmarks_csv);
     if (input.frames.empty()) throw Error(landmarks_csv.string() + ": no frames");
@@ -179,11 +197,9 @@ int main(int argc, char** argv) {
     }
 
     if (!out_render.empty()) {
-      cv::VideoCapture capture;
       double video_fps = frame_rate;
       cv::Size size;
-      if (!video.empty()) {
-        if (!capture.open(video.string())) throw Error(video.string() + ": cannot open video");
+      if (capture.isOpened()) {
         size = cv::Size(static_cast<int>(capture.get(cv::CAP_PROP_FRAME_WIDTH)),
                         static_cast<int>(capture.get(cv::CAP_PROP_FRAME_HEIGHT)));
         const double v = capture.get(cv::CAP_PROP_FPS);

@@ -50,19 +50,41 @@ void write_overlay(const fs::path& folder, const fs::path& image_path, const Ima
   write_file_atomically(folder / (image_path.stem().string() + ".overlay.jpg"), bytes);
 }
 
+// Refuses, before any work, outputs that would replace an input or each other, or that cannot
+// be written, and an overlay folder that is the images folder (the next run would read the
+// overlays as images).
+void check_image_outputs(const ImageModeOptions& options, const fs::path& model_path,
+                         const std::vector<fs::path>& paths) {
+  std::vector<NamedFile> inputs{{"--model", model_path}, {"--images", options.images}};
+  for (const fs::path& path : paths) inputs.push_back({"--images", path});
+  std::vector<NamedFile> outputs{{"--csv", options.csv}};
+  if (!options.overlay.empty()) {
+    std::error_code ec;
+    if (fs::is_directory(options.images, ec) && fs::equivalent(options.images, options.overlay, ec))
+      throw Error(options.overlay.string() + ": --overlay is the --images folder; give another folder");
+    if (fs::is_directory(options.overlay, ec))
+      for (const fs::path& path : paths)
+        outputs.push_back({"--overlay", options.overlay / (path.stem().string() + ".overlay.jpg")});
+  }
+  check_outputs(inputs, outputs);
+}
+
 }  // namespace
 
 int track_images(const ImageModeOptions& options) {
-  if (options.threads < 1) throw Error("--threads must be at least 1");
+  if (options.threads < 1 || options.threads > kMaxThreads)
+    throw Error("--threads must be in [1, " + std::to_string(kMaxThreads) + "]");
   const std::filesystem::path model_path = options.model.empty() ? default_model_path() : options.model;
+  const std::vector<fs::path> paths = list_images(options.images, options.image_root);
+  check_image_outputs(options, model_path, paths);
   const FaceModel model = FaceModel::load(model_path);
   std::fprintf(stderr, "ft-track: model %s\n", model_path.string().c_str());
-  const std::vector<fs::path> paths = list_images(options.images, options.image_root);
   std::error_code ec;
   if (!options.overlay.empty()) {
-    fs::create_directories(options.overlay, ec);
+    // The folder itself is made, not missing parents (as --csv needs its folder to exist).
+    fs::create_directory(options.overlay, ec);
     if (!fs::is_directory(options.overlay, ec))
-      throw Error(options.overlay.string() + ": cannot create the overlay folder");
+      throw Error(options.overlay.string() + ": cannot create the overlay folder (does its parent exist?)");
   }
 
   std::vector<ImageJob> jobs(paths.size());
@@ -73,7 +95,8 @@ int track_images(const ImageModeOptions& options) {
   const ProfileRefitOptions profile_refit =
       profile_refit_options(model, options.profile_views, options.profile_yaw, options.landmarks_3d);
   { ImageAligner check(model, options.fit, options.detector, profile_refit); }
-#pragma omp parallel num_threads(options.threads)
+  const int threads = std::min(options.threads, static_cast<int>(std::max<std::size_t>(1, paths.size())));
+#pragma omp parallel num_threads(threads)
   {
     ImageAligner aligner(model, options.fit, options.detector, profile_refit);
 #pragma omp for schedule(dynamic)

@@ -92,9 +92,10 @@ int main(int argc, char** argv) {
   app.add_option("--redetect-interval", video.tracker.redetect_interval,
                  "Videos: while lost, run the detector every N frames")
       ->capture_default_str();
-  app.add_option("--landmarks-3d", video.landmarks_3d,
-                 "3D landmarks of a mean head: the head pose of videos, and choosing the profile views")
-      ->capture_default_str();
+  auto* landmarks_3d_option =
+      app.add_option("--landmarks-3d", video.landmarks_3d,
+                     "3D landmarks of a mean head: the head pose of videos, and choosing the profile views")
+          ->capture_default_str();
   bool no_profile_views = false;
   app.add_flag("--no-profile-views", no_profile_views, "Use the frontal patch experts only, however turned the head");
   app.add_option("--profile-yaw", video.tracker.profile_enter_degrees,
@@ -128,9 +129,11 @@ int main(int argc, char** argv) {
   app.add_option("--rotated-search", images.detector.rotated_search_degrees,
                  "Where the cascades find no face, search the image turned this many degrees either way (0: off)")
       ->capture_default_str();
-  CLI11_PARSE(app, argc, argv);
-
-  return apps::run_tool("ft-track", [&] {
+  return apps::run_tool("ft-track", app, argc, argv, [&] {
+    // The default 3D landmarks may be absent (no head pose, no profile pass); a given file may not.
+    std::error_code ec;
+    if (landmarks_3d_option->count() > 0 && !std::filesystem::is_regular_file(video.landmarks_3d, ec))
+      throw Error(video.landmarks_3d.string() + ": --landmarks-3d: no such file");
     images.model = video.model = model;
     images.landmarks_3d = video.landmarks_3d;
     images.profile_views = video.tracker.profile_views = !no_profile_views;
@@ -152,7 +155,6 @@ int main(int argc, char** argv) {
       return apps::track_images(images);
     }
     if (video.video.empty() && video.camera < 0) throw Error("give --images, --video or --camera");
-    if (images.threads < 1) throw Error("--threads must be at least 1");
     video.threads = images.threads;
     video.tracker.detection_fit.parallel = video.tracker.tracking_fit.parallel = images.threads > 1;
     video.tracker.validate();

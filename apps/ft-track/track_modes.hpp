@@ -11,6 +11,9 @@
 
 namespace facetrack::apps {
 
+// --threads: more than this is a typing mistake, not a machine.
+constexpr int kMaxThreads = 256;
+
 struct ImageModeOptions {
   std::filesystem::path model, images, image_root, csv, overlay;
   std::filesystem::path landmarks_3d;  // for the profile-view second pass (ImageAligner)

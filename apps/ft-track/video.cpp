@@ -26,6 +26,7 @@
 #include "facetrack/tracking_csv.hpp"
 #include "side_by_side.hpp"
 #include "track_modes.hpp"
+#include "video_file_writer.hpp"
 
 namespace fs = std::filesystem;
 
@@ -55,42 +56,6 @@ cv::VideoCapture open_input(const VideoModeOptions& options) {
   if (!capture.isOpened()) throw Error(name + ": cannot open the video (not a video, or corrupt)");
   return capture;
 }
-
-// The overlay video: written to a hidden temporary name beside the output (with the same
-// extension, which tells OpenCV the container) and renamed when complete.
-class OverlayWriter {
- public:
-  OverlayWriter(const fs::path& path, cv::Size size, double fps) : path_(path) {
-    std::random_device entropy;
-    temporary_ = path.parent_path() /
-                 ("." + path.stem().string() + ".partial-" + std::to_string(entropy()) + path.extension().string());
-    std::error_code ec;
-    if (!path.parent_path().empty() && !fs::is_directory(path.parent_path(), ec))
-      throw Error(path.string() + ": cannot write (folder does not exist)");
-    writer_.open(temporary_.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps, size);
-    if (!writer_.isOpened()) throw Error(path.string() + ": cannot write the overlay video");
-  }
-  ~OverlayWriter() {
-    if (!closed_) {
-      writer_.release();
-      std::error_code ec;
-      fs::remove(temporary_, ec);
-    }
-  }
-  void write(const cv::Mat& frame) { writer_.write(frame); }
-  void close() {
-    writer_.release();
-    std::error_code ec;
-    fs::rename(temporary_, path_, ec);
-    if (ec) throw Error(path_.string() + ": cannot write the overlay video: " + ec.message());
-    closed_ = true;
-  }
-
- private:
-  fs::path path_, temporary_;
-  cv::VideoWriter writer_;
-  bool closed_ = false;
-};
 
 void draw_overlay(cv::Mat& bgr, const TrackedFrame& tracked, const HeadPoseEstimator& head_pose, int frame) {
   if (tracked.success()) {
@@ -178,8 +143,17 @@ class OnePassAnimation {
 }  // namespace
 
 int track_video(const VideoModeOptions& options) {
+  if (options.threads < 1 || options.threads > kMaxThreads)
+    throw Error("--threads must be in [1, " + std::to_string(kMaxThreads) + "]");
+  if (options.max_frames < 0) throw Error("--max-frames must be >= 0 (0: all)");
   omp_set_num_threads(options.threads);
   const std::filesystem::path model_path = options.model.empty() ? default_model_path() : options.model;
+  check_outputs({{"--model", model_path},
+                 {"--video", options.video},
+                 {"--avatar", options.avatar},
+                 {"--prior", options.prior},
+                 {"--landmarks-3d", options.landmarks_3d}},
+                {{"--csv", options.csv}, {"--overlay", options.overlay}, {"--render", options.render}});
   const FaceModel model = FaceModel::load(model_path);
   std::fprintf(stderr, "ft-track: model %s\n", model_path.string().c_str());
   HeadPoseEstimator head_pose;
@@ -197,7 +171,7 @@ int track_video(const VideoModeOptions& options) {
   std::unique_ptr<OnePassAnimation> animation;
   if (!options.avatar.empty()) animation = std::make_unique<OnePassAnimation>(options);
   TrackingCsvWriter csv(options.csv, animation ? animation->names() : std::vector<std::string>{});
-  std::unique_ptr<OverlayWriter> overlay;
+  std::unique_ptr<VideoFileWriter> overlay;
   const bool window = options.camera >= 0 && options.show_window && std::getenv("DISPLAY");
 
   Progress progress("frames", expected > 0 ? expected : 0);
@@ -218,7 +192,7 @@ int track_video(const VideoModeOptions& options) {
       if (bgr.channels() == 1) cv::cvtColor(bgr, bgr, cv::COLOR_GRAY2BGR);
       draw_overlay(bgr, tracked, head_pose, frame);
       if (!options.overlay.empty()) {
-        if (!overlay) overlay = std::make_unique<OverlayWriter>(options.overlay, bgr.size(), fps);
+        if (!overlay) overlay = std::make_unique<VideoFileWriter>(options.overlay, bgr.size(), fps);
         overlay->write(bgr);
       }
       if (window) {

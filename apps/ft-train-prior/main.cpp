@@ -18,6 +18,14 @@
 
 using namespace facetrack;
 
+namespace {
+
+// Beyond these the input is a mistake: a synthetic set of a year, a weight of a hundred.
+constexpr double kMaxSyntheticSeconds = 1e6;
+constexpr double kMaxCoefficient = 100.0;
+
+}  // namespace
+
 int main(int argc, char** argv) {
   CLI::App app{
       "ft-train-prior: train the animation prior (Gaussian mixture over (b, b_-1, ..., b_-h)) of ft-retarget by EM"};
@@ -59,16 +67,18 @@ int main(int argc, char** argv) {
   app.add_option("--seed", options.seed, "Seed of the synthetic sequences and of EM's k-means start")
       ->capture_default_str();
   app.add_option("--out", out, "Prior file to write (.ftm)")->required();
-  CLI11_PARSE(app, argc, argv);
-
-  return apps::run_tool("ft-train-prior", [&] {
+  return apps::run_tool("ft-train-prior", app, argc, argv, [&] {
     options.validate();
     synthetic.validate();
-    if (synthetic_seconds < 0 || sequences < 1)
-      throw Error("--synthetic-seconds must be >= 0, --synthetic-sequences >= 1");
+    if (!(synthetic_seconds >= 0 && synthetic_seconds <= kMaxSyntheticSeconds) || sequences < 1)
+      throw Error("--synthetic-seconds must be in [0, " + std::to_string(static_cast<int>(kMaxSyntheticSeconds)) +
+                  "], --synthetic-sequences >= 1");
     if (csv_files.empty() && synthetic_seconds <= 0)
       throw Error("nothing to train on: give --csv and/or --synthetic-seconds");
-    apps::check_model_output(out);
+    std::vector<apps::NamedFile> inputs{{"--avatar", avatar_path}, {"--avatar-landmarks", landmark_file}};
+    for (const auto& file : csv_files) inputs.push_back({"--csv", file});
+    apps::check_outputs(inputs, {{"--out", out}});
+    apps::check_model_output(out, "ANIM");
     const Avatar avatar = load_avatar(avatar_path, landmark_file);
     std::vector<std::string> names;
     std::vector<int> columns;
@@ -106,8 +116,12 @@ int main(int argc, char** argv) {
         Eigen::VectorXd b(static_cast<Eigen::Index>(names.size()));
         bool ok = f.success;
         for (std::size_t k = 0; k < index.size() && ok; ++k) {
-          b(static_cast<Eigen::Index>(k)) = f.coefficients[static_cast<std::size_t>(index[k])];
-          ok = std::isfinite(b(static_cast<Eigen::Index>(k)));
+          const double value = f.coefficients[static_cast<std::size_t>(index[k])];
+          b(static_cast<Eigen::Index>(k)) = value;
+          ok = std::isfinite(value);
+          if (ok && std::abs(value) > kMaxCoefficient)
+            throw Error(file.string() + ": frame " + std::to_string(f.frame) + ": coefficient " + names[k] + " = " +
+                        std::to_string(value) + " is not a blendshape weight (expected about 0..1)");
         }
         if (ok)
           run.push_back(b);

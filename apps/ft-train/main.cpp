@@ -9,6 +9,8 @@
 
 #include "app_common.hpp"
 #include "facetrack/dataset.hpp"
+#include "facetrack/error.hpp"
+#include "facetrack/face_detector.hpp"
 #include "facetrack/face_model.hpp"
 #include "facetrack/model_file.hpp"
 #include "facetrack/patch_expert_training.hpp"
@@ -20,8 +22,8 @@ using namespace facetrack;
 
 int main(int argc, char** argv) {
   CLI::App app{
-      "ft-train: train a facetrack model (shape and texture PCA models, patch experts, detector-box initialiser) "
-      "from labelled face images"};
+      "ft-train: train a facetrack model from labelled face images: shape and texture PCA models, frontal and "
+      "profile-view patch experts, the detector-box initialiser and the start regressor"};
   DatasetOptions dataset_options;
   dataset_options.directory = apps::shared_data_root() / "data" / "300w-train";
   ShapeModelTrainingOptions shape_options;
@@ -85,9 +87,11 @@ int main(int argc, char** argv) {
                  "Profile views: train none when fewer faces than this are turned that far")
       ->capture_default_str();
   app.add_flag("--no-profile-views", no_profile_views, "Train no profile views (frontal patch experts only)");
-  app.add_option("--landmarks-3d", landmarks_3d,
-                 "3D landmarks of a mean head (ICT format), to estimate the training faces' yaw for the profile views")
-      ->capture_default_str();
+  auto* landmarks_3d_option =
+      app.add_option(
+             "--landmarks-3d", landmarks_3d,
+             "3D landmarks of a mean head (ICT format), to estimate the training faces' yaw for the profile views")
+          ->capture_default_str();
   std::filesystem::path initialiser_from;
   app.add_option("--initialiser-from", initialiser_from,
                  "Take the detector-box initialiser from this model instead of running the detector over the "
@@ -126,9 +130,7 @@ int main(int argc, char** argv) {
                "Train no start regressor (the fitter starts from the box placement alone)");
   bool no_mirror = false;
   app.add_flag("--no-mirror", no_mirror, "Do not add mirrored copies of the training data");
-  CLI11_PARSE(app, argc, argv);
-
-  return apps::run_tool("ft-train", [&] {
+  return apps::run_tool("ft-train", app, argc, argv, [&] {
     shape_options.add_mirrored = texture_options.add_mirrored = patch_options.add_mirrored = !no_mirror;
     dataset_options.validate();
     shape_options.validate();
@@ -137,12 +139,28 @@ int main(int argc, char** argv) {
     profile_options.validate();
     detector_options.validate();
     start_options.validate();
-    apps::check_model_output(out);
-    // A bad base model is found before the (slow) loading of the images.
+    // Everything that can be refused is refused here, before the minutes of training.
+    apps::check_outputs({{"--data", dataset_options.directory},
+                         {"--list", dataset_options.list_file},
+                         {"--base-model", base_model},
+                         {"--initialiser-from", initialiser_from},
+                         {"--landmarks-3d", landmarks_3d},
+                         {"--cascade", detector_options.frontal_cascade}},
+                        {{"--out", out}});
+    apps::check_model_output(out, "SHAP");
+    std::error_code ec;
+    if (landmarks_3d_option->count() > 0 && !std::filesystem::is_regular_file(landmarks_3d, ec))
+      throw Error(landmarks_3d.string() + ": --landmarks-3d: no such file");
     FaceModel model;
     if (!base_model.empty()) {
       model = FaceModel::load(base_model);
       model.start_regressor = {};
+    }
+    std::optional<FaceModel> initialiser_source;
+    if (!initialiser_from.empty()) {
+      initialiser_source = FaceModel::load(initialiser_from);
+    } else {
+      const FaceDetector check(detector_options);  // a cascade that does not load fails here
     }
 
     std::fprintf(stderr, "loading %s ...\n", dataset_options.directory.string().c_str());
@@ -167,7 +185,6 @@ int main(int argc, char** argv) {
       patch_progress.finish();
 
       if (!no_profile_views) {
-        std::error_code ec;
         if (!std::filesystem::is_regular_file(landmarks_3d, ec)) {
           std::fprintf(stderr, "ft-train: warning: %s not found, so no profile views\n", landmarks_3d.string().c_str());
         } else {
@@ -184,8 +201,8 @@ int main(int argc, char** argv) {
     const TextureModel& texture_model = model.texture;
 
     StartRegressorSummary start_summary;
-    if (!initialiser_from.empty()) {
-      const FaceModel source = FaceModel::load(initialiser_from);
+    if (initialiser_source) {
+      const FaceModel& source = *initialiser_source;
       model.initialiser = source.initialiser;
       // The start regressor predicts shape parameters, so it only fits the shape model it was
       // trained with (the placement depends on the detector and the data alone).

@@ -1,7 +1,8 @@
 #pragma once
 // The animation prior of the paper's eq. 21: a Gaussian mixture N(b, b_-1, ..., b_-h) over the
 // current coefficient vector and the h previous ones (h = 2 in the paper), over a named set of
-// blendshapes. Stored in a model file section "ANIM" (see docs/retargeting.md).
+// blendshapes. Stored in a model file section "ANIM" (layout in docs/model-format.md; the
+// method in docs/retargeting.md).
 //
 // The retargeter needs -ln N as a function of the current b with the history fixed. A mixture
 // is not a least-squares term, so it is minimised by majorisation: at the current b0, Jensen's

@@ -56,12 +56,11 @@ struct FitOptions {
   // level of the fit per entry. Fewer entries than scales use the finest scales only.
   // The default suits a start from the start regressor (StartRegressor, about 5.7% NME from the
   // truth on the dev split): the two finest scales with small windows measured 4.69% mean NME
-  // at 2.5 ms, against 5.13% at 7.4 ms for {15, 11, 9} over all three (bench_fit, dev split,
-  // prior weight 2; docs/results.md). A start from a bare detector box needs the wide windows.
+  // at 3.2 ms per face, against 5.13% at 8.1 ms for {15, 11, 9} over all three (bench_fit, dev
+  // split, prior weight 2; the table "What got it there" in docs/results.md). A start from a
+  // bare detector box needs the wide windows.
   std::vector<int> windows{7, 5};
-  // Pose-only steps at the start of each level, then full steps.
-  // (Measured on the dev split with bench_fit: 2 + 4 steps cost 1.5x the time of 1 + 3 for
-  // 0.05 points of NME; docs/results.md.)
+  // Pose-only steps at the start of each level, then full steps (at most 100 each).
   int rigid_iterations = 1;
   int iterations = 3;
   // Weight of the shape prior ||p||^2 / Lambda against the landmark terms (1 = the paper's eq. 6).
@@ -122,6 +121,11 @@ struct FitOptions {
 enum class FitStatus {
   Converged,      // the last level stopped because the shape no longer moved
   MaxIterations,  // every iteration was used; the result is still the best estimate
+  // No fit (confidence 0, the shape is the start): the start pose is not finite or its scale
+  // is not positive, or the estimate ran off to coordinates no image has (a corrupt model or a
+  // caller's bug; a lost face looks different: a low confidence).
+  BadStart,
+  Diverged,
 };
 
 struct FitResult {

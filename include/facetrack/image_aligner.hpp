@@ -25,6 +25,8 @@ struct ImageAlignment {
 struct ProfileRefitOptions {
   HeadPoseEstimator head_pose;  // empty: no second pass
   double min_yaw_degrees = 25.0;
+
+  void validate() const;  // throws Error: min_yaw_degrees must be in (0, 90)
 };
 
 class ImageAligner {

@@ -106,8 +106,14 @@ class ModelFile {
   std::string source_ = "<memory>";
 };
 
-// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so that a
-// failure never leaves a truncated file or clobbers an existing one. Throws Error.
+// The file that writing `path` through a temporary name and a rename replaces: the target of a
+// symbolic link (so that the link stays a link), else `path` itself. Throws Error when that
+// file's folder does not exist, or when it exists and is not a regular file (a folder, a device,
+// a pipe), which the rename would destroy.
+std::filesystem::path output_file(const std::filesystem::path& path);
+
+// Writes `bytes` to output_file(path) through a temporary file in the same folder and a rename,
+// so that a failure never leaves a truncated file or clobbers an existing one. Throws Error.
 void write_file_atomically(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes);
 void write_file_atomically(const std::filesystem::path& path, const std::string& text);
 

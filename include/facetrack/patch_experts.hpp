@@ -28,6 +28,8 @@ class ModelFile;
 // The feature channels an expert can use, in this order.
 enum class PatchChannel { Intensity = 0, GradientMagnitude = 1 };
 constexpr int kMaxPatchChannels = 2;
+// The largest patch side a model file may hold (odd, in reference-frame pixels).
+constexpr int kMaxPatchSize = 63;
 
 // The feature images of a reference-frame image (CV_32F each): channel 0 the grey levels,
 // channel 1 (if num_channels > 1) the Sobel gradient magnitude.

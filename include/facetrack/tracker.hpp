@@ -52,7 +52,8 @@ struct TrackerOptions {
   // Profile views (when the model has them and there is a 3D face for the head pose): the
   // tracking fit uses the profile experts of the side the head is turned to once the yaw of the
   // previous frame is beyond profile_enter_degrees, and goes back to the frontal ones below
-  // profile_leave_degrees. The fit after a detection is always frontal (the detector is).
+  // profile_leave_degrees. The fit after a detection always uses the frontal experts, also from
+  // a box of the detector's profile cascade (the head pose is not known before that fit).
   bool profile_views = true;
   double profile_enter_degrees = 25.0;
   double profile_leave_degrees = 17.5;

@@ -78,6 +78,7 @@ class TrackingCsvWriter {
 
  private:
   std::filesystem::path path_;
+  std::filesystem::path target_;  // output_file(path_): what the rename replaces
   std::filesystem::path temporary_;
   std::size_t num_coefficients_ = 0;
   std::FILE* file_ = nullptr;

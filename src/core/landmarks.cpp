@@ -54,7 +54,17 @@ namespace {
   throw Error(message.str());
 }
 
+// A line quoted in a message: at most 40 characters, anything unprintable as '?' (a binary file
+// given as a .pts must not put control characters on the terminal).
+std::string quoted_line(const std::string& line) {
+  std::string out = line.substr(0, 40);
+  for (char& c : out)
+    if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
+  return "'" + out + (line.size() > 40 ? "...'" : "'");
+}
+
 bool parse_double(const std::string& token, double& value) {
+  if (token.find_first_of("xX") != std::string::npos) return false;  // std::stod would read hex
   try {
     std::size_t used = 0;
     value = std::stod(token, &used);
@@ -104,9 +114,9 @@ Shape2D read_pts(const std::filesystem::path& path, int expected_points) {
     std::string second, extra;
     double x = 0, y = 0;
     if (!(tokens >> second) || (tokens >> extra))
-      fail(path, line_number, "expected two coordinates 'x y', got '" + line + "'");
+      fail(path, line_number, "expected two coordinates 'x y', got " + quoted_line(line));
     if (!parse_double(first, x) || !parse_double(second, y))
-      fail(path, line_number, "non-numeric coordinate in '" + line + "'");
+      fail(path, line_number, "non-numeric coordinate in " + quoted_line(line));
     points.emplace_back(x - 1.0, y - 1.0);  // iBUG is 1-based
   }
   if (in_braces && !saw_close) fail(path, line_number, "missing closing '}'");

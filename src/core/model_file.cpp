@@ -211,8 +211,14 @@ void ModelFile::save(const fs::path& path) const {
 
 ModelFile ModelFile::load(const fs::path& path) {
   const std::string name = path.string();
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  if (!fs::exists(status)) throw Error(name + ": cannot open model file (no such file)");
+  if (fs::is_directory(status)) throw Error(name + ": is a folder, not a model file");
+  // A device such as /dev/zero would never end; a pipe cannot be checked before it is read.
+  if (!fs::is_regular_file(status)) throw Error(name + ": not a regular file, so not a model file");
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(name + ": cannot open model file");
+  if (!in) throw Error(name + ": cannot open model file (permission denied?)");
   const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
 
   constexpr std::size_t kHeaderSize = kMagic.size() + 4 + 4;
@@ -260,13 +266,27 @@ ModelFile ModelFile::load(const fs::path& path) {
 
 // ---------------------------------------------------------------------------------------------
 
-void write_file_atomically(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
-  const fs::path folder = path.has_parent_path() ? path.parent_path() : fs::path(".");
+fs::path output_file(const fs::path& path) {
   std::error_code ec;
+  fs::path target = path;
+  if (fs::is_symlink(fs::symlink_status(path, ec))) {
+    target = fs::weakly_canonical(path, ec);  // the whole chain of links
+    if (ec) throw Error(path.string() + ": cannot write (cannot follow the symbolic link)");
+  }
+  const fs::path folder = target.has_parent_path() ? target.parent_path() : fs::path(".");
   if (!fs::is_directory(folder, ec)) throw Error(path.string() + ": cannot write (folder does not exist)");
-  if (fs::is_directory(path, ec)) throw Error(path.string() + ": cannot write (it is a folder)");
+  const fs::file_status status = fs::status(target, ec);
+  if (fs::is_directory(status)) throw Error(path.string() + ": cannot write (it is a folder)");
+  if (fs::exists(status) && !fs::is_regular_file(status))
+    throw Error(path.string() + ": cannot write (not a regular file, e.g. a device or a pipe)");
+  return target;
+}
+
+void write_file_atomically(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
+  const fs::path target = output_file(path);
+  std::error_code ec;
   std::random_device entropy;
-  fs::path temporary = path;
+  fs::path temporary = target;
   temporary += ".tmp-" + std::to_string(entropy());
   {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
@@ -279,7 +299,7 @@ void write_file_atomically(const fs::path& path, const std::vector<std::uint8_t>
       throw Error(path.string() + ": write failed (disk full?)");
     }
   }
-  fs::rename(temporary, path, ec);
+  fs::rename(temporary, target, ec);
   if (ec) {
     fs::remove(temporary, ec);
     throw Error(path.string() + ": cannot replace file: " + ec.message());

@@ -9,6 +9,7 @@
 #include <sstream>
 
 #include "facetrack/error.hpp"
+#include "facetrack/model_file.hpp"
 
 namespace fs = std::filesystem;
 
@@ -17,6 +18,8 @@ namespace facetrack {
 namespace {
 
 constexpr int kPoints = 68;
+// No camera has a million pixels on a side: beyond that a landmark is a broken file.
+constexpr double kMaxPixelCoordinate = 1e6;
 const char* const kPoseColumns[6] = {"pose_Rx", "pose_Ry", "pose_Rz", "pose_scale", "pose_Tx", "pose_Ty"};
 
 [[noreturn]] void fail(const fs::path& path, std::size_t line, const std::string& what) {
@@ -89,12 +92,9 @@ std::string tracking_csv_header(const std::vector<std::string>& coefficient_name
 TrackingCsvWriter::TrackingCsvWriter(fs::path path, std::vector<std::string> coefficient_names)
     : path_(std::move(path)), num_coefficients_(coefficient_names.size()) {
   for (const auto& name : coefficient_names) check_name(name);
-  const fs::path folder = path_.has_parent_path() ? path_.parent_path() : fs::path(".");
-  std::error_code ec;
-  if (!fs::is_directory(folder, ec)) throw Error(path_.string() + ": cannot write (folder does not exist)");
-  if (fs::is_directory(path_, ec)) throw Error(path_.string() + ": cannot write (it is a folder)");
+  target_ = output_file(path_);
   std::random_device entropy;
-  temporary_ = path_;
+  temporary_ = target_;
   temporary_ += ".tmp-" + std::to_string(entropy());
   file_ = std::fopen(temporary_.c_str(), "wb");
   if (!file_) throw Error(path_.string() + ": cannot write (permission denied or read-only folder)");
@@ -162,7 +162,7 @@ void TrackingCsvWriter::close() {
     fs::remove(temporary_, ec);
     throw Error(path_.string() + ": write failed (disk full?)");
   }
-  fs::rename(temporary_, path_, ec);
+  fs::rename(temporary_, target_, ec);
   if (ec) {
     fs::remove(temporary_, ec);
     throw Error(path_.string() + ": cannot replace file: " + ec.message());
@@ -179,6 +179,8 @@ void write_tracking_csv(const fs::path& path, const TrackingCsv& csv) {
 // Reader
 
 TrackingCsv read_tracking_csv(const fs::path& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) fail(path, 0, "is a folder, not a tracking CSV");
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, 0, "cannot open tracking CSV");
 
@@ -262,7 +264,8 @@ TrackingCsv read_tracking_csv(const fs::path& path) {
              "column frame: '" + fields[static_cast<std::size_t>(frame_col)] + "' is not a frame index");
       frame.frame = static_cast<int>(value);
     }
-    if (time_col >= 0) number(static_cast<std::size_t>(time_col), frame.timestamp);
+    if (time_col >= 0 && number(static_cast<std::size_t>(time_col), frame.timestamp) && frame.timestamp < 0)
+      fail(path, line_number, "column timestamp: '" + fields[static_cast<std::size_t>(time_col)] + "' is negative");
     if (confidence_col >= 0)
       number(static_cast<std::size_t>(confidence_col), frame.confidence);
     else
@@ -283,6 +286,8 @@ TrackingCsv read_tracking_csv(const fs::path& path) {
           const std::size_t c = xy[axis * kPoints + i];
           if (!number(c, frame.shape(i, axis)))
             fail(path, line_number, "column " + header[c] + ": empty on a success row");
+          if (!(std::abs(frame.shape(i, axis)) < kMaxPixelCoordinate))
+            fail(path, line_number, "column " + header[c] + ": '" + fields[c] + "' is not a pixel coordinate");
         }
       }
       double pose[6] = {0, 0, 0, 0, 0, 0};

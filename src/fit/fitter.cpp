@@ -14,6 +14,8 @@ void FitOptions::validate() const {
   for (int w : windows)
     if (w < 3 || w > 61 || w % 2 == 0) throw Error("fit options: window sizes must be odd, in [3, 61]");
   if (rigid_iterations < 0 || iterations < 1) throw Error("fit options: need at least one full iteration per level");
+  // A few are enough (docs/results.md); thousands are a typing mistake that looks like a hang.
+  if (rigid_iterations > 100 || iterations > 100) throw Error("fit options: at most 100 iterations per level");
   if (!(prior_weight >= 0.0)) throw Error("fit options: prior_weight must be >= 0");
   if (!(clamp_sd > 0.0)) throw Error("fit options: clamp_sd must be positive");
   if (!(tolerance >= 0.0)) throw Error("fit options: tolerance must be >= 0");
@@ -42,6 +44,10 @@ const char* to_string(FitStatus status) {
       return "converged";
     case FitStatus::MaxIterations:
       return "max_iterations";
+    case FitStatus::BadStart:
+      return "bad_start";
+    case FitStatus::Diverged:
+      return "diverged";
   }
   return "unknown";
 }
@@ -77,6 +83,11 @@ Fitter::Fitter(const ShapeModel& shape_model, const PatchExperts& patch_experts,
 }
 
 namespace {
+
+// Poses beyond these are not faces in any image: the fit refuses them (FitStatus::BadStart,
+// Diverged) rather than sample at infinite coordinates.
+constexpr double kMinPoseScale = 1e-6;
+constexpr double kMaxFrameCoordinate = 1e5;  // reference-frame pixels
 
 // The pull of every landmark for one Gauss-Newton step: a target position and a 2x2 weight
 // (inverse covariance) per landmark, in reference-frame pixels.
@@ -121,6 +132,21 @@ FitResult Fitter::fit(const cv::Mat& image, const ShapeParameters& initial) cons
   result.params.params =
       initial.params.size() == modes ? model.clamp(initial.params, options_.clamp_sd) : Eigen::VectorXd::Zero(modes);
   result.params.pose = initial.pose;
+  // The fit warps the image by the pose's inverse, so a scale of (nearly) zero or a non-finite
+  // pose would put the patch lookups at infinite coordinates.
+  const auto usable = [](const SimilarityTransform& pose) {
+    return std::isfinite(pose.a) && std::isfinite(pose.b) && std::isfinite(pose.tx) && std::isfinite(pose.ty) &&
+           pose.scale() > kMinPoseScale && pose.scale() < 1.0 / kMinPoseScale;
+  };
+  const auto stop = [&](FitStatus status, const char* reason) {
+    result.shape = model.instance(result.params.params, result.params.pose);
+    result.status = status;
+    result.reason = reason;
+    result.confidence = 0.0;
+    return result;
+  };
+  if (!usable(initial.pose) || !result.params.params.allFinite())
+    return stop(FitStatus::BadStart, "the start pose is not finite or its scale is not positive");
 
   const int levels = static_cast<int>(options_.windows.size());
   const int first_scale = std::max(0, patch_experts_.num_scales() - levels);
@@ -147,6 +173,7 @@ FitResult Fitter::fit(const cv::Mat& image, const ShapeParameters& initial) cons
     const ReferenceFrame& frame = patch_experts_.scale(s).frame;
     // The image is warped once per level; within it the fit moves in the frame.
     const SimilarityTransform image_to_frame = frame.image_to_frame(result.params.pose);
+    if (!usable(image_to_frame)) return stop(FitStatus::Diverged, "the pose ran off to a degenerate scale");
     const cv::Mat warped = frame.warp(image, image_to_frame);
     const std::vector<cv::Mat> channels = patch_channels(warped, patch_experts_.num_channels());
     LevelState state{image_to_frame * result.params.pose, result.params.params};
@@ -165,6 +192,11 @@ FitResult Fitter::fit(const cv::Mat& image, const ShapeParameters& initial) cons
       const bool rigid = step < options_.rigid_iterations;
       const Eigen::VectorXd local = model.mean() + model.basis() * state.params;
       const Shape2D current = state.pose.apply(as_shape(local));
+      if (!(current.cwiseAbs().maxCoeff() < kMaxFrameCoordinate)) {
+        result.params.pose = image_to_frame.inverse() * state.pose;
+        result.params.params = state.params;
+        return stop(FitStatus::Diverged, "the landmarks ran off the reference frame");
+      }
 
 #pragma omp parallel for if (options_.parallel) schedule(static)
       for (Eigen::Index i = 0; i < n; ++i) {

@@ -14,14 +14,18 @@
 namespace facetrack {
 
 void PatchTrainingOptions::validate() const {
-  if (patch_size < 3 || patch_size % 2 == 0) throw Error("patch experts: patch_size must be odd and >= 3");
+  if (patch_size < 3 || patch_size > kMaxPatchSize || patch_size % 2 == 0)
+    throw Error("patch experts: patch_size must be odd and in [3, " + std::to_string(kMaxPatchSize) + "]");
   if (channels < 1 || channels > kMaxPatchChannels) throw Error("patch experts: channels must be 1 or 2");
   if (scales.empty()) throw Error("patch experts: at least one scale is needed");
   for (double s : scales)
     if (!(s >= 10.0 && s <= 200.0)) throw Error("patch experts: scales are inter-ocular pixels in [10, 200]");
-  if (close_negatives < 0 || near_negatives < 0 || far_negatives < 0 ||
-      close_negatives + near_negatives + far_negatives == 0)
-    throw Error("patch experts: need some negatives");
+  // The SVM's training matrix grows with the negatives: 100 per ring and image is already
+  // gigabytes on the full data set.
+  const auto in_range = [](int n) { return n >= 0 && n <= 100; };
+  if (!in_range(close_negatives) || !in_range(near_negatives) || !in_range(far_negatives))
+    throw Error("patch experts: the negatives per ring must be in [0, 100]");
+  if (close_negatives + near_negatives + far_negatives == 0) throw Error("patch experts: need some negatives");
   if (!(svm_cost > 0.0)) throw Error("patch experts: svm_cost must be positive");
   if (!(scale_jitter >= 0.0 && scale_jitter < 0.5)) throw Error("patch experts: scale_jitter must be in [0, 0.5)");
   if (!(rotation_jitter >= 0.0 && rotation_jitter < 1.0))

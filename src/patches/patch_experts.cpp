@@ -109,7 +109,7 @@ PatchExperts PatchExperts::read(const ModelFile& file, const char (&tag)[5]) {
                 " is from a development build of facetrack; retrain the model with ft-train");
   ByteReader in = file.reader(section, kSectionVersion);
   const int patch_size = in.i32();
-  if (patch_size < 3 || patch_size > 63 || patch_size % 2 == 0) in.fail("corrupt (bad patch size)");
+  if (patch_size < 3 || patch_size > kMaxPatchSize || patch_size % 2 == 0) in.fail("corrupt (bad patch size)");
   const int num_channels = in.i32();
   if (num_channels < 1 || num_channels > kMaxPatchChannels) in.fail("corrupt (bad number of feature channels)");
   const std::uint32_t count = in.u32();

@@ -30,6 +30,10 @@ struct FaceDetector::Cascades {
 namespace {
 
 void load_cascade(cv::CascadeClassifier& cascade, const std::filesystem::path& path) {
+  // Checked first: OpenCV would also log its own error line for a missing file.
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec))
+    throw Error(path.string() + ": no such face detector cascade file (install opencv-data)");
   bool ok = false;
   try {
     ok = cascade.load(path.string());

@@ -3,6 +3,7 @@
 #include <omp.h>
 #include <algorithm>
 #include <atomic>
+#include <cmath>
 
 #include "facetrack/error.hpp"
 #include "facetrack/model_file.hpp"
@@ -142,11 +143,17 @@ FaceInitialiser FaceInitialiser::read(const ModelFile& file) {
     p.centre_x = in.f64();
     p.centre_y = in.f64();
     p.samples = in.i32();
-    if (p.samples < 0 || !(p.scale_per_width >= 0.0)) in.fail("corrupt (bad box placement)");
+    // A placement puts the model (units of order 1) in a box of any size: its scale per box
+    // pixel is far from 0 and from infinity, its centre within a few box sizes of the box's.
+    const bool unused = p.samples == 0 && p.scale_per_width == 0.0;
+    const bool plausible = p.scale_per_width > 1e-6 && p.scale_per_width < 1e3 && std::abs(p.centre_x) < 10.0 &&
+                           std::abs(p.centre_y) < 10.0;
+    if (p.samples < 0 || !(unused || plausible)) in.fail("corrupt (bad box placement)");
   }
   const double rate = in.f64();
   in.expect_end();
-  if (placements[0].samples == 0 || !(placements[0].scale_per_width > 0.0)) in.fail("corrupt (no frontal placement)");
+  if (placements[0].samples == 0) in.fail("corrupt (no frontal placement)");
+  if (!(rate >= 0.0 && rate <= 1.0)) in.fail("corrupt (bad detection rate)");
   return FaceInitialiser(placements[0], placements[1], rate);
 }
 

@@ -4,14 +4,18 @@
 
 namespace facetrack {
 
+void ProfileRefitOptions::validate() const {
+  if (!(min_yaw_degrees > 0.0 && min_yaw_degrees < 90.0))
+    throw Error("image aligner: the profile refit's min_yaw_degrees must be in (0, 90)");
+}
+
 ImageAligner::ImageAligner(const FaceModel& model, FitOptions fit_options, FaceDetectorOptions detector_options,
                            ProfileRefitOptions profile_refit)
     : model_(model),
       fitter_(model.shape, model.patches, model.texture.empty() ? nullptr : &model.texture, fit_options),
       detector_(std::move(detector_options)),
       profile_refit_(std::move(profile_refit)) {
-  if (!(profile_refit_.min_yaw_degrees > 0.0 && profile_refit_.min_yaw_degrees < 90.0))
-    throw Error("image aligner: the profile refit's min_yaw_degrees must be in (0, 90)");
+  profile_refit_.validate();
   if (!profile_refit_.head_pose.empty() && !model.profiles.empty()) {
     const TextureModel* texture = model.texture.empty() ? nullptr : &model.texture;
     positive_yaw_fitter_ = std::make_unique<Fitter>(model.shape, model.profiles.positive_yaw, texture, fit_options);

@@ -370,7 +370,8 @@ StartRegressor StartRegressor::read(const ModelFile& file) {
     m.b = in.f64();
     m.tx = in.f64();
     m.ty = in.f64();
-    if (!(m.scale() > 0.0) || !std::isfinite(m.scale()) || !std::isfinite(m.tx) || !std::isfinite(m.ty))
+    // The crop holds the mean shape (model units of order 1) in at most 256 pixels.
+    if (!(m.scale() > 1e-6 && m.scale() < 1e6) || !(std::abs(m.tx) < 1e6) || !(std::abs(m.ty) < 1e6))
       in.fail("corrupt (bad crop transform)");
     stage.weights = in.matrix_f32();
     if (stage.weights.rows() != feature_size(stage.kind, stage.crop_size, num_points) + 1 ||

@@ -117,6 +117,32 @@ TEST_CASE("ft-track gives failed rows or clear errors for bad input, never a cra
     CHECK(r.exit_code == 1);
     CHECK_THAT(r.output, Catch::Contains("shape.ftm") && Catch::Contains("no PTCH section"));
   }
+  SECTION("an output that is an input, a usage error, an absurd thread count") {
+    std::filesystem::create_directories(dir / "in");
+    cv::imwrite((dir / "in" / "x.png").string(), cv::Mat(50, 50, CV_8U, cv::Scalar(1)));
+    const std::string image = slurp(dir / "in" / "x.png");
+    // The CSV over the image being read, spelled another way: refused, the image kept.
+    const ToolRun same = run_tool(track(*model, (dir / "in").string(), dir / "in" / "." / "x.png"));
+    CHECK(same.exit_code == 1);
+    CHECK_THAT(same.output, Catch::Contains("--csv would write over an input (--images"));
+    CHECK(slurp(dir / "in" / "x.png") == image);
+    const ToolRun over_model = run_tool(track(*model, (dir / "in").string(), *model));
+    CHECK(over_model.exit_code == 1);
+    CHECK_THAT(over_model.output, Catch::Contains("(--model"));
+    // The overlays into the images folder would be read as images next time.
+    const ToolRun overlay =
+        run_tool(track(*model, (dir / "in").string(), dir / "r.csv") + " --overlay " + (dir / "in").string());
+    CHECK(overlay.exit_code == 1);
+    CHECK_THAT(overlay.output, Catch::Contains("--overlay is the --images folder"));
+    const ToolRun unknown = run_tool(track(*model, (dir / "in").string(), dir / "r.csv") + " --bogus");
+    CHECK(unknown.exit_code == 2);
+    CHECK_THAT(unknown.output, Catch::StartsWith("ft-track: error: ") && Catch::Contains("--bogus"));
+    CHECK(std::count(unknown.output.begin(), unknown.output.end(), '\n') == 1);
+    const ToolRun threads = run_tool(track(*model, (dir / "in").string(), dir / "r.csv") + " --threads 100000");
+    CHECK(threads.exit_code == 1);
+    CHECK_THAT(threads.output, Catch::Contains("--threads must be in [1, 256]"));
+    CHECK_FALSE(std::filesystem::exists(dir / "r.csv"));
+  }
   SECTION("a CSV that cannot be written") {
     cv::imwrite((dir / "x.png").string(), cv::Mat(50, 50, CV_8U, cv::Scalar(1)));
     const ToolRun r = run_tool(track(*model, (dir / "x.png").string(), dir / "no" / "such" / "r.csv"));

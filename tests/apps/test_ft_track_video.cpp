@@ -34,11 +34,6 @@ void cut_clip(const fs::path& demo, const fs::path& out, int first, int frames, 
   }
 }
 
-std::string slurp(const fs::path& path) {
-  std::ifstream in(path);
-  return std::string(std::istreambuf_iterator<char>(in), {});
-}
-
 int frame_count(const fs::path& video) {
   cv::VideoCapture in(video.string());
   int n = 0;
@@ -180,12 +175,9 @@ TEST_CASE("ft-track: a video without a face gives failed rows; an unwritable CSV
   const ToolRun bad = run_tool(track_video(out / "grey.mp4", out / "no/such/dir/g.csv"));
   CHECK(bad.exit_code == 1);
   CHECK_THAT(bad.output, Catch::Contains("no/such/dir/g.csv"));
-  // The error is one line, the last, after the line naming the model.
-  CHECK_THAT(bad.output, Catch::StartsWith("ft-track: model "));
-  const std::string trimmed = bad.output.substr(0, bad.output.find_last_not_of('\n') + 1);
-  const std::string last_line = trimmed.substr(trimmed.find_last_of('\n') + 1);
-  CHECK_THAT(last_line, Catch::StartsWith("ft-track: error: "));
-  CHECK(std::count(trimmed.begin(), trimmed.end(), '\n') == 1);
+  // The error is the only line: the outputs are checked before the model is loaded.
+  CHECK_THAT(bad.output, Catch::StartsWith("ft-track: error: "));
+  CHECK(std::count(bad.output.begin(), bad.output.end(), '\n') == 1);
   // Nothing half-written left beside the outputs.
   int files = 0;
   for (const auto& entry : fs::directory_iterator(out.path())) files += entry.is_regular_file();

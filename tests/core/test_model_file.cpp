@@ -139,3 +139,26 @@ TEST_CASE("saving over an existing file replaces it atomically") {
   CHECK(entries == 1);  // no temporary left behind
   CHECK_THROWS_AS(sample_file().save(dir / "missing-folder" / "m.ftm"), Error);
 }
+
+TEST_CASE("a folder, a device or a pipe is refused as a model file, at once") {
+  TempDir dir;
+  CHECK_THROWS_WITH(ModelFile::load(dir.path()), Catch::Contains("is a folder"));
+  CHECK_THROWS_WITH(ModelFile::load(dir / "none.ftm"), Catch::Contains("none.ftm: cannot open model file"));
+  // /dev/zero never ends: reading it whole would hang.
+  if (std::filesystem::exists("/dev/zero"))
+    CHECK_THROWS_WITH(ModelFile::load("/dev/zero"), Catch::Contains("not a regular file"));
+}
+
+TEST_CASE("writing through a symbolic link replaces its target and keeps the link") {
+  TempDir dir;
+  std::ofstream(dir / "target.ftm") << "old";
+  std::filesystem::create_symlink(dir / "target.ftm", dir / "link.ftm");
+  sample_file().save(dir / "link.ftm");
+  CHECK(std::filesystem::is_symlink(dir / "link.ftm"));
+  CHECK_NOTHROW(ModelFile::load(dir / "target.ftm"));
+  CHECK(output_file(dir / "link.ftm") == std::filesystem::weakly_canonical(dir / "target.ftm"));
+  CHECK(output_file(dir / "plain.ftm") == dir / "plain.ftm");
+  // A folder, or a file in a folder that does not exist.
+  CHECK_THROWS_WITH(output_file(dir.path()), Catch::Contains("it is a folder"));
+  CHECK_THROWS_WITH(output_file(dir / "no" / "x.ftm"), Catch::Contains("folder does not exist"));
+}

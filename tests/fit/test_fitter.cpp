@@ -100,8 +100,27 @@ TEST_CASE("fit options are validated") {
   options = {};
   options.iterations = 0;
   CHECK_THROWS_AS(options.validate(), Error);
+  options.iterations = 2000000000;  // would look like a hang
+  CHECK_THROWS_AS(options.validate(), Error);
   const auto& s = setup();
   CHECK_THROWS_AS(Fitter(s.model, PatchExperts()), Error);
   const Fitter fitter(s.model, s.experts);
   CHECK_THROWS_AS(fitter.fit(cv::Mat(), {}), Error);
+}
+
+TEST_CASE("a start pose of no scale or not finite is a failed fit, not a crash") {
+  const auto& s = setup();
+  const auto faces = synthetic_blob_faces(s.model, 1, 5);
+  const Fitter fitter(s.model, s.experts);
+  const ShapeParameters truth = s.model.project(faces.front().shape);
+  for (const SimilarityTransform pose :
+       {SimilarityTransform{1e-311, 0.0, 50.0, 50.0}, SimilarityTransform{0.0, 0.0, 50.0, 50.0},
+        SimilarityTransform{truth.pose.a, truth.pose.b, std::nan(""), 0.0},
+        SimilarityTransform{-5e306, 1.0, 0.0, 0.0}}) {
+    const FitResult result = fitter.fit(faces.front().image, {truth.params, pose});
+    INFO(result.reason);
+    CHECK(result.status == FitStatus::BadStart);
+    CHECK(result.confidence == 0.0);
+    CHECK(std::string(to_string(result.status)) == "bad_start");
+  }
 }

@@ -13,6 +13,7 @@
 #include "test_data.hpp"
 
 using namespace facetrack;
+using facetrack::testing::slurp;
 using facetrack::testing::TempDir;
 
 namespace {
@@ -120,4 +121,31 @@ TEST_CASE("ft-retarget writes the CSV, the glTF animation and the video; bad inp
   const Run bad = run("ft-retarget --landmarks " + (dir / "bad.csv").string() + " --csv " + (dir / "x.csv").string());
   CHECK(bad.exit_code == 1);
   CHECK_THAT(bad.output, Catch::Contains("ft-retarget: error: ") && Catch::Contains("bad.csv:1: not a tracking CSV"));
+
+  // An output that is an input, by another name, is refused before any work; the input is kept.
+  const std::string before = slurp(dir / "track.csv");
+  const Run same = run(base + " --csv " + (dir / "." / "track.csv").string());
+  CHECK(same.exit_code == 1);
+  CHECK_THAT(same.output, Catch::Contains("--csv would write over an input (--landmarks"));
+  CHECK(slurp(dir / "track.csv") == before);
+  const Run twice = run(base + " --csv " + (dir / "o.mp4").string() + " --render " + (dir / "o.mp4").string());
+  CHECK(twice.exit_code == 1);
+  CHECK_THAT(twice.output, Catch::Contains("would write over another output (--csv"));
+  CHECK_FALSE(std::filesystem::exists(dir / "o.mp4"));
+  const Run nan_fps = run(base + " --fps nan --csv " + (dir / "x.csv").string());
+  CHECK(nan_fps.exit_code == 1);
+  CHECK_THAT(nan_fps.output, Catch::Contains("--fps must be in [0, 1000]"));
+  const Run not_video = run(base + " --render " + (dir / "v.mp4").string() + " --video " + (dir / "bad.csv").string());
+  CHECK(not_video.exit_code == 1);
+  CHECK_THAT(not_video.output, Catch::StartsWith("ft-retarget: error: ") && Catch::Contains("bad.csv: cannot open"));
+  // A landmark that is no pixel coordinate (it used to reach the solver and flood the output).
+  std::string huge = slurp(dir / "track.csv");
+  const std::size_t row = huge.find('\n') + 1;
+  const std::size_t x0 = huge.find(',', huge.find(',', huge.find(',', huge.find(',', row) + 1) + 1) + 1) + 1;
+  huge.replace(x0, huge.find(',', x0) - x0, "1e300");
+  std::ofstream(dir / "huge.csv") << huge;
+  const Run absurd =
+      run("ft-retarget --landmarks " + (dir / "huge.csv").string() + " --csv " + (dir / "x.csv").string());
+  CHECK(absurd.exit_code == 1);
+  CHECK_THAT(absurd.output, Catch::Contains("huge.csv:2: column x_0: '1e300' is not a pixel coordinate"));
 }

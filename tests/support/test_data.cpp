@@ -2,6 +2,7 @@
 
 #include <catch2/catch.hpp>
 #include <cstdlib>
+#include <fstream>
 #include <random>
 
 namespace fs = std::filesystem;
@@ -18,6 +19,11 @@ std::optional<fs::path> shared_data(const std::string& relative) {
     return std::nullopt;
   }
   return wanted;
+}
+
+std::string slurp(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
 }
 
 TempDir::TempDir() {

@@ -11,6 +11,9 @@ namespace facetrack::testing {
 // when it or `relative` below it does not exist, so the caller can skip the test.
 std::optional<std::filesystem::path> shared_data(const std::string& relative = "");
 
+// The whole content of a file ("" if it cannot be read).
+std::string slurp(const std::filesystem::path& path);
+
 // A fresh empty folder under the system temp dir, removed when the object dies.
 class TempDir {
  public:

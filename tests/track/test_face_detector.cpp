@@ -8,6 +8,7 @@
 #include "facetrack/face_initialiser.hpp"
 #include "facetrack/image.hpp"
 #include "facetrack/landmarks.hpp"
+#include "facetrack/model_file.hpp"
 #include "test_data.hpp"
 
 using namespace facetrack;
@@ -92,4 +93,17 @@ TEST_CASE("face initialiser: the placement in a rotated box turns with it about 
   // The face's centre, 8 px below the box's centre when upright, turned by 0.5 rad about it.
   CHECK(b.pose.tx == Approx(140.0 - 8.0 * std::sin(0.5)));
   CHECK(b.pose.ty == Approx(240.0 + 8.0 * std::cos(0.5)));
+}
+
+TEST_CASE("face initialiser: a placement of (nearly) zero scale in a model file is refused as corrupt") {
+  const BoxPlacement good{0.01, 0.5, 0.55, 100};
+  for (const BoxPlacement bad :
+       {BoxPlacement{1.2e-311, 0.5, 0.5, 100}, BoxPlacement{0.01, 1e9, 0.5, 100}, BoxPlacement{-0.01, 0.5, 0.5, 100}}) {
+    ModelFile file;
+    FaceInitialiser(bad, {}, 0.9).write(file);
+    CHECK_THROWS_WITH(FaceInitialiser::read(file), Catch::Contains("corrupt"));
+  }
+  ModelFile file;
+  FaceInitialiser(good, {}, 0.9).write(file);  // an unused profile placement is fine
+  CHECK(FaceInitialiser::read(file).frontal().scale_per_width == 0.01);
 }

@@ -121,6 +121,12 @@ TEST_CASE("start regressor: round trip through a model file, and corrupt section
   std::vector<StartRegressorStage> stages = regressor.stages();
   stages.front().weights = Eigen::MatrixXf::Zero(10, 10);
   CHECK_THROWS_AS(StartRegressor(train.model.num_points(), regressor.shape_modes(), stages), Error);
+  // A crop transform of an absurd scale (finite, so only a range check finds it).
+  std::vector<StartRegressorStage> absurd = regressor.stages();
+  absurd.front().model_to_crop.b = -5e306;
+  ModelFile absurd_file;
+  StartRegressor(train.model.num_points(), regressor.shape_modes(), absurd).write(absurd_file);
+  CHECK_THROWS_WITH(StartRegressor::read(absurd_file), Catch::Contains("bad crop transform"));
   // A newer section version.
   ModelFile newer;
   ByteWriter payload;

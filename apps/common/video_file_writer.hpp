@@ -1,0 +1,32 @@
+#pragma once
+// An .mp4 (mp4v) written to a hidden temporary name beside the output, with the output's
+// extension (which tells OpenCV the container), and renamed onto the output by close().
+// Destroying it unclosed removes the temporary file, so a failed run never leaves half a video
+// or replaces an existing one. Used by ft-track --overlay and by the side-by-side --render.
+
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <opencv2/videoio.hpp>
+
+namespace facetrack::apps {
+
+class VideoFileWriter {
+ public:
+  // Throws Error (naming `path`) when the file cannot be created: no such folder, not a regular
+  // file (facetrack::output_file), or no mp4v encoder.
+  VideoFileWriter(std::filesystem::path path, cv::Size frame_size, double fps);
+  ~VideoFileWriter();
+  VideoFileWriter(const VideoFileWriter&) = delete;
+  VideoFileWriter& operator=(const VideoFileWriter&) = delete;
+
+  void write(const cv::Mat& frame) { writer_.write(frame); }
+  void close();  // throws Error when the rename fails
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_, target_, temporary_;
+  cv::VideoWriter writer_;
+  bool closed_ = false;
+};
+
+}  // namespace facetrack::apps

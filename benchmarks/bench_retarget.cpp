@@ -11,19 +11,18 @@
 //   build/bin/bench_retarget [--data DIR] [--prior FILE] [--frames N] [--seed S] [--noise PX]
 //                            [--alternations N] [--joint N] [--prior-weight W]
 //                            [--coefficient-weight W] [--exclude PREFIX,PREFIX,...]
-//   (defaults: $FACETRACK_DATA or ../shared; models/animation-prior.ftm; 1800; 1001; 0.5; and
-//   RetargetOptions' defaults, including the excluded shapes)
+//   (`--help` gives the defaults: RetargetOptions' own, including the excluded shapes)
 //
 // Shapes left out of the solve are 0 in the truth: the benchmark measures how well the solved
 // shapes are recovered, not what leaving a shape out costs (that is a modelling choice, made
 // on real video: docs/results.md).
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <cstring>
 #include <random>
 #include <string>
 #include <vector>
@@ -114,45 +113,36 @@ Figures run(const Retargeter& prototype, const std::vector<Shape2D>& observed, c
 }  // namespace
 
 int main(int argc, char** argv) {
+  CLI::App app{"bench_retarget: retargeting accuracy and speed on synthetic truth (docs/retargeting.md)"};
   const char* env = std::getenv("FACETRACK_DATA");
   std::filesystem::path root = env && *env ? env : "../shared";
   std::filesystem::path prior_path = "models/animation-prior.ftm";
   int frames = 1800;
   unsigned seed = 1001;
   double noise_px = 0.5;
-  RetargetOptions options;
-  for (int i = 1; i + 1 < argc; i += 2) {
-    if (!std::strcmp(argv[i], "--data"))
-      root = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--prior"))
-      prior_path = argv[i + 1];
-    else if (!std::strcmp(argv[i], "--frames"))
-      frames = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--seed"))
-      seed = static_cast<unsigned>(std::atoi(argv[i + 1]));
-    else if (!std::strcmp(argv[i], "--noise"))
-      noise_px = std::atof(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--alternations"))
-      options.alternations = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--joint"))
-      options.joint_iterations = std::atoi(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--coefficient-weight"))
-      options.coefficient_weight = std::atof(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--prior-weight"))
-      options.prior_weight = std::atof(argv[i + 1]);
-    else if (!std::strcmp(argv[i], "--exclude")) {
-      options.excluded_prefixes.clear();
-      std::string list = argv[i + 1];
-      for (std::size_t start = 0; start <= list.size();) {
-        const std::size_t comma = std::min(list.find(',', start), list.size());
-        if (comma > start) options.excluded_prefixes.push_back(list.substr(start, comma - start));
-        start = comma + 1;
-      }
-    } else {
-      std::fprintf(stderr, "bench_retarget: unknown option %s\n", argv[i]);
-      return 2;
-    }
-  }
+  RetargetOptions options;  // the options below bind straight to its fields
+  app.add_option("--data", root, "The shared data root ($FACETRACK_DATA, else ../shared)")->capture_default_str();
+  app.add_option("--prior", prior_path, "Animation prior for the second run")->capture_default_str();
+  app.add_option("--frames", frames, "Frames of the synthetic sequence")
+      ->check(CLI::Range(10, 1000000))
+      ->capture_default_str();
+  app.add_option("--seed", seed, "Seed of the sequence, the poses and the noise")->capture_default_str();
+  app.add_option("--noise", noise_px, "Gaussian noise per landmark coordinate, pixels")
+      ->check(CLI::Range(0.0, 100.0))
+      ->capture_default_str();
+  app.add_option("--alternations", options.alternations, "Pose/coefficient alternations per frame")
+      ->capture_default_str();
+  app.add_option("--joint", options.joint_iterations, "Joint Levenberg-Marquardt iterations per frame")
+      ->capture_default_str();
+  app.add_option("--coefficient-weight", options.coefficient_weight, "Ridge weight on the coefficients")
+      ->capture_default_str();
+  app.add_option("--prior-weight", options.prior_weight, "w1 of eq. 21 in the run with the prior")
+      ->capture_default_str();
+  app.add_option("--exclude", options.excluded_prefixes,
+                 "Blendshape name prefixes left out of the solve (and 0 in the truth), comma-separated")
+      ->delimiter(',')
+      ->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
   try {
     const Avatar avatar = load_avatar(root / "avatars" / "ict-face" / "ict-face.glb");
     const KeyShapes keys = make_key_shapes(avatar, avatar.landmark_neutral());

@@ -3,6 +3,7 @@
 //
 //   build/bin/bench_shape_model [DATA_ROOT]      (default $FACETRACK_DATA or ../shared)
 
+#include <CLI/CLI.hpp>
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -17,8 +18,11 @@
 using namespace facetrack;
 
 int main(int argc, char** argv) {
+  CLI::App app{"bench_shape_model: shape model reconstruction error of the held-out dev shapes"};
   const char* env = std::getenv("FACETRACK_DATA");
-  const std::filesystem::path root = argc > 1 ? argv[1] : (env && *env ? env : "../shared");
+  std::filesystem::path root = env && *env ? env : "../shared";
+  app.add_option("data", root, "The shared data root ($FACETRACK_DATA, else ../shared)")->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
   try {
     auto load = [&](const char* list) {
       DatasetOptions options{root / "data" / "300w-train", root / "data" / list};

@@ -168,6 +168,13 @@ int track_video(const VideoModeOptions& options) {
   cv::VideoCapture capture = open_input(options);
   const double fps = capture.get(cv::CAP_PROP_FPS) > 0 ? capture.get(cv::CAP_PROP_FPS) : 25.0;
   const int expected = static_cast<int>(capture.get(cv::CAP_PROP_FRAME_COUNT));
+  // A neutral frame past the end would only be found missing after the whole video.
+  const int last =
+      options.max_frames > 0 && (expected <= 0 || options.max_frames < expected) ? options.max_frames : expected;
+  if (!options.avatar.empty() && options.retarget.neutral_frame >= 0 && last > 0 &&
+      options.retarget.neutral_frame >= last)
+    throw Error(options.video.string() + ": --neutral-frame " + std::to_string(options.retarget.neutral_frame) +
+                ": the video has " + std::to_string(last) + " frames (numbered from 0)");
   std::unique_ptr<OnePassAnimation> animation;
   if (!options.avatar.empty()) animation = std::make_unique<OnePassAnimation>(options);
   TrackingCsvWriter csv(options.csv, animation ? animation->names() : std::vector<std::string>{});

@@ -165,13 +165,8 @@ int main(int argc, char** argv) {
                  neutral.frame, neutral.reason.c_str(), retargeter.num_solved(), avatar.num_blendshapes());
     const int failures = retargeter.statistics().failed_solves;
 
-    if (!out_csv.empty()) {
-      TrackingCsvWriter writer(out_csv, avatar.names());
-      for (const auto& frame : output) writer.write(frame);
-      writer.close();
-    }
-
-    // Keyframe times: the CSV's timestamps when they increase, else frame / fps.
+    // Times: the CSV's timestamps when they increase, else frame / fps (said on stderr), also in
+    // the written CSV when the input had none (all 0).
     const double frame_rate = fps > 0 ? fps : 30.0;
     std::vector<const FrameResult*> solved_frames;
     for (const auto& f : output)
@@ -180,6 +175,19 @@ int main(int argc, char** argv) {
     for (std::size_t i = 1; i < solved_frames.size(); ++i)
       timestamps_usable = timestamps_usable && solved_frames[i]->timestamp > solved_frames[i - 1]->timestamp;
     auto time_of = [&](const FrameResult& f) { return timestamps_usable ? f.timestamp : f.frame / frame_rate; };
+    const bool no_timestamps =
+        std::all_of(output.begin(), output.end(), [](const FrameResult& f) { return f.timestamp == 0.0; });
+    if (!timestamps_usable)
+      std::fprintf(stderr, "ft-retarget: the CSV's timestamps %s, so frame / %g fps is used\n",
+                   no_timestamps ? "are absent" : "do not increase", frame_rate);
+    if (no_timestamps && output.size() > 1)
+      for (auto& f : output) f.timestamp = f.frame / frame_rate;
+
+    if (!out_csv.empty()) {
+      TrackingCsvWriter writer(out_csv, avatar.names());
+      for (const auto& frame : output) writer.write(frame);
+      writer.close();
+    }
 
     if (!out_gltf.empty()) {
       if (solved_frames.empty())

@@ -106,6 +106,18 @@ TEST_CASE("ft-retarget writes the CSV, the glTF animation and the video; bad inp
   REQUIRE(excluded.exit_code == 0);
   for (const auto& f : read_tracking_csv(dir / "nojaw.csv").frames)
     if (f.success) CHECK(f.coefficients[static_cast<std::size_t>(jaw)] == 0.0);
+  // A CSV without timestamps (all 0): the rows get frame / fps, and stderr says so.
+  TrackingCsv untimed = csv;
+  for (auto& f : untimed.frames) f.timestamp = 0.0;
+  write_tracking_csv(dir / "untimed.csv", untimed);
+  const Run timed = run("ft-retarget --landmarks " + (dir / "untimed.csv").string() + " --avatar " + root.string() +
+                        " --no-prior --fps 24 --csv " + (dir / "timed.csv").string());
+  INFO(timed.output);
+  REQUIRE(timed.exit_code == 0);
+  CHECK_THAT(timed.output, Catch::Contains("timestamps are absent, so frame / 24 fps is used"));
+  const TrackingCsv retimed = read_tracking_csv(dir / "timed.csv");
+  REQUIRE(retimed.frames.size() == 48);
+  CHECK(retimed.frames[12].timestamp == Approx(12 / 24.0).margin(1e-6));
   // The shipped prior leaves out other shapes than these: refused in one line.
   const Run mismatched = run(base + " --exclude-shapes eyeLook jaw --csv " + (dir / "x.csv").string());
   CHECK(mismatched.exit_code == 1);

@@ -36,6 +36,7 @@ int run_tool(const char* tool, CLI::App& app, int argc, char** argv, const std::
   // error; OpenCV's FFmpeg backend reads its log level from here (-8: quiet). A value the user
   // set is kept.
   setenv("OPENCV_FFMPEG_LOGLEVEL", "-8", 0);
+  install_interrupt_cleanup();  // Ctrl-C leaves no temporary files behind
   try {
     app.parse(argc, argv);
   } catch (const CLI::CallForHelp& e) {
@@ -67,6 +68,18 @@ std::string same_file_key(const fs::path& path) {
 }
 
 }  // namespace
+
+std::vector<NamedFile> avatar_inputs(const std::string& option, const fs::path& avatar) {
+  if (avatar.empty()) return {};
+  std::vector<NamedFile> inputs{{option, avatar}};
+  std::error_code ec;
+  if (fs::is_directory(avatar, ec))
+    for (const auto& entry : fs::directory_iterator(avatar, ec))
+      if (entry.is_regular_file(ec)) inputs.push_back({option, entry.path()});
+  for (const char* name : {"landmarks_ibug68.txt", "ibug68_mean_neutral.txt", "ibug68_identity_basis.txt"})
+    inputs.push_back({option, beside_avatar(avatar, name)});
+  return inputs;
+}
 
 void check_outputs(const std::vector<NamedFile>& inputs, const std::vector<NamedFile>& outputs) {
   std::map<std::string, const NamedFile*> seen;  // key -> the first file that has it

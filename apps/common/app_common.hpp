@@ -35,6 +35,10 @@ struct NamedFile {
   std::filesystem::path path;
 };
 
+// Everything an avatar option reads: the avatar file (or every file of an OBJ folder) and the
+// landmark files that come with it (beside_avatar), for check_outputs. Empty for no avatar.
+std::vector<NamedFile> avatar_inputs(const std::string& option, const std::filesystem::path& avatar);
+
 // Before any work: refuses (with Error, naming both options) an output that is the same file,
 // by whatever name, as an input or as another output, and an output that
 // facetrack::output_file() refuses (no such folder, a folder, a device, a pipe). Entries with

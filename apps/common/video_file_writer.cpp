@@ -1,5 +1,7 @@
 #include "video_file_writer.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <random>
 
 #include "facetrack/error.hpp"
@@ -15,11 +17,25 @@ VideoFileWriter::VideoFileWriter(fs::path path, cv::Size frame_size, double fps)
   const fs::path folder = target_.has_parent_path() ? target_.parent_path() : fs::path(".");
   temporary_ =
       folder / ("." + target_.stem().string() + ".partial-" + std::to_string(entropy()) + target_.extension().string());
-  writer_.open(temporary_.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps > 0 ? fps : 30.0, frame_size);
+  check_name(path_);
+  // FFmpeg, as for reading: other backends print their own errors for a name they refuse.
+  writer_.open(temporary_.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps > 0 ? fps : 30.0,
+               frame_size);
   if (!writer_.isOpened()) throw Error(path_.string() + ": cannot write the video (no mp4v encoder for this name)");
+  register_temporary_file(temporary_);
+}
+
+void VideoFileWriter::check_name(const fs::path& path) {
+  std::string extension = path.extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  for (const char* known : {".mp4", ".mov", ".avi", ".mkv"})
+    if (extension == known) return;
+  throw Error(path.string() + ": a video needs the extension .mp4, .mov, .avi or .mkv (it tells the container)");
 }
 
 VideoFileWriter::~VideoFileWriter() {
+  unregister_temporary_file(temporary_);
   if (closed_) return;
   writer_.release();
   std::error_code ec;

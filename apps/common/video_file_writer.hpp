@@ -19,6 +19,10 @@ class VideoFileWriter {
   VideoFileWriter(const VideoFileWriter&) = delete;
   VideoFileWriter& operator=(const VideoFileWriter&) = delete;
 
+  // Throws Error unless the name ends in .mp4, .mov, .avi or .mkv (checked by the constructor
+  // too; the tools call it before their long work).
+  static void check_name(const std::filesystem::path& path);
+
   void write(const cv::Mat& frame) { writer_.write(frame); }
   void close();  // throws Error when the rename fails
   const std::filesystem::path& path() const { return path_; }

@@ -92,10 +92,15 @@ int evaluate(const Options& options) {
   if (options.csvs.empty() && options.fitting.images.empty())
     throw Error("nothing to evaluate: give results CSVs (--csv) and/or images to fit (--images)");
   TruthFolder truth(options.truth);
-  std::vector<apps::NamedFile> inputs{{"--model", options.fitting.model}, {"--images", options.fitting.images}};
+  std::vector<apps::NamedFile> inputs{{"--model", options.fitting.model},
+                                      {"--images", options.fitting.images},
+                                      {"--landmarks-3d", options.fitting.landmarks_3d}};
   for (const auto& csv : options.csvs) inputs.push_back({"--csv", csv});
-  for (const auto& output : {options.plot, options.per_image})  // a truth file of the output's name
-    if (!output.empty()) inputs.push_back({"--truth", options.truth / output.filename()});
+  std::error_code ec;
+  for (const auto& output : {options.plot, options.per_image}) {  // an existing truth file of that name
+    const fs::path truth_file = options.truth / output.filename();
+    if (!output.empty() && fs::exists(truth_file, ec)) inputs.push_back({"--truth", truth_file});
+  }
   apps::check_outputs(inputs, {{"--plot", options.plot}, {"--per-image", options.per_image}});
   std::vector<CsvEvaluation> evaluations;
   for (const auto& csv : options.csvs) evaluations.push_back(evaluate_csv(csv, truth, options.skip_missing));

@@ -5,6 +5,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "app_common.hpp"
+#include "facetrack/animation_prior.hpp"
 #include "facetrack/error.hpp"
 #include "facetrack/model_figures.hpp"
 #include "facetrack/model_file.hpp"
@@ -25,7 +26,7 @@ void write_png(const std::filesystem::path& path, const cv::Mat& image) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"ft-inspect: describe a facetrack model file and draw its figures"};
+  CLI::App app{"ft-inspect: describe a facetrack model file (a face model or an animation prior) and draw its figures"};
   std::filesystem::path model_path;
   std::filesystem::path figures;
   app.add_option("model", model_path, "Model file (.ftm)")->required();
@@ -37,6 +38,13 @@ int main(int argc, char** argv) {
     std::printf("%s: facetrack model, format version %u\n", model_path.string().c_str(), ModelFile::kFormatVersion);
     for (const auto& s : file.sections())
       std::printf("  section %s v%u, %zu bytes\n", tag_string(s.tag).c_str(), s.version, s.payload.size());
+    if (file.has(make_tag("ANIM")) && !file.has(make_tag("SHAP"))) {
+      const AnimationPrior prior = AnimationPrior::read(file);
+      std::printf("animation prior: %d components, h = %d, %zu blendshapes\n%s\n", prior.num_components(),
+                  prior.history(), prior.names().size(), prior.description().c_str());
+      if (!figures.empty()) throw Error(model_path.string() + ": an animation prior has no figures to draw");
+      return 0;
+    }
     const ShapeModel shape = ShapeModel::read(file);
     std::printf("shape model: %d points, %d modes, %.1f%% of variance, %d training shapes\n", shape.num_points(),
                 shape.num_modes(), 100 * shape.variance_fraction(), shape.training_shapes());
@@ -51,6 +59,8 @@ int main(int argc, char** argv) {
         std::filesystem::create_directories(figures, ec);
         if (!std::filesystem::is_directory(figures, ec))
           throw Error(figures.string() + ": --figures must be a folder (it is a file, or cannot be made)");
+        apps::check_outputs({{"model", model_path}},
+                            {{"--figures", figures / "shape_model.png"}, {"--figures", figures / "texture_model.png"}});
         write_png(figures / "shape_model.png", draw_shape_figure(texture));
         write_png(figures / "texture_model.png", draw_texture_figure(texture));
       }

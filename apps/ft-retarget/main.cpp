@@ -21,6 +21,7 @@
 #include "facetrack/sequence_retargeter.hpp"
 #include "facetrack/tracking_csv.hpp"
 #include "side_by_side.hpp"
+#include "video_file_writer.hpp"
 
 using namespace facetrack;
 using facetrack::apps::SideBySideWriter;
@@ -121,14 +122,13 @@ int main(int argc, char** argv) {
     }
     if (no_prior) sequence.retarget.prior_weight = 0;
     sequence.validate();
-    apps::check_outputs({{"--landmarks", landmarks_csv},
-                         {"--avatar", avatar_path},
-                         {"--avatar-landmarks", avatar_landmarks},
-                         {"--landmark-mean", mean_file},
-                         {"--landmark-basis", basis_file},
-                         {"--prior", prior_path},
-                         {"--video", video}},
-                        {{"--csv", out_csv}, {"--render", out_render}, {"--gltf", out_gltf}});
+    if (no_prior && !prior_path.empty()) throw Error("--prior and --no-prior contradict each other");
+    std::vector<apps::NamedFile> inputs{{"--landmarks", landmarks_csv}, {"--avatar-landmarks", avatar_landmarks},
+                                        {"--landmark-mean", mean_file}, {"--landmark-basis", basis_file},
+                                        {"--prior", prior_path},        {"--video", video}};
+    for (auto& input : apps::avatar_inputs("--avatar", avatar_path)) inputs.push_back(std::move(input));
+    apps::check_outputs(inputs, {{"--csv", out_csv}, {"--render", out_render}, {"--gltf", out_gltf}});
+    if (!out_render.empty()) apps::VideoFileWriter::check_name(out_render);
     cv::VideoCapture capture = open_video(video);
 
     const TrackingCsv input = read_tracking_csv(landmarks_csv);

@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <set>
 
 #include "app_common.hpp"
 #include "facetrack/drawing.hpp"
@@ -55,16 +56,25 @@ void write_overlay(const fs::path& folder, const fs::path& image_path, const Ima
 // overlays as images).
 void check_image_outputs(const ImageModeOptions& options, const fs::path& model_path,
                          const std::vector<fs::path>& paths) {
-  std::vector<NamedFile> inputs{{"--model", model_path}, {"--images", options.images}};
+  std::vector<NamedFile> inputs{{"--model", model_path},
+                                {"--images", options.images},
+                                {"--landmarks-3d", options.landmarks_3d},
+                                {"--cascade", options.detector.frontal_cascade}};
   for (const fs::path& path : paths) inputs.push_back({"--images", path});
   std::vector<NamedFile> outputs{{"--csv", options.csv}};
   if (!options.overlay.empty()) {
     std::error_code ec;
-    if (fs::is_directory(options.images, ec) && fs::equivalent(options.images, options.overlay, ec))
-      throw Error(options.overlay.string() + ": --overlay is the --images folder; give another folder");
-    if (fs::is_directory(options.overlay, ec))
-      for (const fs::path& path : paths)
+    if (fs::exists(options.overlay, ec) && !fs::is_directory(options.overlay, ec))
+      throw Error(options.overlay.string() + ": --overlay must be a folder (this is a file)");
+    std::set<std::string> stems;
+    for (const fs::path& path : paths) {
+      if (fs::equivalent(path.parent_path().empty() ? "." : path.parent_path(), options.overlay, ec))
+        throw Error(options.overlay.string() + ": --overlay is a folder of the images; give another folder");
+      if (!stems.insert(path.stem().string()).second)
+        throw Error(path.string() + ": another image has the same name, so their overlays would overwrite each other");
+      if (fs::is_directory(options.overlay, ec))
         outputs.push_back({"--overlay", options.overlay / (path.stem().string() + ".overlay.jpg")});
+    }
   }
   check_outputs(inputs, outputs);
 }
@@ -141,6 +151,9 @@ int track_images(const ImageModeOptions& options) {
     detect_ms += job.detect_ms;
     results.push_back(job.result);
   }
+  if (unreadable == static_cast<int>(paths.size()))
+    throw Error(options.images.string() + ": none of the " + std::to_string(paths.size()) +
+                " images could be read (see the warnings above)");
   write_image_results_csv(options.csv, results);
   const double images = static_cast<double>(std::max<std::size_t>(1, paths.size()));
   std::fprintf(stderr,

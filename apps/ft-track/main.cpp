@@ -150,11 +150,17 @@ int main(int argc, char** argv) {
     video.overlay = images.overlay;
     video.show_window = !no_window;
     if (!images.images.empty()) {
+      // Options of the other mode would be silently ignored.
+      for (const auto& [given, name] :
+           {std::pair{!video.avatar.empty(), "--avatar"}, std::pair{!video.render.empty(), "--render"},
+            std::pair{!video.prior.empty(), "--prior"}})
+        if (given) throw Error(std::string(name) + " is for videos (--video, --camera), not --images");
       images.fit.validate();
       images.detector.validate();
       return apps::track_images(images);
     }
     if (video.video.empty() && video.camera < 0) throw Error("give --images, --video or --camera");
+    if (!images.image_root.empty()) throw Error("--image-root is for --images lists, not videos");
     video.threads = images.threads;
     video.tracker.detection_fit.parallel = video.tracker.tracking_fit.parallel = images.threads > 1;
     video.tracker.validate();

@@ -148,12 +148,15 @@ int track_video(const VideoModeOptions& options) {
   if (options.max_frames < 0) throw Error("--max-frames must be >= 0 (0: all)");
   omp_set_num_threads(options.threads);
   const std::filesystem::path model_path = options.model.empty() ? default_model_path() : options.model;
-  check_outputs({{"--model", model_path},
-                 {"--video", options.video},
-                 {"--avatar", options.avatar},
-                 {"--prior", options.prior},
-                 {"--landmarks-3d", options.landmarks_3d}},
-                {{"--csv", options.csv}, {"--overlay", options.overlay}, {"--render", options.render}});
+  std::vector<NamedFile> inputs{{"--model", model_path},
+                                {"--video", options.video},
+                                {"--prior", options.prior},
+                                {"--landmarks-3d", options.landmarks_3d},
+                                {"--cascade", options.tracker.detector.frontal_cascade}};
+  for (auto& input : avatar_inputs("--avatar", options.avatar)) inputs.push_back(std::move(input));
+  check_outputs(inputs, {{"--csv", options.csv}, {"--overlay", options.overlay}, {"--render", options.render}});
+  for (const auto& video : {options.overlay, options.render})
+    if (!video.empty()) VideoFileWriter::check_name(video);
   const FaceModel model = FaceModel::load(model_path);
   std::fprintf(stderr, "ft-track: model %s\n", model_path.string().c_str());
   HeadPoseEstimator head_pose;

@@ -75,7 +75,8 @@ int main(int argc, char** argv) {
                   "], --synthetic-sequences >= 1");
     if (csv_files.empty() && synthetic_seconds <= 0)
       throw Error("nothing to train on: give --csv and/or --synthetic-seconds");
-    std::vector<apps::NamedFile> inputs{{"--avatar", avatar_path}, {"--avatar-landmarks", landmark_file}};
+    std::vector<apps::NamedFile> inputs = apps::avatar_inputs("--avatar", avatar_path);
+    inputs.push_back({"--avatar-landmarks", landmark_file});
     for (const auto& file : csv_files) inputs.push_back({"--csv", file});
     apps::check_outputs(inputs, {{"--out", out}});
     apps::check_model_output(out, "ANIM");

@@ -109,8 +109,22 @@ class ModelFile {
 // The file that writing `path` through a temporary name and a rename replaces: the target of a
 // symbolic link (so that the link stays a link), else `path` itself. Throws Error when that
 // file's folder does not exist, or when it exists and is not a regular file (a folder, a device,
-// a pipe), which the rename would destroy.
+// a pipe), which the rename would destroy, or is read-only (no write permission for anyone:
+// root could replace it, but its owner meant it to be kept, like the shared data).
 std::filesystem::path output_file(const std::filesystem::path& path);
+
+// Throws Error ("<path>: <what> is a folder" / "is not a regular file" / "not found") unless
+// `path` is a regular file (or a link to one): a device such as /dev/zero or a pipe would be
+// read forever.
+void require_regular_file(const std::filesystem::path& path, const std::string& what);
+
+// Temporary files that a SIGINT or SIGTERM must not leave behind: the writers register them
+// while they are open, and install_interrupt_cleanup() (called once by each tool) removes the
+// registered ones when such a signal arrives, then lets the signal end the process. At most 16
+// at once; beyond that a file is simply not registered.
+void register_temporary_file(const std::filesystem::path& path);
+void unregister_temporary_file(const std::filesystem::path& path);
+void install_interrupt_cleanup();
 
 // Writes `bytes` to output_file(path) through a temporary file in the same folder and a rename,
 // so that a failure never leaves a truncated file or clobbers an existing one. Throws Error.

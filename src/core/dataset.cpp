@@ -7,6 +7,7 @@
 #include "facetrack/error.hpp"
 #include "facetrack/image.hpp"
 #include "facetrack/landmarks.hpp"
+#include "facetrack/model_file.hpp"
 
 namespace fs = std::filesystem;
 
@@ -18,6 +19,7 @@ void DatasetOptions::validate() const {
 }
 
 std::vector<std::string> read_name_list(const fs::path& list_file) {
+  require_regular_file(list_file, "list file");
   std::ifstream in(list_file);
   if (!in) throw Error(list_file.string() + ": cannot open list file");
   std::vector<std::string> names;

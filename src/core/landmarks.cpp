@@ -77,6 +77,7 @@ bool parse_double(const std::string& token, double& value) {
 }  // namespace
 
 Shape2D read_pts(const std::filesystem::path& path, int expected_points) {
+  require_regular_file(path, "landmark file");
   std::ifstream in(path);
   if (!in) fail(path, 0, "cannot open landmark file");
 

@@ -1,12 +1,15 @@
 #include "facetrack/model_file.hpp"
 
+#include <unistd.h>
 #include <zlib.h>
 
 #include <algorithm>
+#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
 #include <iterator>
+#include <mutex>
 #include <random>
 
 #include "facetrack/error.hpp"
@@ -275,11 +278,67 @@ fs::path output_file(const fs::path& path) {
   }
   const fs::path folder = target.has_parent_path() ? target.parent_path() : fs::path(".");
   if (!fs::is_directory(folder, ec)) throw Error(path.string() + ": cannot write (folder does not exist)");
+  if (fs::exists(folder, ec) && !fs::is_directory(folder, ec))
+    throw Error(path.string() + ": cannot write (" + folder.string() + " is a file, not a folder)");
   const fs::file_status status = fs::status(target, ec);
   if (fs::is_directory(status)) throw Error(path.string() + ": cannot write (it is a folder)");
   if (fs::exists(status) && !fs::is_regular_file(status))
     throw Error(path.string() + ": cannot write (not a regular file, e.g. a device or a pipe)");
+  constexpr fs::perms kAnyWrite = fs::perms::owner_write | fs::perms::group_write | fs::perms::others_write;
+  if (fs::exists(status) && (status.permissions() & kAnyWrite) == fs::perms::none)
+    throw Error(path.string() + ": cannot write (the file is read-only)");
   return target;
+}
+
+void require_regular_file(const fs::path& path, const std::string& what) {
+  std::error_code ec;
+  const fs::file_status status = fs::status(path, ec);
+  if (!fs::exists(status)) throw Error(path.string() + ": " + what + " not found");
+  if (fs::is_directory(status)) throw Error(path.string() + ": " + what + " is a folder, not a file");
+  if (!fs::is_regular_file(status)) throw Error(path.string() + ": " + what + " is not a regular file");
+}
+
+namespace {
+
+// Fixed storage, so that the signal handler touches no allocator: each slot holds a path as a
+// C string, or is empty.
+constexpr int kTemporarySlots = 16;
+constexpr std::size_t kTemporaryPathMax = 4096;
+char temporary_paths[kTemporarySlots][kTemporaryPathMax];
+volatile std::sig_atomic_t temporary_used[kTemporarySlots];
+std::mutex temporary_mutex;
+
+extern "C" void remove_temporaries_and_reraise(int signal_number) {
+  for (int i = 0; i < kTemporarySlots; ++i)
+    if (temporary_used[i]) ::unlink(temporary_paths[i]);  // async-signal-safe
+  std::signal(signal_number, SIG_DFL);
+  std::raise(signal_number);
+}
+
+}  // namespace
+
+void register_temporary_file(const fs::path& path) {
+  const std::string text = path.string();
+  if (text.size() >= kTemporaryPathMax) return;
+  const std::lock_guard<std::mutex> lock(temporary_mutex);
+  for (int i = 0; i < kTemporarySlots; ++i) {
+    if (temporary_used[i]) continue;
+    std::memcpy(temporary_paths[i], text.c_str(), text.size() + 1);
+    temporary_used[i] = 1;
+    return;
+  }
+}
+
+void unregister_temporary_file(const fs::path& path) {
+  const std::string text = path.string();
+  const std::lock_guard<std::mutex> lock(temporary_mutex);
+  for (int i = 0; i < kTemporarySlots; ++i)
+    if (temporary_used[i] && text == temporary_paths[i]) temporary_used[i] = 0;
+}
+
+void install_interrupt_cleanup() {
+  std::signal(SIGINT, remove_temporaries_and_reraise);
+  std::signal(SIGTERM, remove_temporaries_and_reraise);
 }
 
 void write_file_atomically(const fs::path& path, const std::vector<std::uint8_t>& bytes) {
@@ -288,6 +347,11 @@ void write_file_atomically(const fs::path& path, const std::vector<std::uint8_t>
   std::random_device entropy;
   fs::path temporary = target;
   temporary += ".tmp-" + std::to_string(entropy());
+  register_temporary_file(temporary);
+  struct Unregister {
+    const fs::path& path;
+    ~Unregister() { unregister_temporary_file(path); }
+  } unregister{temporary};
   {
     std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
     if (!out) throw Error(path.string() + ": cannot write (permission denied or read-only folder)");

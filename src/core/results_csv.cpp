@@ -159,6 +159,7 @@ void write_image_results_csv(const fs::path& path, const std::vector<ImageResult
 }
 
 std::vector<ImageResult> read_image_results_csv(const fs::path& path) {
+  require_regular_file(path, "results CSV");
   std::ifstream in(path);
   if (!in) throw Error(path.string() + ": cannot open results CSV");
   std::string line;

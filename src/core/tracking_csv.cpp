@@ -98,6 +98,7 @@ TrackingCsvWriter::TrackingCsvWriter(fs::path path, std::vector<std::string> coe
   temporary_ += ".tmp-" + std::to_string(entropy());
   file_ = std::fopen(temporary_.c_str(), "wb");
   if (!file_) throw Error(path_.string() + ": cannot write (permission denied or read-only folder)");
+  register_temporary_file(temporary_);
   const std::string header = tracking_csv_header(coefficient_names) + "\n";
   std::fwrite(header.data(), 1, header.size(), file_);
 }
@@ -108,6 +109,7 @@ TrackingCsvWriter::~TrackingCsvWriter() {
     std::error_code ec;
     fs::remove(temporary_, ec);
   }
+  unregister_temporary_file(temporary_);
 }
 
 void TrackingCsvWriter::write(const FrameResult& frame) {
@@ -179,8 +181,7 @@ void write_tracking_csv(const fs::path& path, const TrackingCsv& csv) {
 // Reader
 
 TrackingCsv read_tracking_csv(const fs::path& path) {
-  std::error_code ec;
-  if (fs::is_directory(path, ec)) fail(path, 0, "is a folder, not a tracking CSV");
+  require_regular_file(path, "tracking CSV");
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, 0, "cannot open tracking CSV");
 

@@ -1,5 +1,7 @@
 #include "facetrack/animation_prior.hpp"
 
+#include <algorithm>
+
 #include <Eigen/Cholesky>
 #include <Eigen/Dense>
 #include <cmath>
@@ -161,7 +163,13 @@ AnimationPrior AnimationPrior::read(const ModelFile& file) {
   const std::uint32_t count = in.u32();
   if (count == 0 || count > 10000) in.fail("corrupt (bad blendshape count)");
   std::vector<std::string> names;
-  for (std::uint32_t i = 0; i < count; ++i) names.push_back(in.string());
+  for (std::uint32_t i = 0; i < count; ++i) {
+    names.push_back(in.string());
+    // Blendshape names are printable ASCII (they become CSV column names and messages).
+    const std::string& name = names.back();
+    if (name.empty() || !std::all_of(name.begin(), name.end(), [](char c) { return c > 0x20 && c < 0x7f; }))
+      in.fail("corrupt (bad blendshape name)");
+  }
   const std::uint32_t history = in.u32();
   if (history > 8) in.fail("corrupt (history " + std::to_string(history) + ")");
   const Eigen::MatrixXd weights = in.matrix_f64();

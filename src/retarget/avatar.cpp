@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "facetrack/error.hpp"
+#include "facetrack/model_file.hpp"
 
 namespace fs = std::filesystem;
 
@@ -46,6 +47,7 @@ struct ObjMesh {
 // Vertices ("v x y z") and faces ("f a b c ...", a/b/c forms and negative indices accepted,
 // polygons fanned); everything else (normals, UVs, groups, materials) is ignored.
 ObjMesh read_obj(const fs::path& path) {
+  require_regular_file(path, "OBJ file");
   std::ifstream in(path, std::ios::binary);
   if (!in) fail(path, 0, "cannot open OBJ file");
   std::vector<double> coordinates;
@@ -180,6 +182,7 @@ Points3D Avatar::landmark_delta(int j) const {
 }
 
 std::vector<int> read_landmark_indices(const fs::path& path, int num_vertices) {
+  require_regular_file(path, "landmark vertex file");
   std::ifstream in(path);
   if (!in) fail(path, 0, "cannot open landmark vertex file");
   std::vector<int> indices;

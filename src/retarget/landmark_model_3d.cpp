@@ -10,6 +10,7 @@
 
 #include "facetrack/error.hpp"
 #include "facetrack/landmarks.hpp"
+#include "facetrack/model_file.hpp"
 
 namespace fs = std::filesystem;
 
@@ -22,6 +23,7 @@ constexpr double kDegrees = 57.29577951308232;  // per radian
 
 // The numbers of each non-comment, non-blank line.
 std::vector<std::vector<double>> read_rows(const fs::path& path, std::vector<std::size_t>& line_numbers) {
+  require_regular_file(path, "3D landmark model file");
   std::ifstream in(path);
   if (!in) throw Error(path.string() + ": cannot open");
   std::vector<std::vector<double>> rows;

@@ -8,6 +8,7 @@
 
 #include "facetrack/error.hpp"
 #include "facetrack/landmarks.hpp"
+#include "facetrack/model_file.hpp"
 
 namespace facetrack {
 
@@ -18,6 +19,7 @@ constexpr int kFirstPosePoint = 17;  // the jaw 0-16 is not used
 HeadPoseEstimator::HeadPoseEstimator(Points3D68 face) : face_(std::move(face)) {}
 
 HeadPoseEstimator HeadPoseEstimator::load_ict_landmarks(const std::filesystem::path& path) {
+  require_regular_file(path, "3D landmark file");
   std::ifstream in(path);
   if (!in) throw Error(path.string() + ": cannot open the 3D landmark file");
   Points3D68 face(ibug68::kNumPoints, 3);

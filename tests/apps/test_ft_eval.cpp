@@ -150,7 +150,7 @@ TEST_CASE("ft-eval refuses bad input with exit code 1 and one clear line") {
   SECTION("missing CSV") {
     const Run r = run_eval(f.truth() + " --csv " + f.path("none.csv"));
     CHECK(r.exit_code == 1);
-    CHECK_THAT(r.output, Catch::StartsWith("ft-eval: error: ") && Catch::Contains("none.csv: cannot open"));
+    CHECK_THAT(r.output, Catch::StartsWith("ft-eval: error: ") && Catch::Contains("none.csv: results CSV not found"));
     CHECK(line_count(r.output) == 1);
   }
   SECTION("malformed CSV") {

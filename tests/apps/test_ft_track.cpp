@@ -133,7 +133,7 @@ TEST_CASE("ft-track gives failed rows or clear errors for bad input, never a cra
     const ToolRun overlay =
         run_tool(track(*model, (dir / "in").string(), dir / "r.csv") + " --overlay " + (dir / "in").string());
     CHECK(overlay.exit_code == 1);
-    CHECK_THAT(overlay.output, Catch::Contains("--overlay is the --images folder"));
+    CHECK_THAT(overlay.output, Catch::Contains("--overlay is a folder of the images"));
     const ToolRun unknown = run_tool(track(*model, (dir / "in").string(), dir / "r.csv") + " --bogus");
     CHECK(unknown.exit_code == 2);
     CHECK_THAT(unknown.output, Catch::StartsWith("ft-track: error: ") && Catch::Contains("--bogus"));

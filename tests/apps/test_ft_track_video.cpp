@@ -183,3 +183,24 @@ TEST_CASE("ft-track: a video without a face gives failed rows; an unwritable CSV
   for (const auto& entry : fs::directory_iterator(out.path())) files += entry.is_regular_file();
   CHECK(files == 2);  // grey.mp4 and g.csv
 }
+
+TEST_CASE("ft-track: stopped by SIGINT or SIGTERM, it leaves no temporary files and keeps the old outputs",
+          "[shared]") {
+  FACETRACK_REQUIRE_SHARED(demo, "video/talking-face.mp4");
+  for (const char* signal : {"INT", "TERM"}) {
+    TempDir out;
+    std::ofstream(out / "v.csv") << "previous\n";
+    // The whole demo video takes some 10 s with an overlay, so the signal comes in the middle.
+    const std::string command = std::string("timeout -s ") + signal + " 2 " + FACETRACK_BIN_DIR + "/" +
+                                track_video(demo, out / "v.csv") + " --overlay " + (out / "o.mp4").string() +
+                                " >/dev/null 2>&1";
+    const int status = std::system(command.c_str());
+    INFO("SIG" << signal << ", status " << status);
+    CHECK(WIFEXITED(status));
+    CHECK(WEXITSTATUS(status) == 124);  // timeout's code: the tool was stopped, not finished
+    std::vector<std::string> left;
+    for (const auto& entry : fs::directory_iterator(out.path())) left.push_back(entry.path().filename().string());
+    CHECK(left == std::vector<std::string>{"v.csv"});
+    CHECK(slurp(out / "v.csv") == "previous\n");
+  }
+}

@@ -52,3 +52,19 @@ TEST_CASE("check_model_output: only a model of the same kind, or a new file, may
   CHECK_THROWS_WITH(apps::check_model_output(dir / "prior.ftm", "SHAP"),
                     Catch::Contains("another kind of facetrack model (no SHAP section)"));
 }
+
+TEST_CASE("check_outputs: a read-only file is kept, and an avatar's side files count as its inputs") {
+  TempDir dir;
+  std::ofstream(dir / "kept.csv") << "x";
+  std::filesystem::permissions(dir / "kept.csv", std::filesystem::perms::owner_read |
+                                                     std::filesystem::perms::group_read |
+                                                     std::filesystem::perms::others_read);
+  CHECK_THROWS_WITH(check_outputs({}, {{"--csv", dir / "kept.csv"}}), Catch::Contains("the file is read-only"));
+  std::filesystem::create_directories(dir / "avatar");
+  std::ofstream(dir / "avatar" / "face.glb") << "glb";
+  std::ofstream(dir / "avatar" / "landmarks_ibug68.txt") << "1 2 3";
+  const auto inputs = apps::avatar_inputs("--avatar", dir / "avatar" / "face.glb");
+  CHECK_THROWS_WITH(check_outputs(inputs, {{"--csv", dir / "avatar" / "landmarks_ibug68.txt"}}),
+                    Catch::Contains("--csv would write over an input (--avatar"));
+  CHECK_NOTHROW(check_outputs(inputs, {{"--csv", dir / "avatar" / "new.csv"}}));
+}

@@ -75,7 +75,7 @@ TEST_CASE("an empty or missing folder is an error") {
   TempDir dir;
   CHECK_THROWS_WITH(load_dataset({dir.path()}), Catch::Contains("no labelled images"));
   CHECK_THROWS_WITH(load_dataset({dir / "missing"}), Catch::Contains("not found"));
-  CHECK_THROWS_WITH(load_dataset({dir.path(), dir / "nolist.txt"}), Catch::Contains("cannot open list file"));
+  CHECK_THROWS_WITH(load_dataset({dir.path(), dir / "nolist.txt"}), Catch::Contains("nolist.txt: list file not found"));
 }
 
 TEST_CASE("the shared dev split loads", "[shared]") {

@@ -145,8 +145,13 @@ TEST_CASE("a folder, a device or a pipe is refused as a model file, at once") {
   CHECK_THROWS_WITH(ModelFile::load(dir.path()), Catch::Contains("is a folder"));
   CHECK_THROWS_WITH(ModelFile::load(dir / "none.ftm"), Catch::Contains("none.ftm: cannot open model file"));
   // /dev/zero never ends: reading it whole would hang.
-  if (std::filesystem::exists("/dev/zero"))
+  if (std::filesystem::exists("/dev/zero")) {
     CHECK_THROWS_WITH(ModelFile::load("/dev/zero"), Catch::Contains("not a regular file"));
+    // The text readers (CSVs, lists, .pts) check the same before they read.
+    CHECK_THROWS_WITH(require_regular_file("/dev/zero", "results CSV"),
+                      Catch::Contains("/dev/zero: results CSV is not a regular file"));
+  }
+  CHECK_THROWS_WITH(require_regular_file(dir.path(), "list file"), Catch::Contains("list file is a folder"));
 }
 
 TEST_CASE("writing through a symbolic link replaces its target and keeps the link") {

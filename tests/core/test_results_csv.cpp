@@ -153,7 +153,7 @@ TEST_CASE("malformed results CSV files name the file and the line") {
     check_error({}, "bad.csv", "empty file");
   }
   SECTION("missing file") {
-    CHECK_THROWS_WITH(read_image_results_csv(dir / "none.csv"), Catch::Contains("none.csv: cannot open"));
+    CHECK_THROWS_WITH(read_image_results_csv(dir / "none.csv"), Catch::Contains("none.csv: results CSV not found"));
   }
 }
 

@@ -123,7 +123,7 @@ TEST_CASE("tracking CSV: malformed input names file:line") {
                     Catch::Contains("bad.csv:1: ") && Catch::Contains("x_5"));
   std::ofstream(dir / "empty.csv") << "";
   CHECK_THROWS_WITH(read_tracking_csv(dir / "empty.csv"), Catch::Contains("empty.csv") && Catch::Contains("no header"));
-  CHECK_THROWS_WITH(read_tracking_csv(dir / "nope.csv"), Catch::Contains("nope.csv: cannot open"));
+  CHECK_THROWS_WITH(read_tracking_csv(dir / "nope.csv"), Catch::Contains("nope.csv: tracking CSV not found"));
 }
 
 TEST_CASE("tracking CSV: a foreign CSV with spaces, other columns and no pose") {

@@ -3,6 +3,7 @@
 // option structs; the work is in images.cpp and video.cpp.
 
 #include <CLI/CLI.hpp>
+#include <limits>
 
 #include "app_common.hpp"
 #include "facetrack/error.hpp"
@@ -79,6 +80,7 @@ int main(int argc, char** argv) {
                  "axes and status drawn");
   app.add_option("--threads", images.threads,
                  "Images: how many are processed in parallel. Videos: threads for each fit (OpenMP over the landmarks)")
+      ->check(CLI::Range(1, apps::kMaxThreads))
       ->capture_default_str();
   add_fit_options(app, images.fit, image_response, image_method, "", "Images");
 
@@ -102,6 +104,7 @@ int main(int argc, char** argv) {
                  "Use a profile view beyond this yaw (degrees; videos leave it again below 0.7 x this)")
       ->capture_default_str();
   app.add_option("--max-frames", video.max_frames, "Videos: stop after this many frames (0: all)")
+      ->check(CLI::Range(0, std::numeric_limits<int>::max()))
       ->capture_default_str();
   app.add_option("--avatar", video.avatar,
                  "Videos: also retarget onto this avatar (.glb/.gltf or OBJ folder, e.g. "

@@ -139,8 +139,8 @@ TEST_CASE("ft-track gives failed rows or clear errors for bad input, never a cra
     CHECK_THAT(unknown.output, Catch::StartsWith("ft-track: error: ") && Catch::Contains("--bogus"));
     CHECK(std::count(unknown.output.begin(), unknown.output.end(), '\n') == 1);
     const ToolRun threads = run_tool(track(*model, (dir / "in").string(), dir / "r.csv") + " --threads 100000");
-    CHECK(threads.exit_code == 1);
-    CHECK_THAT(threads.output, Catch::Contains("--threads must be in [1, 256]"));
+    CHECK(threads.exit_code == 2);
+    CHECK_THAT(threads.output, Catch::StartsWith("ft-track: error: --threads") && Catch::Contains("256"));
     CHECK_FALSE(std::filesystem::exists(dir / "r.csv"));
   }
   SECTION("a CSV that cannot be written") {

@@ -24,14 +24,18 @@ if(NOT rc EQUAL 0 OR NOT out MATCHES "consumer ok")
 endif()
 # The installed ft-track finds the shipped model in its own prefix (not in the source tree).
 if(EXISTS ${SOURCE_DIR}/models/face68.ftm)
+  # A tiny blank image (ASCII PGM): no face, so a quick run that names the model it loaded.
+  file(MAKE_DIRECTORY ${WORK_DIR}/images)
+  string(REPEAT "128 " 1024 pixels)
+  file(WRITE ${WORK_DIR}/images/blank.pgm "P2\n32 32\n255\n${pixels}\n")
   execute_process(COMMAND ${CMAKE_COMMAND} -E env --unset=FACETRACK_MODEL
-                          ${WORK_DIR}/prefix/bin/ft-track --video ${WORK_DIR}/missing.mp4 --csv ${WORK_DIR}/t.csv
+                          ${WORK_DIR}/prefix/bin/ft-track --images ${WORK_DIR}/images --csv ${WORK_DIR}/t.csv
                   RESULT_VARIABLE rc ERROR_VARIABLE err OUTPUT_QUIET)
   if(NOT err MATCHES "model ${WORK_DIR}/prefix/share/facetrack/models/face68.ftm")
     message(FATAL_ERROR "the installed ft-track did not use the installed model: ${err}")
   endif()
-  if(NOT err MATCHES "missing.mp4: no such video file" OR rc EQUAL 0)
-    message(FATAL_ERROR "the installed ft-track did not refuse the missing video: ${err}")
+  if(NOT rc EQUAL 0 OR NOT EXISTS ${WORK_DIR}/t.csv)
+    message(FATAL_ERROR "the installed ft-track did not write the CSV: ${err}")
   endif()
 endif()
 file(REMOVE_RECURSE ${WORK_DIR})

@@ -157,6 +157,17 @@ int track_video(const VideoModeOptions& options) {
   check_outputs(inputs, {{"--csv", options.csv}, {"--overlay", options.overlay}, {"--render", options.render}});
   for (const auto& video : {options.overlay, options.render})
     if (!video.empty()) VideoFileWriter::check_name(video);
+  // The input is opened first: a bad video is one line, before the model's.
+  cv::VideoCapture capture = open_input(options);
+  const double fps = capture.get(cv::CAP_PROP_FPS) > 0 ? capture.get(cv::CAP_PROP_FPS) : 25.0;
+  const int expected = static_cast<int>(capture.get(cv::CAP_PROP_FRAME_COUNT));
+  // A neutral frame past the end would only be found missing after the whole video.
+  const int last =
+      options.max_frames > 0 && (expected <= 0 || options.max_frames < expected) ? options.max_frames : expected;
+  if (!options.avatar.empty() && options.retarget.neutral_frame >= 0 && last > 0 &&
+      options.retarget.neutral_frame >= last)
+    throw Error(options.video.string() + ": --neutral-frame " + std::to_string(options.retarget.neutral_frame) +
+                ": the video has " + std::to_string(last) + " frames (numbered from 0)");
   const FaceModel model = FaceModel::load(model_path);
   std::fprintf(stderr, "ft-track: model %s\n", model_path.string().c_str());
   HeadPoseEstimator head_pose;
@@ -168,16 +179,6 @@ int track_video(const VideoModeOptions& options) {
                  options.landmarks_3d.string().c_str());
   }
   Tracker tracker(model, options.tracker, head_pose);
-  cv::VideoCapture capture = open_input(options);
-  const double fps = capture.get(cv::CAP_PROP_FPS) > 0 ? capture.get(cv::CAP_PROP_FPS) : 25.0;
-  const int expected = static_cast<int>(capture.get(cv::CAP_PROP_FRAME_COUNT));
-  // A neutral frame past the end would only be found missing after the whole video.
-  const int last =
-      options.max_frames > 0 && (expected <= 0 || options.max_frames < expected) ? options.max_frames : expected;
-  if (!options.avatar.empty() && options.retarget.neutral_frame >= 0 && last > 0 &&
-      options.retarget.neutral_frame >= last)
-    throw Error(options.video.string() + ": --neutral-frame " + std::to_string(options.retarget.neutral_frame) +
-                ": the video has " + std::to_string(last) + " frames (numbered from 0)");
   std::unique_ptr<OnePassAnimation> animation;
   if (!options.avatar.empty()) animation = std::make_unique<OnePassAnimation>(options);
   TrackingCsvWriter csv(options.csv, animation ? animation->names() : std::vector<std::string>{});

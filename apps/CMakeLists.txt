@@ -1,5 +1,5 @@
 add_library(ft_app_common STATIC common/app_common.cpp common/line_plot.cpp common/side_by_side.cpp
-                                common/video_file_writer.cpp)
+                                common/video_files.cpp)
 target_include_directories(ft_app_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(ft_app_common PUBLIC facetrack::facetrack opencv_videoio PRIVATE opencv_imgproc opencv_imgcodecs)
 

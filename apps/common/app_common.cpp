@@ -9,7 +9,6 @@
 #include <fstream>
 #include <iostream>
 #include <map>
-#include <set>
 
 #include "facetrack/error.hpp"
 #include "facetrack/model_file.hpp"
@@ -82,20 +81,21 @@ std::vector<NamedFile> avatar_inputs(const std::string& option, const fs::path& 
 }
 
 void check_outputs(const std::vector<NamedFile>& inputs, const std::vector<NamedFile>& outputs) {
-  std::map<std::string, const NamedFile*> seen;  // key -> the first file that has it
+  struct Seen {
+    const NamedFile* file;  // the first file with this key
+    bool input;
+  };
+  std::map<std::string, Seen> seen;
   for (const NamedFile& input : inputs)
-    if (!input.path.empty()) seen.emplace(same_file_key(input.path), &input);
-  std::set<std::string> input_keys;
-  for (const auto& [key, file] : seen) input_keys.insert(key);
+    if (!input.path.empty()) seen.emplace(same_file_key(input.path), Seen{&input, true});
   for (const NamedFile& output : outputs) {
     if (output.path.empty()) continue;
-    const fs::path target = output_file(output.path);
-    const auto [at, fresh] = seen.emplace(same_file_key(target), &output);
+    const auto [at, fresh] = seen.emplace(same_file_key(output_file(output.path)), Seen{&output, false});
     if (fresh) continue;
-    const NamedFile& other = *at->second;
-    const bool is_input = input_keys.count(at->first) > 0;
+    const NamedFile& other = *at->second.file;
     throw Error(output.path.string() + ": " + output.option + " would write over " +
-                (is_input ? "an input (" : "another output (") + other.option + " " + other.path.string() + ")");
+                (at->second.input ? "an input (" : "another output (") + other.option + " " + other.path.string() +
+                ")");
   }
 }
 

@@ -11,7 +11,7 @@
 #include "facetrack/avatar.hpp"
 #include "facetrack/avatar_render.hpp"
 #include "facetrack/tracking_csv.hpp"
-#include "video_file_writer.hpp"
+#include "video_files.hpp"
 
 namespace facetrack::apps {
 

@@ -21,35 +21,11 @@
 #include "facetrack/sequence_retargeter.hpp"
 #include "facetrack/tracking_csv.hpp"
 #include "side_by_side.hpp"
-#include "video_file_writer.hpp"
+#include "video_files.hpp"
 
 using namespace facetrack;
 using facetrack::apps::SideBySideWriter;
 namespace fs = std::filesystem;
-
-namespace {
-
-// The tracked video for --render, opened before the (long) retargeting so that a bad file is
-// refused first. FFmpeg, as ft-track reads videos: other backends print their own errors.
-cv::VideoCapture open_video(const fs::path& video) {
-  cv::VideoCapture capture;
-  if (video.empty()) return capture;
-  std::error_code ec;
-  if (!fs::is_regular_file(video, ec)) throw Error(video.string() + ": no such video file");
-  try {
-    capture.open(video.string(), cv::CAP_FFMPEG);
-  } catch (const cv::Exception& e) {
-    throw Error(video.string() + ": cannot open the video (" + e.msg + ")");
-  }
-  cv::Mat first;
-  if (!capture.isOpened() || !capture.read(first) || first.empty())
-    throw Error(video.string() + ": cannot open the video (not a video, or corrupt)");
-  capture.release();  // read again from the start (seeking is not exact in every container)
-  capture.open(video.string(), cv::CAP_FFMPEG);
-  return capture;
-}
-
-}  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{
@@ -129,7 +105,8 @@ int main(int argc, char** argv) {
     for (auto& input : apps::avatar_inputs("--avatar", avatar_path)) inputs.push_back(std::move(input));
     apps::check_outputs(inputs, {{"--csv", out_csv}, {"--render", out_render}, {"--gltf", out_gltf}});
     if (!out_render.empty()) apps::VideoFileWriter::check_name(out_render);
-    cv::VideoCapture capture = open_video(video);
+    // The tracked video, opened before the (long) retargeting so that a bad file is refused first.
+    cv::VideoCapture capture = video.empty() ? cv::VideoCapture() : apps::open_video_file(video);
 
     const TrackingCsv input = read_tracking_csv(landmarks_csv);
     if (input.frames.empty()) throw Error(landmarks_csv.string() + ": no frames");

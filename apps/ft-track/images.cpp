@@ -66,14 +66,14 @@ void check_image_outputs(const ImageModeOptions& options, const fs::path& model_
     std::error_code ec;
     if (fs::exists(options.overlay, ec) && !fs::is_directory(options.overlay, ec))
       throw Error(options.overlay.string() + ": --overlay must be a folder (this is a file)");
+    const bool overlay_exists = fs::is_directory(options.overlay, ec);
     std::set<std::string> stems;
     for (const fs::path& path : paths) {
       if (fs::equivalent(path.parent_path().empty() ? "." : path.parent_path(), options.overlay, ec))
         throw Error(options.overlay.string() + ": --overlay is a folder of the images; give another folder");
       if (!stems.insert(path.stem().string()).second)
         throw Error(path.string() + ": another image has the same name, so their overlays would overwrite each other");
-      if (fs::is_directory(options.overlay, ec))
-        outputs.push_back({"--overlay", options.overlay / (path.stem().string() + ".overlay.jpg")});
+      if (overlay_exists) outputs.push_back({"--overlay", options.overlay / (path.stem().string() + ".overlay.jpg")});
     }
   }
   check_outputs(inputs, outputs);

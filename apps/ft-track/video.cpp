@@ -26,7 +26,7 @@
 #include "facetrack/tracking_csv.hpp"
 #include "side_by_side.hpp"
 #include "track_modes.hpp"
-#include "video_file_writer.hpp"
+#include "video_files.hpp"
 
 namespace fs = std::filesystem;
 
@@ -42,19 +42,7 @@ cv::VideoCapture open_input(const VideoModeOptions& options) {
     if (!capture.open(options.camera)) throw Error("camera " + std::to_string(options.camera) + ": cannot open it");
     return capture;
   }
-  const std::string name = options.video.string();
-  std::error_code ec;
-  // A printf pattern ("frames/%04d.png") names an image sequence; anything else must exist.
-  const bool pattern = name.find('%') != std::string::npos;
-  if (!pattern && !fs::is_regular_file(options.video, ec)) throw Error(name + ": no such video file");
-  if (!pattern && fs::file_size(options.video, ec) == 0) throw Error(name + ": the video file is empty");
-  try {
-    capture.open(name, pattern ? cv::CAP_IMAGES : cv::CAP_FFMPEG);
-  } catch (const cv::Exception& e) {
-    throw Error(name + ": cannot open the video (" + e.msg + ")");
-  }
-  if (!capture.isOpened()) throw Error(name + ": cannot open the video (not a video, or corrupt)");
-  return capture;
+  return open_video_file(options.video);
 }
 
 void draw_overlay(cv::Mat& bgr, const TrackedFrame& tracked, const HeadPoseEstimator& head_pose, int frame) {

@@ -277,9 +277,10 @@ fs::path output_file(const fs::path& path) {
     if (ec) throw Error(path.string() + ": cannot write (cannot follow the symbolic link)");
   }
   const fs::path folder = target.has_parent_path() ? target.parent_path() : fs::path(".");
-  if (!fs::is_directory(folder, ec)) throw Error(path.string() + ": cannot write (folder does not exist)");
-  if (fs::exists(folder, ec) && !fs::is_directory(folder, ec))
-    throw Error(path.string() + ": cannot write (" + folder.string() + " is a file, not a folder)");
+  if (!fs::is_directory(folder, ec))
+    throw Error(path.string() + (fs::exists(folder, ec)
+                                     ? ": cannot write (" + folder.string() + " is a file, not a folder)"
+                                     : std::string(": cannot write (folder does not exist)")));
   const fs::file_status status = fs::status(target, ec);
   if (fs::is_directory(status)) throw Error(path.string() + ": cannot write (it is a folder)");
   if (fs::exists(status) && !fs::is_regular_file(status))

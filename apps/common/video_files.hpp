@@ -1,8 +1,6 @@
 #pragma once
-// An .mp4 (mp4v) written to a hidden temporary name beside the output, with the output's
-// extension (which tells OpenCV the container), and renamed onto the output by close().
-// Destroying it unclosed removes the temporary file, so a failed run never leaves half a video
-// or replaces an existing one. Used by ft-track --overlay and by the side-by-side --render.
+// Video files of the tools: opening an input video with one clear error, and writing an output
+// video safely.
 
 #include <filesystem>
 #include <opencv2/core.hpp>
@@ -10,6 +8,14 @@
 
 namespace facetrack::apps {
 
+// Opens a video file (through FFmpeg) or a printf pattern of images such as "frames/%04d.png".
+// Throws Error naming the file when it does not exist, is empty, or is not a video.
+cv::VideoCapture open_video_file(const std::filesystem::path& video);
+
+// An .mp4 (mp4v) written to a hidden temporary name beside the output, with the output's
+// extension (which tells OpenCV the container), and renamed onto the output by close().
+// Destroying it unclosed removes the temporary file, so a failed run never leaves half a video
+// or replaces an existing one. Used by ft-track --overlay and by the side-by-side --render.
 class VideoFileWriter {
  public:
   // Throws Error (naming `path`) when the file cannot be created: no such folder, not a regular

@@ -1,4 +1,4 @@
-#include "video_file_writer.hpp"
+#include "video_files.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -10,6 +10,24 @@
 namespace fs = std::filesystem;
 
 namespace facetrack::apps {
+
+cv::VideoCapture open_video_file(const fs::path& video) {
+  const std::string name = video.string();
+  std::error_code ec;
+  // A printf pattern ("frames/%04d.png") names an image sequence; anything else must exist.
+  const bool pattern = name.find('%') != std::string::npos;
+  if (!pattern && !fs::is_regular_file(video, ec)) throw Error(name + ": no such video file");
+  if (!pattern && fs::file_size(video, ec) == 0) throw Error(name + ": the video file is empty");
+  cv::VideoCapture capture;
+  try {
+    // FFmpeg explicitly: other backends print their own errors for a file they refuse.
+    capture.open(name, pattern ? cv::CAP_IMAGES : cv::CAP_FFMPEG);
+  } catch (const cv::Exception& e) {
+    throw Error(name + ": cannot open the video (" + e.msg + ")");
+  }
+  if (!capture.isOpened()) throw Error(name + ": cannot open the video (not a video, or corrupt)");
+  return capture;
+}
 
 VideoFileWriter::VideoFileWriter(fs::path path, cv::Size frame_size, double fps)
     : path_(std::move(path)), target_(output_file(path_)) {

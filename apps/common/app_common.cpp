@@ -48,6 +48,9 @@ int run_tool(const char* tool, CLI::App& app, int argc, char** argv, const std::
   }
   try {
     return body();
+  } catch (const UsageError& e) {
+    std::cerr << tool << ": error: " << e.what() << " (see --help)" << std::endl;
+    return 2;
   } catch (const std::bad_alloc&) {
     std::cerr << tool << ": error: out of memory (are the sizes or counts given too large?)" << std::endl;
     return 1;

@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "facetrack/error.hpp"
 #include "facetrack/image_aligner.hpp"
 
 namespace CLI {
@@ -23,10 +24,30 @@ std::filesystem::path shared_data_root();
 // A file that comes with an avatar: beside a .glb/.gltf, or in (else beside) an OBJ folder.
 std::filesystem::path beside_avatar(const std::filesystem::path& avatar, const std::string& name);
 
+// A usage mistake that only shows after parsing (options that contradict each other, nothing to
+// do, a value out of range that CLI11 does not check): run_tool reports it like a parse error.
+struct UsageError : Error {
+  using Error::Error;
+};
+
+// Options structs' validate() throws Error; for values given on the command line that is a usage
+// mistake, so it is rethrown as a UsageError.
+template <typename... Options>
+void validate_usage(const Options&... options) {
+  try {
+    (options.validate(), ...);
+  } catch (const UsageError&) {
+    throw;
+  } catch (const Error& e) {
+    throw UsageError(e.what());
+  }
+}
+
 // Parses the command line into `app`'s bound options, then runs `body`. --help prints the help
-// and returns 0. A usage error (unknown option, bad value, missing required option) prints one
-// line, "<tool>: error: <message> (see --help)", and returns 2. An exception from `body` prints
-// "<tool>: error: <message>" and returns 1; otherwise what `body` returns.
+// and returns 0. A usage error (unknown option, bad value, missing required option, or a
+// UsageError thrown by `body`) prints one line, "<tool>: error: <message> (see --help)", and
+// returns 2. Another exception from `body` prints "<tool>: error: <message>" and returns 1;
+// otherwise what `body` returns.
 int run_tool(const char* tool, CLI::App& app, int argc, char** argv, const std::function<int()>& body);
 
 // A file that a run reads or writes, with the option that named it (for the messages).

@@ -15,7 +15,7 @@ namespace fs = std::filesystem;
 namespace facetrack::eval {
 
 std::vector<CsvEvaluation> fit_and_evaluate(const FitImagesOptions& options, TruthFolder& truth, bool skip_missing) {
-  if (options.methods.empty()) throw Error("--method: at least one method is needed");
+  if (options.methods.empty()) throw apps::UsageError("--method: at least one method is needed");
   std::vector<CsvEvaluation> evaluations(options.methods.size());
   // The truth of every image is found before the (slower) model loading and fitting.
   struct Job {

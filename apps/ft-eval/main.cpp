@@ -87,10 +87,10 @@ void write_plot(const fs::path& path, const std::vector<std::string>& labels,
 
 int evaluate(const Options& options) {
   if (!(options.threshold > 0 && options.threshold < 1))
-    throw Error("--threshold " + std::to_string(options.threshold) +
-                ": must be a fraction of the inter-ocular distance between 0 and 1 (e.g. 0.08)");
+    throw apps::UsageError("--threshold " + std::to_string(options.threshold) +
+                           ": must be a fraction of the inter-ocular distance between 0 and 1 (e.g. 0.08)");
   if (options.csvs.empty() && options.fitting.images.empty())
-    throw Error("nothing to evaluate: give results CSVs (--csv) and/or images to fit (--images)");
+    throw apps::UsageError("nothing to evaluate: give results CSVs (--csv) and/or images to fit (--images)");
   TruthFolder truth(options.truth);
   std::vector<apps::NamedFile> inputs{{"--model", options.fitting.model},
                                       {"--images", options.fitting.images},
@@ -165,7 +165,7 @@ int main(int argc, char** argv) {
     fitting.methods.clear();
     for (const auto& name : methods) fitting.methods.push_back(name == "clm" ? FitMethod::Clm : FitMethod::ClmAam);
     fitting.profile_views = !no_profile_views;
-    fitting.fit.validate();
+    apps::validate_usage(fitting.fit);
     return evaluate(options);
   });
 }

@@ -87,18 +87,18 @@ int main(int argc, char** argv) {
   app.add_option("--render-height", panel_height, "Height of each --render panel (default: the video's)");
   return apps::run_tool("ft-retarget", app, argc, argv, [&] {
     if (out_csv.empty() && out_render.empty() && out_gltf.empty())
-      throw Error("nothing to write: give --csv, --render and/or --gltf");
-    if (!video.empty() && out_render.empty()) throw Error("--video is only used with --render");
-    if (!(fps >= 0 && fps <= 1000)) throw Error("--fps must be in [0, 1000] (0: from the CSV or the video)");
+      throw apps::UsageError("nothing to write: give --csv, --render and/or --gltf");
+    if (!video.empty() && out_render.empty()) throw apps::UsageError("--video is only used with --render");
+    if (!(fps >= 0 && fps <= 1000)) throw apps::UsageError("--fps must be in [0, 1000] (0: from the CSV or the video)");
     if (panel_height != 0 && !(panel_height >= 16 && panel_height <= 4320))
-      throw Error("--render-height must be in [16, 4320] pixels (0: the video's)");
+      throw apps::UsageError("--render-height must be in [16, 4320] pixels (0: the video's)");
     if (include_gaze) {
       auto& excluded = sequence.retarget.excluded_prefixes;
       excluded.erase(std::remove(excluded.begin(), excluded.end(), "eyeLook"), excluded.end());
     }
     if (no_prior) sequence.retarget.prior_weight = 0;
-    sequence.validate();
-    if (no_prior && !prior_path.empty()) throw Error("--prior and --no-prior contradict each other");
+    apps::validate_usage(sequence);
+    if (no_prior && !prior_path.empty()) throw apps::UsageError("--prior and --no-prior contradict each other");
     std::vector<apps::NamedFile> inputs{{"--landmarks", landmarks_csv}, {"--avatar-landmarks", avatar_landmarks},
                                         {"--landmark-mean", mean_file}, {"--landmark-basis", basis_file},
                                         {"--prior", prior_path},        {"--video", video}};

@@ -83,7 +83,7 @@ void check_image_outputs(const ImageModeOptions& options, const fs::path& model_
 
 int track_images(const ImageModeOptions& options) {
   if (options.threads < 1 || options.threads > kMaxThreads)
-    throw Error("--threads must be in [1, " + std::to_string(kMaxThreads) + "]");
+    throw apps::UsageError("--threads must be in [1, " + std::to_string(kMaxThreads) + "]");
   const std::filesystem::path model_path = options.model.empty() ? default_model_path() : options.model;
   const std::vector<fs::path> paths = list_images(options.images, options.image_root);
   check_image_outputs(options, model_path, paths);

@@ -157,18 +157,16 @@ int main(int argc, char** argv) {
       for (const auto& [given, name] :
            {std::pair{!video.avatar.empty(), "--avatar"}, std::pair{!video.render.empty(), "--render"},
             std::pair{!video.prior.empty(), "--prior"}})
-        if (given) throw Error(std::string(name) + " is for videos (--video, --camera), not --images");
-      images.fit.validate();
-      images.detector.validate();
+        if (given) throw apps::UsageError(std::string(name) + " is for videos (--video, --camera), not --images");
+      apps::validate_usage(images.fit, images.detector);
       return apps::track_images(images);
     }
-    if (video.video.empty() && video.camera < 0) throw Error("give --images, --video or --camera");
-    if (!images.image_root.empty()) throw Error("--image-root is for --images lists, not videos");
+    if (video.video.empty() && video.camera < 0) throw apps::UsageError("give --images, --video or --camera");
+    if (!images.image_root.empty()) throw apps::UsageError("--image-root is for --images lists, not videos");
     video.threads = images.threads;
     video.tracker.detection_fit.parallel = video.tracker.tracking_fit.parallel = images.threads > 1;
-    video.tracker.validate();
-    video.retarget.validate();
-    if (video.avatar.empty() && !video.render.empty()) throw Error("--render needs --avatar");
+    apps::validate_usage(video.tracker, video.retarget);
+    if (video.avatar.empty() && !video.render.empty()) throw apps::UsageError("--render needs --avatar");
     return apps::track_video(video);
   });
 }

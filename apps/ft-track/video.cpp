@@ -132,8 +132,8 @@ class OnePassAnimation {
 
 int track_video(const VideoModeOptions& options) {
   if (options.threads < 1 || options.threads > kMaxThreads)
-    throw Error("--threads must be in [1, " + std::to_string(kMaxThreads) + "]");
-  if (options.max_frames < 0) throw Error("--max-frames must be >= 0 (0: all)");
+    throw apps::UsageError("--threads must be in [1, " + std::to_string(kMaxThreads) + "]");
+  if (options.max_frames < 0) throw apps::UsageError("--max-frames must be >= 0 (0: all)");
   omp_set_num_threads(options.threads);
   const std::filesystem::path model_path = options.model.empty() ? default_model_path() : options.model;
   std::vector<NamedFile> inputs{{"--model", model_path},

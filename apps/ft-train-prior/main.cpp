@@ -68,13 +68,12 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--out", out, "Prior file to write (.ftm)")->required();
   return apps::run_tool("ft-train-prior", app, argc, argv, [&] {
-    options.validate();
-    synthetic.validate();
+    apps::validate_usage(options, synthetic);
     if (!(synthetic_seconds >= 0 && synthetic_seconds <= kMaxSyntheticSeconds) || sequences < 1)
-      throw Error("--synthetic-seconds must be in [0, " + std::to_string(static_cast<int>(kMaxSyntheticSeconds)) +
-                  "], --synthetic-sequences >= 1");
+      throw apps::UsageError("--synthetic-seconds must be in [0, " +
+                             std::to_string(static_cast<int>(kMaxSyntheticSeconds)) + "], --synthetic-sequences >= 1");
     if (csv_files.empty() && synthetic_seconds <= 0)
-      throw Error("nothing to train on: give --csv and/or --synthetic-seconds");
+      throw apps::UsageError("nothing to train on: give --csv and/or --synthetic-seconds");
     std::vector<apps::NamedFile> inputs = apps::avatar_inputs("--avatar", avatar_path);
     inputs.push_back({"--avatar-landmarks", landmark_file});
     for (const auto& file : csv_files) inputs.push_back({"--csv", file});

@@ -132,13 +132,8 @@ int main(int argc, char** argv) {
   app.add_flag("--no-mirror", no_mirror, "Do not add mirrored copies of the training data");
   return apps::run_tool("ft-train", app, argc, argv, [&] {
     shape_options.add_mirrored = texture_options.add_mirrored = patch_options.add_mirrored = !no_mirror;
-    dataset_options.validate();
-    shape_options.validate();
-    texture_options.validate();
-    patch_options.validate();
-    profile_options.validate();
-    detector_options.validate();
-    start_options.validate();
+    apps::validate_usage(dataset_options, shape_options, texture_options, patch_options, profile_options,
+                         detector_options, start_options);
     // Everything that can be refused is refused here, before the minutes of training.
     apps::check_outputs({{"--data", dataset_options.directory},
                          {"--list", dataset_options.list_file},

@@ -187,8 +187,8 @@ TEST_CASE("ft-eval refuses bad input with exit code 1 and one clear line") {
   }
   SECTION("a threshold that is not a fraction") {
     const Run r = run_eval(f.truth() + " --csv " + f.path("a.csv") + " --threshold 8");
-    CHECK(r.exit_code == 1);
-    CHECK_THAT(r.output, Catch::Contains("--threshold"));
+    CHECK(r.exit_code == 2);  // a usage mistake, like a parse error
+    CHECK_THAT(r.output, Catch::Contains("--threshold") && Catch::EndsWith("(see --help)\n"));
   }
 }
 
@@ -248,7 +248,7 @@ TEST_CASE("ft-eval --images: an image without truth is one clear error, or left 
 TEST_CASE("ft-eval needs results CSVs or images to fit") {
   Fixture f;
   const Run r = run_eval(f.truth());
-  CHECK(r.exit_code == 1);
+  CHECK(r.exit_code == 2);
   CHECK_THAT(r.output, Catch::StartsWith("ft-eval: error: ") && Catch::Contains("nothing to evaluate"));
   CHECK(line_count(r.output) == 1);
   const Run bad_method = run_eval(f.truth() + " --images " + f.path("truth") + " --method aam");

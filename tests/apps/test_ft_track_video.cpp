@@ -149,8 +149,22 @@ TEST_CASE("ft-track: bad videos and outputs are one-line errors or failed rows, 
   }
   SECTION("--render without --avatar") {
     const ToolRun r = track("--video x.mp4 --render " + (out / "r.mp4").string());
-    CHECK(r.exit_code == 1);
+    CHECK(r.exit_code == 2);
     CHECK_THAT(r.output, Catch::Contains("--render needs --avatar"));
+  }
+  SECTION("options that do not go together are usage errors: one line, exit code 2") {
+    for (const auto& [arguments, message] :
+         {std::pair<std::string, std::string>{"--video x.mp4 --image-root " + out.path().string(),
+                                              "--image-root is for"},
+          {"--images " + out.path().string() + " --render r.mp4", "--render is for videos"},
+          {"", "give --images, --video or --camera"},
+          {"--video x.mp4 --tracking-iterations 0", "at least one full iteration"}}) {
+      const ToolRun r = track(arguments);
+      INFO(arguments);
+      CHECK(r.exit_code == 2);
+      CHECK_THAT(r.output, Catch::StartsWith("ft-track: error: ") && Catch::Contains(message) &&
+                               Catch::EndsWith("(see --help)\n"));
+    }
   }
   // None of these touched the existing CSV.
   CHECK(slurp(out / "t.csv") == "precious\n");

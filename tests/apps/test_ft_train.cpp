@@ -123,7 +123,14 @@ TEST_CASE("ft-train refuses bad input with one clear line") {
   }
   SECTION("missing --out") {
     const Run r = run("ft-train --data " + dir.path().string());
-    CHECK(r.exit_code != 0);
+    CHECK(r.exit_code == 2);
+  }
+  SECTION("an option value its Options struct refuses is a usage error") {
+    const Run r =
+        run("ft-train --data " + dir.path().string() + " --out " + (dir / "m.ftm").string() + " --texture-variance 2");
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.output, Catch::StartsWith("ft-train: error: ") && Catch::EndsWith("(see --help)\n"));
+    CHECK_FALSE(std::filesystem::exists(dir / "m.ftm"));
   }
   SECTION("ft-inspect on a file that is not a model") {
     std::ofstream(dir / "x.ftm") << "hello";

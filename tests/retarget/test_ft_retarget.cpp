@@ -145,8 +145,14 @@ TEST_CASE("ft-retarget writes the CSV, the glTF animation and the video; bad inp
   CHECK_THAT(twice.output, Catch::Contains("would write over another output (--csv"));
   CHECK_FALSE(std::filesystem::exists(dir / "o.mp4"));
   const Run nan_fps = run(base + " --fps nan --csv " + (dir / "x.csv").string());
-  CHECK(nan_fps.exit_code == 1);
+  CHECK(nan_fps.exit_code == 2);
   CHECK_THAT(nan_fps.output, Catch::Contains("--fps must be in [0, 1000]"));
+  const Run nothing = run(base);
+  CHECK(nothing.exit_code == 2);
+  CHECK_THAT(nothing.output, Catch::Contains("nothing to write") && Catch::EndsWith("(see --help)\n"));
+  const Run both = run(base + " --no-prior --prior p.ftm --csv " + (dir / "x.csv").string());
+  CHECK(both.exit_code == 2);
+  CHECK_THAT(both.output, Catch::Contains("contradict"));
   const Run not_video = run(base + " --render " + (dir / "v.mp4").string() + " --video " + (dir / "bad.csv").string());
   CHECK(not_video.exit_code == 1);
   CHECK_THAT(not_video.output, Catch::StartsWith("ft-retarget: error: ") && Catch::Contains("bad.csv: cannot open"));

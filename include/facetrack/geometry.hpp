@@ -6,6 +6,8 @@
 // Coordinates are 0-based pixel centres: pixel (0, 0) covers [-0.5, 0.5]^2.
 
 #include <Eigen/Core>
+#include <array>
+#include <vector>
 
 namespace facetrack {
 
@@ -47,5 +49,14 @@ Eigen::RowVector2d centroid(const Shape2D& shape);
 
 // Mean point-to-point distance between two shapes of the same size.
 double mean_point_error(const Shape2D& a, const Shape2D& b);
+
+// Three point indices.
+using Triangle = std::array<int, 3>;
+
+// Delaunay triangulation of the points (OpenCV's Subdiv2D), at any scale: every triangle has
+// (b - a) x (c - a) > 0 in the points' own coordinates (counter-clockwise with y up, clockwise on
+// screen with y down), starts at its smallest index, and the list is sorted, so that the same
+// points always give the same list. Degenerate (collinear) triangles are left out.
+std::vector<Triangle> delaunay_triangulation(const Shape2D& points);
 
 }  // namespace facetrack

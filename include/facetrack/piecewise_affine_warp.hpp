@@ -15,12 +15,6 @@
 
 namespace facetrack {
 
-using Triangle = std::array<int, 3>;
-
-// Delaunay triangulation of the points (OpenCV's Subdiv2D), triangles with counter-clockwise
-// vertex order in image coordinates (y down), sorted for reproducibility.
-std::vector<Triangle> delaunay_triangulation(const Shape2D& points);
-
 class PiecewiseAffineWarp {
  public:
   struct Pixel {

@@ -1,7 +1,9 @@
 #include "facetrack/geometry.hpp"
 
+#include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <opencv2/imgproc.hpp>
 
 namespace facetrack {
 
@@ -75,6 +77,47 @@ SimilarityTransform align_similarity(const Shape2D& from, const Shape2D& to) {
 double mean_point_error(const Shape2D& a, const Shape2D& b) {
   assert(a.rows() == b.rows());
   return (a - b).rowwise().norm().mean();
+}
+
+}  // namespace facetrack
+
+namespace facetrack {
+
+std::vector<Triangle> delaunay_triangulation(const Shape2D& points) {
+  // Subdiv2D works in float inside an integer rectangle: the points are mapped to [100, 1100]^2
+  // first, so that neither rounding nor the rectangle depends on their own scale (metres for an
+  // avatar, pixels for an image). The rectangle is far larger than the points because Subdiv2D
+  // starts from three virtual vertices at three times its size: near ones would sit inside the
+  // circumcircles of thin triangles on the hull and take their place.
+  const Eigen::RowVector2d lo = points.colwise().minCoeff();
+  const Eigen::RowVector2d hi = points.colwise().maxCoeff();
+  const double scale = 1000.0 / std::max((hi - lo).maxCoeff(), 1e-12);
+  const Shape2D mapped = ((points.rowwise() - lo) * scale).array() + 100.0;
+  cv::Subdiv2D subdiv(cv::Rect(0, 0, 100000, 100000));
+  for (Eigen::Index i = 0; i < mapped.rows(); ++i)
+    subdiv.insert(cv::Point2f(static_cast<float>(mapped(i, 0)), static_cast<float>(mapped(i, 1))));
+
+  auto index_of = [&](float x, float y) {
+    for (Eigen::Index i = 0; i < mapped.rows(); ++i)
+      if (std::abs(mapped(i, 0) - x) < 1e-2 && std::abs(mapped(i, 1) - y) < 1e-2) return static_cast<int>(i);
+    return -1;
+  };
+  std::vector<cv::Vec6f> list;
+  subdiv.getTriangleList(list);
+  std::vector<Triangle> triangles;
+  for (const auto& t : list) {
+    Triangle tri{index_of(t[0], t[1]), index_of(t[2], t[3]), index_of(t[4], t[5])};
+    if (tri[0] < 0 || tri[1] < 0 || tri[2] < 0) continue;  // touches Subdiv2D's outer vertices
+    const Eigen::Vector2d a = mapped.row(tri[0]), b = mapped.row(tri[1]), c = mapped.row(tri[2]);
+    const double cross = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
+    if (std::abs(cross) < 1e-6) continue;
+    if (cross < 0) std::swap(tri[1], tri[2]);
+    std::rotate(tri.begin(), std::min_element(tri.begin(), tri.end()), tri.end());
+    triangles.push_back(tri);
+  }
+  std::sort(triangles.begin(), triangles.end());
+  triangles.erase(std::unique(triangles.begin(), triangles.end()), triangles.end());
+  return triangles;
 }
 
 }  // namespace facetrack

@@ -69,45 +69,6 @@ float bilinear(const cv::Mat& image, double x, double y) {
   return static_cast<float>(top * (1 - fy) + bottom * fy);
 }
 
-std::vector<Triangle> delaunay_triangulation(const Shape2D& points) {
-  const Eigen::RowVector2d lo = points.colwise().minCoeff();
-  const Eigen::RowVector2d hi = points.colwise().maxCoeff();
-  const double margin = 1.0 + 0.1 * (hi - lo).maxCoeff();
-  const cv::Rect2f bounds(static_cast<float>(lo.x() - margin), static_cast<float>(lo.y() - margin),
-                          static_cast<float>(hi.x() - lo.x() + 2 * margin),
-                          static_cast<float>(hi.y() - lo.y() + 2 * margin));
-  // Subdiv2D works in integer-rounded rectangles; shift so the box starts at the origin.
-  cv::Subdiv2D subdiv(
-      cv::Rect(0, 0, static_cast<int>(std::ceil(bounds.width)) + 1, static_cast<int>(std::ceil(bounds.height)) + 1));
-  for (int i = 0; i < points.rows(); ++i)
-    subdiv.insert(
-        cv::Point2f(static_cast<float>(points(i, 0) - bounds.x), static_cast<float>(points(i, 1) - bounds.y)));
-
-  auto index_of = [&](float x, float y) {
-    for (int i = 0; i < points.rows(); ++i) {
-      if (std::abs(points(i, 0) - bounds.x - x) < 1e-3 && std::abs(points(i, 1) - bounds.y - y) < 1e-3) return i;
-    }
-    return -1;
-  };
-  std::vector<cv::Vec6f> list;
-  subdiv.getTriangleList(list);
-  std::vector<Triangle> triangles;
-  for (const auto& t : list) {
-    Triangle tri{index_of(t[0], t[1]), index_of(t[2], t[3]), index_of(t[4], t[5])};
-    if (tri[0] < 0 || tri[1] < 0 || tri[2] < 0) continue;  // touches Subdiv2D's outer vertices
-    const Eigen::Vector2d a = point(points, tri[0]), b = point(points, tri[1]), c = point(points, tri[2]);
-    const double cross = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
-    if (std::abs(cross) < 1e-9) continue;
-    if (cross < 0) std::swap(tri[1], tri[2]);
-    // Canonical rotation: smallest index first.
-    std::rotate(tri.begin(), std::min_element(tri.begin(), tri.end()), tri.end());
-    triangles.push_back(tri);
-  }
-  std::sort(triangles.begin(), triangles.end());
-  triangles.erase(std::unique(triangles.begin(), triangles.end()), triangles.end());
-  return triangles;
-}
-
 PiecewiseAffineWarp::PiecewiseAffineWarp(Shape2D reference, std::vector<Triangle> triangles, cv::Size frame_size)
     : reference_(std::move(reference)), triangles_(std::move(triangles)), frame_size_(frame_size) {
   cv::Mat taken = cv::Mat::zeros(frame_size_, CV_8U);

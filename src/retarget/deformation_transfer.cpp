@@ -2,9 +2,9 @@
 #include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <cmath>
-#include <opencv2/imgproc.hpp>
 
 #include "facetrack/error.hpp"
+#include "facetrack/geometry.hpp"
 #include "facetrack/key_shapes.hpp"
 
 namespace facetrack {
@@ -23,44 +23,13 @@ void DeformationTransferOptions::validate() const {
 }
 
 std::vector<MeshTriangle> landmark_triangulation(const Points3D& landmarks) {
-  const Eigen::Index n = landmarks.rows();
-  // Subdiv2D wants a bounding rectangle with integer corners; scale the points up so that
-  // float rounding cannot merge two of them.
-  const Eigen::RowVector2d lo = landmarks.leftCols<2>().colwise().minCoeff();
-  const Eigen::RowVector2d hi = landmarks.leftCols<2>().colwise().maxCoeff();
-  const double extent = std::max((hi - lo).maxCoeff(), 1e-9);
-  const double scale = 1000.0 / extent;
-  cv::Subdiv2D subdiv(cv::Rect(-100, -100, 1201, 1201));
-  std::vector<cv::Point2f> points;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    points.emplace_back(static_cast<float>((landmarks(i, 0) - lo.x()) * scale),
-                        static_cast<float>((hi.y() - landmarks(i, 1)) * scale));  // y up -> image y down
-    subdiv.insert(points.back());
-  }
-  auto index_of = [&](float x, float y) {
-    for (Eigen::Index i = 0; i < n; ++i)
-      if (std::abs(points[i].x - x) < 1e-2f && std::abs(points[i].y - y) < 1e-2f) return static_cast<int>(i);
-    return -1;
-  };
-  std::vector<cv::Vec6f> list;
-  subdiv.getTriangleList(list);
+  // Delaunay of the frontal (x, y) projection; with y up, its triangles are counter-clockwise
+  // seen from the front (+z).
+  const Shape2D frontal = landmarks.leftCols<2>();
   std::vector<MeshTriangle> triangles;
-  for (const auto& t : list) {
-    MeshTriangle tri{index_of(t[0], t[1]), index_of(t[2], t[3]), index_of(t[4], t[5])};
-    if (tri[0] < 0 || tri[1] < 0 || tri[2] < 0) continue;  // uses Subdiv2D's outer corners
-    if (std::all_of(tri.begin(), tri.end(), [](int i) { return i >= 60 && i < 68; })) continue;  // inside the mouth
-    // Counter-clockwise seen from the front (+z), i.e. in the avatar's x-y plane.
-    const Eigen::Vector2d a = landmarks.row(tri[0]).head<2>().transpose();
-    const Eigen::Vector2d b = landmarks.row(tri[1]).head<2>().transpose();
-    const Eigen::Vector2d c = landmarks.row(tri[2]).head<2>().transpose();
-    const double cross = (b - a).x() * (c - a).y() - (b - a).y() * (c - a).x();
-    if (std::abs(cross) < 1e-12) continue;
-    if (cross < 0) std::swap(tri[1], tri[2]);
-    std::rotate(tri.begin(), std::min_element(tri.begin(), tri.end()), tri.end());
-    triangles.push_back(tri);
-  }
-  std::sort(triangles.begin(), triangles.end());
-  triangles.erase(std::unique(triangles.begin(), triangles.end()), triangles.end());
+  for (const Triangle& tri : delaunay_triangulation(frontal))
+    if (!std::all_of(tri.begin(), tri.end(), [](int i) { return i >= 60 && i < 68; }))  // inside the mouth
+      triangles.push_back(tri);
   return triangles;
 }
 

@@ -156,21 +156,29 @@ RetargetResult Retargeter::fit_frame(const Shape2D& landmarks, const std::vector
   RetargetResult result;
   ceres::Solver::Summary summary;
   double normaliser = 1.0;
-  auto pose_step = [&] {
+  // The pose as Ceres' parameter blocks (Euler angles; scale and translation) and back; the
+  // angles are brought back to their principal range.
+  auto pose_to_parameters = [&] {
     euler[0] = pose.rotation.x();
     euler[1] = pose.rotation.y();
     euler[2] = pose.rotation.z();
     st[0] = pose.scale;
     st[1] = pose.translation.x();
     st[2] = pose.translation.y();
+  };
+  auto parameters_to_pose = [&] {
+    pose.rotation = matrix_to_euler(euler_to_matrix(Eigen::Vector3d(euler[0], euler[1], euler[2])));
+    pose.scale = st[0];
+    pose.translation = Eigen::Vector2d(st[1], st[2]);
+  };
+  auto pose_step = [&] {
+    pose_to_parameters();
     ceres::Problem problem;
     problem.AddResidualBlock(
         costs::PoseReprojection::create(shape.data(), targets.data(), sqrt_w.data(), 68, normaliser), nullptr, euler,
         st);
     ceres::Solve(solver_options, &problem, &summary);
-    pose.rotation = matrix_to_euler(euler_to_matrix(Eigen::Vector3d(euler[0], euler[1], euler[2])));
-    pose.scale = st[0];
-    pose.translation = Eigen::Vector2d(st[1], st[2]);
+    parameters_to_pose();
     return summary.IsSolutionUsable();
   };
 
@@ -232,12 +240,7 @@ RetargetResult Retargeter::fit_frame(const Shape2D& landmarks, const std::vector
     // Alternation crawls along the valleys where pose and expression trade off (pitch against
     // jawOpen, yaw against jawLeft/Right); a joint bounded Levenberg-Marquardt step from where
     // it stopped reaches the minimum (docs/retargeting.md has the figures).
-    euler[0] = pose.rotation.x();
-    euler[1] = pose.rotation.y();
-    euler[2] = pose.rotation.z();
-    st[0] = pose.scale;
-    st[1] = pose.translation.x();
-    st[2] = pose.translation.y();
+    pose_to_parameters();
     ceres::Problem problem;
     problem.AddResidualBlock(
         new costs::JointReprojection(keys_.neutral.data(), &basis_, targets.data(), sqrt_w.data(), 68, normaliser),
@@ -259,9 +262,7 @@ RetargetResult Retargeter::fit_frame(const Shape2D& landmarks, const std::vector
       result.message = "joint step failed: " + summary.message;
       return result;
     }
-    pose.rotation = matrix_to_euler(euler_to_matrix(Eigen::Vector3d(euler[0], euler[1], euler[2])));
-    pose.scale = st[0];
-    pose.translation = Eigen::Vector2d(st[1], st[2]);
+    parameters_to_pose();
     shape = shape_of(b);
   } else if (!pose_step()) {
     // A last pose step, so that the pose belongs to the final coefficients.

@@ -10,6 +10,7 @@
 #include "facetrack/gltf_animation.hpp"
 #include "facetrack/tracking_csv.hpp"
 #include "facetrack/weak_perspective.hpp"
+#include "run_tool.hpp"
 #include "test_data.hpp"
 
 using namespace facetrack;
@@ -18,21 +19,9 @@ using facetrack::testing::TempDir;
 
 namespace {
 
-struct Run {
-  int exit_code;
-  std::string output;
-};
-
+using Run = facetrack::testing::ToolRun;
 Run run(const std::string& arguments) {
-  const std::string command = std::string(FACETRACK_BIN_DIR) + "/" + arguments + " 2>&1";
-  Run result{-1, {}};
-  FILE* pipe = popen(command.c_str(), "r");
-  REQUIRE(pipe);
-  char buffer[4096];
-  while (std::fgets(buffer, sizeof buffer, pipe)) result.output += buffer;
-  const int status = pclose(pipe);
-  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return result;
+  return facetrack::testing::run_tool(arguments);
 }
 
 }  // namespace

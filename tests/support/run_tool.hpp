@@ -1,5 +1,6 @@
 #pragma once
-// Running the built command-line tools from the end-to-end tests.
+// Running the built command-line tools from the end-to-end tests (the test target defines
+// FACETRACK_BIN_DIR, the folder of the built tools).
 
 #include <sys/wait.h>
 

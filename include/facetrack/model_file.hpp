@@ -8,6 +8,7 @@
 
 #include <Eigen/Core>
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <filesystem>
 #include <string>
@@ -117,6 +118,10 @@ std::filesystem::path output_file(const std::filesystem::path& path);
 // `path` is a regular file (or a link to one): a device such as /dev/zero or a pipe would be
 // read forever.
 void require_regular_file(const std::filesystem::path& path, const std::string& what);
+
+// Throws Error("<path>:<line>: <what>"), or "<path>: <what>" for line 0: how the text readers
+// name the place of a problem in a file.
+[[noreturn]] void throw_file_error(const std::filesystem::path& path, std::size_t line, const std::string& what);
 
 // Temporary files that a SIGINT or SIGTERM must not leave behind: the writers register them
 // while they are open, and install_interrupt_cleanup() (called once by each tool) removes the

@@ -46,14 +46,6 @@ double inter_ocular_distance(const Shape2D& shape) {
 
 namespace {
 
-[[noreturn]] void fail(const std::filesystem::path& path, int line, const std::string& what) {
-  std::ostringstream message;
-  message << path.string();
-  if (line > 0) message << ":" << line;
-  message << ": " << what;
-  throw Error(message.str());
-}
-
 // A line quoted in a message: at most 40 characters, anything unprintable as '?' (a binary file
 // given as a .pts must not put control characters on the terminal).
 std::string quoted_line(const std::string& line) {
@@ -79,7 +71,7 @@ bool parse_double(const std::string& token, double& value) {
 Shape2D read_pts(const std::filesystem::path& path, int expected_points) {
   require_regular_file(path, "landmark file");
   std::ifstream in(path);
-  if (!in) fail(path, 0, "cannot open landmark file");
+  if (!in) throw_file_error(path, 0, "cannot open landmark file");
 
   std::vector<Eigen::Vector2d> points;
   int declared_points = -1;
@@ -93,13 +85,13 @@ Shape2D read_pts(const std::filesystem::path& path, int expected_points) {
     std::istringstream tokens(line);
     std::string first;
     if (!(tokens >> first)) continue;  // blank line
-    if (saw_close) fail(path, line_number, "unexpected text after the closing '}'");
+    if (saw_close) throw_file_error(path, line_number, "unexpected text after the closing '}'");
     if (first == "version:") continue;
     if (first == "n_points:") {
       std::string count;
       double value = 0;
       if (!(tokens >> count) || !parse_double(count, value) || value < 0 || value != int(value))
-        fail(path, line_number, "n_points is not a whole number");
+        throw_file_error(path, line_number, "n_points is not a whole number");
       declared_points = int(value);
       continue;
     }
@@ -108,26 +100,27 @@ Shape2D read_pts(const std::filesystem::path& path, int expected_points) {
       continue;
     }
     if (first == "}") {
-      if (!in_braces) fail(path, line_number, "'}' without '{'");
+      if (!in_braces) throw_file_error(path, line_number, "'}' without '{'");
       saw_close = true;
       continue;
     }
     std::string second, extra;
     double x = 0, y = 0;
     if (!(tokens >> second) || (tokens >> extra))
-      fail(path, line_number, "expected two coordinates 'x y', got " + quoted_line(line));
+      throw_file_error(path, line_number, "expected two coordinates 'x y', got " + quoted_line(line));
     if (!parse_double(first, x) || !parse_double(second, y))
-      fail(path, line_number, "non-numeric coordinate in " + quoted_line(line));
+      throw_file_error(path, line_number, "non-numeric coordinate in " + quoted_line(line));
     points.emplace_back(x - 1.0, y - 1.0);  // iBUG is 1-based
   }
-  if (in_braces && !saw_close) fail(path, line_number, "missing closing '}'");
+  if (in_braces && !saw_close) throw_file_error(path, line_number, "missing closing '}'");
   if (declared_points >= 0 && declared_points != int(points.size()))
-    fail(path, 0,
-         "header says n_points " + std::to_string(declared_points) + " but the file has " +
-             std::to_string(points.size()) + " points");
+    throw_file_error(path, 0,
+                     "header says n_points " + std::to_string(declared_points) + " but the file has " +
+                         std::to_string(points.size()) + " points");
   if (expected_points > 0 && int(points.size()) != expected_points)
-    fail(path, 0, "expected " + std::to_string(expected_points) + " points, found " + std::to_string(points.size()));
-  if (points.empty()) fail(path, 0, "no points");
+    throw_file_error(path, 0,
+                     "expected " + std::to_string(expected_points) + " points, found " + std::to_string(points.size()));
+  if (points.empty()) throw_file_error(path, 0, "no points");
 
   Shape2D shape(points.size(), 2);
   for (std::size_t i = 0; i < points.size(); ++i) shape.row(i) = points[i].transpose();

@@ -291,6 +291,12 @@ fs::path output_file(const fs::path& path) {
   return target;
 }
 
+void throw_file_error(const fs::path& path, std::size_t line, const std::string& what) {
+  std::string message = path.string();
+  if (line > 0) message += ":" + std::to_string(line);
+  throw Error(message + ": " + what);
+}
+
 void require_regular_file(const fs::path& path, const std::string& what) {
   std::error_code ec;
   const fs::file_status status = fs::status(path, ec);

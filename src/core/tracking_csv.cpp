@@ -22,14 +22,6 @@ constexpr int kPoints = 68;
 constexpr double kMaxPixelCoordinate = 1e6;
 const char* const kPoseColumns[6] = {"pose_Rx", "pose_Ry", "pose_Rz", "pose_scale", "pose_Tx", "pose_Ty"};
 
-[[noreturn]] void fail(const fs::path& path, std::size_t line, const std::string& what) {
-  std::ostringstream message;
-  message << path.string();
-  if (line > 0) message << ":" << line;
-  message << ": " << what;
-  throw Error(message.str());
-}
-
 std::string trim(const std::string& text) {
   const auto first = text.find_first_not_of(" \t\r");
   if (first == std::string::npos) return {};
@@ -183,7 +175,7 @@ void write_tracking_csv(const fs::path& path, const TrackingCsv& csv) {
 TrackingCsv read_tracking_csv(const fs::path& path) {
   require_regular_file(path, "tracking CSV");
   std::ifstream in(path, std::ios::binary);
-  if (!in) fail(path, 0, "cannot open tracking CSV");
+  if (!in) throw_file_error(path, 0, "cannot open tracking CSV");
 
   std::string line;
   std::size_t line_number = 0;
@@ -195,14 +187,15 @@ TrackingCsv read_tracking_csv(const fs::path& path) {
       break;
     }
   }
-  if (header.empty()) fail(path, 0, "empty file (no header line)");
+  if (header.empty()) throw_file_error(path, 0, "empty file (no header line)");
   const std::size_t header_line = line_number;
 
   std::map<std::string, std::size_t> column;
   for (std::size_t c = 0; c < header.size(); ++c) {
     if (header[c].empty())
-      fail(path, header_line, "empty column name in the header (column " + std::to_string(c + 1) + ")");
-    if (!column.emplace(header[c], c).second) fail(path, header_line, "column '" + header[c] + "' appears twice");
+      throw_file_error(path, header_line, "empty column name in the header (column " + std::to_string(c + 1) + ")");
+    if (!column.emplace(header[c], c).second)
+      throw_file_error(path, header_line, "column '" + header[c] + "' appears twice");
   }
   auto find = [&](const std::string& name) -> long {
     const auto it = column.find(name);
@@ -215,7 +208,8 @@ TrackingCsv read_tracking_csv(const fs::path& path) {
       const std::string name = std::string(1, axis == 0 ? 'x' : 'y') + "_" + std::to_string(i);
       const long c = find(name);
       if (c < 0)
-        fail(path, header_line, "not a tracking CSV: no column " + name + " (68 landmarks x_0..x_67, y_0..y_67)");
+        throw_file_error(path, header_line,
+                         "not a tracking CSV: no column " + name + " (68 landmarks x_0..x_67, y_0..y_67)");
       xy[axis * kPoints + i] = static_cast<std::size_t>(c);
       known[static_cast<std::size_t>(c)] = true;
     }
@@ -248,12 +242,12 @@ TrackingCsv read_tracking_csv(const fs::path& path) {
     if (trim(line).empty()) continue;
     const std::vector<std::string> fields = split(line);
     if (fields.size() != header.size())
-      fail(path, line_number,
-           std::to_string(fields.size()) + " fields, the header has " + std::to_string(header.size()));
+      throw_file_error(path, line_number,
+                       std::to_string(fields.size()) + " fields, the header has " + std::to_string(header.size()));
     auto number = [&](std::size_t c, double& value) {
       if (fields[c].empty()) return false;
       if (!parse_number(fields[c], value))
-        fail(path, line_number, "column " + header[c] + ": '" + fields[c] + "' is not a number");
+        throw_file_error(path, line_number, "column " + header[c] + ": '" + fields[c] + "' is not a number");
       return true;
     };
     FrameResult frame;
@@ -261,12 +255,13 @@ TrackingCsv read_tracking_csv(const fs::path& path) {
     frame.frame = row_index;
     if (frame_col >= 0 && number(static_cast<std::size_t>(frame_col), value)) {
       if (value != std::floor(value) || value < 0 || value > std::numeric_limits<int>::max())
-        fail(path, line_number,
-             "column frame: '" + fields[static_cast<std::size_t>(frame_col)] + "' is not a frame index");
+        throw_file_error(path, line_number,
+                         "column frame: '" + fields[static_cast<std::size_t>(frame_col)] + "' is not a frame index");
       frame.frame = static_cast<int>(value);
     }
     if (time_col >= 0 && number(static_cast<std::size_t>(time_col), frame.timestamp) && frame.timestamp < 0)
-      fail(path, line_number, "column timestamp: '" + fields[static_cast<std::size_t>(time_col)] + "' is negative");
+      throw_file_error(path, line_number,
+                       "column timestamp: '" + fields[static_cast<std::size_t>(time_col)] + "' is negative");
     if (confidence_col >= 0)
       number(static_cast<std::size_t>(confidence_col), frame.confidence);
     else
@@ -275,7 +270,7 @@ TrackingCsv read_tracking_csv(const fs::path& path) {
     const bool has_landmarks = !fields[xy[0]].empty();
     if (success_col >= 0) {
       const std::string& s = fields[static_cast<std::size_t>(success_col)];
-      if (s != "0" && s != "1") fail(path, line_number, "column success: '" + s + "' is not 0 or 1");
+      if (s != "0" && s != "1") throw_file_error(path, line_number, "column success: '" + s + "' is not 0 or 1");
       frame.success = s == "1";
     } else {
       frame.success = has_landmarks;
@@ -286,9 +281,10 @@ TrackingCsv read_tracking_csv(const fs::path& path) {
         for (int i = 0; i < kPoints; ++i) {
           const std::size_t c = xy[axis * kPoints + i];
           if (!number(c, frame.shape(i, axis)))
-            fail(path, line_number, "column " + header[c] + ": empty on a success row");
+            throw_file_error(path, line_number, "column " + header[c] + ": empty on a success row");
           if (!(std::abs(frame.shape(i, axis)) < kMaxPixelCoordinate))
-            fail(path, line_number, "column " + header[c] + ": '" + fields[c] + "' is not a pixel coordinate");
+            throw_file_error(path, line_number,
+                             "column " + header[c] + ": '" + fields[c] + "' is not a pixel coordinate");
         }
       }
       double pose[6] = {0, 0, 0, 0, 0, 0};

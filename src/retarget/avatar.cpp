@@ -14,14 +14,6 @@ namespace facetrack {
 
 namespace {
 
-[[noreturn]] void fail(const fs::path& path, std::size_t line, const std::string& what) {
-  std::ostringstream message;
-  message << path.string();
-  if (line > 0) message << ":" << line;
-  message << ": " << what;
-  throw Error(message.str());
-}
-
 // The next whitespace-separated token of `text` from `pos`, or an empty view.
 std::string_view next_token(std::string_view text, std::size_t& pos) {
   while (pos < text.size() && (text[pos] == ' ' || text[pos] == '\t' || text[pos] == '\r')) ++pos;
@@ -49,7 +41,7 @@ struct ObjMesh {
 ObjMesh read_obj(const fs::path& path) {
   require_regular_file(path, "OBJ file");
   std::ifstream in(path, std::ios::binary);
-  if (!in) fail(path, 0, "cannot open OBJ file");
+  if (!in) throw_file_error(path, 0, "cannot open OBJ file");
   std::vector<double> coordinates;
   std::vector<std::array<long, 2>> face_lines;  // (line number, first index into `corners`)
   std::vector<long> corners;
@@ -64,7 +56,7 @@ ObjMesh read_obj(const fs::path& path) {
     if (kind == "v") {
       for (int k = 0; k < 3; ++k) {
         double value = 0;
-        if (!parse(next_token(text, pos), value)) fail(path, number, "bad vertex (expected 'v x y z')");
+        if (!parse(next_token(text, pos), value)) throw_file_error(path, number, "bad vertex (expected 'v x y z')");
         coordinates.push_back(value);
       }
     } else if (kind == "f") {
@@ -72,17 +64,17 @@ ObjMesh read_obj(const fs::path& path) {
       for (std::string_view token = next_token(text, pos); !token.empty(); token = next_token(text, pos)) {
         long index = 0;
         if (!parse(token.substr(0, token.find('/')), index) || index == 0)
-          fail(path, number, "bad face index '" + std::string(token) + "'");
+          throw_file_error(path, number, "bad face index '" + std::string(token) + "'");
         corners.push_back(index);
       }
-      if (corners.size() - first < 3) fail(path, number, "a face needs at least 3 vertices");
+      if (corners.size() - first < 3) throw_file_error(path, number, "a face needs at least 3 vertices");
       face_lines.push_back({static_cast<long>(number), static_cast<long>(first)});
       face_sizes.push_back(corners.size() - first);
     }
   }
   ObjMesh mesh;
   const long count = static_cast<long>(coordinates.size() / 3);
-  if (count == 0) fail(path, 0, "no vertices");
+  if (count == 0) throw_file_error(path, 0, "no vertices");
   mesh.vertices = Eigen::Map<const Points3D>(coordinates.data(), count, 3);
   for (std::size_t f = 0; f < face_sizes.size(); ++f) {
     int index[64];
@@ -91,8 +83,8 @@ ObjMesh read_obj(const fs::path& path) {
       const long raw = corners[static_cast<std::size_t>(face_lines[f][1]) + k];
       const long i = raw > 0 ? raw - 1 : count + raw;  // OBJ is 1-based; negative counts back
       if (i < 0 || i >= count)
-        fail(path, static_cast<std::size_t>(face_lines[f][0]),
-             "face index " + std::to_string(raw) + " outside the " + std::to_string(count) + " vertices");
+        throw_file_error(path, static_cast<std::size_t>(face_lines[f][0]),
+                         "face index " + std::to_string(raw) + " outside the " + std::to_string(count) + " vertices");
       index[k] = static_cast<int>(i);
     }
     for (std::size_t k = 1; k + 1 < n; ++k) mesh.triangles.push_back({index[0], index[k], index[k + 1]});
@@ -184,7 +176,7 @@ Points3D Avatar::landmark_delta(int j) const {
 std::vector<int> read_landmark_indices(const fs::path& path, int num_vertices) {
   require_regular_file(path, "landmark vertex file");
   std::ifstream in(path);
-  if (!in) fail(path, 0, "cannot open landmark vertex file");
+  if (!in) throw_file_error(path, 0, "cannot open landmark vertex file");
   std::vector<int> indices;
   std::string line;
   std::size_t number = 0;
@@ -194,26 +186,27 @@ std::vector<int> read_landmark_indices(const fs::path& path, int num_vertices) {
     std::size_t pos = 0;
     for (std::string_view token = next_token(text, pos); !token.empty(); token = next_token(text, pos)) {
       long value = 0;
-      if (!parse(token, value)) fail(path, number, "'" + std::string(token) + "' is not a vertex index");
+      if (!parse(token, value)) throw_file_error(path, number, "'" + std::string(token) + "' is not a vertex index");
       if (value < 0 || value >= num_vertices)
-        fail(path, number,
-             "vertex index " + std::to_string(value) + " outside the mesh's " + std::to_string(num_vertices) +
-                 " vertices");
+        throw_file_error(path, number,
+                         "vertex index " + std::to_string(value) + " outside the mesh's " +
+                             std::to_string(num_vertices) + " vertices");
       indices.push_back(static_cast<int>(value));
     }
   }
   if (indices.size() != 68)
-    fail(path, 0, std::to_string(indices.size()) + " landmark vertex indices (68 expected, iBUG order)");
+    throw_file_error(path, 0, std::to_string(indices.size()) + " landmark vertex indices (68 expected, iBUG order)");
   return indices;
 }
 
 Avatar load_obj_avatar(const fs::path& folder, const fs::path& landmark_file) {
   std::error_code ec;
-  if (!fs::is_directory(folder, ec)) fail(folder, 0, "not an OBJ avatar folder (not a folder)");
+  if (!fs::is_directory(folder, ec)) throw_file_error(folder, 0, "not an OBJ avatar folder (not a folder)");
   const fs::path neutral_path = folder / "neutral.obj";
-  if (!fs::exists(neutral_path, ec)) fail(neutral_path, 0, "missing (an OBJ avatar folder needs neutral.obj)");
+  if (!fs::exists(neutral_path, ec))
+    throw_file_error(neutral_path, 0, "missing (an OBJ avatar folder needs neutral.obj)");
   ObjMesh neutral = read_obj(neutral_path);
-  if (neutral.triangles.empty()) fail(neutral_path, 0, "no faces");
+  if (neutral.triangles.empty()) throw_file_error(neutral_path, 0, "no faces");
 
   std::vector<fs::path> files;
   for (const auto& entry : fs::directory_iterator(folder)) {
@@ -226,11 +219,12 @@ Avatar load_obj_avatar(const fs::path& folder, const fs::path& landmark_file) {
   for (const auto& file : files) {
     ObjMesh shape = read_obj(file);
     if (shape.vertices.rows() != neutral.vertices.rows())
-      fail(file, 0,
-           std::to_string(shape.vertices.rows()) + " vertices, neutral.obj has " +
-               std::to_string(neutral.vertices.rows()) + " (a blendshape must have the neutral's topology)");
+      throw_file_error(file, 0,
+                       std::to_string(shape.vertices.rows()) + " vertices, neutral.obj has " +
+                           std::to_string(neutral.vertices.rows()) +
+                           " (a blendshape must have the neutral's topology)");
     if (!shape.triangles.empty() && shape.triangles != neutral.triangles)
-      fail(file, 0, "its faces differ from neutral.obj's (a blendshape must have the neutral's topology)");
+      throw_file_error(file, 0, "its faces differ from neutral.obj's (a blendshape must have the neutral's topology)");
     deltas.push_back(shape.vertices - neutral.vertices);
     names.push_back(file.stem().string());
   }
@@ -249,12 +243,13 @@ Avatar load_obj_avatar(const fs::path& folder, const fs::path& landmark_file) {
 Avatar load_avatar(const fs::path& path, const fs::path& landmark_file) {
   std::error_code ec;
   if (fs::is_directory(path, ec)) return load_obj_avatar(path, landmark_file);
-  if (!fs::exists(path, ec)) fail(path, 0, "avatar not found (expected a .glb/.gltf file or an OBJ folder)");
+  if (!fs::exists(path, ec))
+    throw_file_error(path, 0, "avatar not found (expected a .glb/.gltf file or an OBJ folder)");
   std::string extension = path.extension().string();
   std::transform(extension.begin(), extension.end(), extension.begin(),
                  [](unsigned char c) { return std::tolower(c); });
   if (extension != ".glb" && extension != ".gltf")
-    fail(path, 0, "unknown avatar format (expected a .glb/.gltf file or an OBJ folder)");
+    throw_file_error(path, 0, "unknown avatar format (expected a .glb/.gltf file or an OBJ folder)");
   const fs::path landmarks = landmark_file.empty() ? path.parent_path() / "landmarks_ibug68.txt" : landmark_file;
   return load_gltf_avatar(path, landmarks);
 }

@@ -1,7 +1,7 @@
 # Benchmarks print the figures quoted in docs/results.md (each names its command there).
 find_package(CLI11 REQUIRED)
 add_executable(bench_shape_model bench_shape_model.cpp)
-target_link_libraries(bench_shape_model PRIVATE facetrack::facetrack CLI11::CLI11)
+target_link_libraries(bench_shape_model PRIVATE ft_app_common facetrack::facetrack CLI11::CLI11)
 
 add_executable(bench_fit bench_fit.cpp)
 target_link_libraries(bench_fit PRIVATE ft_app_common facetrack::facetrack CLI11::CLI11)
@@ -15,11 +15,11 @@ add_executable(peer_dlib peer_dlib.cpp)
 target_link_libraries(peer_dlib PRIVATE dlib_peer CLI11::CLI11 opencv_imgcodecs)
 target_compile_options(peer_dlib PRIVATE -Wall -Wextra -Wpedantic)
 add_executable(bench_retarget bench_retarget.cpp)
-target_link_libraries(bench_retarget PRIVATE facetrack::facetrack CLI11::CLI11)
+target_link_libraries(bench_retarget PRIVATE ft_app_common facetrack::facetrack CLI11::CLI11)
 
 add_executable(bench_video bench_video.cpp)
 find_package(Threads REQUIRED)
-target_link_libraries(bench_video PRIVATE dlib_peer CLI11::CLI11 OpenMP::OpenMP_CXX opencv_videoio Threads::Threads)
+target_link_libraries(bench_video PRIVATE ft_app_common dlib_peer CLI11::CLI11 OpenMP::OpenMP_CXX opencv_videoio Threads::Threads)
 
 add_executable(bench_animation_video bench_animation_video.cpp)
 target_link_libraries(bench_animation_video PRIVATE facetrack::facetrack CLI11::CLI11)

@@ -18,6 +18,7 @@
 #include <optional>
 #include <sstream>
 
+#include "app_common.hpp"
 #include "facetrack/dataset.hpp"
 #include "facetrack/error.hpp"
 #include "facetrack/evaluation.hpp"
@@ -256,7 +257,7 @@ void sweep_texture_weight(const FaceModel& model, const std::vector<Face>& faces
 
 int main(int argc, char** argv) {
   CLI::App app{"bench_fit: accuracy and speed of the fitter from detections on labelled images"};
-  std::filesystem::path model_path, data = "../shared", list = "data/300w-train-dev.txt";
+  std::filesystem::path model_path, data = apps::shared_data_root(), list = "data/300w-train-dev.txt";
   FitOptions fit_options;
   std::string approximation = "gaussian", final_approximation = "gaussian";
   RunSettings run;
@@ -265,15 +266,25 @@ int main(int argc, char** argv) {
   double adaptive_w1 = 0.6;
   std::string method = "clm", texture_scaling = "trace";
   app.add_option("--model", model_path, "Model file")->required();
-  app.add_option("--data", data, "The shared data root")->capture_default_str();
+  app.add_option("--data", data, "The shared data root ($FACETRACK_DATA, else ../shared)")->capture_default_str();
   app.add_option("--list", list, "Image list, relative to --data")->capture_default_str();
-  app.add_option("--windows", fit_options.windows)->capture_default_str();
-  app.add_option("--rigid-iterations", fit_options.rigid_iterations)->capture_default_str();
-  app.add_option("--iterations", fit_options.iterations)->capture_default_str();
-  app.add_option("--prior-weight", fit_options.prior_weight)->capture_default_str();
-  app.add_option("--covariance-floor", fit_options.covariance_floor)->capture_default_str();
-  app.add_option("--kde-sigma", fit_options.kde_sigma)->capture_default_str();
-  app.add_option("--temperatures", fit_options.temperatures)->capture_default_str();
+  app.add_option("--windows", fit_options.windows,
+                 "Search window per level, coarse to fine (odd, reference-frame pixels; one level per entry)")
+      ->capture_default_str();
+  app.add_option("--rigid-iterations", fit_options.rigid_iterations, "Pose-only steps per level")
+      ->capture_default_str();
+  app.add_option("--iterations", fit_options.iterations, "Full steps per level")->capture_default_str();
+  app.add_option("--prior-weight", fit_options.prior_weight,
+                 "Weight of the shape prior against the landmark terms (1: the paper's eq. 6)")
+      ->capture_default_str();
+  app.add_option("--covariance-floor", fit_options.covariance_floor,
+                 "Gaussian responses: added to every covariance (px^2)")
+      ->capture_default_str();
+  app.add_option("--kde-sigma", fit_options.kde_sigma, "KDE responses: the kernel's standard deviation (px)")
+      ->capture_default_str();
+  app.add_option("--temperatures", fit_options.temperatures,
+                 "Response map temperature per level, coarse to fine (above 1 flattens; the last repeats)")
+      ->capture_default_str();
   app.add_option("--method", method, "The objective: the plain CLM, or CLM plus the AAM texture term")
       ->check(CLI::IsMember({"clm", "clm+aam"}))
       ->capture_default_str();
@@ -293,7 +304,10 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--texture-blur", fit_options.texture_blur, "Gaussian sigma on the texture's image (0: none)")
       ->capture_default_str();
-  app.add_option("--response", approximation)->check(CLI::IsMember({"gaussian", "kde"}))->capture_default_str();
+  app.add_option("--response", approximation,
+                 "Response map approximation: gaussian (the paper's eq. 5) or kde (mean-shift)")
+      ->check(CLI::IsMember({"gaussian", "kde"}))
+      ->capture_default_str();
   app.add_option("--init", run.init_mode,
                  "Start from the detector box moved by the model's start regressor (detector), the box placement "
                  "alone (box), or (to measure the patch experts alone) from the truth's similarity pose or its full "
@@ -308,7 +322,7 @@ int main(int argc, char** argv) {
                  "Cache of the matched detections: read if the file exists, else written (saves the detector's "
                  "time when comparing fit options)");
   app.add_flag("--per-image", run.per_image, "Print every image's initial and fitted error");
-  app.add_option("--final-response", final_approximation)
+  app.add_option("--final-response", final_approximation, "The approximation of the last (finest) level")
       ->check(CLI::IsMember({"gaussian", "kde"}))
       ->capture_default_str();
   app.add_option("--oracle-texture", oracle_texture_variance,

@@ -27,6 +27,7 @@
 #include <string>
 #include <vector>
 
+#include "app_common.hpp"
 #include "facetrack/animation_prior_training.hpp"
 #include "facetrack/avatar.hpp"
 #include "facetrack/error.hpp"
@@ -114,8 +115,7 @@ Figures run(const Retargeter& prototype, const std::vector<Shape2D>& observed, c
 
 int main(int argc, char** argv) {
   CLI::App app{"bench_retarget: retargeting accuracy and speed on synthetic truth (docs/retargeting.md)"};
-  const char* env = std::getenv("FACETRACK_DATA");
-  std::filesystem::path root = env && *env ? env : "../shared";
+  std::filesystem::path root = apps::shared_data_root();
   std::filesystem::path prior_path = "models/animation-prior.ftm";
   int frames = 1800;
   unsigned seed = 1001;

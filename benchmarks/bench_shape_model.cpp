@@ -10,6 +10,7 @@
 #include <cstdlib>
 #include <vector>
 
+#include "app_common.hpp"
 #include "facetrack/dataset.hpp"
 #include "facetrack/error.hpp"
 #include "facetrack/landmarks.hpp"
@@ -19,8 +20,7 @@ using namespace facetrack;
 
 int main(int argc, char** argv) {
   CLI::App app{"bench_shape_model: shape model reconstruction error of the held-out dev shapes"};
-  const char* env = std::getenv("FACETRACK_DATA");
-  std::filesystem::path root = env && *env ? env : "../shared";
+  std::filesystem::path root = apps::shared_data_root();
   app.add_option("data", root, "The shared data root ($FACETRACK_DATA, else ../shared)")->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {

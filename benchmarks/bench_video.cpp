@@ -17,6 +17,7 @@
 #include <opencv2/videoio.hpp>
 #include <thread>
 
+#include "app_common.hpp"
 #include "dlib_peer.hpp"
 #include "facetrack/error.hpp"
 #include "facetrack/face_model.hpp"
@@ -138,16 +139,18 @@ int recovery_frames(const FaceModel& model, const TrackerOptions& options, const
 
 int main(int argc, char** argv) {
   CLI::App app{"bench_video: tracking quality and speed on a video, against dlib"};
-  fs::path model_path, video = "../shared/video/talking-face.mp4",
-                       landmarks_3d = "../shared/avatars/ict-face/ibug68_mean_neutral.txt";
+  fs::path model_path, video = apps::shared_data_root() / "video" / "talking-face.mp4",
+                       landmarks_3d = apps::shared_data_root() / "avatars" / "ict-face" / "ibug68_mean_neutral.txt";
   int max_frames = 0, dlib_upsample = 0;
   bool no_dlib = false, no_profile_views = false;
   int fit_threads = 1, videos = 1;
   std::string method = "clm+aam";
   app.add_option("--model", model_path, "Model file (default: the shipped model)");
-  app.add_option("--video", video)->capture_default_str();
-  app.add_option("--landmarks-3d", landmarks_3d)->capture_default_str();
-  app.add_option("--max-frames", max_frames, "0: all")->capture_default_str();
+  app.add_option("--video", video, "The video to track")->capture_default_str();
+  app.add_option("--landmarks-3d", landmarks_3d,
+                 "3D landmarks of a mean head, for the head pose and the profile views (as ft-track)")
+      ->capture_default_str();
+  app.add_option("--max-frames", max_frames, "Track at most this many frames (0: all)")->capture_default_str();
   app.add_option("--dlib-upsample", dlib_upsample,
                  "pyramid_up steps before dlib's detector (the demo video's face "
                  "is large enough without)")

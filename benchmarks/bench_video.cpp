@@ -15,6 +15,7 @@
 #include <cstdio>
 #include <opencv2/core.hpp>
 #include <opencv2/videoio.hpp>
+#include <optional>
 #include <thread>
 
 #include "app_common.hpp"
@@ -123,15 +124,23 @@ void report(const char* name, const Run& run, int threads = 1) {
 
 // The face leaves the picture: `gap` blank frames inserted after frame `at`; how many frames
 // after its return until the tracker has it again.
-int recovery_frames(const FaceModel& model, const TrackerOptions& options, const fs::path& video, int at, int gap) {
+// How many frames after a gap of `gap` blank frames, inserted after frame `at`, the tracker finds
+// the face again: -1 when not within 50 frames, nullopt when the video is too short for the test.
+std::optional<int> recovery_frames(const FaceModel& model, const TrackerOptions& options, const fs::path& video, int at,
+                                   int gap) {
   cv::VideoCapture capture(video.string(), cv::CAP_FFMPEG);
   Tracker tracker(model, options);
   cv::Mat bgr;
-  for (int frame = 0; frame < at && capture.read(bgr); ++frame) tracker.track(to_gray8(bgr));
+  for (int frame = 0; frame < at; ++frame) {
+    if (!capture.read(bgr)) return std::nullopt;
+    tracker.track(to_gray8(bgr));
+  }
   const cv::Mat blank(bgr.size(), CV_8U, cv::Scalar(128));
   for (int k = 0; k < gap; ++k) tracker.track(blank);
-  for (int k = 0; k < 50 && capture.read(bgr); ++k)
+  for (int k = 0; k < 50; ++k) {
+    if (!capture.read(bgr)) return std::nullopt;
     if (tracker.track(to_gray8(bgr)).success()) return k;
+  }
   return -1;
 }
 
@@ -203,9 +212,17 @@ int main(int argc, char** argv) {
       std::printf("%d videos at once (one thread each): %zu frames in %.1f s, %.0f fps in total\n", videos, frames,
                   seconds, frames / seconds);
     }
+    // Re-detection after the face is gone: a separate run over the first 1,000 frames (not
+    // limited by --max-frames), then blank frames, then the video again.
     for (int gap : {5, 30}) {
-      const int k = recovery_frames(model, options, video, 1000, gap);
-      std::printf("face gone for %d blank frames after frame 1000: found again %d frames after its return\n", gap, k);
+      const std::optional<int> k = recovery_frames(model, options, video, 1000, gap);
+      if (!k)
+        std::printf("face gone for %d blank frames after frame 1000: not measured (the video is too short)\n", gap);
+      else if (*k < 0)
+        std::printf("face gone for %d blank frames after frame 1000: not found again within 50 frames\n", gap);
+      else
+        std::printf("face gone for %d blank frames after frame 1000: found again %d frames after its return\n", gap,
+                    *k);
     }
     if (!no_dlib) {
       const Run peer = run_dlib(video, max_frames, dlib_upsample);

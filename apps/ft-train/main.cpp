@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <functional>
 #include <iostream>
+#include <map>
 #include <memory>
 #include <optional>
 
@@ -51,8 +52,16 @@ int main(int argc, char** argv) {
   app.add_option("--texture-iod", texture_options.frame_inter_ocular,
                  "Texture frame resolution: pixels between the outer eye corners")
       ->capture_default_str();
+  const std::map<std::string, TextureRegion> texture_regions{{"eyes-lips", TextureRegion::EyesAndLips},
+                                                             {"face", TextureRegion::Face}};
+  app.add_option("--texture-region", texture_options.region,
+                 "Texture model region: eyes-lips (the paper's) or face (all 68 landmarks' hull; try it with "
+                 "--texture-iod 20, docs/results.md)")
+      ->transform(CLI::CheckedTransformer(texture_regions).description(""))
+      ->type_name("TEXT:{eyes-lips,face}")
+      ->default_str("eyes-lips");
   app.add_option("--texture-margin", texture_options.region_margin,
-                 "Eye and lip regions grown by this fraction of the inter-ocular distance")
+                 "Texture regions grown by this fraction of the inter-ocular distance")
       ->capture_default_str();
   app.add_option("--patch-scales", patch_options.scales,
                  "Patch expert reference scales, coarse to fine, as inter-ocular distances in pixels")
@@ -248,7 +257,7 @@ int main(int argc, char** argv) {
     std::printf("shape model: %d points, %d modes, %.1f%% of variance kept, %d training shapes%s\n",
                 shape_model.num_points(), shape_model.num_modes(), 100.0 * shape_model.variance_fraction(),
                 shape_model.training_shapes(), shape_options.add_mirrored ? " (with mirrors)" : "");
-    std::printf("texture model: %d x %d frame, %d triangles, %d eye/lip pixels, %d modes, %.1f%% of variance kept\n",
+    std::printf("texture model: %d x %d frame, %d triangles, %d texture pixels, %d modes, %.1f%% of variance kept\n",
                 texture_model.warp().frame_size().width, texture_model.warp().frame_size().height,
                 static_cast<int>(texture_model.warp().triangles().size()), texture_model.num_pixels(),
                 texture_model.num_modes(), 100.0 * texture_model.variance_fraction());

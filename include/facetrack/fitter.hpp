@@ -11,11 +11,10 @@
 // rigid steps (pose only), then full steps (pose and shape).
 //
 // With FitMethod::ClmAam (the paper's improved CLM) each step also linearises the AAM texture
-// term Q_aam (eq. 9) of the eye and lip pixels through the piecewise-affine warp of the current
-// shape, with the appearance basis projected out (eq. 14), and solves the combined system
-// H = (1 - w) H_c + w K H_a, g = (1 - w) g_c + w K g_a (eqs. 11 and 15). The shape prior is
-// added to H at full weight, as in the plain CLM, so that w = 1 (texture only) stays
-// regularised.
+// term Q_aam (eq. 9) of the eye and lip pixels (or the whole face's, as the texture model was
+// trained) through the piecewise-affine warp of the current shape, with the appearance basis projected out (eq. 14),
+// and solves the combined system H = (1 - w) H_c + w K H_a, g = (1 - w) g_c + w K g_a (eqs. 11 and 15). The shape prior
+// is added to H at full weight, as in the plain CLM, so that w = 1 (texture only) stays regularised.
 
 #include <memory>
 #include <opencv2/core.hpp>

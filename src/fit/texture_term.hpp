@@ -2,7 +2,8 @@
 // The AAM global texture term of the paper's section 2.2 (eqs. 9, 13, 14 and 16), private to
 // facetrack_fit (exposed here for the tests).
 //
-//   Q_aam = 1/2 || A0 + A c - t(W(x; p, q)) ||^2  over the eye and lip pixels x,
+//   Q_aam = 1/2 || A0 + A c - t(W(x; p, q)) ||^2  over the texture model's pixels x (the eyes
+//   and lips, or the whole face: TextureModelTrainingOptions::region),
 //
 // with the appearance parameters c optimised out ("project out", eq. 14): the residual and the
 // steepest-descent images are both projected off span(A), so Q_aam depends on (q, p) only.

@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
+#include <array>
 #include <opencv2/imgproc.hpp>
 
 #include "facetrack/error.hpp"
@@ -21,11 +22,15 @@ void TextureModelTrainingOptions::validate() const {
 
 namespace {
 
-// Frame pixels of the eye and lip regions: each region's landmarks' convex hull, grown by
-// `margin` pixels.
-cv::Mat region_mask(const Shape2D& reference, cv::Size size, double margin) {
+// Frame pixels of the chosen regions: each region's landmarks' convex hull, grown by `margin`
+// pixels (the frame holds only pixels inside the triangulated hull, so the face's growth past
+// the jaw is clipped there).
+cv::Mat region_mask(const Shape2D& reference, cv::Size size, double margin, TextureRegion which) {
   cv::Mat mask = cv::Mat::zeros(size, CV_8U);
-  const int regions[3][2] = {{36, 42}, {42, 48}, {48, 60}};
+  // Landmark index ranges [first, last): the eyes and the outer lips, or all 68 points.
+  const std::vector<std::array<int, 2>> regions = which == TextureRegion::Face
+                                                      ? std::vector<std::array<int, 2>>{{0, ibug68::kNumPoints}}
+                                                      : std::vector<std::array<int, 2>>{{36, 42}, {42, 48}, {48, 60}};
   for (const auto& r : regions) {
     std::vector<cv::Point2f> points;
     for (int i = r[0]; i < r[1]; ++i)
@@ -60,7 +65,8 @@ TextureModel make_texture_frame(const ShapeModel& shape_model, const TextureMode
                       static_cast<int>(std::ceil(hi.y())) + options.frame_border + 1);
 
   PiecewiseAffineWarp warp(reference, delaunay_triangulation(reference), size);
-  const cv::Mat regions = region_mask(reference, size, options.region_margin * options.frame_inter_ocular);
+  const cv::Mat regions =
+      region_mask(reference, size, options.region_margin * options.frame_inter_ocular, options.region);
   std::vector<int> mask;
   for (int i = 0; i < static_cast<int>(warp.pixels().size()); ++i) {
     const auto& px = warp.pixels()[i];

@@ -55,6 +55,25 @@ TEST_CASE("the texture frame holds the eye and lip regions") {
   CHECK(mask.at<std::uint8_t>(cvRound(ref(51, 1)), cvRound(ref(51, 0))) == 255);
 }
 
+TEST_CASE("the face region holds every frame pixel of the eyes and lips, and the nose and brows too") {
+  const ShapeModel shapes = train_shape_model(synthetic_training_shapes(100, 11));
+  TextureModelTrainingOptions options;
+  const cv::Mat eyes_lips = make_texture_frame(shapes, options).mask_image();
+  options.region = TextureRegion::Face;
+  const TextureModel face = make_texture_frame(shapes, options);
+  const cv::Mat mask = face.mask_image();
+  CHECK(cv::countNonZero(eyes_lips & ~mask) == 0);
+  // Grown past the jaw, the face's hull is clipped to the frame's triangulated pixels: all of them.
+  CHECK(face.num_pixels() == static_cast<int>(face.warp().pixels().size()));
+  const auto& ref = face.warp().reference();
+  // The nose tip, and halfway between each brow and its eye (the brows themselves are on the
+  // hull's edge).
+  for (const Eigen::RowVector2d& p :
+       {Eigen::RowVector2d(ref.row(30)), Eigen::RowVector2d((ref.row(19) + ref.row(37)) / 2),
+        Eigen::RowVector2d((ref.row(24) + ref.row(44)) / 2)})
+    CHECK(mask.at<std::uint8_t>(cvRound(p.y()), cvRound(p.x())) == 255);
+}
+
 TEST_CASE("texture normalisation gives zero mean and unit variance") {
   Eigen::VectorXf t(4);
   t << 1, 2, 3, 6;

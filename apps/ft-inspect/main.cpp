@@ -31,7 +31,7 @@ int main(int argc, char** argv) {
   std::filesystem::path figures;
   app.add_option("model", model_path, "Model file (.ftm)")->required();
   app.add_option("--figures", figures,
-                 "Folder to write shape_model.png (mean shape, triangulation, eye/lip mask) and "
+                 "Folder to write shape_model.png (mean shape, triangulation, texture mask) and "
                  "texture_model.png (mean texture and first modes at -/+2 sd)");
   return apps::run_tool("ft-inspect", app, argc, argv, [&] {
     const ModelFile file = ModelFile::load(model_path);

@@ -27,7 +27,8 @@ struct TextureModelTrainingOptions {
   // `ft-eval --images ... --method clm clm+aam`, model trained on the fit split): clm+aam 4.21%
   // with the eyes and lips (clm 4.25%); 4.15% with the face at frame_inter_ocular 20 (829
   // pixels against 666 for the eyes and lips at 40; fit time 1.29x clm's against 1.17x in the
-  // same bench_fit runs). The default stays the paper's.
+  // same bench_fit runs). On the demo video the face region tracks more steadily but follows the
+  // eyelids less (21 lid closures against 54, docs/results.md), so the default stays the paper's.
   TextureRegion region = TextureRegion::EyesAndLips;
   // The regions are their landmarks' convex hulls grown by this fraction of the inter-ocular
   // distance.

@@ -122,10 +122,8 @@ void report(const char* name, const Run& run, int threads = 1) {
       1000 * run.seconds / std::max<std::size_t>(1, run.shapes.size()), threads, threads == 1 ? "" : "s");
 }
 
-// The face leaves the picture: `gap` blank frames inserted after frame `at`; how many frames
-// after its return until the tracker has it again.
-// How many frames after a gap of `gap` blank frames, inserted after frame `at`, the tracker finds
-// the face again: -1 when not within 50 frames, nullopt when the video is too short for the test.
+// The face leaves the picture: how many frames after a gap of `gap` blank frames, inserted after frame `at`, the
+// tracker finds the face again: -1 when not within 50 frames, nullopt when the video is too short for the test.
 std::optional<int> recovery_frames(const FaceModel& model, const TrackerOptions& options, const fs::path& video, int at,
                                    int gap) {
   cv::VideoCapture capture(video.string(), cv::CAP_FFMPEG);
@@ -148,8 +146,9 @@ std::optional<int> recovery_frames(const FaceModel& model, const TrackerOptions&
 
 int main(int argc, char** argv) {
   CLI::App app{"bench_video: tracking quality and speed on a video, against dlib"};
-  fs::path model_path, video = apps::shared_data_root() / "video" / "talking-face.mp4",
-                       landmarks_3d = apps::shared_data_root() / "avatars" / "ict-face" / "ibug68_mean_neutral.txt";
+  const fs::path data = apps::shared_data_root();
+  fs::path model_path, video = data / "video" / "talking-face.mp4",
+                       landmarks_3d = data / "avatars" / "ict-face" / "ibug68_mean_neutral.txt";
   int max_frames = 0, dlib_upsample = 0;
   bool no_dlib = false, no_profile_views = false;
   int fit_threads = 1, videos = 1;

@@ -79,10 +79,6 @@ double mean_point_error(const Shape2D& a, const Shape2D& b) {
   return (a - b).rowwise().norm().mean();
 }
 
-}  // namespace facetrack
-
-namespace facetrack {
-
 std::vector<Triangle> delaunay_triangulation(const Shape2D& points) {
   // Subdiv2D works in float inside an integer rectangle: the points are mapped to [100, 1100]^2
   // first, so that neither rounding nor the rectangle depends on their own scale (metres for an

@@ -142,7 +142,7 @@ struct Measurement {
 
 Measurement measure(const FaceModel& model, const std::vector<Face>& faces, const FitOptions& fit_options,
                     const RunSettings& run) {
-  const Fitter fitter(model.shape, model.patches, &model.texture, fit_options);
+  const Fitter fitter(model.shape, model.patches, &model.texture, &model.texture_regressor, fit_options);
   Measurement m;
   for (const Face& face : faces) {
     const LabelledImage& item = *face.item;
@@ -297,6 +297,7 @@ int main(int argc, char** argv) {
   app.add_option("--texture-scaling", texture_scaling, "How K is chosen at the initial estimate")
       ->check(CLI::IsMember({"trace", "cost"}))
       ->capture_default_str();
+  apps::add_texture_descent_option(app, "texture-descent", fit_options.texture_descent, "");
   app.add_option("--texture-scale-factor", fit_options.texture_scale_factor, "A factor on K")->capture_default_str();
   app.add_option("--texture-levels", fit_options.texture_levels, "Finest levels that use the texture (0: all)")
       ->capture_default_str();

@@ -171,6 +171,8 @@ int main(int argc, char** argv) {
                  "Also track this many copies of the video at once (one Tracker each, one shared model, one "
                  "thread each) and report the total frames per second")
       ->capture_default_str();
+  TextureDescent texture_descent = TrackerOptions{}.tracking_fit.texture_descent;
+  apps::add_texture_descent_option(app, "texture-descent", texture_descent, "Both fits: ");
   app.add_option("--method", method, "Fit objective of both the detection and the tracking fits")
       ->check(CLI::IsMember({"clm", "clm+aam"}))
       ->capture_default_str();
@@ -185,6 +187,7 @@ int main(int argc, char** argv) {
     options.profile_views = !no_profile_views;
     options.detection_fit.parallel = options.tracking_fit.parallel = fit_threads > 1;
     options.detection_fit.method = options.tracking_fit.method = method == "clm" ? FitMethod::Clm : FitMethod::ClmAam;
+    options.detection_fit.texture_descent = options.tracking_fit.texture_descent = texture_descent;
     TrackerStatistics stats;
     const Run ours = run_facetrack(model, options, pose, video, max_frames, stats);
     report("facetrack", ours, fit_threads);

@@ -71,6 +71,10 @@ void check_outputs(const std::vector<NamedFile>& inputs, const std::vector<Named
 // the reverse).
 void check_model_output(const std::filesystem::path& path, const char (&kind)[5]);
 
+// `--NAME project-out|learned`, bound to a FitOptions::texture_descent (`what` prefixes the help).
+void add_texture_descent_option(CLI::App& app, const std::string& name, TextureDescent& descent,
+                                const std::string& what);
+
 // The still-image profile second pass as ft-track and ft-eval run it: on when `enabled`, the
 // model has profile views and the 3D landmarks file exists (without it the frontal fit stands).
 ProfileRefitOptions profile_refit_options(const FaceModel& model, bool enabled, double min_yaw_degrees,

@@ -142,12 +142,13 @@ int main(int argc, char** argv) {
   std::vector<std::string> methods{"clm+aam"};
   app.add_option("--method", methods,
                  "Fitting methods for --images, one row each: clm (patch experts and shape prior) and/or clm+aam "
-                 "(plus the eye and lip texture, eq. 8)")
+                 "(plus the texture term, eq. 8)")
       ->check(CLI::IsMember({"clm", "clm+aam"}))
       ->expected(1, -1)
       ->capture_default_str();
   app.add_option("--texture-weight", fitting.fit.texture_weight, "--images: w of eq. 8 for clm+aam")
       ->capture_default_str();
+  apps::add_texture_descent_option(app, "texture-descent", fitting.fit.texture_descent, "--images: ");
   app.add_option("--landmarks-3d", fitting.landmarks_3d,
                  "--images: 3D landmarks of a mean head, for choosing the profile views (as ft-track)")
       ->capture_default_str();

@@ -11,6 +11,7 @@
 #include "facetrack/model_file.hpp"
 #include "facetrack/shape_model.hpp"
 #include "facetrack/texture_model.hpp"
+#include "facetrack/texture_regressor.hpp"
 
 using namespace facetrack;
 
@@ -48,6 +49,13 @@ int main(int argc, char** argv) {
     const ShapeModel shape = ShapeModel::read(file);
     std::printf("shape model: %d points, %d modes, %.1f%% of variance, %d training shapes\n", shape.num_points(),
                 shape.num_modes(), 100 * shape.variance_fraction(), shape.training_shapes());
+    if (file.has(make_tag("TXRG"))) {
+      const TextureRegressor regressor = TextureRegressor::read(file);
+      const TextureModel& frame = regressor.texture();
+      std::printf("texture regressor: %d x %d frame, %d pixels, %d landmarks, %d training fits\n",
+                  frame.warp().frame_size().width, frame.warp().frame_size().height, regressor.num_pixels(),
+                  regressor.num_points(), regressor.training_fits());
+    }
     if (file.has(make_tag("TEXR"))) {
       const TextureModel texture = TextureModel::read(file);
       std::printf("texture model: %d x %d frame, %zu triangles, %d pixels, %d modes, %.1f%% of variance, %d images\n",

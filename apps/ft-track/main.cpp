@@ -16,12 +16,13 @@ namespace {
 void add_fit_options(CLI::App& app, FitOptions& fit, std::string& approximation, std::string& method,
                      const std::string& prefix, const std::string& what) {
   app.add_option("--" + prefix + "method", method,
-                 what + ": clm (patch experts and shape prior) or clm+aam (plus the eye and lip texture, eq. 8)")
+                 what + ": clm (patch experts and shape prior) or clm+aam (plus the texture term, eq. 8)")
       ->check(CLI::IsMember({"clm", "clm+aam"}))
       ->capture_default_str();
   app.add_option("--" + prefix + "texture-weight", fit.texture_weight,
                  what + ": w of eq. 8 for clm+aam (w1 with --" + prefix + "adaptive-weight)")
       ->capture_default_str();
+  apps::add_texture_descent_option(app, prefix + "texture-descent", fit.texture_descent, what + ": ");
   app.add_flag("--" + prefix + "adaptive-weight", fit.adaptive_texture_weight,
                what + ": adapt w per iteration by eq. 18 (clm+aam)");
   app.add_option("--" + prefix + "windows", fit.windows, what + ": search window per scale, coarse to fine (odd)")

@@ -18,13 +18,14 @@
 #include "facetrack/profile_views.hpp"
 #include "facetrack/shape_model_training.hpp"
 #include "facetrack/texture_model_training.hpp"
+#include "facetrack/texture_regressor_training.hpp"
 
 using namespace facetrack;
 
 int main(int argc, char** argv) {
   CLI::App app{
       "ft-train: train a facetrack model from labelled face images: shape and texture PCA models, frontal and "
-      "profile-view patch experts, the detector-box initialiser and the start regressor"};
+      "profile-view patch experts, the texture regressor, the detector-box initialiser and the start regressor"};
   DatasetOptions dataset_options;
   dataset_options.directory = apps::shared_data_root() / "data" / "300w-train";
   ShapeModelTrainingOptions shape_options;
@@ -110,7 +111,21 @@ int main(int argc, char** argv) {
   app.add_option(
       "--base-model", base_model,
       "Take the shape and texture models, patch experts and profile views from this model and train only "
-      "the detector-box initialiser and the start regressor (for another detector, or to try their options)");
+      "the detector-box initialiser, the start regressor and the texture regressor (for another detector, to "
+      "try their options, or to add a texture regressor to an older model)");
+  TextureRegressorTrainingOptions texture_regressor_options;
+  bool no_texture_regressor = false;
+  app.add_option("--texture-regressor-starts", texture_regressor_options.starts_per_face,
+                 "Texture regressor: CLM fits per training face and per mirror, from starts near the truth")
+      ->capture_default_str();
+  app.add_option("--texture-regressor-ridge", texture_regressor_options.ridge,
+                 "Texture regressor: ridge strength, relative to the features' mean energy")
+      ->capture_default_str();
+  app.add_option("--texture-regressor-iod", texture_regressor_options.texture.frame_inter_ocular,
+                 "Texture regressor: inter-ocular distance of its texture frame (pixels)")
+      ->capture_default_str();
+  app.add_flag("--no-texture-regressor", no_texture_regressor,
+               "Do not train the texture regressor (clm+aam then takes the paper's project-out step)");
   StartRegressorOptions start_options;
   bool no_start_regressor = false;
   app.add_option("--start-global-stages", start_options.global_stages,
@@ -140,9 +155,10 @@ int main(int argc, char** argv) {
   bool no_mirror = false;
   app.add_flag("--no-mirror", no_mirror, "Do not add mirrored copies of the training data");
   return apps::run_tool("ft-train", app, argc, argv, [&] {
-    shape_options.add_mirrored = texture_options.add_mirrored = patch_options.add_mirrored = !no_mirror;
+    shape_options.add_mirrored = texture_options.add_mirrored = patch_options.add_mirrored =
+        texture_regressor_options.add_mirrored = !no_mirror;
     apps::validate_usage(dataset_options, shape_options, texture_options, patch_options, profile_options,
-                         detector_options, start_options);
+                         detector_options, start_options, texture_regressor_options);
     // Everything that can be refused is refused here, before the minutes of training.
     apps::check_outputs({{"--data", dataset_options.directory},
                          {"--list", dataset_options.list_file},
@@ -204,6 +220,24 @@ int main(int argc, char** argv) {
     const ShapeModel& shape_model = model.shape;
     const TextureModel& texture_model = model.texture;
 
+    TextureRegressorSummary texture_regressor_summary;
+    if (!no_texture_regressor && dataset.items.size() < static_cast<std::size_t>(kTextureRegressorMinFaces)) {
+      std::fprintf(stderr,
+                   "ft-train: warning: %zu training faces, fewer than the %d a texture regressor needs, so none is "
+                   "trained\n",
+                   dataset.items.size(), kTextureRegressorMinFaces);
+      model.texture_regressor = {};
+    } else if (!no_texture_regressor) {
+      apps::Progress progress("texture regressor: CLM fits of the training faces",
+                              static_cast<int>(dataset.items.size()));
+      model.texture_regressor =
+          train_texture_regressor(dataset.items, shape_model, model.patches, texture_regressor_options,
+                                  &texture_regressor_summary, [&](int done, int) { progress.update(done); });
+      progress.finish();
+    } else {
+      model.texture_regressor = {};
+    }
+
     StartRegressorSummary start_summary;
     if (initialiser_source) {
       const FaceModel& source = *initialiser_source;
@@ -261,6 +295,12 @@ int main(int argc, char** argv) {
                 texture_model.warp().frame_size().width, texture_model.warp().frame_size().height,
                 static_cast<int>(texture_model.warp().triangles().size()), texture_model.num_pixels(),
                 texture_model.num_modes(), 100.0 * texture_model.variance_fraction());
+    if (model.texture_regressor.empty())
+      std::printf("texture regressor: none\n");
+    else if (texture_regressor_summary.training_fits > 0)
+      std::printf("texture regressor: %d training fits, their NME %.2f%% -> %.2f%% with the correction\n",
+                  texture_regressor_summary.training_fits, 100.0 * texture_regressor_summary.fitted_nme,
+                  100.0 * texture_regressor_summary.corrected_nme);
     std::printf("patch experts: %d landmarks x %d scales (IOD", model.patches.num_landmarks(),
                 model.patches.num_scales());
     for (int s = 0; s < model.patches.num_scales(); ++s) std::printf(" %g", model.patches.scale(s).frame.inter_ocular);

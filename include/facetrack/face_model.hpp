@@ -10,12 +10,16 @@
 #include "facetrack/shape_model.hpp"
 #include "facetrack/start_regressor.hpp"
 #include "facetrack/texture_model.hpp"
+#include "facetrack/texture_regressor.hpp"
 
 namespace facetrack {
 
 struct FaceModel {
   ShapeModel shape;
   TextureModel texture;  // may be empty in models trained without it
+  // What the texture says about the landmarks (sections TXRF and TXRG, with its own texture
+  // frame): may be empty.
+  TextureRegressor texture_regressor;
   PatchExperts patches;
   FaceInitialiser initialiser;
   ProfileViews profiles;           // may be empty (sections PTVP and PTVN, both or neither)

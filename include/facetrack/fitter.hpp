@@ -15,6 +15,12 @@
 // trained) through the piecewise-affine warp of the current shape, with the appearance basis projected out (eq. 14),
 // and solves the combined system H = (1 - w) H_c + w K H_a, g = (1 - w) g_c + w K g_a (eqs. 11 and 15). The shape prior
 // is added to H at full weight, as in the plain CLM, so that w = 1 (texture only) stays regularised.
+//
+// The texture term's step comes one of two ways (FitOptions::texture_descent): the paper's
+// project-out linearisation above, or learned: a TextureRegressor reads the texture at the
+// current shape and predicts where each landmark should be, and Q_aam is the weighted distance
+// to those targets. Both enter eqs. 11 and 15 the same way; the learned one measured best on
+// still images, the paper's on video (docs/results.md).
 
 #include <memory>
 #include <opencv2/core.hpp>
@@ -25,6 +31,7 @@
 #include "facetrack/patch_experts.hpp"
 #include "facetrack/shape_model.hpp"
 #include "facetrack/texture_model.hpp"
+#include "facetrack/texture_regressor.hpp"
 
 namespace facetrack {
 
@@ -48,6 +55,22 @@ enum class FitMethod {
 enum class TextureScaling {
   HessianTrace,  // K = trace(H_c) / trace(H_a): the two terms pull equally hard per unit step
   CostRatio,     // K = Q_clm / Q_aam (the landmark part of Q_clm, without the prior)
+};
+
+// How the texture term of eq. 8 makes its Gauss-Newton step.
+enum class TextureDescent {
+  // Learned when the fitter is given a texture regressor (models from ft-train have one), else
+  // ProjectOut.
+  Auto,
+  // The paper's eqs. 13-16: the texture residual's steepest-descent images through the warp,
+  // with the appearance basis projected out (eq. 14).
+  ProjectOut,
+  // The model's TextureRegressor: the landmark correction it predicts from the texture residual
+  // at the current shape gives each landmark a target, and Q_aam = 1/2 sum |x_i - target_i|^2,
+  // each coordinate weighted by the inverse of the variance the regressor left in training, is
+  // linearised like the patch experts' term. Needs a model trained with one (ft-train makes it
+  // unless --no-texture-regressor).
+  Learned,
 };
 
 struct FitOptions {
@@ -113,6 +136,10 @@ struct FitOptions {
   int texture_modes = 10;
   // Gaussian smoothing (level-frame pixels, 0 = none) of the image the texture is sampled from.
   double texture_blur = 0.0;
+  // Learned measured best on still images (docs/results.md, issue 4): on the dev split with a
+  // fit-split model, clm+aam 3.97% mean NME against 4.26% for clm and 4.21% for ProjectOut
+  // (`ft-eval --images`). The Tracker asks for ProjectOut (TrackerOptions).
+  TextureDescent texture_descent = TextureDescent::Auto;
 
   void validate() const;  // throws Error
 };
@@ -134,8 +161,8 @@ struct FitResult {
   ShapeParameters params;  // p (clamped) and the model-to-image pose q
   int iterations = 0;      // Gauss-Newton steps taken over all levels
   double cost = 0.0;       // Q_clm of eq. 6 at the end of the finest level
-  // ClmAam only (0 otherwise): Q_aam of eq. 9 at the last texture step, the weight w and the
-  // scale K used there.
+  // ClmAam only (0 otherwise): Q_aam at the last texture step (eq. 9, or for the learned step
+  // the weighted distance to its targets), the weight w and the scale K used there.
   double texture_cost = 0.0;
   double texture_weight = 0.0;
   double texture_scale = 0.0;
@@ -155,16 +182,23 @@ class Fitter {
   // the same landmarks as the shape model and outlive the fitter.
   Fitter(const ShapeModel& shape_model, const PatchExperts& patch_experts, const TextureModel* texture_model,
          FitOptions options = {});
+  // With a texture model and its regressor (either may be null; TextureDescent::Learned needs
+  // both, over the same pixels); both must outlive the fitter.
+  Fitter(const ShapeModel& shape_model, const PatchExperts& patch_experts, const TextureModel* texture_model,
+         const TextureRegressor* texture_regressor, FitOptions options = {});
 
   // Fits from `initial` (model parameters and model-to-image pose) in `image` (8-bit grey).
   FitResult fit(const cv::Mat& image, const ShapeParameters& initial) const;
 
   const FitOptions& options() const { return options_; }
+  // The texture descent in use (Auto resolved): ProjectOut or Learned.
+  TextureDescent texture_descent() const { return descent_; }
 
  private:
   const ShapeModel& shape_model_;
   const PatchExperts& patch_experts_;
   FitOptions options_;
+  TextureDescent descent_ = TextureDescent::ProjectOut;
   // The texture term's precomputed per-pixel warp data (ClmAam only; shared by copies).
   std::shared_ptr<const detail::TextureTerm> texture_term_;
 };

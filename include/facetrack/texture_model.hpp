@@ -49,8 +49,10 @@ class TextureModel {
   cv::Mat mask_image() const;
 
   static constexpr std::uint32_t kSectionVersion = 1;
-  void write(ModelFile& file) const;                // section "TEXR"
-  static TextureModel read(const ModelFile& file);  // throws Error if missing or malformed
+  // Section "TEXR" (a texture regressor's own frame is stored as "TXRF").
+  void write(ModelFile& file, const char (&tag)[5] = "TEXR") const;
+  static TextureModel read(const ModelFile& file,
+                           const char (&tag)[5] = "TEXR");  // throws Error if missing or malformed
 
  private:
   PiecewiseAffineWarp warp_;

@@ -21,10 +21,13 @@ struct TrackerOptions {
   // fits use the eye and lip texture (clm+aam): on the demo video it lowers the jitter (0.31% ->
   // 0.24% of the inter-ocular distance) and lets the eyelids follow blinks (docs/results.md).
   // Both keep the paper's texture weight w = 0.6, which the video was measured with (the
-  // still-image default is 0.4).
+  // still-image default is 0.4), and the paper's project-out texture step: the learned one
+  // (TextureDescent::Learned), best on still images, follows the video's lids and lips less
+  // (lid closures 30 and 29 against 55 and 57, jawOpen r 0.47 against 0.87; docs/results.md).
   FitOptions detection_fit = [] {
     FitOptions o;
     o.method = FitMethod::ClmAam;
+    o.texture_descent = TextureDescent::ProjectOut;
     o.texture_weight = 0.6;
     return o;
   }();
@@ -32,6 +35,7 @@ struct TrackerOptions {
   FitOptions tracking_fit = [] {
     FitOptions o;
     o.method = FitMethod::ClmAam;
+    o.texture_descent = TextureDescent::ProjectOut;
     o.texture_weight = 0.6;
     o.windows = {7};
     o.rigid_iterations = 1;

@@ -36,6 +36,9 @@ void FitOptions::validate() const {
   if (texture_levels < 0) throw Error("fit options: texture_levels must be >= 0");
   if (texture_modes < 0) throw Error("fit options: texture_modes must be >= 0");
   if (!(texture_blur >= 0.0 && texture_blur <= 10.0)) throw Error("fit options: texture_blur must be in [0, 10]");
+  if (texture_descent != TextureDescent::Auto && texture_descent != TextureDescent::ProjectOut &&
+      texture_descent != TextureDescent::Learned)
+    throw Error("fit options: unknown texture descent");
 }
 
 const char* to_string(FitStatus status) {
@@ -67,6 +70,10 @@ Fitter::Fitter(const ShapeModel& shape_model, const PatchExperts& patch_experts,
 
 Fitter::Fitter(const ShapeModel& shape_model, const PatchExperts& patch_experts, const TextureModel* texture_model,
                FitOptions options)
+    : Fitter(shape_model, patch_experts, texture_model, nullptr, std::move(options)) {}
+
+Fitter::Fitter(const ShapeModel& shape_model, const PatchExperts& patch_experts, const TextureModel* texture_model,
+               const TextureRegressor* texture_regressor, FitOptions options)
     : shape_model_(shape_model), patch_experts_(patch_experts), options_(std::move(options)) {
   options_.validate();
   if (shape_model_.empty() || patch_experts_.empty())
@@ -74,11 +81,24 @@ Fitter::Fitter(const ShapeModel& shape_model, const PatchExperts& patch_experts,
   if (patch_experts_.num_landmarks() != shape_model_.num_points())
     throw Error("fitter: patch experts and shape model have different numbers of landmarks");
   if (options_.method == FitMethod::ClmAam) {
-    if (!texture_model || texture_model->empty())
-      throw Error("fitter: the clm+aam method needs a texture model (this model has none)");
-    if (texture_model->warp().reference().rows() != shape_model_.num_points())
-      throw Error("fitter: texture model and shape model have different numbers of landmarks");
-    texture_term_ = std::make_shared<const detail::TextureTerm>(*texture_model, options_.texture_modes);
+    const bool has_regressor = texture_regressor && !texture_regressor->empty();
+    const bool learned = options_.texture_descent == TextureDescent::Learned ||
+                         (options_.texture_descent == TextureDescent::Auto && has_regressor);
+    descent_ = learned ? TextureDescent::Learned : TextureDescent::ProjectOut;
+    if (learned) {
+      if (!has_regressor)
+        throw Error("fitter: the learned texture descent needs a texture regressor (this model has none)");
+      if (texture_regressor->num_points() != shape_model_.num_points())
+        throw Error("fitter: texture regressor and shape model have different numbers of landmarks");
+      texture_term_ = std::make_shared<const detail::TextureTerm>(texture_regressor->texture(), 0, texture_regressor,
+                                                                  shape_model_.mean_shape());
+    } else {
+      if (!texture_model || texture_model->empty())
+        throw Error("fitter: the clm+aam method needs a texture model (this model has none)");
+      if (texture_model->warp().reference().rows() != shape_model_.num_points())
+        throw Error("fitter: texture model and shape model have different numbers of landmarks");
+      texture_term_ = std::make_shared<const detail::TextureTerm>(*texture_model, options_.texture_modes);
+    }
   }
 }
 
@@ -230,8 +250,11 @@ FitResult Fitter::fit(const cv::Mat& image, const ShapeParameters& initial) cons
       if (level_texture) {
         // The texture's full-size terms are needed once, at the initial estimate, for K.
         const bool first = texture_steps == 0;
+        const Eigen::Index texture_unknowns = first ? 4 + modes : unknowns;
         const detail::TextureLinearisation texture =
-            texture_term_->linearise(texture_image, current, j, first ? 4 + modes : unknowns);
+            descent_ == TextureDescent::Learned
+                ? texture_term_->linearise_learned(texture_image, current, j, texture_unknowns)
+                : texture_term_->linearise(texture_image, current, j, texture_unknowns);
         if (texture.valid) {
           if (first) {
             double landmark_trace = 0.0;

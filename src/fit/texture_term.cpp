@@ -49,7 +49,8 @@ struct BilinearPoint {
 
 }  // namespace
 
-TextureTerm::TextureTerm(const TextureModel& model, int modes) {
+TextureTerm::TextureTerm(const TextureModel& model, int modes, const TextureRegressor* regressor, Shape2D mean_shape)
+    : regressor_(regressor), mean_shape_(std::move(mean_shape)) {
   if (model.empty()) throw Error("texture term: the texture model is empty");
   const PiecewiseAffineWarp& warp = model.warp();
   num_landmarks_ = static_cast<int>(warp.reference().rows());
@@ -63,6 +64,9 @@ TextureTerm::TextureTerm(const TextureModel& model, int modes) {
   mean_ = model.mean().cast<double>();
   const int kept = modes <= 0 ? model.num_modes() : std::min(modes, model.num_modes());
   basis_ = model.basis().leftCols(kept).cast<double>();
+  if (regressor_ && (regressor_->num_pixels() != num_pixels() || regressor_->num_points() != num_landmarks_ ||
+                     mean_shape_.rows() != num_landmarks_))
+    throw Error("texture term: the texture regressor does not belong to the texture model");
 }
 
 Eigen::VectorXd TextureTerm::sample(const TextureImage& image, const Shape2D& shape, double* deviation,
@@ -166,6 +170,47 @@ TextureLinearisation TextureTerm::linearise(const TextureImage& image, const Sha
   out.hessian.noalias() = sd * sd.transpose();
   out.hessian.noalias() -= sd_in_basis * sd_in_basis.transpose();
   out.gradient.noalias() = sd * r;  // r is already projected, so SD^T P r = SD^T r here
+  out.valid = true;
+  return out;
+}
+
+Eigen::VectorXd TextureTerm::residual(const TextureImage& image, const Shape2D& shape, double* deviation) const {
+  return sample(image, shape, deviation) - mean_;
+}
+
+Shape2D TextureTerm::landmark_correction(const TextureImage& image, const Shape2D& shape, bool* valid) const {
+  if (!regressor_) throw Error("texture term: no texture regressor");
+  double deviation = 0.0;
+  const Eigen::VectorXd r = residual(image, shape, &deviation);
+  if (valid) *valid = deviation > 1e-6;
+  if (deviation <= 1e-6) return Shape2D::Zero(num_landmarks_, 2);
+  // The regressor was trained in the mean shape's frame; its corrections turn with the face.
+  const SimilarityTransform pose = align_similarity(mean_shape_, shape);
+  const Eigen::Matrix2d rotation_scale = (Eigen::Matrix2d() << pose.a, -pose.b, pose.b, pose.a).finished();
+  return regressor_->predict(r) * rotation_scale.transpose();
+}
+
+TextureLinearisation TextureTerm::linearise_learned(const TextureImage& image, const Shape2D& shape,
+                                                    const Eigen::MatrixXd& shape_jacobian,
+                                                    Eigen::Index unknowns) const {
+  if (shape_jacobian.rows() != 2 * num_landmarks_ || shape_jacobian.cols() < unknowns)
+    throw Error("texture term: the shape Jacobian has the wrong size");
+  TextureLinearisation out;
+  out.hessian = Eigen::MatrixXd::Zero(unknowns, unknowns);
+  out.gradient = Eigen::VectorXd::Zero(unknowns);
+  bool valid = false;
+  const Shape2D d = landmark_correction(image, shape, &valid);
+  if (!valid) return out;
+  Eigen::VectorXd flat(2 * num_landmarks_);
+  for (int i = 0; i < num_landmarks_; ++i) flat.segment<2>(2 * i) = d.row(i).transpose();
+  // Each coordinate weighted by the inverse of the variance the regressor left in training (in
+  // model units; the frame's scale is common to all and K absorbs it).
+  const Eigen::VectorXd weight = regressor_->residual_variance().cast<double>().cwiseInverse();
+  const auto j = shape_jacobian.leftCols(unknowns);
+  const Eigen::MatrixXd jt_w = j.transpose() * weight.asDiagonal();
+  out.hessian.noalias() = jt_w * j;
+  out.gradient.noalias() = -(jt_w * flat);
+  out.cost = 0.5 * flat.dot(weight.cwiseProduct(flat));
   out.valid = true;
   return out;
 }

@@ -22,6 +22,7 @@
 
 #include "facetrack/geometry.hpp"
 #include "facetrack/texture_model.hpp"
+#include "facetrack/texture_regressor.hpp"
 
 namespace facetrack::detail {
 
@@ -49,7 +50,10 @@ class TextureTerm {
  public:
   // `modes`: how many of the model's appearance modes to project out (0 or more than the model
   // has: all of them).
-  explicit TextureTerm(const TextureModel& model, int modes = 0);
+  // `regressor` (optional, over the model's pixels) and `mean_shape` (the shape model's, in
+  // whose frame the regressor's corrections are) are needed by linearise_learned() only.
+  explicit TextureTerm(const TextureModel& model, int modes = 0, const TextureRegressor* regressor = nullptr,
+                       Shape2D mean_shape = {});
 
   int num_pixels() const { return static_cast<int>(vertices_.size()); }
   int num_modes() const { return static_cast<int>(basis_.cols()); }
@@ -69,6 +73,21 @@ class TextureTerm {
   TextureLinearisation linearise(const TextureImage& image, const Shape2D& shape, const Eigen::MatrixXd& shape_jacobian,
                                  Eigen::Index unknowns) const;
 
+  // The learned texture term (TextureDescent::Learned): the regressor's landmark correction d at
+  // `shape` (turned from the mean shape's frame into the image's by the shape's similarity
+  // alignment) gives fixed targets x_i + d_i, each coordinate weighted by the inverse of the
+  // variance W the regressor left in training: Q = 1/2 sum d^T W d, H = J^T W J and the
+  // gradient -J^T W d. Needs the regressor.
+  TextureLinearisation linearise_learned(const TextureImage& image, const Shape2D& shape,
+                                         const Eigen::MatrixXd& shape_jacobian, Eigen::Index unknowns) const;
+
+  // The regressor's correction at `shape`, in the image's coordinates (L x 2); zeros when the
+  // sampled texture is flat (`valid`, optional, says which). Needs the regressor.
+  Shape2D landmark_correction(const TextureImage& image, const Shape2D& shape, bool* valid = nullptr) const;
+
+  // The residual t - A0 (not projected) that the regressor reads, and the raw samples' deviation.
+  Eigen::VectorXd residual(const TextureImage& image, const Shape2D& shape, double* deviation = nullptr) const;
+
   // The steepest-descent images before projection, d t / d theta (N x unknowns), exposed for
   // the tests' comparison with numeric differences.
   Eigen::MatrixXd steepest_descent(const TextureImage& image, const Shape2D& shape,
@@ -82,6 +101,8 @@ class TextureTerm {
   Eigen::VectorXd mean_;   // A0
   Eigen::MatrixXd basis_;  // A (N x m), orthonormal columns
   int num_landmarks_ = 0;
+  const TextureRegressor* regressor_ = nullptr;
+  Shape2D mean_shape_;
 };
 
 }  // namespace facetrack::detail

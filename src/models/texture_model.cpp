@@ -8,10 +8,6 @@
 
 namespace facetrack {
 
-namespace {
-const SectionTag kTextureTag = make_tag("TEXR");
-}
-
 void normalise_texture(Eigen::VectorXf& texture) {
   if (texture.size() == 0) return;
   const float mean = texture.mean();
@@ -74,7 +70,7 @@ cv::Mat TextureModel::mask_image() const {
   return mask;
 }
 
-void TextureModel::write(ModelFile& file) const {
+void TextureModel::write(ModelFile& file, const char (&tag)[5]) const {
   ByteWriter out;
   out.i32(warp_.frame_size().width);
   out.i32(warp_.frame_size().height);
@@ -88,11 +84,11 @@ void TextureModel::write(ModelFile& file) const {
   out.matrix_f32(eigenvalues_);
   out.f64(variance_fraction_);
   out.i32(training_images_);
-  file.add(kTextureTag, kSectionVersion, out);
+  file.add(make_tag(tag), kSectionVersion, out);
 }
 
-TextureModel TextureModel::read(const ModelFile& file) {
-  ByteReader in = file.reader(kTextureTag, kSectionVersion);
+TextureModel TextureModel::read(const ModelFile& file, const char (&tag)[5]) {
+  ByteReader in = file.reader(make_tag(tag), kSectionVersion);
   const int width = in.i32();
   const int height = in.i32();
   const Eigen::MatrixXd reference = in.matrix_f64();

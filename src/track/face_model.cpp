@@ -35,6 +35,11 @@ FaceModel FaceModel::load(const fs::path& path) {
         model.start_regressor.shape_modes() > model.shape.num_modes())
       throw Error(path.string() + ": corrupt model (start regressor and shape model disagree)");
   }
+  if (file.has(make_tag("TXRG"))) {
+    model.texture_regressor = TextureRegressor::read(file);
+    if (model.texture_regressor.num_points() != model.shape.num_points())
+      throw Error(path.string() + ": corrupt model (texture regressor and shape model disagree on the landmarks)");
+  }
   if (model.patches.num_landmarks() != model.shape.num_points())
     throw Error(path.string() + ": corrupt model (patch experts and shape model disagree on the landmarks)");
   if (!model.texture.empty() && model.texture.warp().reference().rows() != model.shape.num_points())
@@ -46,6 +51,7 @@ void FaceModel::save(const fs::path& path) const {
   ModelFile file;
   shape.write(file);
   if (!texture.empty()) texture.write(file);
+  if (!texture_regressor.empty()) texture_regressor.write(file);
   patches.write(file);
   if (!profiles.empty()) {
     profiles.positive_yaw.write(file, "PTVP");

@@ -48,14 +48,17 @@ Tracker::Tracker(const FaceModel& model, TrackerOptions options, HeadPoseEstimat
   options_.validate();
   // The texture model is given when there is one; the fit options say whether it is used.
   const TextureModel* texture = model_->texture.empty() ? nullptr : &model_->texture;
-  detection_fitter_ = std::make_unique<Fitter>(model_->shape, model_->patches, texture, options_.detection_fit);
-  tracking_fitter_ = std::make_unique<Fitter>(model_->shape, model_->patches, texture, options_.tracking_fit);
+  const TextureRegressor* regressor = model_->texture_regressor.empty() ? nullptr : &model_->texture_regressor;
+  detection_fitter_ =
+      std::make_unique<Fitter>(model_->shape, model_->patches, texture, regressor, options_.detection_fit);
+  tracking_fitter_ =
+      std::make_unique<Fitter>(model_->shape, model_->patches, texture, regressor, options_.tracking_fit);
   detector_ = std::make_unique<FaceDetector>(options_.detector);
   if (options_.profile_views && !model_->profiles.empty() && !head_pose_.empty()) {
-    positive_yaw_fitter_ =
-        std::make_unique<Fitter>(model_->shape, model_->profiles.positive_yaw, texture, options_.tracking_fit);
-    negative_yaw_fitter_ =
-        std::make_unique<Fitter>(model_->shape, model_->profiles.negative_yaw, texture, options_.tracking_fit);
+    positive_yaw_fitter_ = std::make_unique<Fitter>(model_->shape, model_->profiles.positive_yaw, texture, regressor,
+                                                    options_.tracking_fit);
+    negative_yaw_fitter_ = std::make_unique<Fitter>(model_->shape, model_->profiles.negative_yaw, texture, regressor,
+                                                    options_.tracking_fit);
   }
 }
 

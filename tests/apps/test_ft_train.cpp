@@ -8,6 +8,7 @@
 #include "facetrack/model_file.hpp"
 #include "facetrack/shape_model.hpp"
 #include "facetrack/texture_model.hpp"
+#include "facetrack/texture_regressor.hpp"
 #include "run_tool.hpp"
 #include "test_data.hpp"
 
@@ -43,6 +44,12 @@ TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]")
   const ModelFile file = ModelFile::load(out / "m.ftm");
   CHECK(ShapeModel::read(file).num_modes() > 3);
   CHECK(TextureModel::read(file).num_modes() > 3);
+  // The texture regressor, over its own frame of the whole face.
+  const TextureRegressor regressor = TextureRegressor::read(file);
+  CHECK(regressor.num_points() == 68);
+  CHECK(regressor.num_pixels() > TextureModel::read(file).num_pixels());
+  CHECK(regressor.training_fits() > 40 * 2 * 5);
+  CHECK_THAT(train.output, Catch::Contains("texture regressor: "));
 
   const Run inspect = run("ft-inspect " + (out / "m.ftm").string() + " --figures " + (out / "fig").string());
   INFO(inspect.output);
@@ -50,7 +57,8 @@ TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]")
   CHECK(cv::imread((out / "fig" / "shape_model.png").string()).cols > 100);
   CHECK(cv::imread((out / "fig" / "texture_model.png").string()).cols > 100);
 
-  // Only the initialiser and the start regressor retrained, on top of that model.
+  // Only the initialiser, the start regressor and the texture regressor retrained, on top of
+  // that model.
   const Run again = run("ft-train --data " + data.path().string() + " --base-model " + (out / "m.ftm").string() +
                         " --out " + (out / "m2.ftm").string());
   INFO(again.output);
@@ -69,6 +77,14 @@ TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]")
   REQUIRE(other.exit_code == 0);
   CHECK_THAT(other.output, Catch::Contains("belongs to another shape model"));
   CHECK(FaceModel::load(out / "m3.ftm").start_regressor.empty());
+
+  // Without the texture regressor.
+  const Run plain = run("ft-train --data " + data.path().string() + " --base-model " + (out / "m.ftm").string() +
+                        " --no-texture-regressor --out " + (out / "m4.ftm").string());
+  INFO(plain.output);
+  REQUIRE(plain.exit_code == 0);
+  CHECK_THAT(plain.output, Catch::Contains("texture regressor: none"));
+  CHECK(FaceModel::load(out / "m4.ftm").texture_regressor.empty());
 }
 
 TEST_CASE("ft-train refuses a bad --base-model before it loads any image") {

@@ -9,6 +9,7 @@
 #include "facetrack/patch_expert_training.hpp"
 #include "facetrack/shape_model_training.hpp"
 #include "facetrack/texture_model_training.hpp"
+#include "facetrack/texture_regressor_training.hpp"
 #include "model_fixtures.hpp"
 #include "synthetic_faces.hpp"
 #include "texture_term.hpp"
@@ -147,6 +148,7 @@ TEST_CASE("the texture term alone refines a face rendered from the texture model
   FitOptions options;
   options.windows = {9};
   options.method = FitMethod::ClmAam;
+  options.texture_descent = TextureDescent::ProjectOut;
   options.texture_weight = 1.0;  // texture and prior only
   options.rigid_iterations = 5;
   options.iterations = 10;
@@ -173,6 +175,7 @@ TEST_CASE("CLM + AAM recovers synthetic faces from perturbed starts") {
     FitOptions options;
     options.windows = {15, 9};
     options.method = FitMethod::ClmAam;
+    options.texture_descent = TextureDescent::ProjectOut;
     options.texture_weight = 0.6;
     options.adaptive_texture_weight = adaptive;
     const Fitter fitter(s.model, s.experts, &s.texture, options);
@@ -202,6 +205,7 @@ TEST_CASE("the Clm method is unaffected by the texture model, and w = 0 is the p
   const Fitter plain(s.model, s.experts, options);
   const Fitter with_texture(s.model, s.experts, &s.texture, options);
   options.method = FitMethod::ClmAam;
+  options.texture_descent = TextureDescent::ProjectOut;
   options.texture_weight = 0.0;
   const Fitter zero_weight(s.model, s.experts, &s.texture, options);
   for (const auto& face : s.faces) {
@@ -244,6 +248,7 @@ TEST_CASE("texture options are validated") {
   const auto& s = setup();
   options = {};
   options.method = FitMethod::ClmAam;
+  options.texture_descent = TextureDescent::ProjectOut;
   CHECK_THROWS_AS(Fitter(s.model, s.experts, options), Error);
   CHECK_THROWS_AS(Fitter(s.model, s.experts, nullptr, options), Error);
   const TextureModel empty;
@@ -251,4 +256,93 @@ TEST_CASE("texture options are validated") {
   CHECK_NOTHROW(Fitter(s.model, s.experts, &s.texture, options));
   options.method = FitMethod::Clm;
   CHECK_NOTHROW(Fitter(s.model, s.experts, nullptr, options));
+  // The learned descent needs a regressor over the texture model's pixels.
+  options.method = FitMethod::ClmAam;
+  options.texture_descent = TextureDescent::Learned;
+  CHECK_THROWS_WITH(Fitter(s.model, s.experts, &s.texture, nullptr, options), Catch::Contains("texture regressor"));
+  // Auto takes the learned step when there is a regressor, else the paper's.
+  options.texture_descent = TextureDescent::Auto;
+  CHECK(Fitter(s.model, s.experts, &s.texture, nullptr, options).texture_descent() == TextureDescent::ProjectOut);
+}
+
+TEST_CASE("the learned texture term pulls each landmark by the regressor's correction, turned with the face") {
+  const auto& s = setup();
+  const int points = s.model.num_points();
+  // No weights, only a bias: the same correction whatever the texture, in the model frame.
+  Eigen::MatrixXf weights = Eigen::MatrixXf::Zero(s.texture.num_pixels() + 1, 2 * points);
+  Eigen::VectorXf variance(2 * points);
+  for (int i = 0; i < points; ++i) {
+    weights(s.texture.num_pixels(), 2 * i) = 0.02f;
+    weights(s.texture.num_pixels(), 2 * i + 1) = -0.01f;
+    variance(2 * i) = 1.0f + 0.1f * static_cast<float>(i % 5);
+    variance(2 * i + 1) = 2.0f;
+  }
+  const TextureRegressor regressor(s.texture, weights, variance);
+  const detail::TextureTerm term(s.texture, 0, &regressor, s.model.mean_shape());
+  const LabelledImage& face = s.faces[0];
+  const detail::TextureImage image = detail::make_texture_image(face.image);
+  // The face turned and scaled, so that the model-frame correction must turn with it.
+  const Shape2D shape = SimilarityTransform::from_scale_rotation(1.1, 0.3, 5.0, -3.0).apply(face.shape);
+  const SimilarityTransform pose = align_similarity(s.model.mean_shape(), shape);
+  const Eigen::Vector2d expected(pose.a * 0.02 + pose.b * 0.01, pose.b * 0.02 - pose.a * 0.01);
+
+  // Theta = the landmark coordinates: the Gauss-Newton step is the correction itself.
+  const Eigen::Index unknowns = 2 * points;
+  const Eigen::MatrixXd identity = Eigen::MatrixXd::Identity(unknowns, unknowns);
+  const detail::TextureLinearisation lin = term.linearise_learned(image, shape, identity, unknowns);
+  REQUIRE(lin.valid);
+  const Eigen::VectorXd step = -lin.hessian.ldlt().solve(lin.gradient);
+  double cost = 0.0;
+  for (int i = 0; i < points; ++i) {
+    CHECK(step(2 * i) == Approx(expected.x()).epsilon(1e-6));
+    CHECK(step(2 * i + 1) == Approx(expected.y()).epsilon(1e-6));
+    cost += 0.5 * (expected.x() * expected.x() / variance(2 * i) + expected.y() * expected.y() / variance(2 * i + 1));
+  }
+  CHECK(lin.cost == Approx(cost).epsilon(1e-5));
+  // A flat image says nothing: no pull.
+  const detail::TextureImage flat = detail::make_texture_image(cv::Mat(face.image.size(), CV_8U, cv::Scalar(90)));
+  CHECK_FALSE(term.linearise_learned(flat, shape, identity, unknowns).valid);
+}
+
+TEST_CASE("a texture regressor trained on the CLM's fits of synthetic faces brings held-out fits closer") {
+  const auto& s = setup();
+  const auto training = synthetic_blob_faces(s.model, 40, 32);
+  TextureRegressorTrainingOptions options;
+  options.starts_per_face = 4;
+  options.fit.windows = {15, 9};
+  TextureRegressorSummary summary;
+  options.texture = {};  // the setup's texture frame: the eyes and lips of the blob faces
+  const TextureRegressor regressor = train_texture_regressor(training, s.model, s.experts, options, &summary);
+  REQUIRE(regressor.num_pixels() == s.texture.num_pixels());
+  CHECK(summary.training_fits == 40 * 2 * 4);
+  INFO("training fits: " << 100 * summary.fitted_nme << "% -> " << 100 * summary.corrected_nme << "%");
+  CHECK(summary.corrected_nme < 0.8 * summary.fitted_nme);
+
+  FitOptions clm;
+  clm.windows = options.fit.windows;
+  FitOptions learned = clm;
+  learned.method = FitMethod::ClmAam;
+  learned.texture_descent = TextureDescent::Learned;
+  learned.texture_weight = 0.5;
+  const Fitter plain(s.model, s.experts, clm);
+  const Fitter with_texture(s.model, s.experts, nullptr, &regressor, learned);
+  CHECK(with_texture.texture_descent() == TextureDescent::Learned);
+  const auto held_out = synthetic_blob_faces(s.model, 12, 34);
+  double plain_error = 0.0, texture_error = 0.0;
+  for (const auto& face : held_out) {
+    const ShapeParameters start = perturbed(s.model, face.shape, 3.0, 1.04, 0.04);
+    plain_error += mean_point_error(plain.fit(face.image, start).shape, face.shape);
+    texture_error += mean_point_error(with_texture.fit(face.image, start).shape, face.shape);
+  }
+  INFO("held-out mean point error: clm " << plain_error / 12 << " px, clm+aam (learned) " << texture_error / 12
+                                         << " px");
+  // The CLM already fits these clean faces to about 0.6 px, so there is little left to correct
+  // (measured: 6% closer); on real faces it is 7-8% (docs/results.md).
+  CHECK(texture_error < plain_error);
+
+  // Too few faces to learn from.
+  const std::vector<LabelledImage> few(training.begin(), training.begin() + 5);
+  CHECK_THROWS_AS(train_texture_regressor(few, s.model, s.experts, options), Error);
+  options.ridge = 0.0;
+  CHECK_THROWS_AS(options.validate(), Error);
 }

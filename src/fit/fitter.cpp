@@ -87,7 +87,9 @@ Fitter::Fitter(const ShapeModel& shape_model, const PatchExperts& patch_experts,
     descent_ = learned ? TextureDescent::Learned : TextureDescent::ProjectOut;
     if (learned) {
       if (!has_regressor)
-        throw Error("fitter: the learned texture descent needs a texture regressor (this model has none)");
+        throw Error(
+            "fitter: the learned texture descent needs a texture regressor (this model has none: retrain it with "
+            "ft-train, or use the project-out descent)");
       if (texture_regressor->num_points() != shape_model_.num_points())
         throw Error("fitter: texture regressor and shape model have different numbers of landmarks");
       texture_term_ = std::make_shared<const detail::TextureTerm>(texture_regressor->texture(), 0, texture_regressor,

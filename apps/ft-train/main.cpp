@@ -220,13 +220,14 @@ int main(int argc, char** argv) {
     const ShapeModel& shape_model = model.shape;
     const TextureModel& texture_model = model.texture;
 
+    // A base model's regressor is replaced too: it belongs to the patch experts' fits.
     TextureRegressorSummary texture_regressor_summary;
+    model.texture_regressor = {};
     if (!no_texture_regressor && dataset.items.size() < static_cast<std::size_t>(kTextureRegressorMinFaces)) {
       std::fprintf(stderr,
                    "ft-train: warning: %zu training faces, fewer than the %d a texture regressor needs, so none is "
                    "trained\n",
                    dataset.items.size(), kTextureRegressorMinFaces);
-      model.texture_regressor = {};
     } else if (!no_texture_regressor) {
       apps::Progress progress("texture regressor: CLM fits of the training faces",
                               static_cast<int>(dataset.items.size()));
@@ -234,8 +235,6 @@ int main(int argc, char** argv) {
           train_texture_regressor(dataset.items, shape_model, model.patches, texture_regressor_options,
                                   &texture_regressor_summary, [&](int done, int) { progress.update(done); });
       progress.finish();
-    } else {
-      model.texture_regressor = {};
     }
 
     StartRegressorSummary start_summary;

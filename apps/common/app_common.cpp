@@ -163,19 +163,13 @@ void StagedProgress::finish() {
 
 void add_texture_descent_option(CLI::App& app, const std::string& name, TextureDescent& descent,
                                 const std::string& what) {
-  const std::map<std::string, TextureDescent> descents{{"auto", TextureDescent::Auto},
-                                                       {"project-out", TextureDescent::ProjectOut},
-                                                       {"learned", TextureDescent::Learned}};
-  const char* current = descent == TextureDescent::Auto      ? "auto"
-                        : descent == TextureDescent::Learned ? "learned"
-                                                             : "project-out";
-  app.add_option("--" + name, descent,
-                 what +
-                     "clm+aam's texture step: learned (the model's texture regressor), project-out (the "
-                     "paper's eq. 14), or auto (learned when the model has a regressor)")
-      ->transform(CLI::CheckedTransformer(descents).description(""))
-      ->type_name("TEXT:{auto,learned,project-out}")
-      ->default_str(current);
+  add_choice_option(app, "--" + name, descent,
+                    {{"auto", TextureDescent::Auto},
+                     {"learned", TextureDescent::Learned},
+                     {"project-out", TextureDescent::ProjectOut}},
+                    what +
+                        "clm+aam's texture step: learned (the model's texture regressor), project-out (the "
+                        "paper's eq. 14), or auto (learned when the model has a regressor)");
 }
 
 ProfileRefitOptions profile_refit_options(const FaceModel& model, bool enabled, double min_yaw_degrees,

@@ -12,9 +12,8 @@
 #include "facetrack/error.hpp"
 #include "facetrack/image_aligner.hpp"
 
-namespace CLI {
-class App;
-}
+#include <CLI/CLI.hpp>
+#include <utility>
 
 namespace facetrack::apps {
 
@@ -71,7 +70,38 @@ void check_outputs(const std::vector<NamedFile>& inputs, const std::vector<Named
 // the reverse).
 void check_model_output(const std::filesystem::path& path, const char (&kind)[5]);
 
-// `--NAME project-out|learned`, bound to a FitOptions::texture_descent (`what` prefixes the help).
+// `--NAME WORD` bound to an enum through `words`: the help's type lists the words, the default
+// shown is the word of `value`'s current setting, and a word not in the list is refused with the
+// list ("--NAME: foo is not one of: a, b").
+template <typename Enum>
+CLI::Option* add_choice_option(CLI::App& app, const std::string& name, Enum& value,
+                               const std::vector<std::pair<std::string, Enum>>& words, const std::string& help) {
+  std::string list, current;
+  for (const auto& [word, choice] : words) {
+    list += (list.empty() ? "" : ",") + word;
+    if (choice == value) current = word;
+  }
+  return app
+      .add_option_function<std::string>(
+          name,
+          [&value, words](const std::string& given) {
+            for (const auto& [word, choice] : words)
+              if (word == given) value = choice;
+          },
+          help)
+      ->check(
+          [words, list](const std::string& given) -> std::string {
+            for (const auto& entry : words)
+              if (entry.first == given) return {};
+            return given + " is not one of: " + list;
+          },
+          "")
+      ->type_name("TEXT:{" + list + "}")
+      ->default_str(current);
+}
+
+// `--NAME auto|learned|project-out`, bound to a FitOptions::texture_descent (`what` prefixes the
+// help).
 void add_texture_descent_option(CLI::App& app, const std::string& name, TextureDescent& descent,
                                 const std::string& what);
 

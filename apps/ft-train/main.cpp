@@ -53,14 +53,10 @@ int main(int argc, char** argv) {
   app.add_option("--texture-iod", texture_options.frame_inter_ocular,
                  "Texture frame resolution: pixels between the outer eye corners")
       ->capture_default_str();
-  const std::map<std::string, TextureRegion> texture_regions{{"eyes-lips", TextureRegion::EyesAndLips},
-                                                             {"face", TextureRegion::Face}};
-  app.add_option("--texture-region", texture_options.region,
-                 "Texture model region: eyes-lips (the paper's) or face (all 68 landmarks' hull; try it with "
-                 "--texture-iod 20, docs/results.md)")
-      ->transform(CLI::CheckedTransformer(texture_regions).description(""))
-      ->type_name("TEXT:{eyes-lips,face}")
-      ->default_str("eyes-lips");
+  apps::add_choice_option(app, "--texture-region", texture_options.region,
+                          {{"eyes-lips", TextureRegion::EyesAndLips}, {"face", TextureRegion::Face}},
+                          "Texture model region: eyes-lips (the paper's) or face (all 68 landmarks' hull; try it "
+                          "with --texture-iod 20, docs/results.md)");
   app.add_option("--texture-margin", texture_options.region_margin,
                  "Texture regions grown by this fraction of the inter-ocular distance")
       ->capture_default_str();

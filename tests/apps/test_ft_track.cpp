@@ -141,6 +141,10 @@ TEST_CASE("ft-track gives failed rows or clear errors for bad input, never a cra
     const ToolRun threads = run_tool(track(*model, (dir / "in").string(), dir / "r.csv") + " --threads 100000");
     CHECK(threads.exit_code == 2);
     CHECK_THAT(threads.output, Catch::StartsWith("ft-track: error: --threads") && Catch::Contains("256"));
+    const ToolRun descent =
+        run_tool(track(*model, (dir / "in").string(), dir / "r.csv") + " --tracking-texture-descent steepest");
+    CHECK(descent.exit_code == 2);
+    CHECK_THAT(descent.output, Catch::Contains("steepest is not one of: auto,learned,project-out"));
     CHECK_FALSE(std::filesystem::exists(dir / "r.csv"));
   }
   SECTION("a CSV that cannot be written") {

@@ -141,6 +141,13 @@ TEST_CASE("ft-train refuses bad input with one clear line") {
     const Run r = run("ft-train --data " + dir.path().string());
     CHECK(r.exit_code == 2);
   }
+  SECTION("a word not among an option's choices is refused with the choices") {
+    const Run r =
+        run("ft-train --data " + dir.path().string() + " --out " + (dir / "m.ftm").string() + " --texture-region ear");
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.output, Catch::Contains("--texture-region: ear is not one of: eyes-lips,face"));
+    CHECK_FALSE(std::filesystem::exists(dir / "m.ftm"));
+  }
   SECTION("an option value its Options struct refuses is a usage error") {
     const Run r =
         run("ft-train --data " + dir.path().string() + " --out " + (dir / "m.ftm").string() + " --texture-variance 2");

@@ -25,6 +25,12 @@ struct FaceModel {
   ProfileViews profiles;           // may be empty (sections PTVP and PTVN, both or neither)
   StartRegressor start_regressor;  // may be empty (section SREG): the box placement alone
 
+  // The texture model and regressor as a Fitter takes them: null when the model has none.
+  const TextureModel* texture_or_null() const { return texture.empty() ? nullptr : &texture; }
+  const TextureRegressor* texture_regressor_or_null() const {
+    return texture_regressor.empty() ? nullptr : &texture_regressor;
+  }
+
   // Reads and checks every section; throws Error naming the file and what is wrong (not a
   // model, a model without patch experts, newer or corrupt sections, parts that disagree).
   static FaceModel load(const std::filesystem::path& path);

@@ -67,6 +67,12 @@ TextureTerm::TextureTerm(const TextureModel& model, int modes, const TextureRegr
   if (regressor_ && (regressor_->num_pixels() != num_pixels() || regressor_->num_points() != num_landmarks_ ||
                      mean_shape_.rows() != num_landmarks_))
     throw Error("texture term: the texture regressor does not belong to the texture model");
+  if (regressor_) {
+    const Eigen::Index pixels = regressor_->num_pixels();
+    regressor_map_ = regressor_->weights().topRows(pixels).cast<double>();
+    regressor_bias_ = regressor_->weights().row(pixels).transpose().cast<double>();
+    target_weight_ = regressor_->residual_variance().cast<double>().cwiseInverse();
+  }
 }
 
 Eigen::VectorXd TextureTerm::sample(const TextureImage& image, const Shape2D& shape, double* deviation,
@@ -185,9 +191,12 @@ Shape2D TextureTerm::landmark_correction(const TextureImage& image, const Shape2
   if (valid) *valid = deviation > 1e-6;
   if (deviation <= 1e-6) return Shape2D::Zero(num_landmarks_, 2);
   // The regressor was trained in the mean shape's frame; its corrections turn with the face.
+  const Eigen::VectorXd flat = regressor_map_.transpose() * r + regressor_bias_;
+  const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>> correction(flat.data(),
+                                                                                               num_landmarks_, 2);
   const SimilarityTransform pose = align_similarity(mean_shape_, shape);
   const Eigen::Matrix2d rotation_scale = (Eigen::Matrix2d() << pose.a, -pose.b, pose.b, pose.a).finished();
-  return regressor_->predict(r) * rotation_scale.transpose();
+  return correction * rotation_scale.transpose();
 }
 
 TextureLinearisation TextureTerm::linearise_learned(const TextureImage& image, const Shape2D& shape,
@@ -205,7 +214,7 @@ TextureLinearisation TextureTerm::linearise_learned(const TextureImage& image, c
   for (int i = 0; i < num_landmarks_; ++i) flat.segment<2>(2 * i) = d.row(i).transpose();
   // Each coordinate weighted by the inverse of the variance the regressor left in training (in
   // model units; the frame's scale is common to all and K absorbs it).
-  const Eigen::VectorXd weight = regressor_->residual_variance().cast<double>().cwiseInverse();
+  const Eigen::VectorXd& weight = target_weight_;
   const auto j = shape_jacobian.leftCols(unknowns);
   const Eigen::MatrixXd jt_w = j.transpose() * weight.asDiagonal();
   out.hessian.noalias() = jt_w * j;

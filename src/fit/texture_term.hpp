@@ -101,7 +101,12 @@ class TextureTerm {
   Eigen::VectorXd mean_;   // A0
   Eigen::MatrixXd basis_;  // A (N x m), orthonormal columns
   int num_landmarks_ = 0;
+  // The regressor's map, bias and target weights (inverse residual variances), converted once:
+  // the fit reads them at every step.
   const TextureRegressor* regressor_ = nullptr;
+  Eigen::MatrixXd regressor_map_;   // pixels x 2L
+  Eigen::VectorXd regressor_bias_;  // 2L
+  Eigen::VectorXd target_weight_;   // 2L
   Shape2D mean_shape_;
 };
 

@@ -12,14 +12,13 @@ void ProfileRefitOptions::validate() const {
 ImageAligner::ImageAligner(const FaceModel& model, FitOptions fit_options, FaceDetectorOptions detector_options,
                            ProfileRefitOptions profile_refit)
     : model_(model),
-      fitter_(model.shape, model.patches, model.texture.empty() ? nullptr : &model.texture,
-              model.texture_regressor.empty() ? nullptr : &model.texture_regressor, fit_options),
+      fitter_(model.shape, model.patches, model.texture_or_null(), model.texture_regressor_or_null(), fit_options),
       detector_(std::move(detector_options)),
       profile_refit_(std::move(profile_refit)) {
   profile_refit_.validate();
   if (!profile_refit_.head_pose.empty() && !model.profiles.empty()) {
-    const TextureModel* texture = model.texture.empty() ? nullptr : &model.texture;
-    const TextureRegressor* regressor = model.texture_regressor.empty() ? nullptr : &model.texture_regressor;
+    const TextureModel* texture = model.texture_or_null();
+    const TextureRegressor* regressor = model.texture_regressor_or_null();
     positive_yaw_fitter_ =
         std::make_unique<Fitter>(model.shape, model.profiles.positive_yaw, texture, regressor, fit_options);
     negative_yaw_fitter_ =

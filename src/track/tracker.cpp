@@ -47,8 +47,8 @@ Tracker::Tracker(const FaceModel& model, TrackerOptions options, HeadPoseEstimat
     : model_(&model), options_(std::move(options)), head_pose_(std::move(head_pose)) {
   options_.validate();
   // The texture model is given when there is one; the fit options say whether it is used.
-  const TextureModel* texture = model_->texture.empty() ? nullptr : &model_->texture;
-  const TextureRegressor* regressor = model_->texture_regressor.empty() ? nullptr : &model_->texture_regressor;
+  const TextureModel* texture = model_->texture_or_null();
+  const TextureRegressor* regressor = model_->texture_regressor_or_null();
   detection_fitter_ =
       std::make_unique<Fitter>(model_->shape, model_->patches, texture, regressor, options_.detection_fit);
   tracking_fitter_ =

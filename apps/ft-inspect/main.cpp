@@ -52,9 +52,10 @@ int main(int argc, char** argv) {
     if (file.has(make_tag("TXRG"))) {
       const TextureRegressor regressor = TextureRegressor::read(file);
       const TextureModel& frame = regressor.texture();
-      std::printf("texture regressor: %d x %d frame, %d pixels, %d landmarks, %d training fits\n",
+      std::printf("texture regressor: %d x %d frame, %d pixels, %d features (%s), %d landmarks, %d training fits\n",
                   frame.warp().frame_size().width, frame.warp().frame_size().height, regressor.num_pixels(),
-                  regressor.num_points(), regressor.training_fits());
+                  regressor.num_features(), to_string(regressor.feature_options()).c_str(), regressor.num_points(),
+                  regressor.training_fits());
     }
     if (file.has(make_tag("TEXR"))) {
       const TextureModel texture = TextureModel::read(file);

@@ -120,6 +120,18 @@ int main(int argc, char** argv) {
   app.add_option("--texture-regressor-iod", texture_regressor_options.texture.frame_inter_ocular,
                  "Texture regressor: inter-ocular distance of its texture frame (pixels)")
       ->capture_default_str();
+  bool no_texture_histograms = false;
+  app.add_flag("--no-texture-regressor-histograms", no_texture_histograms,
+               "Texture regressor: read the texture's intensities only, without its gradient histograms");
+  app.add_option("--texture-regressor-cell", texture_regressor_options.features.cell_size,
+                 "Texture regressor: side of a gradient histogram's cell (texture frame pixels)")
+      ->capture_default_str();
+  app.add_option("--texture-regressor-bins", texture_regressor_options.features.orientation_bins,
+                 "Texture regressor: orientation bins of a gradient histogram (over 180 degrees)")
+      ->capture_default_str();
+  app.add_option("--texture-regressor-histogram-weight", texture_regressor_options.features.histogram_weight,
+                 "Texture regressor: scale of the gradient histograms against the intensities")
+      ->capture_default_str();
   app.add_flag("--no-texture-regressor", no_texture_regressor,
                "Do not train the texture regressor (clm+aam then takes the paper's project-out step)");
   StartRegressorOptions start_options;
@@ -153,6 +165,7 @@ int main(int argc, char** argv) {
   return apps::run_tool("ft-train", app, argc, argv, [&] {
     shape_options.add_mirrored = texture_options.add_mirrored = patch_options.add_mirrored =
         texture_regressor_options.add_mirrored = !no_mirror;
+    texture_regressor_options.features.gradient_histograms = !no_texture_histograms;
     apps::validate_usage(dataset_options, shape_options, texture_options, patch_options, profile_options,
                          detector_options, start_options, texture_regressor_options);
     // Everything that can be refused is refused here, before the minutes of training.
@@ -293,9 +306,9 @@ int main(int argc, char** argv) {
     if (model.texture_regressor.empty())
       std::printf("texture regressor: none\n");
     else if (texture_regressor_summary.training_fits > 0)
-      std::printf("texture regressor: %d training fits, their NME %.2f%% -> %.2f%% with the correction\n",
-                  texture_regressor_summary.training_fits, 100.0 * texture_regressor_summary.fitted_nme,
-                  100.0 * texture_regressor_summary.corrected_nme);
+      std::printf("texture regressor: %d training fits, on %s; their NME %.2f%% -> %.2f%% with the correction\n",
+                  texture_regressor_summary.training_fits, to_string(model.texture_regressor.feature_options()).c_str(),
+                  100.0 * texture_regressor_summary.fitted_nme, 100.0 * texture_regressor_summary.corrected_nme);
     std::printf("patch experts: %d landmarks x %d scales (IOD", model.patches.num_landmarks(),
                 model.patches.num_scales());
     for (int s = 0; s < model.patches.num_scales(); ++s) std::printf(" %g", model.patches.scale(s).frame.inter_ocular);

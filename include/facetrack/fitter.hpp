@@ -137,8 +137,8 @@ struct FitOptions {
   // Gaussian smoothing (level-frame pixels, 0 = none) of the image the texture is sampled from.
   double texture_blur = 0.0;
   // Learned measured best on still images (docs/results.md, issue 4): on the dev split with a
-  // fit-split model, clm+aam 3.97% mean NME against 4.26% for clm and 4.21% for ProjectOut
-  // (`ft-eval --images`). The Tracker asks for ProjectOut (TrackerOptions).
+  // fit-split model, clm+aam 3.89% mean NME against 4.26% for clm and 4.21% for ProjectOut
+  // (`ft-eval --images`; 3.96% with a regressor on the texture's intensities alone). The Tracker asks for ProjectOut (TrackerOptions).
   TextureDescent texture_descent = TextureDescent::Auto;
 
   void validate() const;  // throws Error

@@ -35,18 +35,22 @@ struct TextureRegressorTrainingOptions {
   double rotation_sd_degrees = 2.0;
   double translation_sd = 0.05;
   // Ridge strength relative to the mean squared norm of a feature vector. 1, 3 and 10 measured
-  // within 0.03 of each other on the dev split (bench_fit, 4.31-4.34%); 12 starts per face
-  // instead of 6 and smaller or larger start errors did not change it either.
+  // within 0.03 of each other on the dev split (bench_fit, 4.31-4.34%, on the intensities
+  // alone); 12 starts per face instead of 6 and smaller or larger start errors did not change
+  // it either.
   double ridge = 3.0;
   // The texture frame the regressor reads: the whole face at inter-ocular distance 20 px (829
-  // pixels). Measured (bench_fit, dev split, the fit split's model): 4.31% mean NME, against
-  // 4.30% at 30 px (1,900 pixels) and 4.44% for the paper's eyes and lips at 40 px.
+  // pixels). Measured on the intensities alone (bench_fit, dev split, the fit split's model):
+  // 4.31% mean NME, against 4.30% at 30 px (1,900 pixels) and 4.44% for the paper's eyes and
+  // lips at 40 px.
   TextureModelTrainingOptions texture = [] {
     TextureModelTrainingOptions o;
     o.region = TextureRegion::Face;
     o.frame_inter_ocular = 20.0;
     return o;
   }();
+  // What the regressor reads (facetrack/texture_regressor.hpp).
+  TextureFeatureOptions features;
   bool add_mirrored = true;
   std::uint64_t seed = 1;
   // The fit from each start (its method is taken as the plain CLM's); the fitter's finest level

@@ -21,16 +21,18 @@ void TextureRegressorTrainingOptions::validate() const {
     if (!(sd >= 0.0 && sd < 10.0)) throw Error("texture regressor training: start errors must be in [0, 10)");
   if (!(ridge > 0.0 && std::isfinite(ridge))) throw Error("texture regressor training: ridge must be positive");
   texture.validate();
+  features.validate();
   fit.validate();
 }
 
 namespace {
 
-// One training fit: its texture residual t - A0, the correction it needed (truth - fit, x0, y0,
-// x1, ... in the fit's mean-shape frame), and for the summary the fit and the truth (image
-// coordinates), the image-to-model-frame similarity and the face's index in the images.
+// One training fit: the features of its texture residual t - A0, the correction it needed
+// (truth - fit, x0, y0, x1, ... in the fit's mean-shape frame), and for the summary the fit and
+// the truth (image coordinates), the image-to-model-frame similarity and the face's index in the
+// images.
 struct TrainingFit {
-  Eigen::VectorXf residual;  // float: tens of thousands of fits are held at once
+  Eigen::VectorXf features;  // float: tens of thousands of fits are held at once
   Eigen::VectorXd target;
   Shape2D fitted, truth;
   SimilarityTransform model_frame;
@@ -99,7 +101,7 @@ std::vector<TrainingFit> training_fits(const std::vector<LabelledImage>& images,
         const Eigen::VectorXd residual = term.residual(texture_image, fitted_in_frame, &deviation);
         if (deviation <= 1e-6) continue;
         TrainingFit f;
-        f.residual = residual.cast<float>();
+        f.features = TextureRegressor::compute_features(texture_model, options.features, residual).cast<float>();
         // The correction in the mean shape's frame of the fitted shape.
         const SimilarityTransform to_model = align_similarity(mean_shape, fit.shape).inverse();
         f.target = flatten(to_model.apply(truth)) - flatten(to_model.apply(fit.shape));
@@ -123,16 +125,15 @@ std::vector<TrainingFit> training_fits(const std::vector<LabelledImage>& images,
   return samples;
 }
 
-// Ridge regression from the residuals to the corrections.
+// Ridge regression from the residuals' features to the corrections.
 TextureRegressor solve(TextureModel texture, const std::vector<TrainingFit>& samples,
                        const TextureRegressorTrainingOptions& options, TextureRegressorSummary* summary) {
-  const Eigen::Index pixels = texture.num_pixels();
   const Eigen::Index outputs = samples.front().target.size();
   const Eigen::Index points = outputs / 2;
-  const Eigen::Index features = pixels + 1;
+  const Eigen::Index features = TextureRegressor::num_features(texture, options.features) + 1;
   const auto feature = [&](const TrainingFit& f) {
     Eigen::VectorXd x(features);
-    x << f.residual.cast<double>(), 1.0;
+    x << f.features.cast<double>(), 1.0;
     return x;
   };
 
@@ -156,7 +157,7 @@ TextureRegressor solve(TextureModel texture, const std::vector<TrainingFit>& sam
   for (const TrainingFit& f : samples) left += (f.target - weights.transpose() * feature(f)).cwiseAbs2();
   left /= count;
   left = left.cwiseMax(1e-12);
-  TextureRegressor regressor(std::move(texture), weights.cast<float>(), left.cast<float>(),
+  TextureRegressor regressor(std::move(texture), options.features, weights.cast<float>(), left.cast<float>(),
                              static_cast<int>(samples.size()));
 
   if (summary) {

@@ -68,9 +68,9 @@ TextureTerm::TextureTerm(const TextureModel& model, int modes, const TextureRegr
                      mean_shape_.rows() != num_landmarks_))
     throw Error("texture term: the texture regressor does not belong to the texture model");
   if (regressor_) {
-    const Eigen::Index pixels = regressor_->num_pixels();
-    regressor_map_ = regressor_->weights().topRows(pixels).cast<double>();
-    regressor_bias_ = regressor_->weights().row(pixels).transpose().cast<double>();
+    const Eigen::Index features = regressor_->num_features();
+    regressor_map_ = regressor_->weights().topRows(features).cast<double>();
+    regressor_bias_ = regressor_->weights().row(features).transpose().cast<double>();
     target_weight_ = regressor_->residual_variance().cast<double>().cwiseInverse();
   }
 }
@@ -191,7 +191,7 @@ Shape2D TextureTerm::landmark_correction(const TextureImage& image, const Shape2
   if (valid) *valid = deviation > 1e-6;
   if (deviation <= 1e-6) return Shape2D::Zero(num_landmarks_, 2);
   // The regressor was trained in the mean shape's frame; its corrections turn with the face.
-  const Eigen::VectorXd flat = regressor_map_.transpose() * r + regressor_bias_;
+  const Eigen::VectorXd flat = regressor_map_.transpose() * regressor_->features(r) + regressor_bias_;
   const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>> correction(flat.data(),
                                                                                                num_landmarks_, 2);
   const SimilarityTransform pose = align_similarity(mean_shape_, shape);

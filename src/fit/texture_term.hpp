@@ -104,7 +104,7 @@ class TextureTerm {
   // The regressor's map, bias and target weights (inverse residual variances), converted once:
   // the fit reads them at every step.
   const TextureRegressor* regressor_ = nullptr;
-  Eigen::MatrixXd regressor_map_;   // pixels x 2L
+  Eigen::MatrixXd regressor_map_;   // features x 2L
   Eigen::VectorXd regressor_bias_;  // 2L
   Eigen::VectorXd target_weight_;   // 2L
   Shape2D mean_shape_;

@@ -1,7 +1,12 @@
 #include "facetrack/texture_regressor.hpp"
 
+#include <cmath>
+#include <cstdio>
+#include <string>
+
 #include "facetrack/error.hpp"
 #include "facetrack/model_file.hpp"
+#include "gradient_histograms.hpp"
 
 namespace facetrack {
 
@@ -10,16 +15,44 @@ const SectionTag kTextureRegressorTag = make_tag("TXRG");
 // Far beyond any texture frame or markup, so that a corrupt size is refused before allocating.
 constexpr Eigen::Index kMaxPixels = 1'000'000;
 constexpr Eigen::Index kMaxPoints = 1000;
+constexpr int kMaxCellSize = 64;
+constexpr int kMaxOrientationBins = 64;
 }  // namespace
 
-TextureRegressor::TextureRegressor(TextureModel texture, Eigen::MatrixXf weights, Eigen::VectorXf residual_variance,
-                                   int training_fits)
+void TextureFeatureOptions::validate() const {
+  if (cell_size < 2 || cell_size > kMaxCellSize)
+    throw Error("texture features: cell_size must be in [2, " + std::to_string(kMaxCellSize) + "]");
+  if (orientation_bins < 2 || orientation_bins > kMaxOrientationBins)
+    throw Error("texture features: orientation_bins must be in [2, " + std::to_string(kMaxOrientationBins) + "]");
+  if (!(histogram_weight > 0.0 && std::isfinite(histogram_weight)))
+    throw Error("texture features: histogram_weight must be positive");
+}
+
+std::string to_string(const TextureFeatureOptions& features) {
+  if (!features.gradient_histograms) return "intensities";
+  char text[128];
+  std::snprintf(text, sizeof text, "intensities + gradient histograms (%d px cells, %d bins, weight %g)",
+                features.cell_size, features.orientation_bins, features.histogram_weight);
+  return text;
+}
+
+int TextureRegressor::num_features(const TextureModel& texture, const TextureFeatureOptions& features) {
+  int count = texture.num_pixels();
+  if (features.gradient_histograms)
+    count += detail::gradient_histogram_size(texture, features.cell_size, features.orientation_bins);
+  return count;
+}
+
+TextureRegressor::TextureRegressor(TextureModel texture, TextureFeatureOptions features, Eigen::MatrixXf weights,
+                                   Eigen::VectorXf residual_variance, int training_fits)
     : texture_(std::move(texture)),
+      features_(features),
       weights_(std::move(weights)),
       residual_variance_(std::move(residual_variance)),
       training_fits_(training_fits) {
   if (texture_.empty() && weights_.size() == 0 && residual_variance_.size() == 0) return;
   if (texture_.empty()) throw Error("texture regressor: no texture frame");
+  features_.validate();
   if (weights_.rows() < 2 || weights_.rows() > kMaxPixels + 1 || weights_.cols() < 4 ||
       weights_.cols() > 2 * kMaxPoints || weights_.cols() % 2 != 0)
     throw Error("texture regressor: impossible weight matrix size");
@@ -28,17 +61,30 @@ TextureRegressor::TextureRegressor(TextureModel texture, Eigen::MatrixXf weights
       !(residual_variance_.minCoeff() > 0.0f))
     throw Error("texture regressor: the residual variances must be positive, one per output");
   if (training_fits_ < 0) throw Error("texture regressor: negative training count");
-  if (weights_.rows() != texture_.num_pixels() + 1)
-    throw Error("texture regressor: the weights do not match the texture frame's pixels");
+  if (weights_.rows() != num_features(texture_, features_) + 1)
+    throw Error("texture regressor: the weights do not match the features of the texture frame");
   if (num_points() != texture_.warp().reference().rows())
     throw Error("texture regressor: the weights do not match the texture frame's landmarks");
 }
 
+Eigen::VectorXd TextureRegressor::compute_features(const TextureModel& texture, const TextureFeatureOptions& features,
+                                                   const Eigen::VectorXd& residual) {
+  if (residual.size() != texture.num_pixels())
+    throw Error("texture regressor: the texture has the wrong number of pixels");
+  if (!features.gradient_histograms) return residual;
+  const Eigen::VectorXd t = residual + texture.mean().cast<double>();
+  const Eigen::VectorXd histograms =
+      detail::gradient_histograms(texture, t, features.cell_size, features.orientation_bins);
+  Eigen::VectorXd out(residual.size() + histograms.size());
+  out << residual, features.histogram_weight * histograms;
+  return out;
+}
+
 Shape2D TextureRegressor::predict(const Eigen::VectorXd& residual) const {
-  if (residual.size() != num_pixels()) throw Error("texture regressor: the texture has the wrong number of pixels");
-  const Eigen::Index pixels = num_pixels();
+  const Eigen::VectorXd x = features(residual);
+  const Eigen::Index count = num_features();
   const Eigen::VectorXd flat =
-      weights_.topRows(pixels).cast<double>().transpose() * residual + weights_.row(pixels).transpose().cast<double>();
+      weights_.topRows(count).cast<double>().transpose() * x + weights_.row(count).transpose().cast<double>();
   Shape2D correction(num_points(), 2);
   for (Eigen::Index i = 0; i < correction.rows(); ++i) {
     correction(i, 0) = flat(2 * i);
@@ -51,6 +97,10 @@ void TextureRegressor::write(ModelFile& file) const {
   texture_.write(file, "TXRF");
   ByteWriter out;
   out.i32(training_fits_);
+  out.i32(features_.gradient_histograms ? 1 : 0);
+  out.i32(features_.cell_size);
+  out.i32(features_.orientation_bins);
+  out.f64(features_.histogram_weight);
   out.matrix_f32(weights_);
   out.matrix_f32(residual_variance_);
   file.add(kTextureRegressorTag, kSectionVersion, out);
@@ -61,6 +111,21 @@ TextureRegressor TextureRegressor::read(const ModelFile& file) {
   ByteReader in = file.reader(kTextureRegressorTag, kSectionVersion);
   const int training_fits = in.i32();
   if (training_fits < 0) in.fail("corrupt (negative training count)");
+  TextureFeatureOptions features;
+  features.gradient_histograms = false;  // version 1: the intensities only
+  if (file.section(kTextureRegressorTag).version >= 2) {
+    const int histograms = in.i32();
+    if (histograms != 0 && histograms != 1) in.fail("corrupt (bad feature choice)");
+    features.gradient_histograms = histograms == 1;
+    features.cell_size = in.i32();
+    features.orientation_bins = in.i32();
+    features.histogram_weight = in.f64();
+    try {
+      features.validate();
+    } catch (const Error& e) {
+      in.fail(std::string("corrupt (") + e.what() + ")");
+    }
+  }
   Eigen::MatrixXf weights = in.matrix_f32();
   const Eigen::MatrixXf variance = in.matrix_f32();
   in.expect_end();
@@ -69,9 +134,9 @@ TextureRegressor TextureRegressor::read(const ModelFile& file) {
     in.fail("corrupt (impossible weight matrix size)");
   if (variance.cols() != 1 || variance.rows() != weights.cols() || !(variance.minCoeff() > 0.0f))
     in.fail("corrupt (bad residual variances)");
-  if (weights.rows() != texture.num_pixels() + 1 || weights.cols() != 2 * texture.warp().reference().rows())
-    in.fail("corrupt (the weights do not match the texture frame TXRF)");
-  return TextureRegressor(std::move(texture), std::move(weights), variance.col(0), training_fits);
+  if (weights.rows() != num_features(texture, features) + 1 || weights.cols() != 2 * texture.warp().reference().rows())
+    in.fail("corrupt (the weights do not match the features of the texture frame TXRF)");
+  return TextureRegressor(std::move(texture), features, std::move(weights), variance.col(0), training_fits);
 }
 
 }  // namespace facetrack

@@ -50,10 +50,14 @@ TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]")
   CHECK(regressor.num_pixels() > TextureModel::read(file).num_pixels());
   CHECK(regressor.training_fits() > 40 * 2 * 5);
   CHECK_THAT(train.output, Catch::Contains("texture regressor: "));
+  CHECK_THAT(train.output, Catch::Contains("intensities + gradient histograms (4 px cells, 9 bins, weight 3)"));
+  CHECK(regressor.feature_options().gradient_histograms);
+  CHECK(regressor.num_features() > regressor.num_pixels());
 
   const Run inspect = run("ft-inspect " + (out / "m.ftm").string() + " --figures " + (out / "fig").string());
   INFO(inspect.output);
   CHECK(inspect.exit_code == 0);
+  CHECK_THAT(inspect.output, Catch::Contains("features (intensities + gradient histograms"));
   CHECK(cv::imread((out / "fig" / "shape_model.png").string()).cols > 100);
   CHECK(cv::imread((out / "fig" / "texture_model.png").string()).cols > 100);
 
@@ -77,6 +81,16 @@ TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]")
   REQUIRE(other.exit_code == 0);
   CHECK_THAT(other.output, Catch::Contains("belongs to another shape model"));
   CHECK(FaceModel::load(out / "m3.ftm").start_regressor.empty());
+
+  // The regressor on the intensities alone, with its option.
+  const Run intensities = run("ft-train --data " + data.path().string() + " --base-model " + (out / "m.ftm").string() +
+                              " --no-texture-regressor-histograms --out " + (out / "m5.ftm").string());
+  INFO(intensities.output);
+  REQUIRE(intensities.exit_code == 0);
+  CHECK_THAT(intensities.output, Catch::Contains("on intensities;"));
+  const TextureRegressor plain_features = FaceModel::load(out / "m5.ftm").texture_regressor;
+  CHECK_FALSE(plain_features.feature_options().gradient_histograms);
+  CHECK(plain_features.num_features() == plain_features.num_pixels());
 
   // Without the texture regressor.
   const Run plain = run("ft-train --data " + data.path().string() + " --base-model " + (out / "m.ftm").string() +
@@ -154,6 +168,10 @@ TEST_CASE("ft-train refuses bad input with one clear line") {
     CHECK(r.exit_code == 2);
     CHECK_THAT(r.output, Catch::StartsWith("ft-train: error: ") && Catch::EndsWith("(see --help)\n"));
     CHECK_FALSE(std::filesystem::exists(dir / "m.ftm"));
+    const Run cell = run("ft-train --data " + dir.path().string() + " --out " + (dir / "m.ftm").string() +
+                         " --texture-regressor-cell 1");
+    CHECK(cell.exit_code == 2);
+    CHECK_THAT(cell.output, Catch::Contains("cell_size must be in [2, 64]"));
   }
   SECTION("ft-inspect on a file that is not a model") {
     std::ofstream(dir / "x.ftm") << "hello";

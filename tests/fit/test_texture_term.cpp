@@ -277,7 +277,9 @@ TEST_CASE("the learned texture term pulls each landmark by the regressor's corre
     variance(2 * i) = 1.0f + 0.1f * static_cast<float>(i % 5);
     variance(2 * i + 1) = 2.0f;
   }
-  const TextureRegressor regressor(s.texture, weights, variance);
+  TextureFeatureOptions intensities;
+  intensities.gradient_histograms = false;
+  const TextureRegressor regressor(s.texture, intensities, weights, variance);
   const detail::TextureTerm term(s.texture, 0, &regressor, s.model.mean_shape());
   const LabelledImage& face = s.faces[0];
   const detail::TextureImage image = detail::make_texture_image(face.image);

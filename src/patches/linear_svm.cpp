@@ -5,6 +5,7 @@
 #include <Eigen/Dense>
 #include <cassert>
 #include <cmath>
+#include <cstdlib>
 #include <mutex>
 
 #include "facetrack/error.hpp"
@@ -15,7 +16,8 @@ namespace {
 void silent(const char*) {}
 }  // namespace
 
-LinearSvm train_linear_svm(const Eigen::MatrixXf& features, const std::vector<int>& labels, double cost) {
+LinearSvm train_linear_svm(const Eigen::MatrixXf& features, const std::vector<int>& labels, double cost,
+                           unsigned seed) {
   static std::once_flag quiet;
   std::call_once(quiet, [] { set_print_string_function(&silent); });  // liblinear prints otherwise
 
@@ -46,7 +48,13 @@ LinearSvm train_linear_svm(const Eigen::MatrixXf& features, const std::vector<in
   param.eps = 0.1;
   param.C = cost;
   if (const char* problem_text = check_parameter(&prob, &param)) throw Error(std::string("liblinear: ") + problem_text);
-  model* trained = train(&prob, &param);
+  model* trained = nullptr;
+  {
+    static std::mutex solver;
+    const std::lock_guard<std::mutex> alone(solver);
+    std::srand(seed);
+    trained = train(&prob, &param);
+  }
   // liblinear's decision value is positive for its first label; make it positive for +1.
   int first_label = 1;
   get_labels(trained, &first_label);

@@ -121,7 +121,7 @@ PatchExpert train_expert(const std::vector<FrameSample>& samples, std::size_t ca
     for (int n = 0; n < options.near_negatives; ++n) add(samples[k], truth + random_shift(rng, 4.0, 10.0), -1);
     for (int n = 0; n < options.far_negatives; ++n) add(samples[k], truth + random_shift(rng, 10.0, 20.0), -1);
   }
-  const detail::LinearSvm svm = detail::train_linear_svm(features, labels, options.svm_cost);
+  const detail::LinearSvm svm = detail::train_linear_svm(features, labels, options.svm_cost, seed);
 
   // The weights of a normalised (zero-mean) patch act only through their zero-mean part.
   PatchExpert expert;

@@ -65,7 +65,7 @@ TEST_CASE("a linear SVM separates separable data with the right sign") {
     f.row(i) << (i % 2 ? 1.0f : -1.0f) + 0.01f * (i % 7), 0.1f * (i % 5);
     labels.push_back(i % 2 ? 1 : -1);
   }
-  const auto svm = detail::train_linear_svm(f, labels, 1.0);
+  const auto svm = detail::train_linear_svm(f, labels, 1.0, 1);
   int correct = 0;
   for (int i = 0; i < 200; ++i)
     correct += ((f.row(i).cast<double>() * svm.weights)(0) + svm.bias > 0) == (labels[i] > 0);
@@ -98,6 +98,20 @@ TEST_CASE("patch experts trained on synthetic faces peak at the landmarks; file 
     }
   }
   CHECK(close >= 0.9 * 3 * 68);
+
+  // Trained again, the experts are the same to the bit, however the landmarks were shared out
+  // among the threads (liblinear's global rand() is seeded per expert).
+  const PatchExperts again = train_patch_experts(faces, model, options);
+  int identical = 0;
+  for (int i = 0; i < 68; ++i) {
+    const PatchExpert& a = experts.scale(0).experts[static_cast<std::size_t>(i)];
+    const PatchExpert& b = again.scale(0).experts[static_cast<std::size_t>(i)];
+    bool same = a.alpha == b.alpha && a.beta == b.beta;
+    for (int c = 0; c < experts.num_channels(); ++c)
+      same = same && cv::norm(a.weights[c], b.weights[c], cv::NORM_INF) == 0;
+    identical += same;
+  }
+  CHECK(identical == 68);
 
   TempDir dir;
   ModelFile file;

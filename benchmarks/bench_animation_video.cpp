@@ -16,9 +16,9 @@
 #include <cmath>
 #include <cstdio>
 
-#include "facetrack/error.hpp"
-#include "facetrack/landmarks.hpp"
-#include "facetrack/tracking_csv.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/landmarks.hpp"
+#include "facetrack/core/tracking_csv.hpp"
 
 using namespace facetrack;
 

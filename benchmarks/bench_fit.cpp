@@ -19,13 +19,13 @@
 #include <sstream>
 
 #include "app_common.hpp"
-#include "facetrack/dataset.hpp"
-#include "facetrack/error.hpp"
-#include "facetrack/evaluation.hpp"
-#include "facetrack/face_model.hpp"
-#include "facetrack/image_aligner.hpp"
-#include "facetrack/landmarks.hpp"
-#include "facetrack/texture_model_training.hpp"
+#include "facetrack/core/dataset.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/evaluation.hpp"
+#include "facetrack/core/landmarks.hpp"
+#include "facetrack/models/texture_model_training.hpp"
+#include "facetrack/track/face_model.hpp"
+#include "facetrack/track/image_aligner.hpp"
 #include "line_plot.hpp"
 
 using namespace facetrack;

@@ -28,12 +28,12 @@
 #include <vector>
 
 #include "app_common.hpp"
-#include "facetrack/animation_prior_training.hpp"
-#include "facetrack/avatar.hpp"
-#include "facetrack/error.hpp"
-#include "facetrack/key_shapes.hpp"
-#include "facetrack/model_file.hpp"
-#include "facetrack/retargeter.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
+#include "facetrack/retarget/animation_prior_training.hpp"
+#include "facetrack/retarget/avatar.hpp"
+#include "facetrack/retarget/key_shapes.hpp"
+#include "facetrack/retarget/retargeter.hpp"
 
 using namespace facetrack;
 

@@ -11,10 +11,10 @@
 #include <vector>
 
 #include "app_common.hpp"
-#include "facetrack/dataset.hpp"
-#include "facetrack/error.hpp"
-#include "facetrack/landmarks.hpp"
-#include "facetrack/shape_model_training.hpp"
+#include "facetrack/core/dataset.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/landmarks.hpp"
+#include "facetrack/models/shape_model_training.hpp"
 
 using namespace facetrack;
 

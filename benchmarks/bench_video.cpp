@@ -20,12 +20,12 @@
 
 #include "app_common.hpp"
 #include "dlib_peer.hpp"
-#include "facetrack/error.hpp"
-#include "facetrack/face_model.hpp"
-#include "facetrack/image.hpp"
-#include "facetrack/landmarks.hpp"
-#include "facetrack/tracker.hpp"
-#include "facetrack/tracking_csv.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/image.hpp"
+#include "facetrack/core/landmarks.hpp"
+#include "facetrack/core/tracking_csv.hpp"
+#include "facetrack/track/face_model.hpp"
+#include "facetrack/track/tracker.hpp"
 
 using namespace facetrack;
 namespace fs = std::filesystem;

@@ -3,7 +3,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "facetrack/error.hpp"
+#include "facetrack/core/error.hpp"
 
 namespace fs = std::filesystem;
 

@@ -9,7 +9,7 @@
 #include <opencv2/core.hpp>
 #include <optional>
 
-#include "facetrack/geometry.hpp"
+#include "facetrack/core/geometry.hpp"
 
 namespace facetrack::peer {
 

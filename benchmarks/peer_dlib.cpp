@@ -1,7 +1,7 @@
 // peer_dlib: dlib's 68-point landmarker run over a set of images, as a peer that facetrack is
 // compared with. dlib finds the face with its HOG frontal face detector and places the points
 // with the regression-tree shape predictor of Kazemi & Sullivan (2014); the model is Debian's
-// libdlib-data file. The results go to a results CSV (facetrack/results_csv.hpp) for ft-eval.
+// libdlib-data file. The results go to a results CSV (facetrack/core/results_csv.hpp) for ft-eval.
 //
 //   build/bin/peer_dlib --images DIR_OR_LIST --data-dir DIR --csv OUT.csv [--upsample 1]
 //
@@ -24,9 +24,9 @@
 #include <optional>
 
 #include "dlib_peer.hpp"
-#include "facetrack/dataset.hpp"
-#include "facetrack/error.hpp"
-#include "facetrack/results_csv.hpp"
+#include "facetrack/core/dataset.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/results_csv.hpp"
 
 namespace fs = std::filesystem;
 using namespace facetrack;

@@ -19,3 +19,12 @@ add_test(NAME install_consumer
           -DWORK_DIR=${PROJECT_BINARY_DIR}/install-test -P ${PROJECT_SOURCE_DIR}/cmake/TestInstall.cmake)
 set_tests_properties(install_consumer PROPERTIES LABELS install)
 add_subdirectory(retarget)
+
+# The dependency rule between the modules (docs/architecture.md), from the #include lines; and
+# that the check itself catches a tree that breaks it.
+add_test(NAME layering
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -P ${PROJECT_SOURCE_DIR}/cmake/CheckLayering.cmake)
+add_test(NAME layering_catches_violations
+  COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${PROJECT_SOURCE_DIR} -DWORK_DIR=${PROJECT_BINARY_DIR}/layering-test
+          -P ${PROJECT_SOURCE_DIR}/cmake/TestLayeringCatches.cmake)
+set_tests_properties(layering layering_catches_violations PROPERTIES LABELS layering)

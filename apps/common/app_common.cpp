@@ -10,8 +10,8 @@
 #include <iostream>
 #include <map>
 
-#include "facetrack/error.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
 
 namespace fs = std::filesystem;
 

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include "facetrack/error.hpp"
-#include "facetrack/image_aligner.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/track/image_aligner.hpp"
 
 #include <CLI/CLI.hpp>
 #include <utility>

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
-#include "facetrack/error.hpp"
+#include "facetrack/core/error.hpp"
 
 namespace fs = std::filesystem;
 

@@ -8,9 +8,9 @@
 #include <memory>
 #include <opencv2/core.hpp>
 
-#include "facetrack/avatar.hpp"
-#include "facetrack/avatar_render.hpp"
-#include "facetrack/tracking_csv.hpp"
+#include "facetrack/core/tracking_csv.hpp"
+#include "facetrack/retarget/avatar.hpp"
+#include "facetrack/retarget/avatar_render.hpp"
 #include "video_files.hpp"
 
 namespace facetrack::apps {

@@ -4,8 +4,8 @@
 #include <cctype>
 #include <random>
 
-#include "facetrack/error.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
 
 namespace fs = std::filesystem;
 

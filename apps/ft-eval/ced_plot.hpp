@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "facetrack/evaluation.hpp"
+#include "facetrack/core/evaluation.hpp"
 
 namespace facetrack::eval {
 

@@ -2,8 +2,8 @@
 
 #include <limits>
 
-#include "facetrack/error.hpp"
-#include "facetrack/results_csv.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/results_csv.hpp"
 
 namespace fs = std::filesystem;
 

@@ -10,9 +10,9 @@
 #include <string>
 #include <vector>
 
-#include "facetrack/evaluation.hpp"
-#include "facetrack/landmarks.hpp"
-#include "facetrack/results_csv.hpp"
+#include "facetrack/core/evaluation.hpp"
+#include "facetrack/core/landmarks.hpp"
+#include "facetrack/core/results_csv.hpp"
 
 namespace facetrack::eval {
 

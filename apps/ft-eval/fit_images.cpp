@@ -4,11 +4,11 @@
 #include <memory>
 
 #include "app_common.hpp"
-#include "facetrack/error.hpp"
-#include "facetrack/face_model.hpp"
-#include "facetrack/image.hpp"
-#include "facetrack/image_aligner.hpp"
-#include "facetrack/results_csv.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/image.hpp"
+#include "facetrack/core/results_csv.hpp"
+#include "facetrack/track/face_model.hpp"
+#include "facetrack/track/image_aligner.hpp"
 
 namespace fs = std::filesystem;
 

@@ -8,7 +8,7 @@
 #include <vector>
 
 #include "evaluate.hpp"
-#include "facetrack/fitter.hpp"
+#include "facetrack/fit/fitter.hpp"
 
 namespace facetrack::eval {
 

@@ -1,4 +1,4 @@
-// ft-eval: measures per-image landmark results (results CSV files, facetrack/results_csv.hpp)
+// ft-eval: measures per-image landmark results (results CSV files, facetrack/core/results_csv.hpp)
 // against the true iBUG landmarks, and compares several tools on the images all of them found.
 // With --images it also fits the images itself, once per --method from one shared detection, so
 // that methods are compared on the same model and detections (fit_images.hpp).
@@ -9,7 +9,7 @@
 #include "app_common.hpp"
 #include "ced_plot.hpp"
 #include "evaluate.hpp"
-#include "facetrack/error.hpp"
+#include "facetrack/core/error.hpp"
 #include "fit_images.hpp"
 #include "line_plot.hpp"
 #include "report.hpp"

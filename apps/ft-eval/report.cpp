@@ -4,8 +4,8 @@
 #include <cmath>
 #include <map>
 
-#include "facetrack/model_file.hpp"
-#include "facetrack/results_csv.hpp"
+#include "facetrack/core/model_file.hpp"
+#include "facetrack/core/results_csv.hpp"
 
 namespace fs = std::filesystem;
 

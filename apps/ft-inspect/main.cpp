@@ -5,13 +5,13 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "app_common.hpp"
-#include "facetrack/animation_prior.hpp"
-#include "facetrack/error.hpp"
-#include "facetrack/model_figures.hpp"
-#include "facetrack/model_file.hpp"
-#include "facetrack/shape_model.hpp"
-#include "facetrack/texture_model.hpp"
-#include "facetrack/texture_regressor.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
+#include "facetrack/models/model_figures.hpp"
+#include "facetrack/models/shape_model.hpp"
+#include "facetrack/models/texture_model.hpp"
+#include "facetrack/models/texture_regressor.hpp"
+#include "facetrack/retarget/animation_prior.hpp"
 
 using namespace facetrack;
 

@@ -9,13 +9,13 @@
 #include <set>
 
 #include "app_common.hpp"
-#include "facetrack/drawing.hpp"
-#include "facetrack/error.hpp"
-#include "facetrack/face_model.hpp"
-#include "facetrack/image.hpp"
-#include "facetrack/image_aligner.hpp"
-#include "facetrack/model_file.hpp"
-#include "facetrack/results_csv.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/image.hpp"
+#include "facetrack/core/model_file.hpp"
+#include "facetrack/core/results_csv.hpp"
+#include "facetrack/track/drawing.hpp"
+#include "facetrack/track/face_model.hpp"
+#include "facetrack/track/image_aligner.hpp"
 #include "track_modes.hpp"
 
 namespace fs = std::filesystem;

@@ -6,7 +6,7 @@
 #include <limits>
 
 #include "app_common.hpp"
-#include "facetrack/error.hpp"
+#include "facetrack/core/error.hpp"
 #include "track_modes.hpp"
 
 using namespace facetrack;

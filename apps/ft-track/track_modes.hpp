@@ -4,10 +4,10 @@
 #include <filesystem>
 #include <string>
 
-#include "facetrack/face_detector.hpp"
-#include "facetrack/fitter.hpp"
-#include "facetrack/sequence_retargeter.hpp"
-#include "facetrack/tracker.hpp"
+#include "facetrack/fit/fitter.hpp"
+#include "facetrack/retarget/sequence_retargeter.hpp"
+#include "facetrack/track/face_detector.hpp"
+#include "facetrack/track/tracker.hpp"
 
 namespace facetrack::apps {
 

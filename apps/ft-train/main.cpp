@@ -9,16 +9,16 @@
 #include <optional>
 
 #include "app_common.hpp"
-#include "facetrack/dataset.hpp"
-#include "facetrack/error.hpp"
-#include "facetrack/face_detector.hpp"
-#include "facetrack/face_model.hpp"
-#include "facetrack/model_file.hpp"
-#include "facetrack/patch_expert_training.hpp"
-#include "facetrack/profile_views.hpp"
-#include "facetrack/shape_model_training.hpp"
-#include "facetrack/texture_model_training.hpp"
-#include "facetrack/texture_regressor_training.hpp"
+#include "facetrack/core/dataset.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
+#include "facetrack/fit/texture_regressor_training.hpp"
+#include "facetrack/models/shape_model_training.hpp"
+#include "facetrack/models/texture_model_training.hpp"
+#include "facetrack/patches/patch_expert_training.hpp"
+#include "facetrack/track/face_detector.hpp"
+#include "facetrack/track/face_model.hpp"
+#include "facetrack/track/profile_views.hpp"
 
 using namespace facetrack;
 

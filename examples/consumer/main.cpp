@@ -1,9 +1,9 @@
 // Links the installed libfacetrack: builds a shape model from a few shapes, writes it, reads it
 // back, and recovers a shape it generates. Prints "consumer ok" on success.
 
-#include <facetrack/geometry.hpp>
-#include <facetrack/model_file.hpp>
-#include <facetrack/shape_model_training.hpp>
+#include <facetrack/core/geometry.hpp>
+#include <facetrack/core/model_file.hpp>
+#include <facetrack/models/shape_model_training.hpp>
 
 #include <cstdio>
 #include <filesystem>

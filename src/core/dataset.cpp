@@ -1,13 +1,13 @@
-#include "facetrack/dataset.hpp"
+#include "facetrack/core/dataset.hpp"
 
 #include <algorithm>
 #include <array>
 #include <fstream>
 
-#include "facetrack/error.hpp"
-#include "facetrack/image.hpp"
-#include "facetrack/landmarks.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/image.hpp"
+#include "facetrack/core/landmarks.hpp"
+#include "facetrack/core/model_file.hpp"
 
 namespace fs = std::filesystem;
 

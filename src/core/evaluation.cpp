@@ -1,4 +1,4 @@
-#include "facetrack/evaluation.hpp"
+#include "facetrack/core/evaluation.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <numeric>
 #include <string>
 
-#include "facetrack/error.hpp"
+#include "facetrack/core/error.hpp"
 
 namespace facetrack {
 

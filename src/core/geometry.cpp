@@ -1,14 +1,15 @@
-#include "facetrack/geometry.hpp"
+#include "facetrack/core/geometry.hpp"
 
 #include <algorithm>
-#include <cassert>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
+
+#include "facetrack/core/check.hpp"
 
 namespace facetrack {
 
 Shape2D as_shape(const Eigen::VectorXd& coordinates) {
-  assert(coordinates.size() % 2 == 0);
+  FACETRACK_CHECK(coordinates.size() % 2 == 0);
   Shape2D shape(coordinates.size() / 2, 2);
   as_vector(shape) = coordinates;
   return shape;
@@ -40,7 +41,7 @@ Shape2D SimilarityTransform::apply(const Shape2D& shape) const {
 
 SimilarityTransform SimilarityTransform::inverse() const {
   const double d = a * a + b * b;
-  assert(d > 0.0);
+  FACETRACK_CHECK(d > 0.0);
   const double ia = a / d;
   const double ib = -b / d;
   return {ia, ib, -(ia * tx - ib * ty), -(ib * tx + ia * ty)};
@@ -57,13 +58,13 @@ Eigen::RowVector2d centroid(const Shape2D& shape) {
 }
 
 SimilarityTransform align_similarity(const Shape2D& from, const Shape2D& to) {
-  assert(from.rows() == to.rows() && from.rows() >= 2);
+  FACETRACK_CHECK(from.rows() == to.rows() && from.rows() >= 2);
   const Eigen::RowVector2d cf = centroid(from);
   const Eigen::RowVector2d ct = centroid(to);
   const Shape2D f = from.rowwise() - cf;
   const Shape2D t = to.rowwise() - ct;
   const double norm = f.squaredNorm();
-  assert(norm > 0.0);
+  FACETRACK_CHECK(norm > 0.0);
   // Least squares for [a -b; b a]: a = sum(f.t)/|f|^2, b = sum(f x t)/|f|^2.
   const double a = (f.col(0).dot(t.col(0)) + f.col(1).dot(t.col(1))) / norm;
   const double b = (f.col(0).dot(t.col(1)) - f.col(1).dot(t.col(0))) / norm;
@@ -75,7 +76,7 @@ SimilarityTransform align_similarity(const Shape2D& from, const Shape2D& to) {
 }
 
 double mean_point_error(const Shape2D& a, const Shape2D& b) {
-  assert(a.rows() == b.rows());
+  FACETRACK_CHECK(a.rows() == b.rows());
   return (a - b).rowwise().norm().mean();
 }
 

@@ -1,10 +1,10 @@
-#include "facetrack/image.hpp"
+#include "facetrack/core/image.hpp"
 
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "facetrack/dataset.hpp"
-#include "facetrack/error.hpp"
+#include "facetrack/core/dataset.hpp"
+#include "facetrack/core/error.hpp"
 
 #include <algorithm>
 #include <cctype>

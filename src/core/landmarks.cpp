@@ -1,14 +1,14 @@
-#include "facetrack/landmarks.hpp"
+#include "facetrack/core/landmarks.hpp"
 
-#include <cassert>
 #include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <opencv2/core.hpp>
 #include <sstream>
 
-#include "facetrack/error.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/check.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
 
 namespace facetrack {
 
@@ -38,7 +38,7 @@ const std::array<int, kNumPoints>& mirror_index() {
 }
 
 double inter_ocular_distance(const Shape2D& shape) {
-  assert(shape.rows() == kNumPoints);
+  FACETRACK_CHECK(shape.rows() == kNumPoints);
   return (shape.row(kRightEyeOuter) - shape.row(kLeftEyeOuter)).norm();
 }
 
@@ -136,7 +136,7 @@ void write_pts(const std::filesystem::path& path, const Shape2D& shape) {
 }
 
 Shape2D mirror_shape(const Shape2D& shape, int image_width) {
-  assert(shape.rows() == ibug68::kNumPoints);
+  FACETRACK_CHECK(shape.rows() == ibug68::kNumPoints);
   const auto& index = ibug68::mirror_index();
   Shape2D mirrored(shape.rows(), 2);
   for (int i = 0; i < shape.rows(); ++i) {

@@ -1,4 +1,4 @@
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/model_file.hpp"
 
 #include <unistd.h>
 #include <zlib.h>
@@ -12,7 +12,7 @@
 #include <mutex>
 #include <random>
 
-#include "facetrack/error.hpp"
+#include "facetrack/core/error.hpp"
 
 namespace fs = std::filesystem;
 
@@ -20,7 +20,9 @@ namespace facetrack {
 
 // Values are copied byte for byte, so the host must be little-endian (every platform we build
 // on is); a big-endian port would byte-swap in raw().
-static_assert(__BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__, "facetrack model files are little-endian");
+#if __BYTE_ORDER__ != __ORDER_LITTLE_ENDIAN__
+#error "facetrack model files are little-endian: a big-endian port must byte-swap in raw()"
+#endif
 
 // ---------------------------------------------------------------------------------------------
 // ByteWriter

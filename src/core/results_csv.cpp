@@ -1,4 +1,4 @@
-#include "facetrack/results_csv.hpp"
+#include "facetrack/core/results_csv.hpp"
 
 #include <algorithm>
 #include <charconv>
@@ -6,9 +6,9 @@
 #include <cstdio>
 #include <fstream>
 
-#include "facetrack/error.hpp"
-#include "facetrack/landmarks.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/landmarks.hpp"
+#include "facetrack/core/model_file.hpp"
 
 namespace fs = std::filesystem;
 

@@ -1,4 +1,4 @@
-#include "facetrack/tracking_csv.hpp"
+#include "facetrack/core/tracking_csv.hpp"
 
 #include <charconv>
 #include <cmath>
@@ -8,8 +8,8 @@
 #include <random>
 #include <sstream>
 
-#include "facetrack/error.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
 
 namespace fs = std::filesystem;
 

@@ -1,9 +1,9 @@
-#include "facetrack/fitter.hpp"
+#include "facetrack/fit/fitter.hpp"
 
 #include <Eigen/Dense>
 #include <cmath>
 
-#include "facetrack/error.hpp"
+#include "facetrack/core/error.hpp"
 #include "response_targets.hpp"
 #include "texture_term.hpp"
 

@@ -4,7 +4,7 @@
 
 #include <Eigen/Core>
 
-#include "facetrack/patch_experts.hpp"
+#include "facetrack/patches/patch_experts.hpp"
 
 namespace facetrack::detail {
 

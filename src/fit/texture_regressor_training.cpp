@@ -1,4 +1,4 @@
-#include "facetrack/texture_regressor_training.hpp"
+#include "facetrack/fit/texture_regressor_training.hpp"
 
 #include <Eigen/Cholesky>
 #include <algorithm>
@@ -7,9 +7,9 @@
 #include <random>
 #include <set>
 
-#include "facetrack/error.hpp"
-#include "facetrack/evaluation.hpp"
-#include "facetrack/landmarks.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/evaluation.hpp"
+#include "facetrack/core/landmarks.hpp"
 #include "texture_term.hpp"
 
 namespace facetrack {

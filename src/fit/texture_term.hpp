@@ -20,9 +20,9 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
-#include "facetrack/geometry.hpp"
-#include "facetrack/texture_model.hpp"
-#include "facetrack/texture_regressor.hpp"
+#include "facetrack/core/geometry.hpp"
+#include "facetrack/models/texture_model.hpp"
+#include "facetrack/models/texture_regressor.hpp"
 
 namespace facetrack::detail {
 

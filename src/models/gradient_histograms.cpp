@@ -1,8 +1,9 @@
 #include "gradient_histograms.hpp"
 
-#include <cassert>
 #include <cmath>
 #include <vector>
+
+#include "facetrack/core/check.hpp"
 
 namespace facetrack::detail {
 
@@ -24,8 +25,8 @@ int gradient_histogram_size(const TextureModel& frame, int cell_size, int orient
 
 Eigen::VectorXd gradient_histograms(const TextureModel& frame, const Eigen::VectorXd& texture, int cell_size,
                                     int orientation_bins) {
-  assert(texture.size() == frame.num_pixels());
-  assert(cell_size > 0 && orientation_bins > 0);
+  FACETRACK_CHECK(texture.size() == frame.num_pixels());
+  FACETRACK_CHECK(cell_size > 0 && orientation_bins > 0);
   const cv::Size size = frame.warp().frame_size();
   const int width = size.width, height = size.height;
   // The texture back in its frame, with the mask beside it.

@@ -1,6 +1,6 @@
 #pragma once
 // Histograms of oriented gradients (HOG) of a texture in its frame, for the texture regressor's
-// features (facetrack/texture_regressor.hpp, TextureFeatureOptions).
+// features (facetrack/models/texture_regressor.hpp, TextureFeatureOptions).
 //
 // Hand-written rather than cv::HOGDescriptor: that takes 8-bit images and counts every pixel of
 // the window, while here the texture is a float vector over the face mask only, and a gradient
@@ -8,7 +8,7 @@
 
 #include <Eigen/Core>
 
-#include "facetrack/texture_model.hpp"
+#include "facetrack/models/texture_model.hpp"
 
 namespace facetrack::detail {
 

@@ -1,9 +1,9 @@
-#include "facetrack/model_figures.hpp"
+#include "facetrack/models/model_figures.hpp"
 
 #include <algorithm>
 #include <opencv2/imgproc.hpp>
 
-#include "facetrack/texture_model.hpp"
+#include "facetrack/models/texture_model.hpp"
 
 namespace facetrack {
 

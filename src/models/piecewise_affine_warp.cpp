@@ -1,11 +1,11 @@
-#include "facetrack/piecewise_affine_warp.hpp"
+#include "facetrack/models/piecewise_affine_warp.hpp"
 
 #include <algorithm>
-#include <cassert>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
-#include "facetrack/error.hpp"
+#include "facetrack/core/check.hpp"
+#include "facetrack/core/error.hpp"
 
 namespace facetrack {
 
@@ -53,7 +53,7 @@ float bilinear_within(const cv::Mat& image, const cv::Mat& valid, double x, doub
 }  // namespace
 
 float bilinear(const cv::Mat& image, double x, double y) {
-  assert(image.channels() == 1 && (image.depth() == CV_8U || image.depth() == CV_32F));
+  FACETRACK_CHECK(image.channels() == 1 && (image.depth() == CV_8U || image.depth() == CV_32F));
   x = std::clamp(x, 0.0, static_cast<double>(image.cols - 1));
   y = std::clamp(y, 0.0, static_cast<double>(image.rows - 1));
   const int x0 = std::min(static_cast<int>(x), image.cols - 2 < 0 ? 0 : image.cols - 2);
@@ -74,7 +74,7 @@ PiecewiseAffineWarp::PiecewiseAffineWarp(Shape2D reference, std::vector<Triangle
   cv::Mat taken = cv::Mat::zeros(frame_size_, CV_8U);
   for (int t = 0; t < static_cast<int>(triangles_.size()); ++t) {
     const auto& tri = triangles_[t];
-    for ([[maybe_unused]] int v : tri) assert(v >= 0 && v < reference_.rows());
+    for ([[maybe_unused]] int v : tri) FACETRACK_CHECK(v >= 0 && v < reference_.rows());
     const Eigen::Vector2d a = point(reference_, tri[0]), b = point(reference_, tri[1]), c = point(reference_, tri[2]);
     const int x0 = std::max(0, static_cast<int>(std::floor(std::min({a.x(), b.x(), c.x()}))));
     const int x1 = std::min(frame_size_.width - 1, static_cast<int>(std::ceil(std::max({a.x(), b.x(), c.x()}))));
@@ -109,7 +109,7 @@ Eigen::Vector2d PiecewiseAffineWarp::image_point(const Pixel& pixel, const Shape
 
 Eigen::VectorXf PiecewiseAffineWarp::sample(const cv::Mat& image, const Shape2D& shape,
                                             const std::vector<int>& pixel_indices) const {
-  assert(shape.rows() == reference_.rows());
+  FACETRACK_CHECK(shape.rows() == reference_.rows());
   Eigen::VectorXf values(static_cast<Eigen::Index>(pixel_indices.size()));
   for (std::size_t i = 0; i < pixel_indices.size(); ++i) {
     const Eigen::Vector2d p = image_point(pixels_[pixel_indices[i]], shape);
@@ -119,7 +119,7 @@ Eigen::VectorXf PiecewiseAffineWarp::sample(const cv::Mat& image, const Shape2D&
 }
 
 cv::Mat PiecewiseAffineWarp::warp(const cv::Mat& image, const Shape2D& shape) const {
-  assert(shape.rows() == reference_.rows());
+  FACETRACK_CHECK(shape.rows() == reference_.rows());
   cv::Mat frame = cv::Mat::zeros(frame_size_, CV_32F);
   for (const auto& px : pixels_) {
     const Eigen::Vector2d p = image_point(px, shape);
@@ -130,7 +130,7 @@ cv::Mat PiecewiseAffineWarp::warp(const cv::Mat& image, const Shape2D& shape) co
 
 cv::Mat PiecewiseAffineWarp::warp_back(const cv::Mat& frame_image, const Shape2D& shape, cv::Size image_size,
                                        cv::Mat* coverage) const {
-  assert(frame_image.type() == CV_32F && frame_image.size() == frame_size_);
+  FACETRACK_CHECK(frame_image.type() == CV_32F && frame_image.size() == frame_size_);
   cv::Mat out = cv::Mat::zeros(image_size, CV_32F);
   const cv::Mat valid = inside_mask();
   cv::Mat painted = cv::Mat::zeros(image_size, CV_8U);

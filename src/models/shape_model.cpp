@@ -1,12 +1,12 @@
-#include "facetrack/shape_model.hpp"
+#include "facetrack/models/shape_model.hpp"
 
 #include <Eigen/QR>
 #include <algorithm>
-#include <cassert>
 #include <cmath>
 
-#include "facetrack/error.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/check.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
 
 namespace facetrack {
 
@@ -21,9 +21,9 @@ ShapeModel::ShapeModel(Eigen::VectorXd mean, Eigen::MatrixXd basis, Eigen::Vecto
       eigenvalues_(std::move(eigenvalues)),
       variance_fraction_(variance_fraction),
       training_shapes_(training_shapes) {
-  assert(mean_.size() % 2 == 0);
-  assert(basis_.rows() == mean_.size());
-  assert(eigenvalues_.size() == basis_.cols());
+  FACETRACK_CHECK(mean_.size() % 2 == 0);
+  FACETRACK_CHECK(basis_.rows() == mean_.size());
+  FACETRACK_CHECK(eigenvalues_.size() == basis_.cols());
 }
 
 Shape2D ShapeModel::mean_shape() const {
@@ -31,14 +31,14 @@ Shape2D ShapeModel::mean_shape() const {
 }
 
 Shape2D ShapeModel::instance(const Eigen::VectorXd& params, const SimilarityTransform& pose) const {
-  assert(params.size() <= num_modes());
+  FACETRACK_CHECK(params.size() <= num_modes());
   Eigen::VectorXd local = mean_;
   if (params.size() > 0) local += basis_.leftCols(params.size()) * params;
   return pose.apply(as_shape(local));
 }
 
 ShapeParameters ShapeModel::project(const Shape2D& shape, int iterations) const {
-  assert(shape.rows() == num_points());
+  FACETRACK_CHECK(shape.rows() == num_points());
   ShapeParameters result{Eigen::VectorXd::Zero(num_modes()), {}};
   for (int it = 0; it < iterations; ++it) {
     result.pose = align_similarity(instance(result.params), shape);
@@ -53,7 +53,7 @@ ShapeParameters ShapeModel::project(const Shape2D& shape, int iterations) const 
 }
 
 Eigen::VectorXd ShapeModel::clamp(const Eigen::VectorXd& params, double max_sd) const {
-  assert(params.size() <= num_modes());
+  FACETRACK_CHECK(params.size() <= num_modes());
   Eigen::VectorXd out = params;
   for (int i = 0; i < out.size(); ++i) {
     const double limit = max_sd * std::sqrt(eigenvalues_(i));

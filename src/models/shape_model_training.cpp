@@ -1,10 +1,10 @@
-#include "facetrack/shape_model_training.hpp"
+#include "facetrack/models/shape_model_training.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <cmath>
 
-#include "facetrack/error.hpp"
-#include "facetrack/landmarks.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/landmarks.hpp"
 
 namespace facetrack {
 

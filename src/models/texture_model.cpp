@@ -1,10 +1,10 @@
-#include "facetrack/texture_model.hpp"
+#include "facetrack/models/texture_model.hpp"
 
-#include <cassert>
 #include <cmath>
 
-#include "facetrack/error.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/check.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
 
 namespace facetrack {
 
@@ -29,8 +29,8 @@ TextureModel::TextureModel(PiecewiseAffineWarp warp, std::vector<int> mask_pixel
       eigenvalues_(std::move(eigenvalues)),
       variance_fraction_(variance_fraction),
       training_images_(training_images) {
-  assert(mean_.size() == 0 || mean_.size() == static_cast<Eigen::Index>(mask_pixels_.size()));
-  assert(basis_.cols() == eigenvalues_.size());
+  FACETRACK_CHECK(mean_.size() == 0 || mean_.size() == static_cast<Eigen::Index>(mask_pixels_.size()));
+  FACETRACK_CHECK(basis_.cols() == eigenvalues_.size());
 }
 
 Eigen::VectorXf TextureModel::sample(const cv::Mat& image, const Shape2D& shape) const {
@@ -40,19 +40,19 @@ Eigen::VectorXf TextureModel::sample(const cv::Mat& image, const Shape2D& shape)
 }
 
 Eigen::VectorXf TextureModel::instance(const Eigen::VectorXf& params) const {
-  assert(params.size() <= num_modes());
+  FACETRACK_CHECK(params.size() <= num_modes());
   Eigen::VectorXf t = mean_;
   if (params.size() > 0) t += basis_.leftCols(params.size()) * params;
   return t;
 }
 
 Eigen::VectorXf TextureModel::project(const Eigen::VectorXf& texture) const {
-  assert(texture.size() == mean_.size());
+  FACETRACK_CHECK(texture.size() == mean_.size());
   return basis_.transpose() * (texture - mean_);
 }
 
 cv::Mat TextureModel::to_frame_image(const Eigen::VectorXf& texture) const {
-  assert(texture.size() == num_pixels());
+  FACETRACK_CHECK(texture.size() == num_pixels());
   cv::Mat image = cv::Mat::zeros(warp_.frame_size(), CV_32F);
   for (int i = 0; i < num_pixels(); ++i) {
     const auto& px = warp_.pixels()[mask_pixels_[i]];

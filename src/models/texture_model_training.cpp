@@ -1,12 +1,12 @@
-#include "facetrack/texture_model_training.hpp"
+#include "facetrack/models/texture_model_training.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <array>
 #include <opencv2/imgproc.hpp>
 
-#include "facetrack/error.hpp"
-#include "facetrack/landmarks.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/landmarks.hpp"
 
 namespace facetrack {
 

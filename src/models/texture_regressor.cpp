@@ -1,11 +1,11 @@
-#include "facetrack/texture_regressor.hpp"
+#include "facetrack/models/texture_regressor.hpp"
 
 #include <cmath>
 #include <cstdio>
 #include <string>
 
-#include "facetrack/error.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
 #include "gradient_histograms.hpp"
 
 namespace facetrack {

@@ -1,9 +1,10 @@
 #include "cross_correlation.hpp"
 
 #include <algorithm>
-#include <cassert>
 #include <cmath>
 #include <vector>
+
+#include "facetrack/core/check.hpp"
 
 namespace facetrack::detail {
 
@@ -35,10 +36,10 @@ void correlate_flat(const float* region, int side, const float* templ, int size,
 }  // namespace
 
 void normalised_cross_correlation(const cv::Mat& region, const cv::Mat& templ, cv::Mat& out) {
-  assert(region.type() == CV_32F && templ.type() == CV_32F && region.isContinuous() && templ.isContinuous());
+  FACETRACK_CHECK(region.type() == CV_32F && templ.type() == CV_32F && region.isContinuous() && templ.isContinuous());
   const int size = templ.rows;
   const int window = region.cols - size + 1;
-  assert(region.rows == region.cols && window > 0);
+  FACETRACK_CHECK(region.rows == region.cols && window > 0);
   const int side = region.cols;
   // Flat positions k = r * side + c of the window's top-left corners; the last row needs only
   // its window columns, so that no patch reads past the region.

@@ -3,12 +3,12 @@
 #include <linear.h>
 
 #include <Eigen/Dense>
-#include <cassert>
 #include <cmath>
 #include <cstdlib>
 #include <mutex>
 
-#include "facetrack/error.hpp"
+#include "facetrack/core/check.hpp"
+#include "facetrack/core/error.hpp"
 
 namespace facetrack::detail {
 
@@ -23,7 +23,7 @@ LinearSvm train_linear_svm(const Eigen::MatrixXf& features, const std::vector<in
 
   const int rows = static_cast<int>(features.rows());
   const int dims = static_cast<int>(features.cols());
-  assert(static_cast<int>(labels.size()) == rows);
+  FACETRACK_CHECK(static_cast<int>(labels.size()) == rows);
   // liblinear wants sparse rows of (1-based index, value) ending in index -1; with a bias term
   // one more feature of value 1 precedes the terminator.
   std::vector<feature_node> nodes(static_cast<std::size_t>(rows) * (dims + 2));
@@ -68,7 +68,7 @@ LinearSvm train_linear_svm(const Eigen::MatrixXf& features, const std::vector<in
 }
 
 void fit_logistic(const std::vector<double>& x, const std::vector<int>& y, double& alpha, double& beta) {
-  assert(x.size() == y.size());
+  FACETRACK_CHECK(x.size() == y.size());
   alpha = 1.0;
   beta = 0.0;
   // A little ridge keeps Newton stable when the classes separate perfectly.

@@ -1,4 +1,4 @@
-#include "facetrack/patch_expert_training.hpp"
+#include "facetrack/patches/patch_expert_training.hpp"
 
 #include <algorithm>
 #include <atomic>
@@ -7,8 +7,8 @@
 #include <opencv2/imgproc.hpp>
 #include <random>
 
-#include "facetrack/error.hpp"
-#include "facetrack/landmarks.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/landmarks.hpp"
 #include "linear_svm.hpp"
 
 namespace facetrack {

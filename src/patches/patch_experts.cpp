@@ -1,19 +1,19 @@
-#include "facetrack/patch_experts.hpp"
+#include "facetrack/patches/patch_experts.hpp"
 
-#include <cassert>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
 #include "cross_correlation.hpp"
-#include "facetrack/error.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/check.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
 
 namespace facetrack {
 
 namespace {}
 
 void normalise_patch(cv::Mat& patch) {
-  assert(patch.type() == CV_32F);
+  FACETRACK_CHECK(patch.type() == CV_32F);
   patch -= cv::mean(patch)[0];
   const double norm = cv::norm(patch);
   if (norm > 1e-9)
@@ -23,7 +23,7 @@ void normalise_patch(cv::Mat& patch) {
 }
 
 std::vector<cv::Mat> patch_channels(const cv::Mat& frame_image, int num_channels) {
-  assert(num_channels >= 1 && num_channels <= kMaxPatchChannels);
+  FACETRACK_CHECK(num_channels >= 1 && num_channels <= kMaxPatchChannels);
   std::vector<cv::Mat> channels(static_cast<std::size_t>(num_channels));
   frame_image.convertTo(channels[0], CV_32F);
   if (num_channels > 1) {
@@ -37,14 +37,14 @@ std::vector<cv::Mat> patch_channels(const cv::Mat& frame_image, int num_channels
 
 PatchExperts::PatchExperts(int patch_size, int num_channels, std::vector<PatchScale> scales)
     : patch_size_(patch_size), num_channels_(num_channels), scales_(std::move(scales)) {
-  assert(patch_size_ % 2 == 1);
-  assert(num_channels_ >= 1 && num_channels_ <= kMaxPatchChannels);
+  FACETRACK_CHECK(patch_size_ % 2 == 1);
+  FACETRACK_CHECK(num_channels_ >= 1 && num_channels_ <= kMaxPatchChannels);
 }
 
 ResponseMap PatchExperts::response(const std::vector<cv::Mat>& channels, int s, int landmark,
                                    const Eigen::Vector2d& centre, int window, double temperature) const {
-  assert(window % 2 == 1);
-  assert(static_cast<int>(channels.size()) >= num_channels_);
+  FACETRACK_CHECK(window % 2 == 1);
+  FACETRACK_CHECK(static_cast<int>(channels.size()) >= num_channels_);
   const PatchExpert& expert = scale(s).experts.at(static_cast<std::size_t>(landmark));
   const int side = window + patch_size_ - 1;
   const cv::Point2f at(static_cast<float>(centre.x()), static_cast<float>(centre.y()));

@@ -1,11 +1,11 @@
-#include "facetrack/reference_frame.hpp"
+#include "facetrack/patches/reference_frame.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
-#include "facetrack/landmarks.hpp"
-#include "facetrack/shape_model.hpp"
+#include "facetrack/core/landmarks.hpp"
+#include "facetrack/models/shape_model.hpp"
 
 namespace facetrack {
 

@@ -1,4 +1,4 @@
-#include "facetrack/animation_prior.hpp"
+#include "facetrack/retarget/animation_prior.hpp"
 
 #include <algorithm>
 
@@ -6,8 +6,8 @@
 #include <Eigen/Dense>
 #include <cmath>
 
-#include "facetrack/error.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
 
 namespace facetrack {
 

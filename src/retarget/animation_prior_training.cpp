@@ -1,4 +1,4 @@
-#include "facetrack/animation_prior_training.hpp"
+#include "facetrack/retarget/animation_prior_training.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,7 @@
 #include <opencv2/ml.hpp>
 #include <random>
 
-#include "facetrack/error.hpp"
+#include "facetrack/core/error.hpp"
 
 namespace facetrack {
 

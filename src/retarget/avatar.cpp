@@ -1,12 +1,12 @@
-#include "facetrack/avatar.hpp"
+#include "facetrack/retarget/avatar.hpp"
 
 #include <algorithm>
 #include <charconv>
 #include <fstream>
 #include <sstream>
 
-#include "facetrack/error.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
 
 namespace fs = std::filesystem;
 

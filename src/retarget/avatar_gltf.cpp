@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cstring>
 
-#include "facetrack/avatar.hpp"
-#include "facetrack/error.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/retarget/avatar.hpp"
 #include "retarget/gltf_io.hpp"
 
 namespace fs = std::filesystem;

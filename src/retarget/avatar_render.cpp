@@ -1,11 +1,11 @@
-#include "facetrack/avatar_render.hpp"
+#include "facetrack/retarget/avatar_render.hpp"
 
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 
-#include "facetrack/error.hpp"
+#include "facetrack/core/error.hpp"
 
 namespace facetrack {
 

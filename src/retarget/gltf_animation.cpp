@@ -1,4 +1,4 @@
-#include "facetrack/gltf_animation.hpp"
+#include "facetrack/retarget/gltf_animation.hpp"
 
 #include <Eigen/Geometry>
 #include <cmath>
@@ -6,8 +6,8 @@
 #include <limits>
 #include <sstream>
 
-#include "facetrack/error.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
 #include "retarget/gltf_io.hpp"
 
 namespace fs = std::filesystem;

@@ -1,4 +1,4 @@
-#include "facetrack/landmark_model_3d.hpp"
+#include "facetrack/retarget/landmark_model_3d.hpp"
 
 #include <Eigen/Cholesky>
 #include <algorithm>
@@ -8,9 +8,9 @@
 #include <limits>
 #include <sstream>
 
-#include "facetrack/error.hpp"
-#include "facetrack/landmarks.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/landmarks.hpp"
+#include "facetrack/core/model_file.hpp"
 
 namespace fs = std::filesystem;
 

@@ -1,4 +1,4 @@
-#include "facetrack/retargeter.hpp"
+#include "facetrack/retarget/retargeter.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/QR>
@@ -7,8 +7,8 @@
 #include <optional>
 #include <utility>
 
-#include "facetrack/error.hpp"
-#include "facetrack/landmark_model_3d.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/retarget/landmark_model_3d.hpp"
 #include "retarget/cost_functions.hpp"
 
 namespace facetrack {

@@ -1,10 +1,10 @@
-#include "facetrack/sequence_retargeter.hpp"
+#include "facetrack/retarget/sequence_retargeter.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <numeric>
 
-#include "facetrack/error.hpp"
+#include "facetrack/core/error.hpp"
 
 namespace facetrack {
 

@@ -1,11 +1,11 @@
-#include "facetrack/weak_perspective.hpp"
+#include "facetrack/retarget/weak_perspective.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>
-#include <cassert>
 #include <cmath>
 
-#include "facetrack/error.hpp"
+#include "facetrack/core/check.hpp"
+#include "facetrack/core/error.hpp"
 #include "retarget/cost_functions.hpp"
 
 namespace facetrack {
@@ -45,7 +45,7 @@ Eigen::VectorXd WeakPerspectivePose::depth(const Points3D& points) const {
 }
 
 WeakPerspectivePose initial_pose(const Points3D& points, const Shape2D& image, const Eigen::VectorXd& weights) {
-  assert(points.rows() == image.rows() && points.rows() >= 4);
+  FACETRACK_CHECK(points.rows() == image.rows() && points.rows() >= 4);
   const Eigen::Index n = points.rows();
   const Eigen::VectorXd w = weights.size() == n ? weights : Eigen::VectorXd::Ones(n);
   const double total = w.sum();
@@ -76,7 +76,7 @@ WeakPerspectivePose initial_pose(const Points3D& points, const Shape2D& image, c
 
 PoseFitResult fit_pose(const Points3D& points, const Shape2D& image, const Eigen::VectorXd& weights,
                        const WeakPerspectivePose& initial, int max_iterations) {
-  assert(points.rows() == image.rows());
+  FACETRACK_CHECK(points.rows() == image.rows());
   const int n = static_cast<int>(points.rows());
   const Eigen::VectorXd sqrt_w = (weights.size() == n ? weights : Eigen::VectorXd::Ones(n)).cwiseSqrt();
   const Shape2D targets = image;

@@ -1,9 +1,9 @@
-#include "facetrack/drawing.hpp"
+#include "facetrack/track/drawing.hpp"
 
 #include <algorithm>
 #include <opencv2/imgproc.hpp>
 
-#include "facetrack/landmarks.hpp"
+#include "facetrack/core/landmarks.hpp"
 
 namespace facetrack {
 

@@ -1,11 +1,11 @@
-#include "facetrack/face_detector.hpp"
+#include "facetrack/track/face_detector.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/objdetect.hpp>
 
-#include "facetrack/error.hpp"
+#include "facetrack/core/error.hpp"
 
 namespace facetrack {
 

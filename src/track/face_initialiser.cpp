@@ -1,12 +1,12 @@
-#include "facetrack/face_initialiser.hpp"
+#include "facetrack/track/face_initialiser.hpp"
 
 #include <omp.h>
 #include <algorithm>
 #include <atomic>
 #include <cmath>
 
-#include "facetrack/error.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
 
 namespace facetrack {
 

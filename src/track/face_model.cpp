@@ -1,4 +1,4 @@
-#include "facetrack/face_model.hpp"
+#include "facetrack/track/face_model.hpp"
 
 #include <unistd.h>
 
@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "facetrack/error.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
 
 namespace fs = std::filesystem;
 

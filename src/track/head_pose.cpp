@@ -1,4 +1,4 @@
-#include "facetrack/head_pose.hpp"
+#include "facetrack/track/head_pose.hpp"
 
 #include <Eigen/Dense>
 #include <Eigen/SVD>
@@ -6,9 +6,9 @@
 #include <fstream>
 #include <sstream>
 
-#include "facetrack/error.hpp"
-#include "facetrack/landmarks.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/landmarks.hpp"
+#include "facetrack/core/model_file.hpp"
 
 namespace facetrack {
 

@@ -1,6 +1,6 @@
-#include "facetrack/image_aligner.hpp"
+#include "facetrack/track/image_aligner.hpp"
 
-#include "facetrack/error.hpp"
+#include "facetrack/core/error.hpp"
 
 namespace facetrack {
 

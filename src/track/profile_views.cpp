@@ -1,9 +1,9 @@
-#include "facetrack/profile_views.hpp"
+#include "facetrack/track/profile_views.hpp"
 
 #include <cmath>
 
-#include "facetrack/error.hpp"
-#include "facetrack/landmarks.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/landmarks.hpp"
 
 namespace facetrack {
 

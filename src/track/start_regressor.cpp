@@ -1,18 +1,18 @@
-#include "facetrack/start_regressor.hpp"
+#include "facetrack/track/start_regressor.hpp"
 
 #include <Eigen/Cholesky>
 #include <algorithm>
-#include <cassert>
 #include <cmath>
 #include <numeric>
 #include <opencv2/objdetect.hpp>
 #include <random>
 
-#include "facetrack/error.hpp"
-#include "facetrack/evaluation.hpp"
-#include "facetrack/landmarks.hpp"
-#include "facetrack/model_file.hpp"
-#include "facetrack/reference_frame.hpp"
+#include "facetrack/core/check.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/evaluation.hpp"
+#include "facetrack/core/landmarks.hpp"
+#include "facetrack/core/model_file.hpp"
+#include "facetrack/patches/reference_frame.hpp"
 
 namespace facetrack {
 
@@ -49,7 +49,7 @@ SimilarityTransform model_to_pixels(const StartRegressorStage& stage) {
 ShapeParameters apply_stage_output(const Eigen::VectorXf& y, const ShapeParameters& start,
                                    const SimilarityTransform& model_to_crop, int shape_modes,
                                    const ShapeModel& shape_model) {
-  assert(y.size() == kPoseOutputs + shape_modes);
+  FACETRACK_CHECK(y.size() == kPoseOutputs + shape_modes);
   const SimilarityTransform correction{1.0 + y(0), y(1), y(2), y(3)};
   ShapeParameters out;
   out.pose = start.pose * model_to_crop.inverse() * correction * model_to_crop;
@@ -188,7 +188,7 @@ Eigen::VectorXf StartRegressor::features(const StartRegressorStage& stage, const
 ShapeParameters StartRegressor::refine(const cv::Mat& gray, const ShapeParameters& start,
                                        const ShapeModel& shape_model) const {
   if (empty()) return start;
-  assert(shape_model.num_points() == num_points_);
+  FACETRACK_CHECK(shape_model.num_points() == num_points_);
   ShapeParameters current = start;
   for (const auto& stage : stages_)
     current = apply_stage_output(predict(stage.weights, features(stage, gray, current, shape_model)), current,

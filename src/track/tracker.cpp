@@ -1,8 +1,8 @@
-#include "facetrack/tracker.hpp"
+#include "facetrack/track/tracker.hpp"
 
 #include <cstdio>
 
-#include "facetrack/error.hpp"
+#include "facetrack/core/error.hpp"
 
 namespace facetrack {
 

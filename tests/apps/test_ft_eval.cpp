@@ -8,8 +8,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <sstream>
 
-#include "facetrack/landmarks.hpp"
-#include "facetrack/results_csv.hpp"
+#include "facetrack/core/landmarks.hpp"
+#include "facetrack/core/results_csv.hpp"
 #include "run_tool.hpp"
 #include "test_data.hpp"
 

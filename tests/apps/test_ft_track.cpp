@@ -3,9 +3,9 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "facetrack/model_file.hpp"
-#include "facetrack/results_csv.hpp"
-#include "facetrack/shape_model.hpp"
+#include "facetrack/core/model_file.hpp"
+#include "facetrack/core/results_csv.hpp"
+#include "facetrack/models/shape_model.hpp"
 #include "run_tool.hpp"
 #include "test_data.hpp"
 

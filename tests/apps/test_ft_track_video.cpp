@@ -6,7 +6,7 @@
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
-#include "facetrack/tracking_csv.hpp"
+#include "facetrack/core/tracking_csv.hpp"
 #include "run_tool.hpp"
 #include "test_data.hpp"
 

@@ -3,12 +3,12 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
-#include "facetrack/face_model.hpp"
-#include "facetrack/landmarks.hpp"
-#include "facetrack/model_file.hpp"
-#include "facetrack/shape_model.hpp"
-#include "facetrack/texture_model.hpp"
-#include "facetrack/texture_regressor.hpp"
+#include "facetrack/core/landmarks.hpp"
+#include "facetrack/core/model_file.hpp"
+#include "facetrack/models/shape_model.hpp"
+#include "facetrack/models/texture_model.hpp"
+#include "facetrack/models/texture_regressor.hpp"
+#include "facetrack/track/face_model.hpp"
 #include "run_tool.hpp"
 #include "test_data.hpp"
 

@@ -4,7 +4,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "facetrack/error.hpp"
+#include "facetrack/core/error.hpp"
 #include "line_plot.hpp"
 #include "test_data.hpp"
 

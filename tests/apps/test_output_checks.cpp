@@ -7,8 +7,8 @@
 #include <fstream>
 
 #include "app_common.hpp"
-#include "facetrack/error.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
 #include "test_data.hpp"
 
 using namespace facetrack;

@@ -2,9 +2,9 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
-#include "facetrack/dataset.hpp"
-#include "facetrack/error.hpp"
-#include "facetrack/landmarks.hpp"
+#include "facetrack/core/dataset.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/landmarks.hpp"
 #include "test_data.hpp"
 
 using namespace facetrack;

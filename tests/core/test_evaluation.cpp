@@ -1,8 +1,8 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "facetrack/error.hpp"
-#include "facetrack/evaluation.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/evaluation.hpp"
 
 using namespace facetrack;
 

@@ -3,7 +3,7 @@
 #include <cmath>
 #include <vector>
 
-#include "facetrack/geometry.hpp"
+#include "facetrack/core/geometry.hpp"
 
 using namespace facetrack;
 

@@ -2,8 +2,8 @@
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
 
-#include "facetrack/error.hpp"
-#include "facetrack/image.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/image.hpp"
 #include "test_data.hpp"
 
 using namespace facetrack;

@@ -2,8 +2,8 @@
 #include <fstream>
 #include <opencv2/core.hpp>
 
-#include "facetrack/error.hpp"
-#include "facetrack/landmarks.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/landmarks.hpp"
 #include "test_data.hpp"
 
 using namespace facetrack;

@@ -2,8 +2,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "facetrack/error.hpp"
-#include "facetrack/results_csv.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/results_csv.hpp"
 #include "test_data.hpp"
 
 using namespace facetrack;

@@ -1,9 +1,9 @@
 #include <catch2/catch.hpp>
 
-#include "facetrack/error.hpp"
-#include "facetrack/fitter.hpp"
-#include "facetrack/patch_expert_training.hpp"
-#include "facetrack/shape_model_training.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/fit/fitter.hpp"
+#include "facetrack/models/shape_model_training.hpp"
+#include "facetrack/patches/patch_expert_training.hpp"
 #include "model_fixtures.hpp"
 #include "response_targets.hpp"
 #include "synthetic_faces.hpp"

@@ -4,12 +4,12 @@
 #include <catch2/catch.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "facetrack/error.hpp"
-#include "facetrack/fitter.hpp"
-#include "facetrack/patch_expert_training.hpp"
-#include "facetrack/shape_model_training.hpp"
-#include "facetrack/texture_model_training.hpp"
-#include "facetrack/texture_regressor_training.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/fit/fitter.hpp"
+#include "facetrack/fit/texture_regressor_training.hpp"
+#include "facetrack/models/shape_model_training.hpp"
+#include "facetrack/models/texture_model_training.hpp"
+#include "facetrack/patches/patch_expert_training.hpp"
 #include "model_fixtures.hpp"
 #include "synthetic_faces.hpp"
 #include "texture_term.hpp"

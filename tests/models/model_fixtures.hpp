@@ -4,8 +4,8 @@
 #include <random>
 #include <vector>
 
-#include "facetrack/landmarks.hpp"
-#include "facetrack/shape_model.hpp"
+#include "facetrack/core/landmarks.hpp"
+#include "facetrack/models/shape_model.hpp"
 
 namespace facetrack::testing {
 

@@ -1,10 +1,10 @@
 #include <catch2/catch.hpp>
 
-#include "facetrack/dataset.hpp"
-#include "facetrack/error.hpp"
-#include "facetrack/landmarks.hpp"
-#include "facetrack/model_file.hpp"
-#include "facetrack/shape_model_training.hpp"
+#include "facetrack/core/dataset.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/landmarks.hpp"
+#include "facetrack/core/model_file.hpp"
+#include "facetrack/models/shape_model_training.hpp"
 #include "model_fixtures.hpp"
 #include "test_data.hpp"
 

@@ -1,10 +1,10 @@
 #include <catch2/catch.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "facetrack/dataset.hpp"
-#include "facetrack/model_file.hpp"
-#include "facetrack/shape_model_training.hpp"
-#include "facetrack/texture_model_training.hpp"
+#include "facetrack/core/dataset.hpp"
+#include "facetrack/core/model_file.hpp"
+#include "facetrack/models/shape_model_training.hpp"
+#include "facetrack/models/texture_model_training.hpp"
 #include "model_fixtures.hpp"
 #include "test_data.hpp"
 

@@ -3,11 +3,11 @@
 #include <catch2/catch.hpp>
 #include <limits>
 
-#include "facetrack/error.hpp"
-#include "facetrack/model_file.hpp"
-#include "facetrack/shape_model_training.hpp"
-#include "facetrack/texture_model_training.hpp"
-#include "facetrack/texture_regressor.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
+#include "facetrack/models/shape_model_training.hpp"
+#include "facetrack/models/texture_model_training.hpp"
+#include "facetrack/models/texture_regressor.hpp"
 #include "model_fixtures.hpp"
 #include "test_data.hpp"
 

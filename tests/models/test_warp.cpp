@@ -2,7 +2,7 @@
 #include <cmath>
 #include <opencv2/core.hpp>
 
-#include "facetrack/piecewise_affine_warp.hpp"
+#include "facetrack/models/piecewise_affine_warp.hpp"
 #include "model_fixtures.hpp"
 
 using namespace facetrack;

@@ -2,11 +2,11 @@
 #include <opencv2/imgproc.hpp>
 
 #include "cross_correlation.hpp"
-#include "facetrack/error.hpp"
-#include "facetrack/model_file.hpp"
-#include "facetrack/patch_expert_training.hpp"
-#include "facetrack/reference_frame.hpp"
-#include "facetrack/shape_model_training.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
+#include "facetrack/models/shape_model_training.hpp"
+#include "facetrack/patches/patch_expert_training.hpp"
+#include "facetrack/patches/reference_frame.hpp"
 #include "linear_svm.hpp"
 #include "model_fixtures.hpp"
 #include "synthetic_faces.hpp"

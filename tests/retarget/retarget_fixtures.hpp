@@ -7,8 +7,8 @@
 #include <string>
 #include <vector>
 
-#include "facetrack/avatar.hpp"
-#include "facetrack/key_shapes.hpp"
+#include "facetrack/retarget/avatar.hpp"
+#include "facetrack/retarget/key_shapes.hpp"
 
 namespace facetrack::testing {
 

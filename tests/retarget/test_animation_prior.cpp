@@ -3,10 +3,10 @@
 #include <cmath>
 #include <random>
 
-#include "facetrack/animation_prior.hpp"
-#include "facetrack/animation_prior_training.hpp"
-#include "facetrack/error.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
+#include "facetrack/retarget/animation_prior.hpp"
+#include "facetrack/retarget/animation_prior_training.hpp"
 #include "test_data.hpp"
 
 using namespace facetrack;

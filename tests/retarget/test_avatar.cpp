@@ -1,9 +1,9 @@
 #include <catch2/catch.hpp>
 #include <fstream>
 
-#include "facetrack/avatar.hpp"
-#include "facetrack/error.hpp"
-#include "facetrack/gltf_animation.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/retarget/avatar.hpp"
+#include "facetrack/retarget/gltf_animation.hpp"
 #include "retarget_fixtures.hpp"
 #include "test_data.hpp"
 

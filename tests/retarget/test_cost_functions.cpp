@@ -6,7 +6,7 @@
 #include <catch2/catch.hpp>
 #include <random>
 
-#include "facetrack/weak_perspective.hpp"
+#include "facetrack/retarget/weak_perspective.hpp"
 #include "retarget/cost_functions.hpp"
 #include "retarget_fixtures.hpp"
 

@@ -6,10 +6,10 @@
 #include <opencv2/videoio.hpp>
 #include <random>
 
-#include "facetrack/avatar.hpp"
-#include "facetrack/gltf_animation.hpp"
-#include "facetrack/tracking_csv.hpp"
-#include "facetrack/weak_perspective.hpp"
+#include "facetrack/core/tracking_csv.hpp"
+#include "facetrack/retarget/avatar.hpp"
+#include "facetrack/retarget/gltf_animation.hpp"
+#include "facetrack/retarget/weak_perspective.hpp"
 #include "run_tool.hpp"
 #include "test_data.hpp"
 

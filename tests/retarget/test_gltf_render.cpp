@@ -1,10 +1,10 @@
 #include <catch2/catch.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "facetrack/avatar_render.hpp"
-#include "facetrack/error.hpp"
-#include "facetrack/gltf_animation.hpp"
-#include "facetrack/tracking_csv.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/tracking_csv.hpp"
+#include "facetrack/retarget/avatar_render.hpp"
+#include "facetrack/retarget/gltf_animation.hpp"
 #include "retarget_fixtures.hpp"
 #include "test_data.hpp"
 

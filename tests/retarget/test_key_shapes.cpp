@@ -1,8 +1,8 @@
 #include <catch2/catch.hpp>
 
-#include "facetrack/avatar.hpp"
-#include "facetrack/error.hpp"
-#include "facetrack/key_shapes.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/retarget/avatar.hpp"
+#include "facetrack/retarget/key_shapes.hpp"
 #include "retarget_fixtures.hpp"
 #include "test_data.hpp"
 

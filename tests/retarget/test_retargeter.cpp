@@ -1,12 +1,12 @@
 #include <catch2/catch.hpp>
 #include <random>
 
-#include "facetrack/animation_prior_training.hpp"
-#include "facetrack/avatar.hpp"
-#include "facetrack/error.hpp"
-#include "facetrack/key_shapes.hpp"
-#include "facetrack/landmark_model_3d.hpp"
-#include "facetrack/retargeter.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/retarget/animation_prior_training.hpp"
+#include "facetrack/retarget/avatar.hpp"
+#include "facetrack/retarget/key_shapes.hpp"
+#include "facetrack/retarget/landmark_model_3d.hpp"
+#include "facetrack/retarget/retargeter.hpp"
 #include "retarget_fixtures.hpp"
 #include "test_data.hpp"
 

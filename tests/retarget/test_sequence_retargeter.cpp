@@ -1,8 +1,8 @@
 #include <catch2/catch.hpp>
 #include <numeric>
 
-#include "facetrack/error.hpp"
-#include "facetrack/sequence_retargeter.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/retarget/sequence_retargeter.hpp"
 #include "retarget_fixtures.hpp"
 
 using namespace facetrack;

@@ -5,8 +5,8 @@
 #include <cmath>
 #include <fstream>
 
-#include "facetrack/error.hpp"
-#include "facetrack/tracking_csv.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/tracking_csv.hpp"
 #include "test_data.hpp"
 
 using namespace facetrack;

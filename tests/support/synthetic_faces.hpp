@@ -7,8 +7,8 @@
 #include <random>
 #include <vector>
 
-#include "facetrack/dataset.hpp"
-#include "facetrack/shape_model.hpp"
+#include "facetrack/core/dataset.hpp"
+#include "facetrack/models/shape_model.hpp"
 
 namespace facetrack::testing {
 

@@ -4,11 +4,11 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
-#include "facetrack/face_detector.hpp"
-#include "facetrack/face_initialiser.hpp"
-#include "facetrack/image.hpp"
-#include "facetrack/landmarks.hpp"
-#include "facetrack/model_file.hpp"
+#include "facetrack/core/image.hpp"
+#include "facetrack/core/landmarks.hpp"
+#include "facetrack/core/model_file.hpp"
+#include "facetrack/track/face_detector.hpp"
+#include "facetrack/track/face_initialiser.hpp"
 #include "test_data.hpp"
 
 using namespace facetrack;

@@ -1,9 +1,9 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 
-#include "facetrack/error.hpp"
-#include "facetrack/head_pose.hpp"
-#include "facetrack/profile_views.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/track/head_pose.hpp"
+#include "facetrack/track/profile_views.hpp"
 #include "test_data.hpp"
 
 using namespace facetrack;

@@ -2,11 +2,11 @@
 #include <cmath>
 #include <random>
 
-#include "facetrack/error.hpp"
-#include "facetrack/evaluation.hpp"
-#include "facetrack/model_file.hpp"
-#include "facetrack/shape_model_training.hpp"
-#include "facetrack/start_regressor.hpp"
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/evaluation.hpp"
+#include "facetrack/core/model_file.hpp"
+#include "facetrack/models/shape_model_training.hpp"
+#include "facetrack/track/start_regressor.hpp"
 #include "model_fixtures.hpp"
 #include "synthetic_faces.hpp"
 #include "test_data.hpp"

@@ -1,0 +1,26 @@
+# The layering check must fail on a tree that breaks the rule (ctest `layering_catches_violations`):
+# a core header that includes a track header, and a retarget source that includes a fit header.
+if(NOT WORK_DIR OR NOT SOURCE_DIR)
+  message(FATAL_ERROR "pass -DWORK_DIR=... -DSOURCE_DIR=...")
+endif()
+file(REMOVE_RECURSE "${WORK_DIR}")
+foreach(module core models patches fit track retarget)
+  file(WRITE "${WORK_DIR}/include/facetrack/${module}/${module}_api.hpp" "#pragma once\n")
+  file(WRITE "${WORK_DIR}/src/${module}/${module}_impl.cpp" "#include \"facetrack/${module}/${module}_api.hpp\"\n")
+endforeach()
+file(WRITE "${WORK_DIR}/include/facetrack/core/bad.hpp" "#pragma once\n#include \"facetrack/track/track_api.hpp\"\n")
+file(WRITE "${WORK_DIR}/src/retarget/bad.cpp" "#include <facetrack/fit/fit_api.hpp>\n")
+execute_process(COMMAND ${CMAKE_COMMAND} -DSOURCE_DIR=${WORK_DIR} -DMIN_FILES=1 -P ${SOURCE_DIR}/cmake/CheckLayering.cmake
+                RESULT_VARIABLE result OUTPUT_VARIABLE out ERROR_VARIABLE err)
+file(REMOVE_RECURSE "${WORK_DIR}")
+if(result EQUAL 0)
+  message(FATAL_ERROR "the layering check passed a tree that breaks the rule:\n${out}${err}")
+endif()
+foreach(expected "include/facetrack/core/bad.hpp: module core includes facetrack/track/track_api.hpp"
+                 "src/retarget/bad.cpp: module retarget includes facetrack/fit/fit_api.hpp")
+  string(FIND "${err}" "${expected}" found)
+  if(found EQUAL -1)
+    message(FATAL_ERROR "the layering check did not report '${expected}':\n${err}")
+  endif()
+endforeach()
+message(STATUS "the layering check reports both violations")

@@ -1,0 +1,57 @@
+#pragma once
+// The iBUG 68-point markup: reading and writing .pts files, the point groups, and mirroring.
+
+#include <array>
+#include <filesystem>
+#include <opencv2/core.hpp>
+#include <string>
+#include <utility>
+
+#include "facetrack/core/geometry.hpp"
+
+namespace facetrack {
+
+namespace ibug68 {
+constexpr int kNumPoints = 68;
+constexpr int kRightEyeOuter = 36;  // the eye on the image's left (the subject's right)
+constexpr int kLeftEyeOuter = 45;
+
+// The face regions of the markup, as half-open point ranges [first, last).
+struct Region {
+  const char* name;
+  int first;
+  int last;
+};
+constexpr std::array<Region, 7> kRegions{{{"jaw", 0, 17},
+                                          {"brows", 17, 27},
+                                          {"nose", 27, 36},
+                                          {"eyes", 36, 48},
+                                          {"outer_lips", 48, 60},
+                                          {"inner_lips", 60, 68},
+                                          {"all", 0, 68}}};
+
+// mirror_index()[i] is the point that i becomes when the face is flipped left to right
+// (jaw, brows, eyes, nose wings and lips swap sides; the nose ridge and lip centres stay).
+const std::array<int, kNumPoints>& mirror_index();
+
+// Distance between the outer eye corners (36 and 45): the usual error normaliser.
+double inter_ocular_distance(const Shape2D& shape);
+}  // namespace ibug68
+
+// Reads an iBUG .pts file (with or without the "version / n_points / { }" header) and converts
+// its 1-based coordinates to 0-based pixel centres. Throws Error naming the file and the line
+// for anything malformed, and when expected_points > 0 and the count differs.
+Shape2D read_pts(const std::filesystem::path& path, int expected_points = ibug68::kNumPoints);
+
+// Writes a .pts file with the standard header, converting back to 1-based coordinates.
+// Written to a temporary name and renamed, so a failure never leaves a truncated file.
+void write_pts(const std::filesystem::path& path, const Shape2D& shape);
+
+// Flips a 68-point shape left to right about the vertical axis x' = (width - 1) - x of an image
+// `image_width` pixels wide, and relabels the points with ibug68::mirror_index().
+Shape2D mirror_shape(const Shape2D& shape, int image_width);
+
+// Flips an image and its 68-point shape together.
+std::pair<cv::Mat, Shape2D> mirror(const cv::Mat& image, const Shape2D& shape);
+
+}  // namespace facetrack

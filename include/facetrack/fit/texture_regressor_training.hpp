@@ -1,0 +1,82 @@
+#pragma once
+// Training the texture regressor (facetrack/models/texture_regressor.hpp): its texture frame and mean
+// texture are learned from the training faces at their true landmarks, then the plain CLM fits
+// every training face (and its mirror) from a few starts near the truth, the texture is sampled
+// at each fit exactly as the fitter samples it, and ridge regression learns the landmark
+// correction each fit needed from its texture residual.
+//
+// The starts are the truth moved by random pose and shape errors, so that the fits end about as
+// far from the truth as the CLM's fits of unseen faces do (4.3% NME on the fit split against 4.7%
+// on the dev split with the defaults): the regressor then learns the errors the CLM makes, not
+// arbitrary ones (trained on random perturbations without the CLM fit it did not gain at all on
+// the dev split; docs/results.md).
+
+#include <cstdint>
+#include <functional>
+#include <vector>
+
+#include "facetrack/core/dataset.hpp"
+#include "facetrack/fit/fitter.hpp"
+#include "facetrack/models/shape_model.hpp"
+#include "facetrack/models/texture_model_training.hpp"
+#include "facetrack/models/texture_regressor.hpp"
+#include "facetrack/patches/patch_experts.hpp"
+
+namespace facetrack {
+
+struct TextureRegressorTrainingOptions {
+  // Fits per face and per mirror.
+  int starts_per_face = 6;
+  // The starts' errors: each shape parameter by this many of its mode's standard deviations,
+  // the scale in log units, the rotation in degrees and the translation in inter-ocular
+  // distances (standard deviations of normal draws).
+  double shape_sd = 0.6;
+  double scale_sd = 0.02;
+  double rotation_sd_degrees = 2.0;
+  double translation_sd = 0.05;
+  // Ridge strength relative to the mean squared norm of a feature vector. 1, 3 and 10 measured
+  // within 0.03 of each other on the dev split (bench_fit, 4.31-4.34%, on the intensities
+  // alone); 12 starts per face instead of 6 and smaller or larger start errors did not change
+  // it either.
+  double ridge = 3.0;
+  // The texture frame the regressor reads: the whole face at inter-ocular distance 20 px (829
+  // pixels). Measured on the intensities alone (bench_fit, dev split, the fit split's model):
+  // 4.31% mean NME, against 4.30% at 30 px (1,900 pixels) and 4.44% for the paper's eyes and
+  // lips at 40 px.
+  TextureModelTrainingOptions texture = [] {
+    TextureModelTrainingOptions o;
+    o.region = TextureRegion::Face;
+    o.frame_inter_ocular = 20.0;
+    return o;
+  }();
+  // What the regressor reads (facetrack/models/texture_regressor.hpp).
+  TextureFeatureOptions features;
+  bool add_mirrored = true;
+  std::uint64_t seed = 1;
+  // The fit from each start (its method is taken as the plain CLM's); the fitter's finest level
+  // is the frame the texture is sampled in.
+  FitOptions fit;
+
+  void validate() const;  // throws Error
+};
+
+// What training measured over its own fits: their mean NME before and after the correction.
+struct TextureRegressorSummary {
+  int training_fits = 0;
+  double fitted_nme = 0.0;
+  double corrected_nme = 0.0;
+};
+
+// The fewest usable faces train_texture_regressor() accepts.
+constexpr int kTextureRegressorMinFaces = 20;
+
+// `images` are 8-bit grey with their landmarks. `progress(done, total)` (optional) counts
+// images in the fitting pass. Throws Error if fewer than kTextureRegressorMinFaces faces are
+// usable or the models do not belong together.
+TextureRegressor train_texture_regressor(const std::vector<LabelledImage>& images, const ShapeModel& shape_model,
+                                         const PatchExperts& patch_experts,
+                                         const TextureRegressorTrainingOptions& options = {},
+                                         TextureRegressorSummary* summary = nullptr,
+                                         const std::function<void(int, int)>& progress = {});
+
+}  // namespace facetrack

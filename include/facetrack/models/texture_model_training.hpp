@@ -1,0 +1,54 @@
+#pragma once
+// Training the texture model: the mean-shape frame, its triangulation and region mask, and PCA
+// of the normalised masked textures of the training faces (and their mirrors).
+
+#include <functional>
+#include <vector>
+
+#include "facetrack/core/dataset.hpp"
+#include "facetrack/models/shape_model.hpp"
+#include "facetrack/models/texture_model.hpp"
+
+namespace facetrack {
+
+// Which part of the face the texture model covers.
+enum class TextureRegion {
+  EyesAndLips,  // the paper's: the hulls of either eye and of the outer lips
+  Face,         // the hull of all 68 landmarks: the texture then also speaks for the brows, the
+                // nose and, through the shape model, the jaw
+};
+
+struct TextureModelTrainingOptions {
+  // The frame: the mean shape scaled so that its outer eye corners are this many pixels apart.
+  double frame_inter_ocular = 40.0;
+  // Border around the mean shape's bounding box, in frame pixels.
+  int frame_border = 2;
+  // The paper's eyes and lips, or the whole face. Measured on the dev split (docs/results.md,
+  // `ft-eval --images ... --method clm clm+aam`, model trained on the fit split): clm+aam 4.21%
+  // with the eyes and lips (clm 4.25%); 4.15% with the face at frame_inter_ocular 20 (829
+  // pixels against 666 for the eyes and lips at 40; fit time 1.29x clm's against 1.17x in the
+  // same bench_fit runs). On the demo video the face region tracks more steadily but follows the
+  // eyelids less (21 lid closures against 54, docs/results.md), so the default stays the paper's.
+  TextureRegion region = TextureRegion::EyesAndLips;
+  // The regions are their landmarks' convex hulls grown by this fraction of the inter-ocular
+  // distance.
+  double region_margin = 0.08;
+  // Keep the fewest modes whose eigenvalues add up to this fraction of the total variance.
+  double variance_fraction = 0.95;
+  int max_modes = 0;  // 0: no limit
+  // Also learn from the left-right mirror of every training image.
+  bool add_mirrored = true;
+
+  void validate() const;  // throws Error
+};
+
+// The frame, triangulation and region mask for a 68-point shape model, without any texture.
+TextureModel make_texture_frame(const ShapeModel& shape_model, const TextureModelTrainingOptions& options = {});
+
+// Trains on images (8-bit grey, loaded) with their landmarks. `progress` (optional) is called
+// with (done, total) as images are sampled. Throws Error if no image is usable.
+TextureModel train_texture_model(const std::vector<LabelledImage>& images, const ShapeModel& shape_model,
+                                 const TextureModelTrainingOptions& options = {},
+                                 const std::function<void(int, int)>& progress = {});
+
+}  // namespace facetrack

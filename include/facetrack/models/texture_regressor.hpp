@@ -1,0 +1,113 @@
+#pragma once
+// A learned reading of the AAM texture: what the shape-normalised texture of the current fit says
+// about where the landmarks should be.
+//
+// The paper's texture term (eq. 9) asks "how far is this face's texture from the appearance
+// model?", and its Gauss-Newton step follows that residual's image gradient (eq. 14). On faces
+// the model has not seen, most of that residual is the face's own appearance, not misalignment,
+// so the step is small and partly wrong (docs/results.md, issue 4: 1-3% below the plain CLM at
+// best). The regressor learns instead, from the CLM's own fits of the training faces, the linear
+// map from the texture residual t - A0 to the landmark correction that those fits needed:
+//
+//   d = R^T [t - A0; 1]   (2L values: x0, y0, x1, y1, ... in the mean shape's model frame)
+//
+// Ridge regression over thousands of fits averages the faces' own appearance away and keeps what
+// goes with a misplaced landmark. The fitter turns d into a texture term of eq. 8's form
+// (FitOptions::texture_descent, TextureDescent::Learned).
+//
+// The regressor reads its own texture frame, not the model's TEXR: the whole face at a coarse
+// frame (inter-ocular distance 20 px, 829 pixels) by default, which measured better for it than
+// the paper's eyes and lips (docs/results.md), while the tracker keeps the eyes and lips for
+// the paper's project-out term, which follows the eyelids better in video. Only the frame, the
+// mask and the mean A0 of that texture model are used (it has no modes).
+//
+// Its features are the residual's intensities and, by default, histograms of the texture's
+// oriented gradients over small cells of that frame (TextureFeatureOptions), the features of
+// HOG-AAMs (Antonakos et al., 2014): an edge's direction says which way a misplaced contour
+// lies, whatever the skin's brightness, and the linear map reads it better from histograms
+// than from the raw intensities (docs/results.md: 3.96% -> 3.89% mean NME on the dev split).
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <string>
+
+#include "facetrack/core/geometry.hpp"
+#include "facetrack/models/texture_model.hpp"
+
+namespace facetrack {
+
+class ModelFile;
+
+// What the regressor reads from a texture. Its weights are trained for one choice, so the choice
+// is stored with them.
+struct TextureFeatureOptions {
+  // Beside the intensities, histograms of oriented gradients of the normalised texture t over
+  // square cells of its frame, each cell's histogram divided by the gradient energy of the 3 x 3
+  // cells around it (so that the histograms do not follow the contrast). Measured (bench_fit,
+  // dev split): 4.25% against 4.31% for the intensities alone; cells of 3-5 px, 9 or 12 bins
+  // and weights 1-6 all within 0.02 of each other.
+  bool gradient_histograms = true;
+  int cell_size = 4;         // frame pixels per side of a cell
+  int orientation_bins = 9;  // unsigned orientations, over 180 degrees
+  // The histograms' scale against the intensities: both go through one ridge penalty.
+  double histogram_weight = 3.0;
+
+  void validate() const;  // throws Error
+};
+
+// "intensities" or "intensities + gradient histograms (4 px cells, 9 bins, weight 3)".
+std::string to_string(const TextureFeatureOptions& features);
+
+class TextureRegressor {
+ public:
+  TextureRegressor() = default;
+  // texture: the frame, mask and mean A0 the regressor reads (its modes are not used);
+  // features: what it reads (num_features(texture, features) values); weights: (features + 1) x
+  // (2 x landmarks), the last row the bias; residual_variance: per output, the variance of what
+  // the prediction left of the training fits' errors (model units squared; it weights the
+  // landmarks' targets in the fit). Throws Error if the sizes are impossible or a number is not
+  // finite or not positive.
+  TextureRegressor(TextureModel texture, TextureFeatureOptions features, Eigen::MatrixXf weights,
+                   Eigen::VectorXf residual_variance, int training_fits = 0);
+
+  // The length of the feature vector for this frame and choice of features, and the features of
+  // a normalised texture residual t - A0 (one value per pixel of the frame's mask): the residual,
+  // then the weighted gradient histograms of t if chosen. Throws Error if the residual has the
+  // wrong size.
+  static int num_features(const TextureModel& texture, const TextureFeatureOptions& features);
+  static Eigen::VectorXd compute_features(const TextureModel& texture, const TextureFeatureOptions& features,
+                                          const Eigen::VectorXd& residual);
+
+  bool empty() const { return weights_.size() == 0; }
+  int num_pixels() const { return texture_.num_pixels(); }
+  int num_features() const { return empty() ? 0 : static_cast<int>(weights_.rows()) - 1; }
+  int num_points() const { return static_cast<int>(weights_.cols() / 2); }
+  const TextureModel& texture() const { return texture_; }
+  const TextureFeatureOptions& feature_options() const { return features_; }
+  const Eigen::MatrixXf& weights() const { return weights_; }
+  const Eigen::VectorXf& residual_variance() const { return residual_variance_; }
+  int training_fits() const { return training_fits_; }
+
+  // compute_features() with this regressor's frame and options.
+  Eigen::VectorXd features(const Eigen::VectorXd& residual) const {
+    return compute_features(texture_, features_, residual);
+  }
+  // The landmark correction (num_points() x 2, model frame) for a normalised texture residual
+  // t - A0 of num_pixels() values. Throws Error if the residual has the wrong size.
+  Shape2D predict(const Eigen::VectorXd& residual) const;
+
+  // Version 2 stores the feature options; version 1 (intensities only) is still read.
+  static constexpr std::uint32_t kSectionVersion = 2;
+  // Sections "TXRF" (the texture frame, laid out as TEXR) and "TXRG" (the regression).
+  void write(ModelFile& file) const;
+  static TextureRegressor read(const ModelFile& file);  // throws Error if missing or malformed
+
+ private:
+  TextureModel texture_;
+  TextureFeatureOptions features_;
+  Eigen::MatrixXf weights_;
+  Eigen::VectorXf residual_variance_;
+  int training_fits_ = 0;
+};
+
+}  // namespace facetrack

@@ -1,0 +1,52 @@
+#pragma once
+// Training the patch experts: positives at the labelled points, negatives at shifted points
+// (near and far), in every training image and its mirror, warped into each reference scale;
+// a linear SVM per landmark and scale (liblinear), then a logistic calibration on held-out
+// images' response maps.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "facetrack/core/dataset.hpp"
+#include "facetrack/models/shape_model.hpp"
+#include "facetrack/patches/patch_experts.hpp"
+
+namespace facetrack {
+
+struct PatchTrainingOptions {
+  int patch_size = 11;
+  // Feature channels: 1 = grey levels only, 2 = grey levels and gradient magnitude.
+  int channels = 2;
+  // Reference scales, coarse to fine, as inter-ocular distances in frame pixels.
+  std::vector<double> scales{25.0, 35.0, 50.0};
+  // Negatives per landmark and image, in three rings around the labelled point (reference-frame
+  // pixels at the scale): `close_negatives` 1.5..4 px away, which teach the expert to localise
+  // to a pixel; `near_negatives` 4..10 px; `far_negatives` 10..20 px, which keep it from firing
+  // on other features of the face.
+  int close_negatives = 3;
+  int near_negatives = 2;
+  int far_negatives = 2;
+  // Positives are jittered by up to this many pixels (the labels are not exact either).
+  double positive_jitter = 0.5;
+  // Each training face is warped into the frame with its pose perturbed by up to this relative
+  // scale and this in-plane rotation (radians), uniformly, so that the experts also work while
+  // the fitter has not found the pose exactly.
+  double scale_jitter = 0.08;
+  double rotation_jitter = 0.14;
+  // SVM cost (liblinear's C).
+  double svm_cost = 0.1;
+  // Fraction of the images held out to calibrate the logistic (not used to train the SVMs).
+  double calibration_fraction = 0.1;
+  bool add_mirrored = true;
+  unsigned seed = 1;
+
+  void validate() const;  // throws Error
+};
+
+// `progress(stage, done, total)` (optional) reports the work as it goes.
+PatchExperts train_patch_experts(const std::vector<LabelledImage>& images, const ShapeModel& shape_model,
+                                 const PatchTrainingOptions& options = {},
+                                 const std::function<void(const std::string&, int, int)>& progress = {});
+
+}  // namespace facetrack

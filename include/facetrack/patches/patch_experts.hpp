@@ -1,0 +1,94 @@
+#pragma once
+// Patch experts (the paper's eqs. 3-4): one linear SVM per landmark on a normalised 11 x 11
+// patch, at several reference scales, with a logistic calibration of its output.
+//
+// An expert looks at one or more feature channels of the patch (the grey levels, and their
+// gradient magnitude, which responds to edges whatever their polarity). Each channel's patch is
+// normalised to zero mean and unit norm before the dot product, so the SVM score over a search
+// window is a weighted sum of normalised cross-correlations between the window and each
+// channel's zero-mean weight template (what cv::matchTemplate's TM_CCOEFF_NORMED computes):
+//
+//     score(x) = sum_c |w_c| ncc(channel_c around x, w_c)        (the SVM's w^T psi, eq. 4)
+//     p(aligned | x) = 1 / (1 + exp(-(alpha * score(x) + beta)))  (eq. 3; alpha = -rho, beta = -eps)
+//
+// where the logistic absorbs the SVM's bias.
+
+#include <cstdint>
+#include <opencv2/core.hpp>
+#include <string>
+#include <vector>
+
+#include "facetrack/core/geometry.hpp"
+#include "facetrack/patches/reference_frame.hpp"
+
+namespace facetrack {
+
+class ModelFile;
+
+// The feature channels an expert can use, in this order.
+enum class PatchChannel { Intensity = 0, GradientMagnitude = 1 };
+constexpr int kMaxPatchChannels = 2;
+// The largest patch side a model file may hold (odd, in reference-frame pixels).
+constexpr int kMaxPatchSize = 63;
+
+// The feature images of a reference-frame image (CV_32F each): channel 0 the grey levels,
+// channel 1 (if num_channels > 1) the Sobel gradient magnitude.
+std::vector<cv::Mat> patch_channels(const cv::Mat& frame_image, int num_channels);
+
+struct PatchExpert {
+  std::vector<cv::Mat> weights;  // one CV_32F patch_size x patch_size zero-mean template per channel
+  double alpha = 1.0;            // logistic calibration of the score
+  double beta = 0.0;
+};
+
+// The experts of all landmarks at one reference scale.
+struct PatchScale {
+  ReferenceFrame frame;
+  std::vector<PatchExpert> experts;  // one per landmark
+};
+
+// A probability map over a search window: map(r, c) is the calibrated probability that the
+// landmark is at `origin + (c, r)` in reference-frame pixels.
+struct ResponseMap {
+  cv::Mat probability;  // CV_32F, window x window
+  Eigen::Vector2d origin;
+};
+
+class PatchExperts {
+ public:
+  PatchExperts() = default;
+  PatchExperts(int patch_size, int num_channels, std::vector<PatchScale> scales);
+
+  int patch_size() const { return patch_size_; }
+  int num_scales() const { return static_cast<int>(scales_.size()); }
+  int num_landmarks() const { return scales_.empty() ? 0 : static_cast<int>(scales_[0].experts.size()); }
+  int num_channels() const { return num_channels_; }
+  const PatchScale& scale(int s) const { return scales_.at(static_cast<std::size_t>(s)); }
+  bool empty() const { return scales_.empty(); }
+
+  // The response map of landmark `landmark` at scale `s`, over a window x window grid of
+  // integer offsets centred on `centre`, in reference-frame pixels of `channels` (the
+  // patch_channels() of an image warped with that scale's frame). `window` must be odd.
+  // `temperature` > 1 flattens the calibrated map (its logit is divided by it).
+  ResponseMap response(const std::vector<cv::Mat>& channels, int s, int landmark, const Eigen::Vector2d& centre,
+                       int window, double temperature = 1.0) const;
+
+  // Version 2 added the feature channels; version 1 files (single channel, from before any
+  // release) are refused with a request to retrain.
+  static constexpr std::uint32_t kSectionVersion = 2;
+  // Section "PTCH" for the frontal experts; profile views use the same layout under their own
+  // tags ("PTVP", "PTVN": profile_views.hpp).
+  void write(ModelFile& file, const char (&tag)[5] = "PTCH") const;
+  // Throws Error if missing or malformed.
+  static PatchExperts read(const ModelFile& file, const char (&tag)[5] = "PTCH");
+
+ private:
+  int patch_size_ = 0;
+  int num_channels_ = 1;
+  std::vector<PatchScale> scales_;
+};
+
+// Zero mean, unit norm (a flat patch becomes all zeros). `patch` is CV_32F.
+void normalise_patch(cv::Mat& patch);
+
+}  // namespace facetrack

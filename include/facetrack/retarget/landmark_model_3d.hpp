@@ -1,0 +1,103 @@
+#pragma once
+// The user's 3D base shape K0 (paper section 3): a 3D point distribution model of the 68
+// landmarks (mean + identity basis, e.g. ../shared/avatars/ict-face/ibug68_*.txt) fitted under
+// weak perspective to the 2D landmarks of a neutral frontal frame, which gives the landmarks a
+// depth; and the automatic choice of that frame from the first seconds of a video.
+
+#include <Eigen/Core>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "facetrack/core/geometry.hpp"
+#include "facetrack/core/tracking_csv.hpp"
+#include "facetrack/retarget/avatar.hpp"
+#include "facetrack/retarget/weak_perspective.hpp"
+
+namespace facetrack {
+
+struct LandmarkFitOptions {
+  // Alternations of pose (Levenberg-Marquardt) and identity (a linear ridge solve).
+  int iterations = 8;
+  // Identity modes used (the first ones; 0: all).
+  int max_modes = 0;
+  // The expected landmark error, as a fraction of the inter-ocular distance of the image: the
+  // identity coefficients are unit-variance, so the ridge weight is (noise in pixels)^2.
+  // Larger values keep the shape nearer the mean.
+  double landmark_noise = 0.03;
+  // Weight of the jaw points 0-16 (squared residuals): they slide along the silhouette in
+  // images but are fixed vertices in the model.
+  double jaw_weight = 0.25;
+
+  void validate() const;  // throws Error
+};
+
+struct LandmarkFit {
+  Points3D shape;            // 68 x 3, model units and axes (the user's K0)
+  Eigen::VectorXd identity;  // the identity coefficients
+  WeakPerspectivePose pose;  // image = pose.project(shape)
+  double residual = 0.0;     // weighted RMS reprojection error / inter-ocular distance
+};
+
+class LandmarkModel3D {
+ public:
+  LandmarkModel3D() = default;
+  // mean: 68 x 3; basis: 204 x K, column k is mode k flattened (x0 y0 z0 x1 ...).
+  LandmarkModel3D(Points3D mean, Eigen::MatrixXd basis);
+  // The ICT text files: "vertex_id x y z" lines, and one mode a line (204 values); '#' comments.
+  // Throws Error naming file:line.
+  static LandmarkModel3D load(const std::filesystem::path& mean_file, const std::filesystem::path& basis_file);
+
+  int num_modes() const { return static_cast<int>(basis_.cols()); }
+  const Points3D& mean() const { return mean_; }
+  const Eigen::MatrixXd& basis() const { return basis_; }
+  Points3D instance(const Eigen::VectorXd& identity) const;
+
+  // The MAP identity and pose for a 68-point image shape (0-based pixels).
+  LandmarkFit fit(const Shape2D& shape, const LandmarkFitOptions& options = {}) const;
+
+ private:
+  Points3D mean_;
+  Eigen::MatrixXd basis_;
+};
+
+// The 3D points that project exactly onto `image` under `pose`, each at the camera depth of the
+// corresponding point of `model_points`: the observed shape lifted to 3D by the model's depth.
+// Used for the user's K0, so that the neutral frame itself is reproduced with all coefficients
+// 0 (what the identity model cannot explain would otherwise be taken up by the blendshapes in
+// every frame). Throws Error for mismatched sizes.
+Points3D lift_to_3d(const Shape2D& image, const Points3D& model_points, const WeakPerspectivePose& pose);
+
+// Per-landmark weights of the squared residuals: 1, and jaw_weight for points 0-16.
+Eigen::VectorXd landmark_weights(double jaw_weight);
+
+struct NeutralFrameOptions {
+  // Look for the neutral frame among the frames with timestamp < first timestamp + this.
+  double search_seconds = 5.0;
+  // Frames more rotated than this (yaw or pitch of the fitted pose) are not candidates.
+  double max_rotation_degrees = 15.0;
+  // Score = fit residual (an expression the identity model cannot explain) + mouth opening
+  // (inner lips, / inter-ocular) + rotation_penalty * rotation in degrees.
+  double rotation_penalty = 0.002;
+
+  void validate() const;  // throws Error
+};
+
+struct NeutralFrameChoice {
+  std::size_t index = 0;  // into the frames given
+  int frame = 0;          // its frame number
+  double score = 0.0;
+  LandmarkFit fit;
+  int candidates = 0;  // frames considered
+  std::string reason;  // how it was chosen, for the log
+};
+
+// Picks a confident (confidence at least the median of the window's successful frames),
+// near-frontal, low-expression successful frame from the start of the sequence; widens the
+// search to the whole sequence when the window has no candidate. Throws Error when no frame
+// succeeded at all.
+NeutralFrameChoice choose_neutral_frame(const std::vector<FrameResult>& frames, const LandmarkModel3D& model,
+                                        const NeutralFrameOptions& options = {},
+                                        const LandmarkFitOptions& fit_options = {});
+
+}  // namespace facetrack

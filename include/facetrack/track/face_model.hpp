@@ -1,0 +1,53 @@
+#pragma once
+// Everything ft-train learns, in one file: the shape model, the texture model, the patch
+// experts and the detector-box initialiser (docs/model-format.md lists the sections).
+
+#include <filesystem>
+
+#include "facetrack/models/shape_model.hpp"
+#include "facetrack/models/texture_model.hpp"
+#include "facetrack/models/texture_regressor.hpp"
+#include "facetrack/patches/patch_experts.hpp"
+#include "facetrack/track/face_initialiser.hpp"
+#include "facetrack/track/profile_views.hpp"
+#include "facetrack/track/start_regressor.hpp"
+
+namespace facetrack {
+
+struct FaceModel {
+  ShapeModel shape;
+  TextureModel texture;  // may be empty in models trained without it
+  // What the texture says about the landmarks (sections TXRF and TXRG, with its own texture
+  // frame): may be empty.
+  TextureRegressor texture_regressor;
+  PatchExperts patches;
+  FaceInitialiser initialiser;
+  ProfileViews profiles;           // may be empty (sections PTVP and PTVN, both or neither)
+  StartRegressor start_regressor;  // may be empty (section SREG): the box placement alone
+
+  // The texture model and regressor as a Fitter takes them: null when the model has none.
+  const TextureModel* texture_or_null() const { return texture.empty() ? nullptr : &texture; }
+  const TextureRegressor* texture_regressor_or_null() const {
+    return texture_regressor.empty() ? nullptr : &texture_regressor;
+  }
+
+  // Reads and checks every section; throws Error naming the file and what is wrong (not a
+  // model, a model without patch experts, newer or corrupt sections, parts that disagree).
+  static FaceModel load(const std::filesystem::path& path);
+  // Written to a temporary name and renamed.
+  void save(const std::filesystem::path& path) const;
+};
+
+// Where the fitter starts for a detected face: the box placement, moved by the start regressor
+// when the model has one. `gray` is the 8-bit grey image the face was detected in.
+ShapeParameters initial_estimate(const FaceModel& model, const cv::Mat& gray, const FaceDetection& detection);
+
+// The shipped model: $FACETRACK_MODEL if set, else share/facetrack/models/face68.ftm beside the
+// running executable's install prefix, else models/face68.ftm in the source tree. Throws Error
+// listing the places looked at when none exists.
+std::filesystem::path default_model_path();
+// The shipped animation prior (models/animation-prior.ftm, made by ft-train-prior), found the
+// same way; $FACETRACK_PRIOR overrides it.
+std::filesystem::path default_animation_prior_path();
+
+}  // namespace facetrack

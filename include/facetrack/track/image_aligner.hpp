@@ -1,0 +1,57 @@
+#pragma once
+// Landmarks in a still image: detect the face, place the mean shape in the box, fit.
+
+#include <memory>
+#include <opencv2/core.hpp>
+
+#include "facetrack/fit/fitter.hpp"
+#include "facetrack/track/face_detector.hpp"
+#include "facetrack/track/face_model.hpp"
+#include "facetrack/track/head_pose.hpp"
+#include "facetrack/track/profile_views.hpp"
+
+namespace facetrack {
+
+struct ImageAlignment {
+  bool found = false;  // false: no face detected (fit is then empty)
+  FaceDetection detection;
+  FitResult fit;
+  FaceView view = FaceView::Frontal;  // the patch experts of the final fit
+};
+
+// The second pass of a still-image fit for a turned head: when the model has profile views and
+// a 3D face is given, a frontal fit whose head pose is turned beyond min_yaw_degrees is fitted
+// again, from where it ended, with that side's profile experts.
+struct ProfileRefitOptions {
+  HeadPoseEstimator head_pose;  // empty: no second pass
+  double min_yaw_degrees = 25.0;
+
+  void validate() const;  // throws Error: min_yaw_degrees must be in (0, 90)
+};
+
+class ImageAligner {
+ public:
+  // `model` must outlive the aligner.
+  explicit ImageAligner(const FaceModel& model, FitOptions fit_options = {}, FaceDetectorOptions detector_options = {},
+                        ProfileRefitOptions profile_refit = {});
+
+  // The largest face of an 8-bit grey image: align_detections on the detector's faces.
+  ImageAlignment align(const cv::Mat& gray);
+  // The first of `detections` (the detector's order, largest first) whose fit is accepted: a fit
+  // from a box of the rotated search must reach FaceDetectorOptions::rotated_min_confidence,
+  // any other is accepted. Not found when none is.
+  ImageAlignment align_detections(const cv::Mat& gray, const std::vector<FaceDetection>& detections) const;
+  // Fits from a given detection box (for comparisons on the same detections), always found.
+  ImageAlignment align_in_box(const cv::Mat& gray, const FaceDetection& detection) const;
+
+  FaceDetector& detector() { return detector_; }
+
+ private:
+  const FaceModel& model_;
+  Fitter fitter_;
+  FaceDetector detector_;
+  ProfileRefitOptions profile_refit_;
+  std::unique_ptr<Fitter> positive_yaw_fitter_, negative_yaw_fitter_;
+};
+
+}  // namespace facetrack

@@ -1,0 +1,67 @@
+#pragma once
+// Profile views (the paper's "two models for left and right profile images"): patch experts
+// trained only on faces turned far to one side, used instead of the frontal experts while the
+// head is turned that way. The shape model is shared (it already spans turned faces); what
+// changes with the view is the local appearance around each landmark (a jaw point on the
+// silhouette against the background, a nose wing hidden behind the nose).
+//
+// The views are named by the sign of the head-pose yaw (HeadPoseEstimator: camera axes, x right,
+// y down, z away): `positive_yaw` experts are trained on faces with yaw > +min_yaw and on the
+// mirror images of faces with yaw < -min_yaw (a mirror flips the yaw's sign); `negative_yaw` on
+// the mirror images of all of those.
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "facetrack/core/dataset.hpp"
+#include "facetrack/models/shape_model.hpp"
+#include "facetrack/patches/patch_expert_training.hpp"
+#include "facetrack/patches/patch_experts.hpp"
+#include "facetrack/track/head_pose.hpp"
+
+namespace facetrack {
+
+enum class FaceView { Frontal, PositiveYaw, NegativeYaw };
+const char* to_string(FaceView view);
+
+struct ProfileViews {
+  PatchExperts positive_yaw;
+  PatchExperts negative_yaw;
+  // Faces per view that train_profile_views found (set by training, also when too few to train;
+  // not stored in the model file).
+  int training_faces = 0;
+  bool empty() const { return positive_yaw.empty() || negative_yaw.empty(); }
+  // The experts of `view` (the frontal ones are not held here: nullptr).
+  const PatchExperts* experts(FaceView view) const;
+};
+
+struct ProfileViewOptions {
+  // A training face belongs to a profile view when its yaw (from its labelled landmarks) is
+  // beyond this, either way.
+  double min_yaw_degrees = 25.0;
+  // Fewer profile faces than this (after mirroring them to one side): no views are trained.
+  int min_faces = 60;
+
+  void validate() const;  // throws Error
+};
+
+// The training faces of the positive-yaw view: faces with yaw > min_yaw as they are, and the
+// mirror images of faces with yaw < -min_yaw. Images must be loaded.
+std::vector<LabelledImage> positive_yaw_faces(const std::vector<LabelledImage>& images,
+                                              const HeadPoseEstimator& head_pose, double min_yaw_degrees);
+
+// Trains both views (patch_options.add_mirrored is ignored: the views are made by mirroring on
+// purpose). Returns empty views (with training_faces set) when there are fewer than
+// options.min_faces profile faces.
+ProfileViews train_profile_views(const std::vector<LabelledImage>& images, const ShapeModel& shape_model,
+                                 const HeadPoseEstimator& head_pose, const PatchTrainingOptions& patch_options,
+                                 const ProfileViewOptions& options = {},
+                                 const std::function<void(const std::string&, int, int)>& progress = {});
+
+// The view for a head turned by `yaw` (radians), with hysteresis: a profile view is entered
+// beyond enter_degrees and left below leave_degrees, so that a head held near the threshold does
+// not switch experts every frame.
+FaceView choose_view(double yaw, FaceView current, double enter_degrees, double leave_degrees);
+
+}  // namespace facetrack

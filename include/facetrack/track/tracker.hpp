@@ -1,0 +1,132 @@
+#pragma once
+// The per-video tracker: detect the face, fit it, then follow it from frame to frame with a
+// cheap fit that starts from the previous one, check every fit, and re-detect when the face is
+// lost. All per-video state lives here; the models it reads are immutable.
+
+#include <memory>
+#include <opencv2/core.hpp>
+#include <string>
+
+#include "facetrack/core/tracking_csv.hpp"
+#include "facetrack/fit/fitter.hpp"
+#include "facetrack/track/face_detector.hpp"
+#include "facetrack/track/face_model.hpp"
+#include "facetrack/track/head_pose.hpp"
+#include "facetrack/track/profile_views.hpp"
+
+namespace facetrack {
+
+struct TrackerOptions {
+  // The fit after a detection, from the start regressor's estimate (FitOptions' defaults). Both
+  // fits use the eye and lip texture (clm+aam): on the demo video it lowers the jitter (0.31% ->
+  // 0.24% of the inter-ocular distance) and lets the eyelids follow blinks (docs/results.md).
+  // Both keep the paper's texture weight w = 0.6, which the video was measured with (the
+  // still-image default is 0.4), and the paper's project-out texture step: the learned one
+  // (TextureDescent::Learned), best on still images, follows the video's lids and lips less
+  // (lid closures 30 and 29 against 55 and 57, jawOpen r 0.47 against 0.87; docs/results.md).
+  FitOptions detection_fit = [] {
+    FitOptions o;
+    o.method = FitMethod::ClmAam;
+    o.texture_descent = TextureDescent::ProjectOut;
+    o.texture_weight = 0.6;
+    return o;
+  }();
+  // The fit from the previous frame: the face is close, so the finest scale with a small window.
+  FitOptions tracking_fit = [] {
+    FitOptions o;
+    o.method = FitMethod::ClmAam;
+    o.texture_descent = TextureDescent::ProjectOut;
+    o.texture_weight = 0.6;
+    o.windows = {7};
+    o.rigid_iterations = 1;
+    o.iterations = 2;
+    // The paper's prior weight, not the stronger still-image default: on the demo video a weight
+    // of 2 damps the eyelids (51 lid closures seen at 1, 32 at 2; bench_animation_video).
+    o.prior_weight = 1.0;
+    return o;
+  }();
+  FaceDetectorOptions detector;
+  // A fit whose confidence (mean calibrated patch probability, FitResult::confidence) is below
+  // this is a lost face.
+  double min_confidence = 0.015;
+  // While lost, run the detector every this many frames (1: every frame).
+  int redetect_interval = 1;
+  // Start each frame from the previous fit moved by the last frame's motion (constant velocity).
+  bool motion_prediction = true;
+  // Profile views (when the model has them and there is a 3D face for the head pose): the
+  // tracking fit uses the profile experts of the side the head is turned to once the yaw of the
+  // previous frame is beyond profile_enter_degrees, and goes back to the frontal ones below
+  // profile_leave_degrees. The fit after a detection always uses the frontal experts, also from
+  // a box of the detector's profile cascade (the head pose is not known before that fit).
+  bool profile_views = true;
+  double profile_enter_degrees = 25.0;
+  double profile_leave_degrees = 17.5;
+
+  void validate() const;  // throws Error
+};
+
+enum class TrackStatus {
+  Tracked,     // followed from the previous frame
+  Redetected,  // found by the detector in this frame (first frame, or after a loss)
+  Lost,        // no face this frame
+};
+const char* to_string(TrackStatus status);
+
+struct TrackedFrame {
+  TrackStatus status = TrackStatus::Lost;
+  std::string reason;  // why, in a few words ("low confidence 0.01", "no face detected", ...)
+  double confidence = 0.0;
+  Shape2D shape;  // 68 x 2, empty when lost
+  ShapeParameters params;
+  HeadPose head_pose;                 // zero when lost or without a 3D face
+  FaceView view = FaceView::Frontal;  // the patch experts this frame was fitted with
+  bool success() const { return status != TrackStatus::Lost; }
+};
+
+// The tracking-CSV row of a tracked frame (landmarks and head pose on success, empty otherwise).
+FrameResult to_frame_result(const TrackedFrame& tracked, int frame, double timestamp);
+
+struct TrackerStatistics {
+  int frames = 0;
+  int tracked = 0;         // frames with a face (Tracked or Redetected)
+  int redetections = 0;    // detector successes after the first
+  int profile_frames = 0;  // frames fitted with a profile view
+  int detector_runs = 0;
+};
+
+class Tracker {
+ public:
+  // `model` must outlive the tracker. `head_pose` may be empty (no pose is then estimated).
+  Tracker(const FaceModel& model, TrackerOptions options = {}, HeadPoseEstimator head_pose = {});
+  ~Tracker();
+  Tracker(Tracker&&) noexcept;
+
+  // Tracks one frame (8-bit grey; consecutive frames of one video).
+  TrackedFrame track(const cv::Mat& gray);
+  // Forgets the face: the next frame starts with a detection.
+  void reset();
+
+  const TrackerStatistics& statistics() const { return statistics_; }
+  const TrackerOptions& options() const { return options_; }
+
+ private:
+  TrackedFrame accept(const FitResult& fit, TrackStatus status, FaceView view);
+  const Fitter& tracking_fitter(FaceView view) const;
+  TrackedFrame lose(std::string reason);
+
+  const FaceModel* model_;
+  TrackerOptions options_;
+  HeadPoseEstimator head_pose_;
+  std::unique_ptr<Fitter> detection_fitter_, tracking_fitter_;
+  std::unique_ptr<Fitter> positive_yaw_fitter_, negative_yaw_fitter_;  // set when profile views are used
+  std::unique_ptr<FaceDetector> detector_;
+  // The state of the video.
+  bool has_face_ = false;
+  FaceView view_ = FaceView::Frontal;  // for the next tracking fit
+  ShapeParameters previous_, before_previous_;
+  bool has_velocity_ = false;
+  int frames_since_detection_attempt_ = 0;
+  TrackerStatistics statistics_;
+};
+
+}  // namespace facetrack

@@ -15,7 +15,7 @@ add_executable(peer_dlib peer_dlib.cpp)
 target_link_libraries(peer_dlib PRIVATE dlib_peer CLI11::CLI11 opencv_imgcodecs)
 target_compile_options(peer_dlib PRIVATE -Wall -Wextra -Wpedantic)
 add_executable(bench_retarget bench_retarget.cpp)
-target_link_libraries(bench_retarget PRIVATE ft_app_common facetrack::facetrack CLI11::CLI11)
+target_link_libraries(bench_retarget PRIVATE facetrack::facetrack CLI11::CLI11)
 
 add_executable(bench_video bench_video.cpp)
 find_package(Threads REQUIRED)

@@ -5,6 +5,11 @@
 //   upper-lower lid distances / inter-ocular; negative: closing the eye raises the blink), and
 //   the blinks: runs of frames where the lid opening drops below 60% of its median, and in how
 //   many of them the shape rises above its 95th percentile over the frames away from any dip.
+// - four figures of spurious activity (a face on a webcam rarely needs any of these):
+//   rare:  the mean of cheekPuff, jawForward, mouthShrugLower, noseSneerLeft and noseSneerRight;
+//   clash: the mean of min(eyeWide, eyeSquint), for each eye (opposite shapes at once);
+//   asym:  the mean of |browDownLeft - browDownRight| and |browOuterUpLeft - browOuterUpRight|;
+//   busy:  the number of shapes above 0.3 in the average frame.
 // ARKit's "Left" is the subject's left eye: iBUG points 42-47 in an unmirrored video.
 //
 //   build/bin/ft-track --video ../shared/video/talking-face.mp4 --avatar \
@@ -52,6 +57,46 @@ std::vector<std::pair<std::size_t, std::size_t>> runs(const std::vector<bool>& f
     i = j;
   }
   return out;
+}
+
+// The spurious-activity figures (see the top of the file) over the retargeted frames.
+struct SpuriousActivity {
+  double rare = 0, clash = 0, asym = 0;
+  int busy = 0;
+};
+
+int column(const TrackingCsv& csv, const std::string& name);
+
+SpuriousActivity spurious_activity(const TrackingCsv& csv) {
+  const std::vector<std::string> rare_names = {"cheekPuff", "jawForward", "mouthShrugLower", "noseSneerLeft",
+                                               "noseSneerRight"};
+  std::vector<int> rare;
+  for (const auto& n : rare_names) rare.push_back(column(csv, n));
+  const int wide[2] = {column(csv, "eyeWideLeft"), column(csv, "eyeWideRight")};
+  const int squint[2] = {column(csv, "eyeSquintLeft"), column(csv, "eyeSquintRight")};
+  const int brow_down[2] = {column(csv, "browDownLeft"), column(csv, "browDownRight")};
+  const int brow_up[2] = {column(csv, "browOuterUpLeft"), column(csv, "browOuterUpRight")};
+  SpuriousActivity s;
+  std::vector<double> mean(csv.coefficient_names.size(), 0.0);
+  int frames = 0;
+  for (const auto& f : csv.frames) {
+    if (!f.success || f.coefficients.empty() || !std::isfinite(f.coefficients[0])) continue;
+    const auto& c = f.coefficients;
+    auto at = [&](int j) { return c[static_cast<std::size_t>(j)]; };
+    double r = 0;
+    for (int j : rare) r += at(j) / static_cast<double>(rare.size());
+    s.rare += r;
+    s.clash += 0.5 * (std::min(at(wide[0]), at(squint[0])) + std::min(at(wide[1]), at(squint[1])));
+    s.asym += 0.5 * (std::abs(at(brow_down[0]) - at(brow_down[1])) + std::abs(at(brow_up[0]) - at(brow_up[1])));
+    for (std::size_t j = 0; j < mean.size(); ++j) mean[j] += c[j];
+    ++frames;
+  }
+  if (frames == 0) return s;
+  s.rare /= frames;
+  s.clash /= frames;
+  s.asym /= frames;
+  for (double m : mean) s.busy += m / frames > 0.3;
+  return s;
 }
 
 int column(const TrackingCsv& csv, const std::string& name) {
@@ -120,6 +165,9 @@ int main(int argc, char** argv) {
           names[eye], pearson(blink_value[eye], lid[eye]), dips.size(), p95, shown,
           dips.empty() ? 0.0 : peak_sum / static_cast<double>(dips.size()));
     }
+    const SpuriousActivity spurious = spurious_activity(csv);
+    std::printf("spurious activity: rare %.3f  clash %.3f  asym %.3f  busy %d\n", spurious.rare, spurious.clash,
+                spurious.asym, spurious.busy);
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_animation_video: error: %s\n", e.what());
     return 1;

@@ -1,21 +1,19 @@
-// Retargeting benchmark on synthetic truth (docs/retargeting.md quotes its figures).
+// Retargeting on synthetic truth, swept over what users have (docs/retargeting.md quotes it):
+// faces of several sizes, landmark noise, the avatar's own face and other identities, a constant
+// per-person landmark offset, several seeds; always with the neutral face found automatically,
+// exactly as ft-track --avatar finds it (SequenceRetargeter).
 //
-// The avatar's own 68 landmarks, animated by known smooth coefficient sequences (the synthetic
-// generator with seeds the shipped prior was not trained on; eye gaze at 0) and projected under
-// known smooth random poses (yaw and pitch up to 30 degrees, roll up to 10, an inter-ocular
-// distance of about 100 px), plus Gaussian noise of 0.5 px per coordinate. The user's face is
-// the avatar's neutral, so the true key shapes are the avatar's blendshapes. Prints the
-// coefficient mean absolute error over the solved shapes, the pose error and the time per
-// frame on one thread, without and with the animation prior.
+// Each case is a make_synthetic_sequence() (synthetic_sequence.hpp): the synthetic expression
+// generator's sequences (seeds the shipped prior was not trained on) on the user's face, under
+// smooth head motion (yaw and pitch up to 30 degrees, roll up to 10) in a 640 x 480 image.
+// Per case, averaged over the seeds:
+// - MAE: mean |b - truth| over the solved shapes and frames;
+// - still: the mean |b| over the (frame, shape) entries whose truth is 0 (false activity);
+// - r: the mean Pearson correlation of b with the truth over the shapes that move;
+// - ms: retargeting time per frame on one thread, the neutral calibration included.
 //
-//   build/bin/bench_retarget [--data DIR] [--prior FILE] [--frames N] [--seed S] [--noise PX]
-//                            [--alternations N] [--joint N] [--prior-weight W]
-//                            [--coefficient-weight W] [--exclude PREFIX,PREFIX,...]
-//   (`--help` gives the defaults: RetargetOptions' own, including the excluded shapes)
-//
-// Shapes left out of the solve are 0 in the truth: the benchmark measures how well the solved
-// shapes are recovered, not what leaving a shape out costs (that is a modelling choice, made
-// on real video: docs/results.md).
+//   build/bin/bench_retarget [--data DIR] [--iod 60,80,120] [--noise 0.25,0.5,1] [--seeds 3] ...
+//   (`--help` lists every option; --quick runs only the bar cases)
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
@@ -23,189 +21,286 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
-#include <random>
+#include <map>
 #include <string>
 #include <vector>
 
-#include "app_common.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/model_file.hpp"
-#include "facetrack/retarget/animation_prior_training.hpp"
+#include "facetrack/retarget/animation_prior.hpp"
 #include "facetrack/retarget/avatar.hpp"
 #include "facetrack/retarget/key_shapes.hpp"
 #include "facetrack/retarget/retargeter.hpp"
+#include "facetrack/retarget/sequence_retargeter.hpp"
+#include "facetrack/retarget/synthetic_sequence.hpp"
 
 using namespace facetrack;
 
 namespace {
 
-constexpr double kDegrees = 57.29577951308232;
+std::filesystem::path default_data_root() {
+  const char* env = std::getenv("FACETRACK_DATA");
+  return env && *env ? std::filesystem::path(env) : std::filesystem::path("../shared");
+}
 
-// A smooth random angle: three sinusoids of 0.03-0.25 Hz, scaled to peak at `limit` radians.
-std::vector<double> smooth_angles(int frames, double fps, double limit, std::mt19937& rng) {
-  std::uniform_real_distribution<double> frequency(0.03, 0.25), phase(0, 6.283185307179586);
-  double f[3], p[3];
-  for (int k = 0; k < 3; ++k) {
-    f[k] = frequency(rng);
-    p[k] = phase(rng);
+struct Case {
+  double inter_ocular = 70;
+  double noise = 0.5;
+  SyntheticIdentity identity = SyntheticIdentity::Avatar;
+  double offset = 0;
+
+  std::string label() const {
+    char text[128];
+    std::snprintf(text, sizeof text, "iod %3.0f px  noise %.2f px  %-7s offset %.1f px", inter_ocular, noise,
+                  identity == SyntheticIdentity::Avatar ? "avatar" : "random", offset);
+    return text;
   }
-  std::vector<double> out(static_cast<std::size_t>(frames));
-  double peak = 1e-12;
-  for (int t = 0; t < frames; ++t) {
-    double v = 0;
-    for (int k = 0; k < 3; ++k) v += std::sin(6.283185307179586 * f[k] * t / fps + p[k]);
-    out[static_cast<std::size_t>(t)] = v;
-    peak = std::max(peak, std::abs(v));
+};
+
+struct Figures {
+  double mae = 0, still = 0, r = 0, ms = 0;
+  int failures = 0;
+  Figures& operator+=(const Figures& o) {
+    mae += o.mae, still += o.still, r += o.r, ms += o.ms, failures += o.failures;
+    return *this;
   }
-  for (double& v : out) v *= limit / peak;
+};
+
+double pearson(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
+  const Eigen::VectorXd da = a.array() - a.mean(), db = b.array() - b.mean();
+  const double d = std::sqrt(da.squaredNorm() * db.squaredNorm());
+  return d > 0 ? da.dot(db) / d : 0.0;
+}
+
+// The coefficients of every frame (NaN rows for frames without), in frame order.
+Eigen::MatrixXd retarget_sequence(SequenceRetargeter& retargeter, const SyntheticSequence& sequence, int shapes) {
+  Eigen::MatrixXd out = Eigen::MatrixXd::Constant(static_cast<Eigen::Index>(sequence.frames.size()), shapes, NAN);
+  auto take = [&](const std::vector<FrameResult>& ready) {
+    for (const auto& f : ready)
+      if (f.coefficients.size() == static_cast<std::size_t>(shapes))
+        out.row(f.frame) = Eigen::Map<const Eigen::RowVectorXd>(f.coefficients.data(), shapes);
+  };
+  for (const auto& frame : sequence.frames) take(retargeter.push(frame));
+  take(retargeter.finish());
   return out;
 }
 
-struct Figures {
-  double mae = 0, worst_shape_mae = 0, pose_mean = 0, pose_max = 0, pose_p99 = 0, ms_per_frame = 0;
-  int pose_over_2_degrees = 0;
-  std::string worst_shape;
-  int failures = 0;
+Figures score(const Eigen::MatrixXd& estimate, const Eigen::MatrixXd& truth, const std::vector<int>& solved) {
+  Figures f;
+  double abs_sum = 0, still_sum = 0;
+  long entries = 0, still_entries = 0;
+  int moving = 0;
+  std::vector<Eigen::Index> rows;
+  for (Eigen::Index t = 0; t < estimate.rows(); ++t)
+    if (std::isfinite(estimate(t, 0))) rows.push_back(t);
+  f.failures = static_cast<int>(estimate.rows()) - static_cast<int>(rows.size());
+  for (int j : solved) {
+    Eigen::VectorXd e(static_cast<Eigen::Index>(rows.size())), g(e.size());
+    for (std::size_t k = 0; k < rows.size(); ++k) {
+      e(static_cast<Eigen::Index>(k)) = estimate(rows[k], j);
+      g(static_cast<Eigen::Index>(k)) = truth(rows[k], j);
+      abs_sum += std::abs(e(static_cast<Eigen::Index>(k)) - g(static_cast<Eigen::Index>(k)));
+      ++entries;
+      if (g(static_cast<Eigen::Index>(k)) == 0.0) {
+        still_sum += std::abs(e(static_cast<Eigen::Index>(k)));
+        ++still_entries;
+      }
+    }
+    const double spread = std::sqrt((g.array() - g.mean()).square().mean());
+    if (spread > 0.02) {
+      f.r += pearson(e, g);
+      ++moving;
+    }
+  }
+  f.mae = entries ? abs_sum / entries : NAN;
+  f.still = still_entries ? still_sum / still_entries : 0.0;
+  f.r = moving ? f.r / moving : NAN;
+  return f;
+}
+
+struct Setup {
+  Avatar avatar;
+  LandmarkModel3D landmark_model;
+  AnimationPrior prior;
+  SequenceRetargetOptions options;
+  int frames = 900;
+  int seeds = 3;
+  unsigned first_seed = 1001;
+  ExpressionTransfer transfer = ExpressionTransfer::Displacement;
+  // Key shapes from the true neutral face instead of the automatic calibration: what the solve
+  // alone can do.
+  bool true_neutral = false;
 };
 
-Figures run(const Retargeter& prototype, const std::vector<Shape2D>& observed, const Eigen::MatrixXd& truth,
-            const std::vector<WeakPerspectivePose>& poses) {
-  Retargeter retargeter = prototype;
-  const auto& solved = retargeter.solved();
-  Eigen::VectorXd shape_error = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(solved.size()));
-  Figures figures;
-  double total_ms = 0;
-  std::vector<double> angles;
-  for (std::size_t t = 0; t < observed.size(); ++t) {
+// The coefficients of every frame from key shapes made on the true neutral face.
+Eigen::MatrixXd retarget_with_true_neutral(const Setup& setup, const SyntheticSequence& sequence) {
+  Retargeter retargeter(make_key_shapes(setup.avatar, sequence.user_neutral, setup.options.transfer),
+                        setup.options.retarget, setup.prior);
+  Eigen::MatrixXd out(static_cast<Eigen::Index>(sequence.frames.size()), setup.avatar.num_blendshapes());
+  for (const auto& frame : sequence.frames) {
+    const RetargetResult r = retargeter.fit(frame.shape);
+    if (r.success)
+      out.row(frame.frame) = r.coefficients.transpose();
+    else
+      out.row(frame.frame).setConstant(NAN);
+  }
+  return out;
+}
+
+Figures run_case(const Setup& setup, const Case& c) {
+  Figures sum;
+  for (int s = 0; s < setup.seeds; ++s) {
+    SyntheticSequenceOptions synthetic;
+    synthetic.frames = setup.frames;
+    synthetic.inter_ocular = c.inter_ocular;
+    synthetic.noise = c.noise;
+    synthetic.person_offset = c.offset;
+    synthetic.identity = c.identity;
+    synthetic.transfer = setup.transfer;
+    synthetic.still_prefixes = setup.options.retarget.excluded_prefixes;
+    synthetic.seed = setup.first_seed + static_cast<unsigned>(s);
+    const SyntheticSequence sequence = make_synthetic_sequence(setup.avatar, setup.landmark_model, synthetic);
+    SequenceRetargeter retargeter(setup.avatar, setup.landmark_model, setup.prior, setup.options);
     const auto start = std::chrono::steady_clock::now();
-    const RetargetResult r = retargeter.fit(observed[t]);
-    total_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    if (!r.success) {
-      ++figures.failures;
-      continue;
+    const Eigen::MatrixXd estimate = setup.true_neutral
+                                         ? retarget_with_true_neutral(setup, sequence)
+                                         : retarget_sequence(retargeter, sequence, setup.avatar.num_blendshapes());
+    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    std::vector<int> solved;
+    for (int j = 0; j < setup.avatar.num_blendshapes(); ++j) {
+      const std::string& name = setup.avatar.names()[static_cast<std::size_t>(j)];
+      const auto& excluded = setup.options.retarget.excluded_prefixes;
+      if (std::none_of(excluded.begin(), excluded.end(),
+                       [&](const std::string& p) { return !p.empty() && name.rfind(p, 0) == 0; }))
+        solved.push_back(j);
     }
-    for (std::size_t s = 0; s < solved.size(); ++s)
-      shape_error(static_cast<Eigen::Index>(s)) +=
-          std::abs(r.coefficients(solved[s]) - truth(static_cast<Eigen::Index>(t), solved[s]));
-    const double angle = rotation_distance(r.pose.rotation, poses[t].rotation) * kDegrees;
-    figures.pose_mean += angle;
-    figures.pose_max = std::max(figures.pose_max, angle);
-    figures.pose_over_2_degrees += angle > 2.0 ? 1 : 0;
-    angles.push_back(angle);
+    Figures f = score(estimate, sequence.coefficients, solved);
+    f.ms = ms / setup.frames;
+    sum += f;
   }
-  const double n = static_cast<double>(observed.size() - static_cast<std::size_t>(figures.failures));
-  shape_error /= n;
-  Eigen::Index worst = 0;
-  figures.worst_shape_mae = shape_error.maxCoeff(&worst);
-  figures.worst_shape =
-      retargeter.key_shapes().names[static_cast<std::size_t>(solved[static_cast<std::size_t>(worst)])];
-  figures.mae = shape_error.mean();
-  figures.pose_mean /= n;
-  if (!angles.empty()) {
-    const std::size_t k =
-        std::min(angles.size() - 1, static_cast<std::size_t>(0.99 * static_cast<double>(angles.size())));
-    std::nth_element(angles.begin(), angles.begin() + static_cast<long>(k), angles.end());
-    figures.pose_p99 = angles[k];
+  const double n = setup.seeds;
+  sum.mae /= n, sum.still /= n, sum.r /= n, sum.ms /= n;
+  return sum;
+}
+
+void print(const Case& c, const Figures& f) {
+  std::printf("%s   MAE %.4f  still %.4f  r %.3f  %.3f ms/frame%s\n", c.label().c_str(), f.mae, f.still, f.r, f.ms,
+              f.failures ? ("  (" + std::to_string(f.failures) + " frames without coefficients)").c_str() : "");
+  std::fflush(stdout);
+}
+
+// The three synthetic bars of the animation issue, at 70 px between the eyes.
+void run_bars(const Setup& setup) {
+  struct Bar {
+    Case c;
+    double limit;
+  };
+  const Bar bars[] = {{{70, 0.5, SyntheticIdentity::Avatar, 0}, 0.04},
+                      {{70, 1.0, SyntheticIdentity::Random, 0}, 0.06},
+                      {{70, 0.5, SyntheticIdentity::Random, 1.0}, 0.045}};
+  std::printf("bars (MAE at most the limit):\n");
+  for (const Bar& bar : bars) {
+    const Figures f = run_case(setup, bar.c);
+    std::printf("  %s   MAE %.4f (bar %.3f: %s)  still %.4f  r %.3f  %.3f ms/frame\n", bar.c.label().c_str(), f.mae,
+                bar.limit, f.mae <= bar.limit ? "met" : "NOT met", f.still, f.r, f.ms);
+    std::fflush(stdout);
   }
-  figures.ms_per_frame = total_ms / static_cast<double>(observed.size());
-  return figures;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"bench_retarget: retargeting accuracy and speed on synthetic truth (docs/retargeting.md)"};
-  std::filesystem::path root = apps::shared_data_root();
+  CLI::App app{"bench_retarget: retargeting accuracy and speed on synthetic truth, swept (docs/retargeting.md)"};
+  std::filesystem::path root = default_data_root();
   std::filesystem::path prior_path = "models/animation-prior.ftm";
-  int frames = 1800;
-  unsigned seed = 1001;
-  double noise_px = 0.5;
-  RetargetOptions options;  // the options below bind straight to its fields
+  std::vector<double> iods = {60, 80, 120}, noises = {0.25, 0.5, 1.0}, offsets = {0.0, 1.0};
+  std::vector<std::string> identities = {"avatar", "random"};
+  bool quick = false, no_prior = false, deformation = false;
+  Setup setup;
+  RetargetOptions& retarget = setup.options.retarget;  // the options below bind straight to its fields
   app.add_option("--data", root, "The shared data root ($FACETRACK_DATA, else ../shared)")->capture_default_str();
-  app.add_option("--prior", prior_path, "Animation prior for the second run")->capture_default_str();
-  app.add_option("--frames", frames, "Frames of the synthetic sequence")
-      ->check(CLI::Range(10, 1000000))
+  app.add_option("--prior", prior_path, "Animation prior")->capture_default_str();
+  app.add_flag("--no-prior", no_prior, "Retarget without the animation prior");
+  app.add_option("--iod", iods, "Inter-ocular distances to sweep, pixels")->delimiter(',')->capture_default_str();
+  app.add_option("--noise", noises, "Landmark noise levels to sweep, pixels")->delimiter(',')->capture_default_str();
+  app.add_option("--offsets", offsets, "Per-person offsets to sweep (std per coordinate), pixels")
+      ->delimiter(',')
       ->capture_default_str();
-  app.add_option("--seed", seed, "Seed of the sequence, the poses and the noise")->capture_default_str();
-  app.add_option("--noise", noise_px, "Gaussian noise per landmark coordinate, pixels")
-      ->check(CLI::Range(0.0, 100.0))
+  app.add_option("--identities", identities, "Identities to sweep: avatar, random")
+      ->delimiter(',')
+      ->check(CLI::IsMember({"avatar", "random"}))
       ->capture_default_str();
-  app.add_option("--alternations", options.alternations, "Pose/coefficient alternations per frame")
+  app.add_flag("--deformation-transfer", deformation,
+               "Give other identities the avatar's expressions by deformation transfer (default: its displacements)");
+  app.add_option("--frames", setup.frames, "Frames per sequence")->check(CLI::Range(200, 1000000))->capture_default_str();
+  app.add_option("--seeds", setup.seeds, "Sequences per case")->check(CLI::Range(1, 100))->capture_default_str();
+  app.add_option("--first-seed", setup.first_seed, "Seed of the first sequence")->capture_default_str();
+  app.add_flag("--true-neutral", setup.true_neutral,
+               "Make the key shapes on the true neutral face instead of calibrating (what the solve alone does)");
+  app.add_option("--calibration-rounds", setup.options.calibration.rounds, "Rounds of the neutral calibration (0: none)")
       ->capture_default_str();
-  app.add_option("--joint", options.joint_iterations, "Joint Levenberg-Marquardt iterations per frame")
+  app.add_option("--rest-quantile", setup.options.calibration.rest_quantile,
+                 "The quantile of a shape's calibration coefficients taken as its rest level")
       ->capture_default_str();
-  app.add_option("--coefficient-weight", options.coefficient_weight, "Ridge weight on the coefficients")
+  app.add_option("--neutral-seconds", setup.options.neutral.search_seconds, "The calibration window, seconds")
       ->capture_default_str();
-  app.add_option("--prior-weight", options.prior_weight, "w1 of eq. 21 in the run with the prior")
+  app.add_option("--max-rotation", setup.options.neutral.max_rotation_degrees,
+                 "Calibration frames are turned at most this far, degrees")
       ->capture_default_str();
-  app.add_option("--exclude", options.excluded_prefixes,
-                 "Blendshape name prefixes left out of the solve (and 0 in the truth), comma-separated")
+  app.add_flag("--quick", quick, "Only the three bar cases at 70 px");
+  app.add_option("--prior-weight", retarget.prior_weight, "w1 of eq. 21")->capture_default_str();
+  app.add_option("--coefficient-weight", retarget.coefficient_weight, "Ridge weight on the coefficients")
+      ->capture_default_str();
+  app.add_option("--sparsity-weight", retarget.sparsity_weight, "Sparsity (L1) weight on the coefficients")
+      ->capture_default_str();
+  app.add_option("--antagonist-weight", retarget.antagonist_weight, "Weight of the antagonistic shapes' products")
+      ->capture_default_str();
+  app.add_option("--reference-noise", retarget.reference_noise,
+                 "Landmark noise (reference pixels) at which the prior weights apply as given")
+      ->capture_default_str();
+  app.add_flag("!--fixed-noise", retarget.adapt_to_noise, "Do not scale the prior terms by the measured noise");
+  app.add_option("--exclude", retarget.excluded_prefixes, "Blendshape name prefixes left out of the solve")
       ->delimiter(',')
       ->capture_default_str();
   CLI11_PARSE(app, argc, argv);
   try {
-    const Avatar avatar = load_avatar(root / "avatars" / "ict-face" / "ict-face.glb");
-    const KeyShapes keys = make_key_shapes(avatar, avatar.landmark_neutral());
+    const auto ict = root / "avatars" / "ict-face";
+    setup.avatar = load_avatar(ict / "ict-face.glb");
+    setup.landmark_model =
+        LandmarkModel3D::load(ict / "ibug68_mean_neutral.txt", ict / "ibug68_identity_basis.txt");
+    if (!no_prior) setup.prior = AnimationPrior::read(ModelFile::load(prior_path));
+    setup.transfer = deformation ? ExpressionTransfer::Deformation : ExpressionTransfer::Displacement;
+    setup.options.validate();
+
+    const KeyShapes self = make_key_shapes(setup.avatar, setup.avatar.landmark_neutral());
     double transfer_error = 0;
-    for (int j = 0; j < avatar.num_blendshapes(); ++j)
-      transfer_error =
-          std::max(transfer_error,
-                   (keys.deltas[static_cast<std::size_t>(j)] - avatar.landmark_delta(j)).rowwise().norm().maxCoeff());
-
-    // Truth: coefficients (the shapes left out of the solve, eye gaze by default, at 0) and poses.
-    SyntheticAnimationOptions animation;
-    animation.seed = seed;
-    Eigen::MatrixXd truth = synthesize_animation(avatar.names(), frames, animation);
-    for (int j = 0; j < avatar.num_blendshapes(); ++j)
-      for (const auto& prefix : options.excluded_prefixes)
-        if (!prefix.empty() && avatar.names()[static_cast<std::size_t>(j)].rfind(prefix, 0) == 0)
-          truth.col(j).setZero();
-    std::mt19937 rng(seed);
-    const auto yaw = smooth_angles(frames, animation.fps, 30 / kDegrees, rng);
-    const auto pitch = smooth_angles(frames, animation.fps, 30 / kDegrees, rng);
-    const auto roll = smooth_angles(frames, animation.fps, 10 / kDegrees, rng);
-    const double iod = (avatar.landmark_neutral().row(36) - avatar.landmark_neutral().row(45)).norm();
-    std::normal_distribution<double> noise(0.0, noise_px);
-    std::vector<Shape2D> observed;
-    std::vector<WeakPerspectivePose> poses;
-    for (int t = 0; t < frames; ++t) {
-      WeakPerspectivePose pose;
-      pose.rotation = Eigen::Vector3d(pitch[static_cast<std::size_t>(t)], yaw[static_cast<std::size_t>(t)],
-                                      roll[static_cast<std::size_t>(t)]);
-      pose.scale = 100.0 / iod * (1.0 + 0.1 * std::sin(t * 0.01));
-      pose.translation = Eigen::Vector2d(320 + 40 * std::sin(t * 0.013), 240 + 30 * std::cos(t * 0.017));
-      Shape2D shape = pose.project(avatar.landmarks(truth.row(t).transpose()));
-      for (Eigen::Index i = 0; i < shape.size(); ++i) shape.data()[i] += noise(rng);
-      observed.push_back(std::move(shape));
-      poses.push_back(pose);
-    }
-
-    std::printf("bench_retarget: %d frames at %.0f fps, noise %.2f px, inter-ocular ~100 px, seed %u\n", frames,
-                animation.fps, noise_px, seed);
+    for (int j = 0; j < setup.avatar.num_blendshapes(); ++j)
+      transfer_error = std::max(
+          transfer_error,
+          (self.deltas[static_cast<std::size_t>(j)] - setup.avatar.landmark_delta(j)).rowwise().norm().maxCoeff());
+    std::printf("bench_retarget: %d frames a sequence at 30 fps, %d seeds from %u, %s prior, %s expressions\n",
+                setup.frames, setup.seeds, setup.first_seed, no_prior ? "no" : "with the",
+                deformation ? "deformation-transferred" : "displaced");
     std::printf("deformation transfer of the avatar onto itself: max landmark error %.2e cm\n", transfer_error);
-    auto report = [&](const char* label, const Retargeter& retargeter) {
-      const Figures f = run(retargeter, observed, truth, poses);
-      std::printf(
-          "%-28s coefficient MAE %.4f over %zu solved shapes (worst %s %.4f), pose error mean %.2f p99 %.2f max %.2f "
-          "deg (%d frames over 2), %.3f ms/frame, %d failures\n",
-          label, f.mae, retargeter.solved().size(), f.worst_shape.c_str(), f.worst_shape_mae, f.pose_mean, f.pose_p99,
-          f.pose_max, f.pose_over_2_degrees, f.ms_per_frame, f.failures);
-    };
-    report("no prior:", Retargeter(keys, options));
-    std::error_code ec;
-    if (std::filesystem::exists(prior_path, ec)) {
-      const AnimationPrior prior = AnimationPrior::read(ModelFile::load(prior_path));
-      report(("prior (w1 = " + std::to_string(options.prior_weight).substr(0, 4) + "):").c_str(),
-             Retargeter(keys, options, prior));
-      for (double w : {0.1, 0.5, 2.0}) {
-        if (w == options.prior_weight) continue;
-        RetargetOptions other = options;
-        other.prior_weight = w;
-        report(("prior (w1 = " + std::to_string(w).substr(0, 4) + "):").c_str(), Retargeter(keys, other, prior));
-      }
-    } else {
-      std::printf("(no prior at %s: only the run without it)\n", prior_path.string().c_str());
-    }
+    run_bars(setup);
+    if (quick) return 0;
+    std::printf("sweep:\n");
+    Figures total;
+    int cases = 0;
+    for (double iod : iods)
+      for (double noise : noises)
+        for (const auto& identity : identities)
+          for (double offset : offsets) {
+            const Case c{iod, noise, identity == "avatar" ? SyntheticIdentity::Avatar : SyntheticIdentity::Random,
+                         offset};
+            const Figures f = run_case(setup, c);
+            std::printf("  ");
+            print(c, f);
+            total += f;
+            ++cases;
+          }
+    std::printf("mean over the %d cases: MAE %.4f  still %.4f  r %.3f  %.3f ms/frame\n", cases, total.mae / cases,
+                total.still / cases, total.r / cases, total.ms / cases);
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_retarget: error: %s\n", e.what());
     return 1;

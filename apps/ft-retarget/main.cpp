@@ -9,6 +9,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "app_common.hpp"
+#include "retarget_options.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/model_file.hpp"
 #include "facetrack/core/tracking_csv.hpp"
@@ -55,32 +56,9 @@ int main(int argc, char** argv) {
   app.add_option("--render", out_render, "Write a side-by-side video (mp4v): input with landmarks | avatar");
   app.add_option("--video", video, "The tracked video, for --render (without it the landmarks are drawn on black)");
   app.add_option("--gltf", out_gltf, "Write the avatar with the animation as glTF morph-weight keyframes (.glb)");
-  app.add_option("--neutral-frame", sequence.neutral_frame,
-                 "Frame number of the user's neutral frontal face (default: chosen automatically)");
-  app.add_option("--neutral-seconds", sequence.neutral.search_seconds,
-                 "Automatic neutral frame: search the first this many seconds")
-      ->capture_default_str();
-  app.add_option("--neutral-max-rotation", sequence.neutral.max_rotation_degrees,
-                 "Automatic neutral frame: largest yaw or pitch, degrees")
-      ->capture_default_str();
   app.add_option("--fps", fps, "Frame rate when the CSV has no timestamps, and of --render without --video")
       ->capture_default_str();
-  app.add_option("--prior-weight", sequence.retarget.prior_weight, "w1 of eq. 21: weight of -ln N(b, b_-1, b_-2)")
-      ->capture_default_str();
-  app.add_option("--coefficient-weight", sequence.retarget.coefficient_weight,
-                 "Weight of the ridge |b|^2 on the coefficients")
-      ->capture_default_str();
-  app.add_option("--jaw-weight", sequence.retarget.jaw_weight, "Weight of the jaw landmarks 0-16 (squared residuals)")
-      ->capture_default_str();
-  app.add_option("--alternations", sequence.retarget.alternations, "Pose/coefficient alternations per frame")
-      ->capture_default_str();
-  app.add_option("--joint-iterations", sequence.retarget.joint_iterations,
-                 "Joint pose+coefficient Levenberg-Marquardt iterations per frame after the alternation (0: none)")
-      ->capture_default_str();
-  app.add_option("--exclude-shapes", sequence.retarget.excluded_prefixes,
-                 "Blendshapes whose names start with these are left out of the solve and written as 0 (the "
-                 "animation prior must leave out the same ones: ft-train-prior --exclude, or --no-prior)")
-      ->capture_default_str();
+  apps::add_retarget_options(app, sequence, "Animation");
   app.add_flag("--include-gaze", include_gaze,
                "Also solve the eye-gaze shapes: removes eyeLook from --exclude-shapes (barely observable from 68 "
                "landmarks)");
@@ -137,9 +115,8 @@ int main(int argc, char** argv) {
       throw Error(landmarks_csv.string() + ": " + e.what());
     }
     progress.finish();
-    const NeutralFrameChoice& neutral = *retargeter.neutral();
-    std::fprintf(stderr, "neutral frame: %d (%s); solved %d of %d blendshapes (the others are written as 0)\n",
-                 neutral.frame, neutral.reason.c_str(), retargeter.num_solved(), avatar.num_blendshapes());
+    std::fprintf(stderr, "neutral: %s; solved %d of %d blendshapes (the others are written as 0)\n",
+                 retargeter.calibration_report().c_str(), retargeter.num_solved(), avatar.num_blendshapes());
     const int failures = retargeter.statistics().failed_solves;
 
     // Times: the CSV's timestamps when they increase, else frame / fps (said on stderr), also in

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "app_common.hpp"
+#include "retarget_options.hpp"
 #include "facetrack/core/error.hpp"
 #include "track_modes.hpp"
 
@@ -114,19 +115,7 @@ int main(int argc, char** argv) {
   app.add_option("--prior", video.prior, "Videos with --avatar: animation prior (default: the shipped one)");
   app.add_option("--render", video.render,
                  "Videos with --avatar: write a side-by-side .mp4 (input with landmarks | animated avatar)");
-  app.add_option("--neutral-frame", video.retarget.neutral_frame,
-                 "Videos with --avatar: the frame of the user's neutral face (default: chosen in the first seconds)")
-      ->capture_default_str();
-  app.add_option("--animation-prior-weight", video.retarget.retarget.prior_weight,
-                 "Videos with --avatar: w1 of eq. 21, the weight of the animation prior")
-      ->capture_default_str();
-  app.add_option("--coefficient-weight", video.retarget.retarget.coefficient_weight,
-                 "Videos with --avatar: weight of the ridge |b|^2 on the blendshape coefficients")
-      ->capture_default_str();
-  app.add_option("--exclude-shapes", video.retarget.retarget.excluded_prefixes,
-                 "Videos with --avatar: blendshapes whose names start with these are left out of the solve and "
-                 "written as 0 (the animation prior must leave out the same ones: ft-train-prior --exclude)")
-      ->capture_default_str();
+  apps::add_retarget_options(app, video.retarget, "Animation (videos with --avatar)");
   app.add_flag("--no-window", no_window, "Camera: do not show the live window");
   app.add_option("--cascade", images.detector.frontal_cascade, "OpenCV cascade of the frontal face detector")
       ->capture_default_str();

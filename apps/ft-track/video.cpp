@@ -95,9 +95,9 @@ class OnePassAnimation {
     if (render_) render_->close();
     const auto& stats = retargeter_.statistics();
     std::fprintf(stderr,
-                 "ft-track: neutral frame %d (%s); %d frames retargeted (%d of %d blendshapes solved), %d solves "
+                 "ft-track: %s; %d frames retargeted (%d of %d blendshapes solved), %d solves "
                  "failed, reprojection RMS %.2f px\n",
-                 retargeter_.neutral()->frame, retargeter_.neutral()->reason.c_str(), stats.retargeted,
+                 retargeter_.calibration_report().c_str(), stats.retargeted,
                  retargeter_.num_solved(), avatar_.num_blendshapes(), stats.failed_solves, stats.rms_error);
   }
 

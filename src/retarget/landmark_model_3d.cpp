@@ -196,6 +196,7 @@ NeutralFrameChoice choose_neutral_frame(const std::vector<FrameResult>& frames, 
       const double pitch = std::abs(fit.pose.rotation.x()) * kDegrees;
       if (limit_rotation && std::max(yaw, pitch) > options.max_rotation_degrees) continue;
       ++best.candidates;
+      best.candidate_indices.push_back(i);
       const double iod = ibug68::inter_ocular_distance(f.shape);
       const double mouth = ((f.shape.row(61) - f.shape.row(67)).norm() + (f.shape.row(62) - f.shape.row(66)).norm() +
                             (f.shape.row(63) - f.shape.row(65)).norm()) /

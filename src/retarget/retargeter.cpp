@@ -7,64 +7,339 @@
 #include <optional>
 #include <utility>
 
+#include "facetrack/core/check.hpp"
 #include "facetrack/core/error.hpp"
+#include "facetrack/core/landmarks.hpp"
 #include "facetrack/retarget/landmark_model_3d.hpp"
 #include "retarget/cost_functions.hpp"
 
 namespace facetrack {
 
+namespace {
+
+constexpr int kPoints = ibug68::kNumPoints;
+constexpr int kResiduals = 2 * kPoints;
+// A frame's fit leaves about this share of the landmark noise's variance in its residuals: the
+// pose and the active shapes absorb the rest. Turns the residuals into a noise estimate.
+constexpr double kResidualShare = 0.65;
+// Added to the diagonal of the prior terms' quadratic so that it always has a Cholesky factor,
+// even with neither a ridge nor a prior (sparsity alone is linear).
+constexpr double kQuadraticFloor = 1e-9;
+
+bool starts_with(const std::string& name, const std::string& prefix) {
+  return !prefix.empty() && name.rfind(prefix, 0) == 0;
+}
+
+bool is_excluded(const std::string& name, const std::vector<std::string>& prefixes) {
+  return std::any_of(prefixes.begin(), prefixes.end(), [&](const std::string& p) { return starts_with(name, p); });
+}
+
+// "Left", "Right" or "" for an unsided name.
+std::string side_of(const std::string& name) {
+  for (const char* side : {"Left", "Right"}) {
+    const std::string s = side;
+    if (name.size() > s.size() && name.compare(name.size() - s.size(), s.size(), s) == 0) return s;
+  }
+  return {};
+}
+
+// The solved shapes in the order the prior fixes (or the key shapes' own when there is none).
+std::vector<int> solved_shapes(const KeyShapes& keys, const RetargetOptions& options, const AnimationPrior& prior) {
+  std::vector<int> wanted;
+  for (int j = 0; j < keys.num_shapes(); ++j)
+    if (!is_excluded(keys.names[static_cast<std::size_t>(j)], options.excluded_prefixes)) wanted.push_back(j);
+  if (wanted.empty()) throw Error("retarget: every blendshape is excluded from the solve");
+  if (prior.empty()) return wanted;
+  std::vector<int> solved;
+  for (const auto& name : prior.names()) {
+    const auto it = std::find_if(wanted.begin(), wanted.end(),
+                                 [&](int j) { return keys.names[static_cast<std::size_t>(j)] == name; });
+    if (it == wanted.end())
+      throw Error("retarget: the animation prior models '" + name +
+                  "', which is not a solved blendshape of this avatar (excluded or missing)");
+    solved.push_back(*it);
+  }
+  if (solved.size() != wanted.size()) {
+    std::string missing;
+    for (int j : wanted)
+      if (std::find(solved.begin(), solved.end(), j) == solved.end())
+        missing += (missing.empty() ? "" : ", ") + keys.names[static_cast<std::size_t>(j)];
+    throw Error("retarget: the animation prior does not model the solved blendshape(s) " + missing);
+  }
+  return solved;
+}
+
+std::vector<std::pair<int, int>> antagonist_pairs_of(const KeyShapes& keys, const std::vector<int>& solved,
+                                                     const RetargetOptions& options) {
+  std::vector<std::pair<int, int>> pairs;
+  for (const auto& [first, second] : options.antagonists)
+    for (std::size_t a = 0; a < solved.size(); ++a)
+      for (std::size_t b = 0; b < solved.size(); ++b) {
+        const std::string& na = keys.names[static_cast<std::size_t>(solved[a])];
+        const std::string& nb = keys.names[static_cast<std::size_t>(solved[b])];
+        if (a == b || !starts_with(na, first) || !starts_with(nb, second)) continue;
+        const std::string sa = side_of(na), sb = side_of(nb);
+        if (!sa.empty() && !sb.empty() && sa != sb) continue;
+        const std::pair<int, int> pair(static_cast<int>(std::min(a, b)), static_cast<int>(std::max(a, b)));
+        if (std::find(pairs.begin(), pairs.end(), pair) == pairs.end()) pairs.push_back(pair);
+      }
+  return pairs;
+}
+
+// What a frame's solve reads: the retargeter's model and the frame's inputs.
+struct SolveInputs {
+  const KeyShapes& keys;
+  const RetargetOptions& options;
+  const AnimationPrior& prior;
+  const Eigen::MatrixXd& basis;
+  const Eigen::VectorXd& weights;
+  const std::vector<std::pair<int, int>>& antagonists;
+  double key_iod;
+  const Shape2D& landmarks;
+  std::vector<Eigen::VectorXd> history;  // the part of the previous coefficients the prior uses
+  double prior_scale;                    // (noise / reference_noise)^2
+};
+
+// One frame's solve: the pose and coefficients it works on and the steps that improve them.
+class FrameSolve {
+ public:
+  FrameSolve(const SolveInputs& in, Eigen::VectorXd start, const WeakPerspectivePose* initial)
+      : in_(in), b_(std::move(start)), sqrt_w_(in.weights.cwiseSqrt()), targets_(as_vector(in.landmarks)) {
+    update_shape();
+    pose_ = initial && initial->scale > 0 ? *initial : initial_pose(shape_, in_.landmarks, in_.weights);
+    if (!(pose_.scale > 0)) pose_ = initial_pose(shape_, in_.landmarks, in_.weights);
+    base_options_.logging_type = ceres::SILENT;
+    base_options_.num_threads = 1;
+  }
+
+  // (a) the pose by Levenberg-Marquardt with the coefficients fixed.
+  bool pose_step() {
+    update_normaliser();
+    pose_to_parameters();
+    ceres::Problem problem;
+    problem.AddResidualBlock(costs::PoseReprojection::create(shape_.data(), targets_.data(), sqrt_w_.data(), kPoints,
+                                                             normaliser_),
+                             nullptr, euler_, scale_translation_);
+    ceres::Solver::Options options = base_options_;
+    options.linear_solver_type = ceres::DENSE_QR;
+    options.max_num_iterations = in_.options.pose_iterations;
+    ceres::Solve(options, &problem, &summary_);
+    parameters_to_pose();
+    if (!summary_.IsSolutionUsable()) return fail("pose step failed: " + summary_.message);
+    if (!(pose_.scale > 0)) return fail("pose step failed: the scale became non-positive");
+    update_normaliser();
+    return true;
+  }
+
+  // (b) the coefficients with the pose fixed: the reprojection is linear in b, so the data and
+  // prior terms become one small linear residual block.
+  bool coefficient_step() {
+    Eigen::MatrixXd jacobian;
+    Eigen::VectorXd offset;
+    linearised_reprojection(&jacobian, &offset);
+    append_prior_rows(&jacobian, &offset);
+    // |J b + r0|^2 = |R b + Q^T r0|^2 + const for J = QR: the same problem with m residuals instead
+    // of 2N + m, which makes every Ceres iteration cheaper.
+    const Eigen::Index m = b_.size();
+    Eigen::HouseholderQR<Eigen::MatrixXd> qr(jacobian);
+    const Eigen::MatrixXd r_factor = qr.matrixQR().topRows(m).triangularView<Eigen::Upper>();
+    const Eigen::VectorXd q_offset = (qr.householderQ().transpose() * offset).head(m);
+    ceres::Problem problem;
+    problem.AddResidualBlock(new costs::LinearResidual(r_factor, q_offset), nullptr, b_.data());
+    bound_coefficients(&problem);
+    ceres::Solve(coefficient_options(in_.options.coefficient_iterations), &problem, &summary_);
+    if (!summary_.IsSolutionUsable()) return fail("coefficient step failed: " + summary_.message);
+    update_shape();
+    return true;
+  }
+
+  // Pose and coefficients together (bounded Levenberg-Marquardt): alternation crawls along the
+  // valleys where pose and expression trade off (pitch against jawOpen, yaw against jawLeft).
+  bool joint_step(int iterations) {
+    pose_to_parameters();
+    ceres::Problem problem;
+    problem.AddResidualBlock(new costs::JointReprojection(in_.keys.neutral.data(), &in_.basis, targets_.data(),
+                                                          sqrt_w_.data(), kPoints, normaliser_),
+                             nullptr, euler_, scale_translation_, b_.data());
+    if (auto quadratic = prior_quadratic())
+      problem.AddResidualBlock(new costs::LinearResidual(std::move(quadratic->first), std::move(quadratic->second)),
+                               nullptr, b_.data());
+    bound_coefficients(&problem);
+    // The normal equations of this small, tall system solve faster than its QR, to the same result.
+    ceres::Solve(coefficient_options(iterations), &problem, &summary_);
+    if (!summary_.IsSolutionUsable() || !(scale_translation_[0] > 0))
+      return fail("joint step failed: " + summary_.message);
+    parameters_to_pose();
+    update_shape();
+    return true;
+  }
+
+  const Eigen::VectorXd& coefficients() const { return b_; }
+  const WeakPerspectivePose& pose() const { return pose_; }
+  const Points3D& shape() const { return shape_; }
+  const std::string& message() const { return message_.empty() ? summary_.message : message_; }
+
+ private:
+  bool fail(std::string why) {
+    message_ = std::move(why);
+    return false;
+  }
+
+  void update_shape() {
+    shape_ = in_.keys.neutral;
+    Eigen::Map<Eigen::VectorXd>(shape_.data(), 3 * kPoints).noalias() += in_.basis * b_;
+  }
+
+  // Residuals in pixels of a reference-sized face: the normaliser follows the pose's scale.
+  void update_normaliser() { normaliser_ = in_.options.reference_inter_ocular / (std::abs(pose_.scale) * in_.key_iod); }
+
+  // The pose as Ceres' parameter blocks (Euler angles; scale and translation) and back, the
+  // angles brought back to their principal range.
+  void pose_to_parameters() {
+    for (int k = 0; k < 3; ++k) euler_[k] = pose_.rotation(k);
+    scale_translation_[0] = pose_.scale;
+    scale_translation_[1] = pose_.translation.x();
+    scale_translation_[2] = pose_.translation.y();
+  }
+  void parameters_to_pose() {
+    pose_.rotation = matrix_to_euler(euler_to_matrix(Eigen::Vector3d(euler_[0], euler_[1], euler_[2])));
+    pose_.scale = scale_translation_[0];
+    pose_.translation = Eigen::Vector2d(scale_translation_[1], scale_translation_[2]);
+  }
+
+  // With the pose fixed, residual_i = sqrt(w_i) c (sigma P_i (K0 + K b) + T - s_i) = J b + r0.
+  void linearised_reprojection(Eigen::MatrixXd* jacobian, Eigen::VectorXd* offset) const {
+    const Eigen::Matrix<double, 2, 3> rows = pose_.scale * pose_.model_rotation().topRows<2>();
+    jacobian->resize(kResiduals, b_.size());
+    offset->resize(kResiduals);
+    for (int i = 0; i < kPoints; ++i) {
+      const double w = sqrt_w_(i) * normaliser_;
+      jacobian->middleRows(2 * i, 2).noalias() = w * rows * in_.basis.middleRows(3 * i, 3);
+      offset->segment<2>(2 * i) = w * (rows * in_.keys.neutral.row(i).transpose() + pose_.translation -
+                                       in_.landmarks.row(i).transpose());
+    }
+  }
+
+  void append_prior_rows(Eigen::MatrixXd* jacobian, Eigen::VectorXd* offset) const {
+    const auto quadratic = prior_quadratic();
+    if (!quadratic) return;
+    const Eigen::Index rows = jacobian->rows(), m = b_.size();
+    jacobian->conservativeResize(rows + m, Eigen::NoChange);
+    offset->conservativeResize(rows + m);
+    jacobian->bottomRows(m) = quadratic->first;
+    offset->tail(m) = quadratic->second;
+  }
+
+  // Every term on b but the reprojection, as one residual block r = L b + l whose half squared
+  // norm equals, up to a constant, half of: the ridge, the sparsity term, the antagonist products'
+  // tangent at the current b, and the mixture prior's majoriser at the current b, all scaled by
+  // the noise. None when there is no such term.
+  std::optional<std::pair<Eigen::MatrixXd, Eigen::VectorXd>> prior_quadratic() const {
+    const RetargetOptions& o = in_.options;
+    const bool with_prior = !in_.prior.empty() && o.prior_weight > 0;
+    const bool with_antagonists = o.antagonist_weight > 0 && !in_.antagonists.empty();
+    if (!with_prior && !(o.coefficient_weight > 0) && !(o.sparsity_weight > 0) && !with_antagonists)
+      return std::nullopt;
+    const Eigen::Index m = b_.size();
+    // 0.5 b^T A b - b^T g: A the Hessian, g the negative linear part.
+    Eigen::MatrixXd a = (o.coefficient_weight + kQuadraticFloor) * Eigen::MatrixXd::Identity(m, m);
+    Eigen::VectorXd g = Eigen::VectorXd::Constant(m, -0.5 * o.sparsity_weight);
+    if (with_antagonists)
+      for (const auto& [i, j] : in_.antagonists) {
+        g(i) -= 0.5 * o.antagonist_weight * b_(j);
+        g(j) -= 0.5 * o.antagonist_weight * b_(i);
+      }
+    if (with_prior) {
+      const AnimationPrior::Quadratic q = in_.prior.majorizer(b_, in_.history);
+      a.noalias() += 0.5 * o.prior_weight * q.hessian;
+      g.noalias() += 0.5 * o.prior_weight * (q.hessian * q.centre);
+    }
+    a *= in_.prior_scale;
+    g *= in_.prior_scale;
+    // 0.5 |L b - L A^-1 g|^2 = 0.5 b^T A b - b^T g + const, with A = L^T L.
+    const Eigen::LLT<Eigen::MatrixXd> llt(a);
+    FACETRACK_CHECK(llt.info() == Eigen::Success);
+    const Eigen::MatrixXd l = llt.matrixU();
+    return std::make_pair(l, Eigen::VectorXd(-l * llt.solve(g)));
+  }
+
+  void bound_coefficients(ceres::Problem* problem) {
+    for (Eigen::Index s = 0; s < b_.size(); ++s) {
+      problem->SetParameterLowerBound(b_.data(), static_cast<int>(s), in_.options.coefficient_lower_bound);
+      problem->SetParameterUpperBound(b_.data(), static_cast<int>(s), 1.0);
+    }
+  }
+
+  ceres::Solver::Options coefficient_options(int iterations) const {
+    ceres::Solver::Options options = base_options_;
+    options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
+    options.max_num_iterations = iterations;
+    options.function_tolerance = 1e-10;
+    options.parameter_tolerance = 1e-10;
+    return options;
+  }
+
+  const SolveInputs& in_;
+  Eigen::VectorXd b_;
+  Eigen::VectorXd sqrt_w_;
+  Eigen::VectorXd targets_;
+  Points3D shape_;
+  WeakPerspectivePose pose_;
+  double normaliser_ = 1.0;
+  double euler_[3] = {0, 0, 0};
+  double scale_translation_[3] = {1, 0, 0};
+  ceres::Solver::Options base_options_;
+  ceres::Solver::Summary summary_;
+  std::string message_;
+};
+
+}  // namespace
+
 void RetargetOptions::validate() const {
   if (!(prior_weight >= 0)) throw Error("retarget: prior_weight must be >= 0");
   if (!(coefficient_weight >= 0)) throw Error("retarget: coefficient_weight must be >= 0");
+  if (!(sparsity_weight >= 0)) throw Error("retarget: sparsity_weight must be >= 0");
+  if (!(antagonist_weight >= 0)) throw Error("retarget: antagonist_weight must be >= 0");
   if (!(reference_inter_ocular > 0)) throw Error("retarget: reference_inter_ocular must be positive");
+  if (!(reference_noise > 0)) throw Error("retarget: reference_noise must be positive");
+  if (!(noise_time_constant >= 1)) throw Error("retarget: noise_time_constant must be at least 1 frame");
   if (!(jaw_weight >= 0 && jaw_weight <= 1)) throw Error("retarget: jaw_weight must be in [0, 1]");
   if (alternations < 1) throw Error("retarget: alternations must be at least 1");
   if (pose_iterations < 1 || coefficient_iterations < 1) throw Error("retarget: iteration limits must be at least 1");
   if (joint_iterations < 0) throw Error("retarget: joint_iterations must be >= 0");
+  if (!(coefficient_lower_bound <= 0 && coefficient_lower_bound >= -1))
+    throw Error("retarget: coefficient_lower_bound must be in [-1, 0]");
+  for (const auto& [first, second] : antagonists)
+    if (first.empty() || second.empty()) throw Error("retarget: an antagonist prefix is empty");
 }
 
 Retargeter::Retargeter(KeyShapes keys, RetargetOptions options, AnimationPrior prior)
     : keys_(std::move(keys)), options_(std::move(options)), prior_(std::move(prior)) {
   options_.validate();
-  if (keys_.neutral.rows() != 68) throw Error("retarget: the key shapes need 68 points");
+  if (!(options_.prior_weight > 0)) prior_ = AnimationPrior();
+  solved_ = solved_shapes(keys_, options_, prior_);
+  antagonist_pairs_ = antagonist_pairs_of(keys_, solved_, options_);
+  weights_ = landmark_weights(options_.jaw_weight);
+  prepare_basis();
+}
+
+void Retargeter::prepare_basis() {
+  if (keys_.neutral.rows() != kPoints) throw Error("retarget: the key shapes need 68 points");
   if (keys_.names.size() != keys_.deltas.size()) throw Error("retarget: key shape names and shapes differ in number");
-  std::vector<int> wanted;
-  for (int j = 0; j < keys_.num_shapes(); ++j) {
-    const std::string& name = keys_.names[static_cast<std::size_t>(j)];
-    const bool excluded = std::any_of(options_.excluded_prefixes.begin(), options_.excluded_prefixes.end(),
-                                      [&](const std::string& p) { return !p.empty() && name.rfind(p, 0) == 0; });
-    if (!excluded) wanted.push_back(j);
-  }
-  if (wanted.empty()) throw Error("retarget: every blendshape is excluded from the solve");
-  if (!prior_.empty() && options_.prior_weight > 0) {
-    // The prior fixes the order; it must cover exactly the solved shapes.
-    for (const auto& name : prior_.names()) {
-      const auto it = std::find_if(wanted.begin(), wanted.end(),
-                                   [&](int j) { return keys_.names[static_cast<std::size_t>(j)] == name; });
-      if (it == wanted.end())
-        throw Error("retarget: the animation prior models '" + name +
-                    "', which is not a solved blendshape of this avatar (excluded or missing)");
-      solved_.push_back(*it);
-    }
-    if (solved_.size() != wanted.size()) {
-      std::string missing;
-      for (int j : wanted)
-        if (std::find(solved_.begin(), solved_.end(), j) == solved_.end())
-          missing += (missing.empty() ? "" : ", ") + keys_.names[static_cast<std::size_t>(j)];
-      throw Error("retarget: the animation prior does not model the solved blendshape(s) " + missing);
-    }
-  } else {
-    solved_ = wanted;
-    prior_ = AnimationPrior();
-  }
-  basis_.resize(3 * 68, static_cast<Eigen::Index>(solved_.size()));
+  basis_.resize(3 * kPoints, static_cast<Eigen::Index>(solved_.size()));
   for (std::size_t s = 0; s < solved_.size(); ++s) {
     const Points3D& d = keys_.deltas[static_cast<std::size_t>(solved_[s])];
-    basis_.col(static_cast<Eigen::Index>(s)) = Eigen::Map<const Eigen::VectorXd>(d.data(), 3 * 68);
+    if (d.rows() != kPoints) throw Error("retarget: a key shape does not have 68 points");
+    basis_.col(static_cast<Eigen::Index>(s)) = Eigen::Map<const Eigen::VectorXd>(d.data(), 3 * kPoints);
   }
-  weights_ = landmark_weights(options_.jaw_weight);
   key_iod_ = (keys_.neutral.row(36) - keys_.neutral.row(45)).norm();
   if (!(key_iod_ > 0)) throw Error("retarget: K0's outer eye corners coincide");
+}
+
+void Retargeter::set_key_shapes(KeyShapes keys) {
+  if (keys.names != keys_.names) throw Error("retarget: new key shapes must have the same blendshapes");
+  keys_ = std::move(keys);
+  prepare_basis();
 }
 
 Eigen::VectorXd Retargeter::solved_coefficients(const Eigen::VectorXd& all) const {
@@ -84,12 +359,25 @@ void Retargeter::reset() {
   has_pose_ = false;
 }
 
+void Retargeter::update_noise(const RetargetResult& result) {
+  // The weighted RMS residual in reference pixels, per coordinate, undone of what the fit absorbed.
+  const double reference_rms = result.rms_error * options_.reference_inter_ocular / (result.pose.scale * key_iod_);
+  double variance = reference_rms * reference_rms / (2.0 * kResidualShare);
+  const double current = noise_ * noise_;
+  if (noise_frames_ > 0) variance = std::min(variance, 9.0 * current);  // one bad frame is not the noise
+  ++noise_frames_;
+  const double rate = 1.0 / std::min(static_cast<double>(noise_frames_), options_.noise_time_constant);
+  noise_ = std::sqrt(noise_frames_ == 1 ? variance : current + rate * (variance - current));
+}
+
 RetargetResult Retargeter::fit(const Shape2D& landmarks) {
-  RetargetResult result = fit_frame(landmarks, history_, has_pose_ ? &last_pose_ : nullptr);
+  const double noise = options_.adapt_to_noise && noise_frames_ > 0 ? noise_ : options_.reference_noise;
+  RetargetResult result = fit_frame(landmarks, history_, has_pose_ ? &last_pose_ : nullptr, noise);
   if (!result.success) {
     reset();
     return result;
   }
+  if (options_.adapt_to_noise) update_noise(result);
   history_.insert(history_.begin(), solved_coefficients(result.coefficients));
   const std::size_t keep = static_cast<std::size_t>(std::max(prior_.empty() ? 1 : prior_.history(), 1));
   if (history_.size() > keep) history_.resize(keep);
@@ -99,184 +387,57 @@ RetargetResult Retargeter::fit(const Shape2D& landmarks) {
 }
 
 RetargetResult Retargeter::fit_frame(const Shape2D& landmarks, const std::vector<Eigen::VectorXd>& previous,
-                                     const WeakPerspectivePose* initial) const {
-  if (landmarks.rows() != 68 || !landmarks.allFinite()) throw Error("retarget: the landmarks must be 68 finite points");
+                                     const WeakPerspectivePose* initial, double noise) const {
+  if (landmarks.rows() != kPoints || !landmarks.allFinite())
+    throw Error("retarget: the landmarks must be 68 finite points");
   const auto ms = static_cast<Eigen::Index>(solved_.size());
   for (const auto& p : previous)
     if (p.size() != ms) throw Error("retarget: a previous coefficient vector has the wrong size");
-
+  if (!(noise > 0)) noise = options_.reference_noise;
+  const std::size_t used = prior_.empty() ? 0 : std::min<std::size_t>(previous.size(), prior_.history());
+  const SolveInputs inputs{keys_,
+                           options_,
+                           prior_,
+                           basis_,
+                           weights_,
+                           antagonist_pairs_,
+                           key_iod_,
+                           landmarks,
+                           std::vector<Eigen::VectorXd>(previous.begin(), previous.begin() + static_cast<long>(used)),
+                           std::pow(noise / options_.reference_noise, 2)};
   // Start from the previous frame's coefficients (the motion between frames is small).
-  Eigen::VectorXd b = previous.empty() ? Eigen::VectorXd::Zero(ms) : previous.front();
-  b = b.cwiseMax(0.0).cwiseMin(1.0);
-  auto shape_of = [&](const Eigen::VectorXd& coefficients) {
-    Points3D shape = keys_.neutral;
-    Eigen::Map<Eigen::VectorXd>(shape.data(), 3 * 68).noalias() += basis_ * coefficients;
-    return shape;
-  };
-  Points3D shape = shape_of(b);
-  WeakPerspectivePose pose = initial ? *initial : initial_pose(shape, landmarks, weights_);
-  if (!(pose.scale > 0)) pose = initial_pose(shape, landmarks, weights_);
-
-  const Eigen::VectorXd sqrt_w = weights_.cwiseSqrt();
-  const Eigen::VectorXd targets = as_vector(landmarks);
-  double euler[3], st[3];
-  ceres::Solver::Options solver_options;
-  solver_options.logging_type = ceres::SILENT;
-  solver_options.num_threads = 1;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
-  ceres::Solver::Options coefficient_options = solver_options;
-  coefficient_options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
-  coefficient_options.max_num_iterations = options_.coefficient_iterations;
-  coefficient_options.function_tolerance = 1e-10;
-  coefficient_options.parameter_tolerance = 1e-10;
-  solver_options.max_num_iterations = options_.pose_iterations;
-  const std::size_t history = prior_.empty() ? 0 : std::min<std::size_t>(previous.size(), prior_.history());
-  const std::vector<Eigen::VectorXd> used(previous.begin(), previous.begin() + static_cast<long>(history));
-
-  // The quadratic terms on b as one residual block r = L (b - c), 0.5 |r|^2 = 0.5 (b - c)^T A (b - c)
-  // + const: the prior's majoriser at the current b (weight w1 / 2, so that the cost is half of
-  // eq. 21 throughout) plus the ridge lambda |b|^2 / 2, folded together so that the solves get
-  // ms extra rows rather than 2 ms. None when there is neither.
-  auto quadratic_terms = [&](const Eigen::VectorXd& at, const std::vector<Eigen::VectorXd>& history_used)
-      -> std::optional<std::pair<Eigen::MatrixXd, Eigen::VectorXd>> {
-    const bool with_prior = !prior_.empty() && options_.prior_weight > 0;
-    if (!with_prior && !(options_.coefficient_weight > 0)) return std::nullopt;
-    Eigen::MatrixXd a = options_.coefficient_weight * Eigen::MatrixXd::Identity(ms, ms);
-    Eigen::VectorXd a_centre = Eigen::VectorXd::Zero(ms);  // A c
-    if (with_prior) {
-      const AnimationPrior::Quadratic q = prior_.majorizer(at, history_used);
-      a.noalias() += 0.5 * options_.prior_weight * q.hessian;
-      a_centre.noalias() += 0.5 * options_.prior_weight * (q.hessian * q.centre);
-    }
-    const Eigen::LLT<Eigen::MatrixXd> llt(a);
-    const Eigen::MatrixXd l = llt.matrixU();
-    return std::make_pair(l, Eigen::VectorXd(-l * llt.solve(a_centre)));
-  };
+  Eigen::VectorXd start = previous.empty() ? Eigen::VectorXd::Zero(ms) : previous.front();
+  FrameSolve solve(inputs, start.cwiseMax(options_.coefficient_lower_bound).cwiseMin(1.0), initial);
 
   RetargetResult result;
-  ceres::Solver::Summary summary;
-  double normaliser = 1.0;
-  // The pose as Ceres' parameter blocks (Euler angles; scale and translation) and back; the
-  // angles are brought back to their principal range.
-  auto pose_to_parameters = [&] {
-    euler[0] = pose.rotation.x();
-    euler[1] = pose.rotation.y();
-    euler[2] = pose.rotation.z();
-    st[0] = pose.scale;
-    st[1] = pose.translation.x();
-    st[2] = pose.translation.y();
-  };
-  auto parameters_to_pose = [&] {
-    pose.rotation = matrix_to_euler(euler_to_matrix(Eigen::Vector3d(euler[0], euler[1], euler[2])));
-    pose.scale = st[0];
-    pose.translation = Eigen::Vector2d(st[1], st[2]);
-  };
-  auto pose_step = [&] {
-    pose_to_parameters();
-    ceres::Problem problem;
-    problem.AddResidualBlock(
-        costs::PoseReprojection::create(shape.data(), targets.data(), sqrt_w.data(), 68, normaliser), nullptr, euler,
-        st);
-    ceres::Solve(solver_options, &problem, &summary);
-    parameters_to_pose();
-    return summary.IsSolutionUsable();
-  };
-
+  result.noise = noise;
   // Without a previous pose (the first frame, after a loss) the start is far: work harder.
   const bool cold = initial == nullptr;
   const int alternations = cold ? std::max(3, options_.alternations) : options_.alternations;
   const int joint_iterations = cold ? 4 * options_.joint_iterations : options_.joint_iterations;
   for (int it = 0; it < alternations; ++it) {
-    // The normaliser follows the scale: residuals in pixels of a reference-sized face.
-    normaliser = options_.reference_inter_ocular / (std::abs(pose.scale) * key_iod_);
-    if (!pose_step()) {
-      result.message = "pose step failed: " + summary.message;
+    const Eigen::VectorXd before = solve.coefficients();
+    if (!solve.pose_step() || !solve.coefficient_step()) {
+      result.message = solve.message();
       return result;
     }
-    if (!(pose.scale > 0)) {
-      result.message = "pose step failed: the scale became non-positive";
-      return result;
-    }
-    normaliser = options_.reference_inter_ocular / (pose.scale * key_iod_);
-
-    // (b) with the pose fixed, residual_i = sqrt(w_i) c (sigma P_i (K0 + K b) + T - s_i), linear in b.
-    const Eigen::Matrix<double, 2, 3> rows = pose.scale * pose.model_rotation().topRows<2>();
-    Eigen::MatrixXd jacobian(136, ms);
-    Eigen::VectorXd offset(136);
-    for (int i = 0; i < 68; ++i) {
-      const double w = sqrt_w(i) * normaliser;
-      jacobian.middleRows(2 * i, 2).noalias() = w * rows * basis_.middleRows(3 * i, 3);
-      offset.segment<2>(2 * i) =
-          w * (rows * keys_.neutral.row(i).transpose() + pose.translation - landmarks.row(i).transpose());
-    }
-    if (const auto quadratic = quadratic_terms(b, used)) {
-      jacobian.conservativeResize(136 + ms, Eigen::NoChange);
-      offset.conservativeResize(136 + ms);
-      jacobian.bottomRows(ms) = quadratic->first;
-      offset.tail(ms) = quadratic->second;
-    }
-    // |J b + r0|^2 = |R b + Q^T r0|^2 + const for J = QR: the same problem with ms residuals
-    // instead of 136 + ms, which makes every Ceres iteration cheaper.
-    Eigen::HouseholderQR<Eigen::MatrixXd> qr(jacobian);
-    const Eigen::MatrixXd r_factor = qr.matrixQR().topRows(ms).triangularView<Eigen::Upper>();
-    const Eigen::VectorXd q_offset = (qr.householderQ().transpose() * offset).head(ms);
-    ceres::Problem problem;
-    problem.AddResidualBlock(new costs::LinearResidual(r_factor, q_offset), nullptr, b.data());
-    for (Eigen::Index s = 0; s < ms; ++s) {
-      problem.SetParameterLowerBound(b.data(), static_cast<int>(s), 0.0);
-      problem.SetParameterUpperBound(b.data(), static_cast<int>(s), 1.0);
-    }
-    const Eigen::VectorXd before = b;
-    ceres::Solve(coefficient_options, &problem, &summary);
-    if (!summary.IsSolutionUsable()) {
-      result.message = "coefficient step failed: " + summary.message;
-      return result;
-    }
-    shape = shape_of(b);
     result.alternations = it + 1;
-    if ((b - before).cwiseAbs().maxCoeff() < 1e-4 && it > 0) break;
+    if (it > 0 && (solve.coefficients() - before).cwiseAbs().maxCoeff() < 1e-4) break;
   }
-  if (joint_iterations > 0) {
-    // Alternation crawls along the valleys where pose and expression trade off (pitch against
-    // jawOpen, yaw against jawLeft/Right); a joint bounded Levenberg-Marquardt step from where
-    // it stopped reaches the minimum (docs/retargeting.md has the figures).
-    pose_to_parameters();
-    ceres::Problem problem;
-    problem.AddResidualBlock(
-        new costs::JointReprojection(keys_.neutral.data(), &basis_, targets.data(), sqrt_w.data(), 68, normaliser),
-        nullptr, euler, st, b.data());
-    if (const auto quadratic = quadratic_terms(b, used))
-      problem.AddResidualBlock(new costs::LinearResidual(quadratic->first, quadratic->second), nullptr, b.data());
-    for (Eigen::Index s = 0; s < ms; ++s) {
-      problem.SetParameterLowerBound(b.data(), static_cast<int>(s), 0.0);
-      problem.SetParameterUpperBound(b.data(), static_cast<int>(s), 1.0);
-    }
-    ceres::Solver::Options joint_options = coefficient_options;
-    // The normal equations of this small, tall system (about 180 residuals, 49 unknowns, damped
-    // by Levenberg-Marquardt) solve in a third of the time of its QR, with the same result
-    // (bench_retarget: MAE 0.0466 both ways, 1.89 -> 1.31 ms per frame).
-    joint_options.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY;
-    joint_options.max_num_iterations = joint_iterations;
-    ceres::Solve(joint_options, &problem, &summary);
-    if (!summary.IsSolutionUsable() || !(st[0] > 0)) {
-      result.message = "joint step failed: " + summary.message;
-      return result;
-    }
-    parameters_to_pose();
-    shape = shape_of(b);
-  } else if (!pose_step()) {
-    // A last pose step, so that the pose belongs to the final coefficients.
-    result.message = "pose step failed: " + summary.message;
+  // A last step so that the pose belongs to the final coefficients.
+  const bool finished = joint_iterations > 0 ? solve.joint_step(joint_iterations) : solve.pose_step();
+  if (!finished) {
+    result.message = solve.message();
     return result;
   }
   result.success = true;
-  result.message = summary.message;
-  result.coefficients = all_coefficients(b);
-  result.pose = pose;
-  const Shape2D projected = pose.project(shape);
+  result.message = solve.message();
+  result.coefficients = all_coefficients(solve.coefficients());
+  result.pose = solve.pose();
+  const Shape2D projected = result.pose.project(solve.shape());
   result.rms_error =
       std::sqrt((weights_.asDiagonal() * (projected - landmarks).rowwise().squaredNorm()).sum() / weights_.sum());
-  if (!prior_.empty()) result.prior_energy = prior_.negative_log_density(b, used);
+  if (!prior_.empty()) result.prior_energy = prior_.negative_log_density(solve.coefficients(), inputs.history);
   return result;
 }
 

@@ -1,7 +1,9 @@
 #include "facetrack/retarget/sequence_retargeter.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <numeric>
 
 #include "facetrack/core/error.hpp"
@@ -11,11 +13,17 @@ namespace facetrack {
 void SequenceRetargetOptions::validate() const {
   retarget.validate();
   neutral.validate();
+  calibration.validate();
   if (neutral_frame < -1) throw Error("sequence retarget options: neutral_frame must be >= 0, or -1 for automatic");
+  if (!(refine_seconds > 0)) throw Error("sequence retarget options: refine_seconds must be positive");
   transfer.validate();
 }
 
 namespace {
+
+constexpr double kDegrees = 57.29577951308232;
+// A live refinement waits for at least this many candidate frames.
+constexpr std::size_t kMinimumCalibrationFrames = 5;
 
 // The avatar as far as the key shapes need it: its landmark vertices and their blendshape
 // displacements (a full head mesh with 51 shapes is tens of megabytes; this is a few hundred kB).
@@ -25,6 +33,21 @@ Avatar reduce_to_landmarks(const Avatar& avatar) {
   std::vector<int> identity(68);
   std::iota(identity.begin(), identity.end(), 0);
   return Avatar(avatar.landmark_neutral(), deltas, avatar.names(), {}, identity, avatar.source());
+}
+
+std::string seconds_text(double seconds) {
+  char text[32];
+  std::snprintf(text, sizeof text, "%g s", seconds);
+  return text;
+}
+
+std::string calibration_text(const NeutralCalibration& c) {
+  char text[200];
+  std::snprintf(text, sizeof text,
+                "K0 calibrated on %zu confident near-frontal frames in %d rounds (each shape at its rest level; "
+                "unexplained residual %.1f%% of the inter-ocular distance)",
+                c.frames.size(), c.rounds, 100 * c.residual);
+  return text;
 }
 
 }  // namespace
@@ -40,19 +63,30 @@ SequenceRetargeter::SequenceRetargeter(const Avatar& avatar, LandmarkModel3D lan
   options_.validate();
 }
 
-SequenceRetargeter::~SequenceRetargeter() = default;
+SequenceRetargeter::~SequenceRetargeter() {
+  if (refinement_.valid()) refinement_.wait();
+}
 
 int SequenceRetargeter::num_solved() const {
   return retargeter_ ? static_cast<int>(retargeter_->solved().size()) : 0;
 }
 
-bool SequenceRetargeter::ready_to_choose(const FrameResult& latest) const {
-  if (options_.neutral_frame >= 0) return latest.frame >= options_.neutral_frame;
-  // Automatic: once the search window has passed (the first held frame opens it).
-  return latest.timestamp >= held_.front().timestamp + options_.neutral.search_seconds;
+bool SequenceRetargeter::window_over(const FrameResult& latest) const {
+  if (options_.neutral_frame >= 0 && !retargeter_) return latest.frame >= options_.neutral_frame;
+  return latest.timestamp >= window_start_ + options_.neutral.search_seconds;
 }
 
-void SequenceRetargeter::choose_neutral() {
+void SequenceRetargeter::use_neutral(const Points3D& neutral) {
+  KeyShapes keys = make_key_shapes(landmark_avatar_, neutral, options_.transfer);
+  if (retargeter_)
+    retargeter_->set_key_shapes(std::move(keys));
+  else
+    retargeter_ = std::make_unique<Retargeter>(std::move(keys), options_.retarget, prior_);
+  ++statistics_.calibrations;
+}
+
+// Offline, or with a given neutral frame: K0 from the held frames, before any is retargeted.
+void SequenceRetargeter::start_offline() {
   if (options_.neutral_frame >= 0) {
     const auto it = std::find_if(held_.begin(), held_.end(),
                                  [&](const FrameResult& f) { return f.frame == options_.neutral_frame; });
@@ -70,11 +104,96 @@ void SequenceRetargeter::choose_neutral() {
     neutral_ = choose_neutral_frame(held_, landmark_model_, options_.neutral, options_.landmark_fit);
   }
   const FrameResult& frame = held_[neutral_->index];
-  const Points3D user_neutral = options_.neutral_from_image
-                                    ? lift_to_3d(frame.shape, neutral_->fit.shape, neutral_->fit.pose)
-                                    : neutral_->fit.shape;
-  const KeyShapes keys = make_key_shapes(landmark_avatar_, user_neutral, options_.transfer);
-  retargeter_ = std::make_unique<Retargeter>(keys, options_.retarget, prior_);
+  Points3D neutral = options_.neutral_from_image ? lift_to_3d(frame.shape, neutral_->fit.shape, neutral_->fit.pose)
+                                                 : neutral_->fit.shape;
+  report_ = "neutral frame " + std::to_string(neutral_->frame) + " (" + neutral_->reason + ")";
+  if (options_.neutral_frame < 0 && options_.calibration.rounds > 0 && !neutral_->candidate_indices.empty()) {
+    std::vector<FrameResult> candidates;
+    for (std::size_t i : neutral_->candidate_indices) candidates.push_back(held_[i]);
+    const NeutralCalibration calibration = calibrate_neutral(candidates, landmark_avatar_, neutral, options_.retarget,
+                                                             options_.transfer, options_.calibration);
+    neutral = calibration.neutral;
+    report_ = calibration_text(calibration) + " of the first " + seconds_text(options_.neutral.search_seconds) +
+              ", starting from frame " + std::to_string(neutral_->frame);
+  }
+  use_neutral(neutral);
+}
+
+// Live: a provisional K0 from the first tracked frame alone; the window opens there.
+void SequenceRetargeter::start_live(const FrameResult& first) {
+  NeutralFrameChoice choice;
+  choice.frame = first.frame;
+  choice.fit = landmark_model_.fit(first.shape, options_.landmark_fit);
+  choice.candidates = 1;
+  choice.reason = "the first tracked frame, provisional";
+  neutral_ = std::move(choice);
+  use_neutral(options_.neutral_from_image ? lift_to_3d(first.shape, neutral_->fit.shape, neutral_->fit.pose)
+                                          : neutral_->fit.shape);
+  report_ = "provisional K0 from frame " + std::to_string(first.frame) + ", calibrating over " +
+            seconds_text(options_.neutral.search_seconds);
+  calibrating_ = true;
+  window_start_ = first.timestamp;
+  last_refine_ = first.timestamp;
+}
+
+void SequenceRetargeter::recalibrate() {
+  if (refinement_.valid()) refinement_.wait();
+  refinement_ = {};
+  calibrating_ = true;
+  window_start_ = NAN;  // opens at the next tracked frame
+  candidates_.clear();
+  candidate_confidences_.clear();
+}
+
+void SequenceRetargeter::collect_candidate(const FrameResult& frame, const RetargetResult& result) {
+  if (std::isnan(window_start_)) window_start_ = last_refine_ = frame.timestamp;
+  const double yaw = std::abs(result.pose.rotation.y()) * kDegrees, pitch = std::abs(result.pose.rotation.x()) * kDegrees;
+  if (std::max(yaw, pitch) > options_.neutral.max_rotation_degrees) return;
+  candidates_.push_back(frame);
+  candidate_confidences_.push_back(frame.confidence);
+}
+
+// Refines K0 from the window's confident candidates so far (the confidence at least their
+// median, as in choose_neutral_frame), in the background or here.
+void SequenceRetargeter::refine_live(bool final_refinement) {
+  if (refinement_.valid()) return;  // one at a time; the next trigger comes soon
+  std::vector<double> sorted = candidate_confidences_;
+  if (sorted.size() < kMinimumCalibrationFrames) {
+    if (final_refinement) calibrating_ = false;  // too few frames: keep the provisional K0
+    return;
+  }
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  std::vector<FrameResult> confident;
+  for (std::size_t i = 0; i < candidates_.size(); ++i)
+    if (candidate_confidences_[i] >= median) confident.push_back(candidates_[i]);
+  auto work = [confident = std::move(confident), avatar = landmark_avatar_,
+               start = retargeter_->key_shapes().neutral, retarget = options_.retarget,
+               transfer = options_.transfer, calibration = options_.calibration] {
+    return calibrate_neutral(confident, avatar, start, retarget, transfer, calibration);
+  };
+  refinement_is_final_ = final_refinement;
+  if (options_.refine_in_background) {
+    refinement_ = std::async(std::launch::async, std::move(work));
+  } else {
+    apply_refinement(work(), final_refinement);
+  }
+}
+
+void SequenceRetargeter::apply_refinement(NeutralCalibration calibration, bool final_refinement) {
+  use_neutral(calibration.neutral);
+  report_ = calibration_text(calibration) + (final_refinement ? " of the calibration window"
+                                                              : " so far (still calibrating)");
+  if (final_refinement) {
+    calibrating_ = false;
+    candidates_.clear();
+    candidate_confidences_.clear();
+  }
+}
+
+void SequenceRetargeter::take_finished_refinement() {
+  if (!refinement_.valid() || refinement_.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
+  apply_refinement(refinement_.get(), refinement_is_final_);
 }
 
 FrameResult SequenceRetargeter::retarget(FrameResult frame) {
@@ -85,6 +204,7 @@ FrameResult SequenceRetargeter::retarget(FrameResult frame) {
   }
   const RetargetResult r = retargeter_->fit(frame.shape);
   if (r.success) {
+    if (calibrating_) collect_candidate(frame, r);
     frame.coefficients.assign(r.coefficients.data(), r.coefficients.data() + r.coefficients.size());
     frame.rotation = r.pose.rotation;
     frame.scale = r.pose.scale;
@@ -95,6 +215,14 @@ FrameResult SequenceRetargeter::retarget(FrameResult frame) {
     // Keep the landmarks: the tracker found a face even if the solve failed.
     frame.coefficients.assign(names_.size(), std::nan(""));
     ++statistics_.failed_solves;
+  }
+  if (calibrating_ && !std::isnan(window_start_)) {
+    if (window_over(frame))
+      refine_live(true);
+    else if (frame.timestamp >= last_refine_ + options_.refine_seconds) {
+      last_refine_ = frame.timestamp;
+      refine_live(false);
+    }
   }
   return frame;
 }
@@ -109,23 +237,32 @@ std::vector<FrameResult> SequenceRetargeter::release_held() {
 
 std::vector<FrameResult> SequenceRetargeter::push(FrameResult frame) {
   ++statistics_.frames;
+  take_finished_refinement();
   if (retargeter_) return {retarget(std::move(frame))};
+  const bool live = options_.mode == CalibrationMode::Live && options_.neutral_frame < 0;
+  if (live) {
+    if (!frame.success) return {std::move(frame)};
+    start_live(frame);
+    return {retarget(std::move(frame))};
+  }
+  if (held_.empty()) window_start_ = frame.timestamp;
   held_tracked_ = held_tracked_ || frame.success;
   held_.push_back(std::move(frame));
-  if (!ready_to_choose(held_.back())) return {};
+  if (!window_over(held_.back())) return {};
   // Automatic choice needs a tracked frame; keep waiting (choose_neutral_frame widens to the
   // whole sequence at finish()) while none has come.
   if (options_.neutral_frame < 0 && !held_tracked_) return {};
-  choose_neutral();
+  start_offline();
   return release_held();
 }
 
 std::vector<FrameResult> SequenceRetargeter::finish() {
+  if (refinement_.valid()) apply_refinement(refinement_.get(), refinement_is_final_);
   if (held_.empty()) return {};
   if (!retargeter_) {
     if (options_.neutral_frame < 0 && !held_tracked_)
       throw Error("no frame was tracked, so there is no neutral face to retarget from");
-    choose_neutral();
+    start_offline();
   }
   return release_held();
 }

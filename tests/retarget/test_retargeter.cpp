@@ -113,8 +113,8 @@ TEST_CASE("retargeter: a sequence with noise, bounds and a prior; the stateless 
     const double pose_error = rotation_distance(a.pose.rotation, pose.rotation) * kDegrees;
     worst_pose = std::max(worst_pose, pose_error);
     mean_pose += pose_error / static_cast<double>(truth.rows());
-    // The stateless form with the same history and start gives the same answer.
-    const RetargetResult c = with_prior.fit_frame(image, history, t > 0 ? &last : nullptr);
+    // The stateless form with the same history, start and noise gives the same answer.
+    const RetargetResult c = with_prior.fit_frame(image, history, t > 0 ? &last : nullptr, a.noise);
     CHECK((c.coefficients - a.coefficients).cwiseAbs().maxCoeff() < 1e-9);
     history.insert(history.begin(), with_prior.solved_coefficients(a.coefficients));
     if (history.size() > 2) history.resize(2);

@@ -89,6 +89,7 @@ struct NeutralFrameChoice {
   double score = 0.0;
   LandmarkFit fit;
   int candidates = 0;  // frames considered
+  std::vector<std::size_t> candidate_indices;  // those frames (into the frames given)
   std::string reason;  // how it was chosen, for the log
 };
 

@@ -1,18 +1,31 @@
 #pragma once
 // Blendshape coefficients from 2D landmarks (paper section 3, eq. 20-21): per frame, minimise
 //
-//     E(pose, b) - w1 ln N(b, b_-1, b_-2)
+//     E(pose, b) / s^2 + lambda |b|^2 + mu sum_j b_j + nu sum_(i,j antagonists) b_i b_j
+//         - w1 ln N(b, b_-1, b_-2)                          over the pose and b in [0, 1]
 //
 // where E is the weighted weak-perspective reprojection error of K0 + sum_j b_j K_j against the
-// 68 tracked landmarks and N the animation prior. Alternates (a) the pose by Levenberg-Marquardt
-// with b fixed and (b) b in [0, 1] with the pose fixed (Ceres, bounded trust region; the prior
-// enters through its quadratic majoriser, animation_prior.hpp, renewed at every alternation).
+// 68 tracked landmarks, s^2 the landmark noise variance relative to `reference_noise`, and N the
+// animation prior (animation_prior.hpp). Beyond the paper:
+// - the ridge (lambda) and the sparsity term (mu: b >= 0, so it is an L1 norm) keep the shapes
+//   that 68 landmarks cannot tell apart, or hardly see, at 0 unless the landmarks need them;
+// - the antagonist term (nu) keeps opposite shapes (eyeWide and eyeSquint, mouthSmile and
+//   mouthFrown, ...) from cancelling each other out at the landmarks;
+// - s^2 is measured on the sequence (the residuals of the fits), so that the prior terms weigh
+//   as much against the landmarks as the landmarks' own noise warrants: more for a small or
+//   noisy face, less for a large, clean one.
+// The solve alternates (a) the pose by Levenberg-Marquardt with b fixed and (b) b with the pose
+// fixed (Ceres, bounded trust region), then refines both together (bounded Levenberg-Marquardt).
+// The mixture and the antagonist products are not least-squares terms: each step replaces them by
+// a quadratic that touches them at the current b (the mixture's majoriser, animation_prior.hpp;
+// the products' tangent plane).
 //
 // The key shapes and the prior are immutable; the Retargeter holds the per-sequence state (the
-// previous coefficient vectors and pose). fit_frame() is the stateless form.
+// previous coefficient vectors, the pose and the noise estimate). fit_frame() is the stateless form.
 
 #include <Eigen/Core>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "facetrack/core/geometry.hpp"
@@ -23,18 +36,33 @@
 namespace facetrack {
 
 struct RetargetOptions {
-  // w1 of eq. 21; 0 disables the prior. The paper's 0.5 belongs to its own (unstated) pixel
-  // units; with E normalised as below, 0.1 is the best of 0.1, 0.5 and 2 on the synthetic
-  // benchmark (docs/retargeting.md), so that is the default.
+  // w1 of eq. 21 (0: no prior). Like the other prior terms it is relative to the landmark
+  // noise, so it means the same at any face size.
   double prior_weight = 0.1;
-  // Weight lambda of a ridge term lambda |b|^2 (same units as E). 68 landmarks do not tell apart
-  // every one of 51 shapes: some pairs nearly cancel (eyeWide against eyeSquint), and without
-  // the ridge the solve uses both at once. docs/retargeting.md has the measurements behind the
-  // default.
+  // lambda: the ridge on the coefficients.
   double coefficient_weight = 3.0;
-  // E is measured in pixels of a face whose 3D inter-ocular distance (K0's points 36-45) would
-  // project to this many pixels, so that prior_weight means the same at any image resolution.
+  // mu: the sparsity (L1) weight.
+  double sparsity_weight = 5.0;
+  // nu: the weight of the products of antagonistic shapes, and the pairs: each a pair of name
+  // prefixes (every shape starting with the first against every one starting with the second
+  // on the same side: "Left" with "Left", "Right" with "Right", and unsided names with all).
+  double antagonist_weight = 5.0;
+  std::vector<std::pair<std::string, std::string>> antagonists = {
+      {"eyeWide", "eyeSquint"},  {"eyeWide", "eyeBlink"},       {"mouthSmile", "mouthFrown"},
+      {"browDown", "browOuterUp"}, {"browDown", "browInnerUp"}, {"jawLeft", "jawRight"},
+      {"mouthLeft", "mouthRight"}, {"mouthPucker", "mouthStretch"}, {"mouthPucker", "mouthSmile"},
+      {"mouthFunnel", "mouthSmile"}};
+  // The residuals E is measured in are pixels of a face whose 3D inter-ocular distance (K0's
+  // points 36-45) projects to this many pixels, so the weights mean the same at any resolution.
   double reference_inter_ocular = 100.0;
+  // The landmark noise (standard deviation per coordinate, in those reference pixels) at which
+  // the weights above apply as they are. With adapt_to_noise, the Retargeter measures the noise
+  // of its sequence and scales every prior term by (measured / reference_noise)^2; the
+  // stateless fit_frame() uses `noise` as given.
+  double reference_noise = 0.7;
+  bool adapt_to_noise = true;
+  // Time constant of the running noise estimate, frames.
+  double noise_time_constant = 30.0;
   // Weight of the jaw points 0-16 in E (squared residuals): a tracker's jaw points slide along
   // the silhouette as the head turns, the key shapes' are fixed vertices.
   double jaw_weight = 0.25;
@@ -43,17 +71,17 @@ struct RetargetOptions {
   int alternations = 1;
   int pose_iterations = 10;
   int coefficient_iterations = 10;
-  // Then Levenberg-Marquardt over pose and b together (b still in [0, 1]) for at most this many
-  // iterations: alternation alone converges slowly where pose and expression trade off. 0: the
-  // paper's alternation only.
+  // Then Levenberg-Marquardt over pose and b together for at most this many iterations:
+  // alternation alone converges slowly where pose and expression trade off (pitch against
+  // jawOpen). 0: the paper's alternation only.
   int joint_iterations = 5;
+  // The coefficients' lower bound: 0 for animation. The neutral calibration lets them go below
+  // 0, so that a frame more neutral than the current K0 says by how much.
+  double coefficient_lower_bound = 0.0;
   // Blendshapes left out of the solve and written as 0: those whose name starts with one of
-  // these. Eye gaze moves only eyelid skin, which 68 landmarks barely see. mouthClose closes the
-  // lips of an open jaw, so with jawOpen it can explain a chin that moved under lips that did
-  // not: the jaw's landmarks are the tracker's least accurate, and on the demo video the pair
-  // took up their noise (r(jawOpen, lip opening) 0.80 with it, 0.87 without; the synthetic
-  // benchmark's MAE is the same either way; docs/results.md). An animation prior must leave
-  // out the same shapes.
+  // these. Eye gaze moves only eyelid skin, which 68 landmarks barely see; mouthClose with
+  // jawOpen can explain a chin that moved under lips that did not (docs/retargeting.md). An
+  // animation prior must leave out the same shapes.
   std::vector<std::string> excluded_prefixes = {"eyeLook", "mouthClose"};
 
   void validate() const;  // throws Error
@@ -65,6 +93,7 @@ struct RetargetResult {
   Eigen::VectorXd coefficients;  // one per key shape, in the key shapes' order; excluded: 0
   WeakPerspectivePose pose;      // of K0 + sum b_j K_j
   double rms_error = 0.0;        // weighted RMS reprojection error, pixels
+  double noise = 0.0;            // the landmark noise the solve assumed, reference pixels
   double prior_energy = 0.0;     // -ln N at the solution (0 without a prior)
   int alternations = 0;          // done
 };
@@ -81,34 +110,49 @@ class Retargeter {
   // Indices (into the key shapes) of the solved blendshapes, in the prior's order.
   const std::vector<int>& solved() const { return solved_; }
 
-  // One frame of a sequence: uses the stored history and pose, then appends this frame's.
-  // Throws Error for a shape that is not 68 finite points.
+  // One frame of a sequence: uses the stored history, pose and noise estimate, then updates
+  // them. Throws Error for a shape that is not 68 finite points.
   RetargetResult fit(const Shape2D& landmarks);
-  // A frame the tracker lost: the next fit() starts without history.
+  // A frame the tracker lost: the next fit() starts without history (the noise estimate stays).
   void reset();
+  // New key shapes for the same sequence (a refined neutral face): the state is kept. The
+  // names must be the same. Throws Error otherwise.
+  void set_key_shapes(KeyShapes keys);
+  // The running estimate of the landmark noise, reference pixels.
+  double noise() const { return noise_; }
 
   // The stateless form: `previous` holds the most recent solved-coefficient vectors first
   // (solved() order; at most the prior's history is used), `initial` the pose to start from (or
-  // nullptr for a closed-form start).
+  // nullptr for a closed-form start), `noise` the landmark noise in reference pixels (<= 0:
+  // reference_noise).
   RetargetResult fit_frame(const Shape2D& landmarks, const std::vector<Eigen::VectorXd>& previous,
-                           const WeakPerspectivePose* initial) const;
+                           const WeakPerspectivePose* initial, double noise = 0.0) const;
 
   // The coefficients of the solved shapes (solved() order) of a full result vector, and back.
   Eigen::VectorXd solved_coefficients(const Eigen::VectorXd& all) const;
   Eigen::VectorXd all_coefficients(const Eigen::VectorXd& solved) const;
 
+  // Pairs of antagonistic solved shapes (indices in solved() order), from the options' prefixes.
+  const std::vector<std::pair<int, int>>& antagonist_pairs() const { return antagonist_pairs_; }
+
  private:
+  void prepare_basis();
+  void update_noise(const RetargetResult& result);
+
   KeyShapes keys_;
   RetargetOptions options_;
   AnimationPrior prior_;
   std::vector<int> solved_;
-  Eigen::MatrixXd basis_;  // 204 x solved: the solved K_j flattened
+  std::vector<std::pair<int, int>> antagonist_pairs_;
+  Eigen::MatrixXd basis_;  // 3 * points x solved: the solved K_j flattened
   Eigen::VectorXd weights_;
   double key_iod_ = 1.0;
   // Per-sequence state.
   std::vector<Eigen::VectorXd> history_;
   bool has_pose_ = false;
   WeakPerspectivePose last_pose_;
+  double noise_ = 0.0;  // 0: none measured yet
+  int noise_frames_ = 0;
 };
 
 }  // namespace facetrack

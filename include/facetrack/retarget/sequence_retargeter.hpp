@@ -1,12 +1,22 @@
 #pragma once
-// Retargeting a tracked sequence as it arrives (ft-track --avatar, ft-retarget): the user's key
-// shapes need a neutral frame, which is chosen from the first seconds of the sequence, so the
-// frames are held back until that choice is made; from then on every frame is retargeted as
-// soon as it is pushed. A program that tracks and animates in one pass pushes each tracked
-// frame and writes out whatever comes back.
+// Retargeting a tracked sequence as it arrives (ft-track --avatar, ft-retarget, live output).
+// The user's key shapes need the user's neutral face K0, which is calibrated on the sequence
+// itself (neutral_calibration.hpp), in one of two ways:
+// - Offline (a file: ft-retarget, ft-track --video): the frames of the first
+//   neutral.search_seconds are held back, K0 is calibrated on them, and from then on every frame
+//   is retargeted as soon as it is pushed. Every frame is retargeted with the final K0.
+// - Live (a camera, a stream that drives an application): coefficients from the first tracked
+//   frame on, with a provisional K0 made from that frame; while the calibration window lasts,
+//   K0 is refined from the frames seen so far (in the background, without holding frames back),
+//   and the refined key shapes take over as they are ready. recalibrate() starts a new window
+//   (the user asks for it, e.g. after someone else sat down).
+// A program that tracks and animates in one pass pushes each tracked frame and writes out
+// whatever comes back.
 
+#include <future>
 #include <memory>
 #include <optional>
+#include <string>
 #include <vector>
 
 #include "facetrack/core/tracking_csv.hpp"
@@ -14,22 +24,36 @@
 #include "facetrack/retarget/avatar.hpp"
 #include "facetrack/retarget/key_shapes.hpp"
 #include "facetrack/retarget/landmark_model_3d.hpp"
+#include "facetrack/retarget/neutral_calibration.hpp"
 #include "facetrack/retarget/retargeter.hpp"
 
 namespace facetrack {
 
+enum class CalibrationMode {
+  Offline,  // hold the calibration window back, then retarget it and the rest with the final K0
+  Live,     // coefficients from the first tracked frame; K0 refined while the window lasts
+};
+
 struct SequenceRetargetOptions {
   RetargetOptions retarget;
-  // The neutral frame: this frame number when >= 0, else chosen automatically among the frames
-  // of the first neutral.search_seconds (choose_neutral_frame).
+  CalibrationMode mode = CalibrationMode::Offline;
+  // The neutral frame: this frame number when >= 0 (then K0 is that frame alone, not
+  // calibrated), else calibrated automatically on the frames of the first
+  // neutral.search_seconds (choose_neutral_frame picks the candidates and the first K0).
   int neutral_frame = -1;
   NeutralFrameOptions neutral;
+  NeutralCalibrationOptions calibration;
   LandmarkFitOptions landmark_fit;
   // K0 = the neutral frame's tracked landmarks lifted to 3D by the fitted model's depth
   // (lift_to_3d), rather than the model fit itself: the tracker's own way of placing the points
   // on this face then cancels out instead of showing as a constant expression. false: the fit.
   bool neutral_from_image = true;
   DeformationTransferOptions transfer;
+  // Live: refine K0 every this many seconds of the window.
+  double refine_seconds = 0.5;
+  // Live: refine K0 on a background thread (the frames never wait for it). false: in the calling
+  // thread, at the frame that triggers it (reproducible, for tests).
+  bool refine_in_background = true;
 
   void validate() const;  // throws Error
 };
@@ -38,6 +62,7 @@ struct SequenceRetargetStatistics {
   int frames = 0;          // pushed
   int retargeted = 0;      // with coefficients
   int failed_solves = 0;   // tracked, but the solve failed (coefficients NaN)
+  int calibrations = 0;    // K0 made or refined
   double rms_error = 0.0;  // mean reprojection RMS over the retargeted frames, pixels
 };
 
@@ -48,17 +73,25 @@ class SequenceRetargeter {
   SequenceRetargeter(const Avatar& avatar, LandmarkModel3D landmark_model, AnimationPrior prior,
                      SequenceRetargetOptions options = {});
   ~SequenceRetargeter();
+  SequenceRetargeter(SequenceRetargeter&&) noexcept = default;
+  SequenceRetargeter& operator=(SequenceRetargeter&&) noexcept = default;
 
   // Adds the next frame (frame numbers increasing). Returns the frames now ready, in order,
   // with one coefficient per avatar blendshape (NaN when the solve failed; none for a frame
   // that was not tracked) and the pose replaced by the retargeter's.
   std::vector<FrameResult> push(FrameResult frame);
   // The end of the sequence: the frames still held back. Throws Error when the neutral frame
-  // could not be found (a given --neutral-frame that never came or was not tracked, or no
+  // could not be found (a given neutral_frame that never came or was not tracked, or no
   // tracked frame at all).
   std::vector<FrameResult> finish();
+  // Starts a new calibration window at the next tracked frame (Live: the current key shapes
+  // stay until the new window refines them; Offline: the same, nothing is held back again).
+  void recalibrate();
 
-  // Set once the key shapes are made.
+  // How K0 was made, for the log; empty until it is.
+  const std::string& calibration_report() const { return report_; }
+  // The frame the first K0 came from (the given neutral frame, or the first candidate); set once
+  // the key shapes are made.
   const std::optional<NeutralFrameChoice>& neutral() const { return neutral_; }
   const std::vector<std::string>& blendshape_names() const { return names_; }
   // The solved blendshapes (the others are written as 0); valid once neutral() is set.
@@ -66,8 +99,14 @@ class SequenceRetargeter {
   const SequenceRetargetStatistics& statistics() const { return statistics_; }
 
  private:
-  bool ready_to_choose(const FrameResult& latest) const;
-  void choose_neutral();
+  bool window_over(const FrameResult& latest) const;
+  void start_offline();
+  void start_live(const FrameResult& first);
+  void collect_candidate(const FrameResult& frame, const RetargetResult& result);
+  void refine_live(bool final_refinement);
+  void apply_refinement(NeutralCalibration calibration, bool final_refinement);
+  void take_finished_refinement();
+  void use_neutral(const Points3D& neutral);
   FrameResult retarget(FrameResult frame);
   std::vector<FrameResult> release_held();
 
@@ -81,6 +120,15 @@ class SequenceRetargeter {
   std::optional<NeutralFrameChoice> neutral_;
   std::unique_ptr<Retargeter> retargeter_;
   SequenceRetargetStatistics statistics_;
+  std::string report_;
+  // The calibration window (Live, or after recalibrate()).
+  bool calibrating_ = false;
+  double window_start_ = 0.0;
+  double last_refine_ = 0.0;
+  std::vector<FrameResult> candidates_;
+  std::vector<double> candidate_confidences_;
+  std::future<NeutralCalibration> refinement_;
+  bool refinement_is_final_ = false;
 };
 
 }  // namespace facetrack

@@ -1,0 +1,46 @@
+#include "retarget_options.hpp"
+
+namespace facetrack::apps {
+
+void add_retarget_options(CLI::App& app, SequenceRetargetOptions& options, const std::string& group,
+                          const std::string& prefix) {
+  auto add = [&](const std::string& names, auto& field, const std::string& help) {
+    return app.add_option(names, field, prefix + help)->capture_default_str()->group(group);
+  };
+  RetargetOptions& solve = options.retarget;
+  add("--neutral-frame", options.neutral_frame,
+      "The frame of the user's neutral face (default -1: calibrated on the first --neutral-seconds)");
+  add("--neutral-seconds", options.neutral.search_seconds,
+      "The neutral face is calibrated on the confident near-frontal frames of the first this many seconds");
+  add("--neutral-max-rotation", options.neutral.max_rotation_degrees,
+      "Calibration frames are turned at most this far (yaw or pitch, degrees)");
+  add("--calibration-rounds", options.calibration.rounds,
+      "Rounds of the neutral calibration (0: the best single frame, as the paper)");
+  app.add_flag_function(
+         "--live-calibration",
+         [&options](std::int64_t) { options.mode = CalibrationMode::Live; },
+         prefix + "Coefficients from the first tracked frame, the neutral face refined while the calibration window "
+                  "lasts (the default for cameras); default for files: hold the window back and calibrate first")
+      ->group(group);
+  add("--prior-weight,--animation-prior-weight", solve.prior_weight,
+      "W1 of eq. 21: the weight of the animation prior -ln N(b, b_-1, b_-2)");
+  add("--coefficient-weight", solve.coefficient_weight, "the ridge |b|^2 on the blendshape coefficients");
+  add("--sparsity-weight", solve.sparsity_weight,
+      "The sparsity term sum_j b_j: shapes the landmarks do not need stay at 0");
+  add("--antagonist-weight", solve.antagonist_weight,
+      "The products of opposite shapes (eyeWide and eyeSquint, mouthSmile and mouthFrown, ...)");
+  add("--reference-noise", solve.reference_noise,
+      "The landmark noise (pixels of a face 100 px between the eyes) at which the weights apply as given");
+  app.add_flag("!--fixed-noise", solve.adapt_to_noise,
+               prefix + "Do not scale the prior terms by the landmark noise measured on the sequence")
+      ->group(group);
+  add("--jaw-weight", solve.jaw_weight, "weight of the jaw landmarks 0-16 (squared residuals)");
+  add("--alternations", solve.alternations, "pose/coefficient alternations per frame");
+  add("--joint-iterations", solve.joint_iterations,
+      "Joint pose+coefficient Levenberg-Marquardt iterations per frame after the alternation (0: none)");
+  add("--exclude-shapes", solve.excluded_prefixes,
+      "Blendshapes whose names start with these are left out of the solve and written as 0 (the animation prior "
+      "Must leave out the same ones: ft-train-prior --exclude, or --no-prior)");
+}
+
+}  // namespace facetrack::apps

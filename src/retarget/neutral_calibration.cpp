@@ -1,0 +1,182 @@
+#include "facetrack/retarget/neutral_calibration.hpp"
+
+#include <Eigen/Cholesky>
+#include <algorithm>
+#include <cmath>
+#include <optional>
+
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/landmarks.hpp"
+
+namespace facetrack {
+
+void NeutralCalibrationOptions::validate() const {
+  if (rounds < 0) throw Error("neutral calibration: rounds must be >= 0");
+  if (!(rest_quantile <= 1)) throw Error("neutral calibration: rest_quantile must be in [0, 1]");
+  if (!(lower_bound <= 0)) throw Error("neutral calibration: lower_bound must be <= 0");
+  if (!(neutral_share > 0 && neutral_share <= 1)) throw Error("neutral calibration: neutral_share must be in (0, 1]");
+  if (!(prior_frames > 0)) throw Error("neutral calibration: prior_frames must be positive");
+  if (!(robust_threshold > 0)) throw Error("neutral calibration: robust_threshold must be positive");
+}
+
+namespace {
+
+constexpr int kIrlsIterations = 3;
+
+double quantile(std::vector<double> values, double q) {
+  const auto k = static_cast<std::size_t>(std::lround(q * static_cast<double>(values.size() - 1)));
+  std::nth_element(values.begin(), values.begin() + static_cast<long>(k), values.end());
+  return values[k];
+}
+
+// Step 2: each key shape's rest level over the frames. The lower tail of a shape's values is
+// its rest level plus the estimation noise, whatever the shape does in its active frames; so
+// the rest level is read off the lower quartile, corrected by the noise's spread (taken from the
+// distance between the 10% and 25% quantiles, 0.607 standard deviations for a normal
+// distribution), and never above the median. A shape that is active in more than half of the
+// frames (a jaw that talks through the whole window) still gets its rest level.
+Eigen::VectorXd rest_levels(const std::vector<CalibrationFrame>& frames, int shapes, double rest_quantile) {
+  Eigen::VectorXd rest(shapes);
+  std::vector<double> values(frames.size());
+  for (int j = 0; j < shapes; ++j) {
+    for (std::size_t i = 0; i < frames.size(); ++i) values[i] = frames[i].coefficients(j);
+    const double median = quantile(values, 0.5);
+    if (rest_quantile >= 0) {
+      rest(j) = quantile(values, rest_quantile);
+      continue;
+    }
+    const double q10 = quantile(values, 0.10), q25 = quantile(values, 0.25);
+    const double spread = std::max(0.0, q25 - q10) / 0.607;
+    rest(j) = std::min(median, q25 + 0.674 * spread);
+  }
+  return rest;
+}
+
+// One landmark's correction from what the frames' fits left unexplained there: the 3D offset d
+// with A_i d ~ r_i for every frame i (A_i its projection), found by iteratively reweighted
+// least squares with Huber weights, and pulled towards 0 with weight `prior`.
+Eigen::Vector3d robust_offset(const std::vector<Eigen::Matrix<double, 2, 3>>& a, const std::vector<Eigen::Vector2d>& r,
+                              const std::vector<double>& threshold, double prior) {
+  std::vector<double> weight(a.size(), 1.0);
+  Eigen::Vector3d d = Eigen::Vector3d::Zero();
+  for (int it = 0; it < kIrlsIterations; ++it) {
+    Eigen::Matrix3d normal = prior * Eigen::Matrix3d::Identity();
+    Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      normal.noalias() += weight[i] * a[i].transpose() * a[i];
+      rhs.noalias() += weight[i] * a[i].transpose() * r[i];
+    }
+    d = normal.ldlt().solve(rhs);
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const double e = (a[i] * d - r[i]).norm();
+      weight[i] = e <= threshold[i] ? 1.0 : threshold[i] / e;
+    }
+  }
+  return d;
+}
+
+// Step 3: the per-landmark correction of K0 from the frames' residuals; also their RMS as a
+// fraction of the inter-ocular distance.
+Points3D residual_offsets(const std::vector<CalibrationFrame>& frames, const KeyShapes& keys,
+                          const NeutralCalibrationOptions& options, double* rms) {
+  const Eigen::Index points = keys.neutral.rows();
+  std::vector<Shape2D> residuals;
+  std::vector<double> threshold;
+  double mean_scale_squared = 0, squared = 0;
+  for (const auto& f : frames) {
+    residuals.push_back(f.shape - f.pose.project(keys.evaluate(f.coefficients)));
+    const double iod = ibug68::inter_ocular_distance(f.shape);
+    threshold.push_back(options.robust_threshold * iod);
+    mean_scale_squared += f.pose.scale * f.pose.scale / static_cast<double>(frames.size());
+    squared += residuals.back().rowwise().squaredNorm().mean() / (iod * iod);
+  }
+  *rms = std::sqrt(squared / static_cast<double>(frames.size()));
+  const double prior = options.prior_frames * mean_scale_squared;
+  Points3D offsets(points, 3);
+  std::vector<Eigen::Matrix<double, 2, 3>> a(frames.size());
+  std::vector<Eigen::Vector2d> r(frames.size());
+  for (std::size_t i = 0; i < frames.size(); ++i) a[i] = frames[i].pose.scale * frames[i].pose.model_rotation().topRows<2>();
+  for (Eigen::Index p = 0; p < points; ++p) {
+    for (std::size_t i = 0; i < frames.size(); ++i) r[i] = residuals[i].row(p).transpose();
+    offsets.row(p) = robust_offset(a, r, threshold, prior).transpose();
+  }
+  return offsets;
+}
+
+// The least expressive share of the frames: those whose fitted expression moves the landmarks
+// least (as a fraction of the inter-ocular distance).
+std::vector<CalibrationFrame> least_expressive(const std::vector<CalibrationFrame>& frames, const KeyShapes& keys,
+                                               double share) {
+  std::vector<std::pair<double, std::size_t>> order;
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    const CalibrationFrame& f = frames[i];
+    Eigen::VectorXd active = f.coefficients.cwiseMax(0.0);
+    const Shape2D moved = f.pose.project(keys.evaluate(active)) - f.pose.project(keys.neutral);
+    order.emplace_back(std::sqrt(moved.rowwise().squaredNorm().mean()) / ibug68::inter_ocular_distance(f.shape), i);
+  }
+  std::sort(order.begin(), order.end());
+  const auto keep = std::max<std::size_t>(
+      1, static_cast<std::size_t>(std::ceil(share * static_cast<double>(order.size()))));
+  std::vector<CalibrationFrame> out;
+  for (std::size_t k = 0; k < keep && k < order.size(); ++k) out.push_back(frames[order[k].second]);
+  return out;
+}
+
+}  // namespace
+
+NeutralCalibration update_neutral(const std::vector<CalibrationFrame>& frames, const KeyShapes& keys,
+                                  const NeutralCalibrationOptions& options) {
+  options.validate();
+  if (frames.empty()) throw Error("neutral calibration: no frame to take the neutral face from");
+  for (const auto& f : frames)
+    if (f.shape.rows() != keys.neutral.rows() || f.coefficients.size() != keys.num_shapes())
+      throw Error("neutral calibration: a frame's landmarks or coefficients do not match the key shapes");
+  NeutralCalibration result;
+  result.candidates = static_cast<int>(frames.size());
+  for (const auto& f : frames) result.frames.push_back(f.frame);
+  const Eigen::VectorXd rest = options.rest_levels ? rest_levels(frames, keys.num_shapes(), options.rest_quantile)
+                                                  : Eigen::VectorXd::Zero(keys.num_shapes());
+  const Points3D offsets =
+      residual_offsets(least_expressive(frames, keys, options.neutral_share), keys, options, &result.residual);
+  result.neutral = keys.evaluate(rest) + offsets;
+  return result;
+}
+
+NeutralCalibration calibrate_neutral(const std::vector<FrameResult>& candidates, const Avatar& landmark_avatar,
+                                     const Points3D& start, const RetargetOptions& retarget_options,
+                                     const DeformationTransferOptions& transfer_options,
+                                     const NeutralCalibrationOptions& options) {
+  options.validate();
+  if (candidates.empty()) throw Error("neutral calibration: no candidate frame");
+  NeutralCalibration result;
+  result.neutral = start;
+  result.candidates = static_cast<int>(candidates.size());
+  RetargetOptions fit_options = retarget_options;
+  fit_options.coefficient_lower_bound = options.lower_bound;
+  // The rest levels need coefficients free of the animation's biases towards 0.
+  fit_options.sparsity_weight = 0.0;
+  fit_options.antagonist_weight = 0.0;
+  // Each frame's fit of the previous round starts the next (K0 moves little between rounds).
+  std::vector<std::optional<RetargetResult>> previous(candidates.size());
+  for (int round = 0; round < options.rounds; ++round) {
+    const Retargeter retargeter(make_key_shapes(landmark_avatar, result.neutral, transfer_options), fit_options);
+    std::vector<CalibrationFrame> retargeted;
+    for (std::size_t i = 0; i < candidates.size(); ++i) {
+      const auto& before = previous[i];
+      const RetargetResult r =
+          before ? retargeter.fit_frame(candidates[i].shape, {retargeter.solved_coefficients(before->coefficients)},
+                                        &before->pose)
+                 : retargeter.fit_frame(candidates[i].shape, {}, nullptr);
+      previous[i].reset();
+      if (!r.success) continue;
+      retargeted.push_back({candidates[i].frame, candidates[i].shape, r.pose, r.coefficients});
+      previous[i] = r;
+    }
+    if (retargeted.empty()) break;  // keep the last K0: nothing to refine it with
+    result = update_neutral(retargeted, retargeter.key_shapes(), options);
+    result.rounds = round + 1;
+  }
+  return result;
+}
+
+}  // namespace facetrack

@@ -67,7 +67,10 @@ TEST_CASE("retargeter: known coefficients and pose from one noise-free frame, co
   const WeakPerspectivePose pose = some_pose();
   const Shape2D image = pose.project(keys.evaluate(truth));
   RetargetOptions exact;
-  exact.coefficient_weight = 0;  // no ridge: the noise-free solution is then exact
+  // No prior terms (ridge, sparsity, antagonists): the noise-free solution is then exact.
+  exact.coefficient_weight = 0;
+  exact.sparsity_weight = 0;
+  exact.antagonist_weight = 0;
   Retargeter retargeter(keys, exact);
   const RetargetResult r = retargeter.fit(image);
   REQUIRE(r.success);

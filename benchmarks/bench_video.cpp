@@ -182,7 +182,7 @@ int main(int argc, char** argv) {
     omp_set_num_threads(fit_threads);
     cv::setNumThreads(1);
     const FaceModel model = FaceModel::load(model_path.empty() ? default_model_path() : model_path);
-    const HeadPoseEstimator pose = HeadPoseEstimator::load_ict_landmarks(landmarks_3d);
+    const HeadPoseEstimator pose = HeadPoseEstimator::load_landmarks_3d(landmarks_3d);
     TrackerOptions options;
     options.profile_views = !no_profile_views;
     options.detection_fit.parallel = options.tracking_fit.parallel = fit_threads > 1;

@@ -175,11 +175,10 @@ void add_texture_descent_option(CLI::App& app, const std::string& name, TextureD
 ProfileRefitOptions profile_refit_options(const FaceModel& model, bool enabled, double min_yaw_degrees,
                                           const std::filesystem::path& landmarks_3d) {
   ProfileRefitOptions options;
+  options.enabled = enabled;
   options.min_yaw_degrees = min_yaw_degrees;
   options.validate();
-  std::error_code ec;
-  if (enabled && !model.profiles.empty() && std::filesystem::is_regular_file(landmarks_3d, ec))
-    options.head_pose = HeadPoseEstimator::load_ict_landmarks(landmarks_3d);
+  if (enabled && !model.profiles.empty()) options.head_pose = head_pose_estimator(model, landmarks_3d);
   return options;
 }
 

@@ -105,8 +105,9 @@ CLI::Option* add_choice_option(CLI::App& app, const std::string& name, Enum& val
 void add_texture_descent_option(CLI::App& app, const std::string& name, TextureDescent& descent,
                                 const std::string& what);
 
-// The still-image profile second pass as ft-track and ft-eval run it: on when `enabled`, the
-// model has profile views and the 3D landmarks file exists (without it the frontal fit stands).
+// The still-image profile second pass as ft-track and ft-eval run it: on when `enabled` and the
+// model has profile views, with the head pose of head_pose_estimator(model, landmarks_3d)
+// (without a mean 3D head the frontal fit stands).
 ProfileRefitOptions profile_refit_options(const FaceModel& model, bool enabled, double min_yaw_degrees,
                                           const std::filesystem::path& landmarks_3d);
 

@@ -132,7 +132,6 @@ int main(int argc, char** argv) {
   app.add_option("--csv", options.csvs, "Results CSV files (file,success,confidence,x_0..x_67,y_0..y_67)")
       ->expected(1, -1);
   FitImagesOptions& fitting = options.fitting;
-  fitting.landmarks_3d = apps::shared_data_root() / "avatars" / "ict-face" / "ibug68_mean_neutral.txt";
   app.add_option("--images", fitting.images,
                  "Also fit these images (a folder, an image, or a list file) with each --method and evaluate the "
                  "fits; every method starts from the same detection");
@@ -150,8 +149,8 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   apps::add_texture_descent_option(app, "texture-descent", fitting.fit.texture_descent, "--images: ");
   app.add_option("--landmarks-3d", fitting.landmarks_3d,
-                 "--images: 3D landmarks of a mean head, for choosing the profile views (as ft-track)")
-      ->capture_default_str();
+                 "--images: 3D landmarks of a mean head instead of the model's own, for choosing the profile views "
+                 "(as ft-track)");
   app.add_option("--threads", fitting.threads, "--images: images fitted in parallel")
       ->check(CLI::Range(1, 256))
       ->capture_default_str();

@@ -52,7 +52,6 @@ int main(int argc, char** argv) {
   CLI::App app{"ft-track: find the 68 iBUG landmarks in images, or track them through a video or a camera"};
   apps::ImageModeOptions images;
   apps::VideoModeOptions video;
-  video.landmarks_3d = apps::shared_data_root() / "avatars" / "ict-face" / "ibug68_mean_neutral.txt";
   std::filesystem::path model, csv;
   std::string image_response = "gaussian", detection_response = "gaussian", tracking_response = "gaussian";
   // The defaults are what measured best (docs/results.md).
@@ -95,10 +94,10 @@ int main(int argc, char** argv) {
   app.add_option("--redetect-interval", video.tracker.redetect_interval,
                  "Videos: while lost, run the detector every N frames")
       ->capture_default_str();
-  auto* landmarks_3d_option =
-      app.add_option("--landmarks-3d", video.landmarks_3d,
-                     "3D landmarks of a mean head: the head pose of videos, and choosing the profile views")
-          ->capture_default_str();
+  auto* landmarks_3d_option = app.add_option(
+      "--landmarks-3d", video.landmarks_3d,
+      "3D landmarks of a mean head (ICT format, e.g. ibug68_mean_neutral.txt) instead of the model's own: the head "
+      "pose of videos, and choosing the profile views");
   bool no_profile_views = false;
   app.add_flag("--no-profile-views", no_profile_views, "Use the frontal patch experts only, however turned the head");
   app.add_option("--profile-yaw", video.tracker.profile_enter_degrees,
@@ -134,7 +133,7 @@ int main(int argc, char** argv) {
                  "Where the cascades find no face, search the image turned this many degrees either way (0: off)")
       ->capture_default_str();
   return apps::run_tool("ft-track", app, argc, argv, [&] {
-    // The default 3D landmarks may be absent (no head pose, no profile pass); a given file may not.
+    // Without --landmarks-3d the model's mean head is used; a given file must exist.
     std::error_code ec;
     if (landmarks_3d_option->count() > 0 && !std::filesystem::is_regular_file(video.landmarks_3d, ec))
       throw Error(video.landmarks_3d.string() + ": --landmarks-3d: no such file");

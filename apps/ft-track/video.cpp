@@ -45,12 +45,12 @@ cv::VideoCapture open_input(const VideoModeOptions& options) {
   return open_video_file(options.video);
 }
 
-void draw_overlay(cv::Mat& bgr, const TrackedFrame& tracked, const HeadPoseEstimator& head_pose, int frame) {
+void draw_overlay(cv::Mat& bgr, const TrackedFrame& tracked, int frame) {
   if (tracked.success()) {
     draw_landmarks(bgr, tracked.shape);
-    if (!head_pose.empty()) {
+    if (tracked.head_pose) {
       // Pose axes from the nose tip: x red, y green, z blue (camera axes).
-      const Eigen::Matrix3d r = HeadPoseEstimator::rotation_matrix(tracked.head_pose.rotation);
+      const Eigen::Matrix3d r = euler_to_matrix(tracked.head_pose->rotation);
       const cv::Point2d origin(tracked.shape(30, 0), tracked.shape(30, 1));
       const double length = 0.6 * ibug68::inter_ocular_distance(tracked.shape);
       const cv::Scalar colours[3] = {{0, 0, 255}, {0, 255, 0}, {255, 0, 0}};
@@ -158,14 +158,13 @@ int track_video(const VideoModeOptions& options) {
                 ": the video has " + std::to_string(last) + " frames (numbered from 0)");
   const FaceModel model = FaceModel::load(model_path);
   std::fprintf(stderr, "ft-track: model %s\n", model_path.string().c_str());
-  HeadPoseEstimator head_pose;
-  std::error_code ec;
-  if (fs::is_regular_file(options.landmarks_3d, ec)) {
-    head_pose = HeadPoseEstimator::load_ict_landmarks(options.landmarks_3d);
-  } else {
-    std::fprintf(stderr, "ft-track: warning: %s not found, so no head pose (pose columns are 0)\n",
-                 options.landmarks_3d.string().c_str());
-  }
+  const HeadPoseEstimator head_pose = head_pose_estimator(model, options.landmarks_3d);
+  if (head_pose.empty())
+    std::fprintf(stderr,
+                 "ft-track: warning: %s has no mean 3D head (a model from before ft-train stored one), so no head "
+                 "pose (pose columns are 0) and no profile views; give one with --landmarks-3d, or retrain the "
+                 "model\n",
+                 model_path.string().c_str());
   Tracker tracker(model, options.tracker, head_pose);
   std::unique_ptr<OnePassAnimation> animation;
   if (!options.avatar.empty()) animation = std::make_unique<OnePassAnimation>(options);
@@ -189,7 +188,7 @@ int track_video(const VideoModeOptions& options) {
     longest_loss = std::max(longest_loss, current_loss);
     if (!options.overlay.empty() || window) {
       if (bgr.channels() == 1) cv::cvtColor(bgr, bgr, cv::COLOR_GRAY2BGR);
-      draw_overlay(bgr, tracked, head_pose, frame);
+      draw_overlay(bgr, tracked, frame);
       if (!options.overlay.empty()) {
         if (!overlay) overlay = std::make_unique<VideoFileWriter>(options.overlay, bgr.size(), fps);
         overlay->write(bgr);

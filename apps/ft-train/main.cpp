@@ -217,7 +217,7 @@ int main(int argc, char** argv) {
         if (!std::filesystem::is_regular_file(landmarks_3d, ec)) {
           std::fprintf(stderr, "ft-train: warning: %s not found, so no profile views\n", landmarks_3d.string().c_str());
         } else {
-          const HeadPoseEstimator head_pose = HeadPoseEstimator::load_ict_landmarks(landmarks_3d);
+          const HeadPoseEstimator head_pose = HeadPoseEstimator::load_landmarks_3d(landmarks_3d);
           apps::StagedProgress view_progress;
           model.profiles = train_profile_views(dataset.items, model.shape, head_pose, patch_options, profile_options,
                                                std::ref(view_progress));

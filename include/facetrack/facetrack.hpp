@@ -13,6 +13,7 @@
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/evaluation.hpp"
 #include "facetrack/core/geometry.hpp"
+#include "facetrack/core/geometry3d.hpp"
 #include "facetrack/core/image.hpp"
 #include "facetrack/core/landmarks.hpp"
 #include "facetrack/core/model_file.hpp"
@@ -53,4 +54,4 @@
 #include "facetrack/retarget/landmark_model_3d.hpp"
 #include "facetrack/retarget/retargeter.hpp"
 #include "facetrack/retarget/sequence_retargeter.hpp"
-#include "facetrack/retarget/weak_perspective.hpp"
+#include "facetrack/retarget/pose_fit.hpp"

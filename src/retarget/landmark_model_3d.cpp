@@ -80,20 +80,8 @@ LandmarkModel3D::LandmarkModel3D(Points3D mean, Eigen::MatrixXd basis)
 }
 
 LandmarkModel3D LandmarkModel3D::load(const fs::path& mean_file, const fs::path& basis_file) {
+  Points3D mean = read_landmarks_3d(mean_file);
   std::vector<std::size_t> lines;
-  const auto mean_rows = read_rows(mean_file, lines);
-  if (mean_rows.size() != kPoints)
-    throw Error(mean_file.string() + ": " + std::to_string(mean_rows.size()) + " points (68 expected)");
-  Points3D mean(kPoints, 3);
-  for (int i = 0; i < kPoints; ++i) {
-    const auto& r = mean_rows[static_cast<std::size_t>(i)];
-    // "vertex_id x y z", or just "x y z".
-    if (r.size() != 4 && r.size() != 3)
-      throw Error(mean_file.string() + ":" + std::to_string(lines[static_cast<std::size_t>(i)]) +
-                  ": expected 'vertex_id x y z'");
-    for (int k = 0; k < 3; ++k) mean(i, k) = r[r.size() - 3 + static_cast<std::size_t>(k)];
-  }
-  lines.clear();
   const auto basis_rows = read_rows(basis_file, lines);
   if (basis_rows.empty()) throw Error(basis_file.string() + ": no identity modes");
   Eigen::MatrixXd basis(3 * kPoints, static_cast<Eigen::Index>(basis_rows.size()));

@@ -40,6 +40,11 @@ FaceModel FaceModel::load(const fs::path& path) {
     if (model.texture_regressor.num_points() != model.shape.num_points())
       throw Error(path.string() + ": corrupt model (texture regressor and shape model disagree on the landmarks)");
   }
+  if (file.has(make_tag(HeadPoseEstimator::kSectionTag))) {
+    model.head_pose = HeadPoseEstimator::read(file);
+    if (model.head_pose.mean_head().rows() != model.shape.num_points())
+      throw Error(path.string() + ": corrupt model (mean 3D head and shape model disagree on the landmarks)");
+  }
   if (model.patches.num_landmarks() != model.shape.num_points())
     throw Error(path.string() + ": corrupt model (patch experts and shape model disagree on the landmarks)");
   if (!model.texture.empty() && model.texture.warp().reference().rows() != model.shape.num_points())
@@ -59,11 +64,16 @@ void FaceModel::save(const fs::path& path) const {
   }
   initialiser.write(file);
   if (!start_regressor.empty()) start_regressor.write(file);
+  if (!head_pose.empty()) head_pose.write(file);
   file.save(path);
 }
 
 ShapeParameters initial_estimate(const FaceModel& model, const cv::Mat& gray, const FaceDetection& detection) {
   return model.start_regressor.refine(gray, model.initialiser.initial(detection), model.shape);
+}
+
+HeadPoseEstimator head_pose_estimator(const FaceModel& model, const fs::path& landmarks_3d) {
+  return landmarks_3d.empty() ? model.head_pose : HeadPoseEstimator::load_landmarks_3d(landmarks_3d);
 }
 
 namespace {

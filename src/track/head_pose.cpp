@@ -1,11 +1,8 @@
 #include "facetrack/track/head_pose.hpp"
 
-#include <Eigen/Dense>
 #include <Eigen/SVD>
-#include <cmath>
-#include <fstream>
-#include <sstream>
 
+#include "facetrack/core/check.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/landmarks.hpp"
 #include "facetrack/core/model_file.hpp"
@@ -13,75 +10,61 @@
 namespace facetrack {
 
 namespace {
+
 constexpr int kFirstPosePoint = 17;  // the jaw 0-16 is not used
+
+// Why `points` cannot be a mean head, or empty: 68 x 3, finite, and not flat (the closed-form
+// pose needs points that are not all in a plane).
+std::string mean_head_problem(const Points3D& points) {
+  if (points.rows() != ibug68::kNumPoints) return std::to_string(points.rows()) + " points (68 expected)";
+  if (!points.allFinite()) return "non-finite coordinates";
+  const Points3D used = points.bottomRows(ibug68::kNumPoints - kFirstPosePoint);
+  const Eigen::MatrixXd centred = used.rowwise() - used.colwise().mean();
+  const Eigen::Vector3d spread = Eigen::JacobiSVD<Eigen::MatrixXd>(centred).singularValues();
+  if (!(spread(2) > 1e-6 * spread(0))) return "the points are all in a plane";
+  return {};
 }
 
-HeadPoseEstimator::HeadPoseEstimator(Points3D68 face) : face_(std::move(face)) {}
+}  // namespace
 
-HeadPoseEstimator HeadPoseEstimator::load_ict_landmarks(const std::filesystem::path& path) {
-  require_regular_file(path, "3D landmark file");
-  std::ifstream in(path);
-  if (!in) throw Error(path.string() + ": cannot open the 3D landmark file");
-  Points3D68 face(ibug68::kNumPoints, 3);
-  int count = 0, line_number = 0;
-  std::string line;
-  while (std::getline(in, line)) {
-    ++line_number;
-    const auto first = line.find_first_not_of(" \t\r");
-    if (first == std::string::npos || line[first] == '#') continue;
-    std::istringstream fields(line);
-    double id = 0, x = 0, y = 0, z = 0;
-    if (!(fields >> id >> x >> y >> z))
-      throw Error(path.string() + ":" + std::to_string(line_number) + ": expected 'vertex_id x y z'");
-    if (count >= ibug68::kNumPoints) throw Error(path.string() + ": more than 68 points");
-    face.row(count++) << x, -y, -z;  // ICT: y up, z towards the camera
-  }
-  if (count != ibug68::kNumPoints) throw Error(path.string() + ": expected 68 points, found " + std::to_string(count));
-  return HeadPoseEstimator(face);
+HeadPoseEstimator::HeadPoseEstimator(Points3D mean_head) : mean_head_(std::move(mean_head)) {
+  if (const std::string problem = mean_head_problem(mean_head_); !problem.empty())
+    throw Error("mean 3D head: " + problem);
 }
 
-Eigen::Matrix3d HeadPoseEstimator::rotation_matrix(const Eigen::Vector3d& r) {
-  return (Eigen::AngleAxisd(r.x(), Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(r.y(), Eigen::Vector3d::UnitY()) *
-          Eigen::AngleAxisd(r.z(), Eigen::Vector3d::UnitZ()))
-      .toRotationMatrix();
+HeadPoseEstimator HeadPoseEstimator::load_landmarks_3d(const std::filesystem::path& path) {
+  const Points3D points = read_landmarks_3d(path);
+  if (const std::string problem = mean_head_problem(points); !problem.empty())
+    throw Error(path.string() + ": not a mean 3D head (" + problem + ")");
+  return HeadPoseEstimator(points);
 }
 
-HeadPose HeadPoseEstimator::estimate(const Shape2D& shape) const {
-  HeadPose pose;
-  if (empty() || shape.rows() != face_.rows()) return pose;
-  const int n = static_cast<int>(face_.rows()) - kFirstPosePoint;
-  const Eigen::MatrixXd X = face_.bottomRows(n);
-  const Eigen::MatrixXd x = shape.bottomRows(n);
-  const Eigen::RowVector3d Xc = X.colwise().mean();
-  const Eigen::RowVector2d xc = x.colwise().mean();
-  const Eigen::MatrixXd Xz = X.rowwise() - Xc;
-  const Eigen::MatrixXd xz = x.rowwise() - xc;
-  // The best affine camera (2 x 3), then the nearest scaled rotation: A = U S V^T -> s U V^T.
-  const Eigen::Matrix<double, 3, 2> At = (Xz.transpose() * Xz).ldlt().solve(Xz.transpose() * xz);
-  const Eigen::Matrix<double, 2, 3> A = At.transpose();
-  Eigen::JacobiSVD<Eigen::Matrix<double, 2, 3>> svd(A, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  const Eigen::Matrix<double, 2, 3> rows = svd.matrixU() * svd.matrixV().leftCols<2>().transpose();
-  pose.scale = svd.singularValues().mean();
-  Eigen::Matrix3d R;
-  R.row(0) = rows.row(0);
-  R.row(1) = rows.row(1);
-  R.row(2) = R.row(0).cross(R.row(1));
-  // R = Rx(a) Ry(b) Rz(c): R(0,2) = sin b, R(1,2) = -sin a cos b, R(2,2) = cos a cos b,
-  // R(0,1) = -cos b sin c, R(0,0) = cos b cos c.
-  pose.rotation.y() = std::asin(std::clamp(R(0, 2), -1.0, 1.0));
-  pose.rotation.x() = std::atan2(-R(1, 2), R(2, 2));
-  pose.rotation.z() = std::atan2(-R(0, 1), R(0, 0));
-  const Eigen::Matrix<double, 2, 3> P = pose.scale * rotation_matrix(pose.rotation).topRows<2>();
-  pose.translation = xc.transpose() - P * Xc.transpose();
-  const Eigen::MatrixXd projected = (X * P.transpose()).rowwise() + pose.translation.transpose();
-  pose.residual = std::sqrt((projected - x).squaredNorm() / n) / std::max(ibug68::inter_ocular_distance(shape), 1e-9);
-  return pose;
+WeakPerspectivePose HeadPoseEstimator::estimate(const Shape2D& shape) const {
+  FACETRACK_CHECK(!empty() && shape.rows() == mean_head_.rows());
+  const Eigen::Index n = mean_head_.rows() - kFirstPosePoint;
+  return initial_pose(mean_head_.bottomRows(n), shape.bottomRows(n));
 }
 
-Shape2D HeadPoseEstimator::project(const HeadPose& pose) const {
-  const Eigen::Matrix<double, 2, 3> P = pose.scale * rotation_matrix(pose.rotation).topRows<2>();
-  Shape2D out = (face_ * P.transpose()).rowwise() + pose.translation.transpose();
-  return out;
+Shape2D HeadPoseEstimator::project(const WeakPerspectivePose& pose) const {
+  return pose.project(mean_head_);
+}
+
+void HeadPoseEstimator::write(ModelFile& file) const {
+  FACETRACK_CHECK(!empty());
+  ByteWriter w;
+  w.matrix_f64(mean_head_);
+  file.add(make_tag(kSectionTag), kSectionVersion, w);
+}
+
+HeadPoseEstimator HeadPoseEstimator::read(const ModelFile& file) {
+  ByteReader r = file.reader(make_tag(kSectionTag), kSectionVersion);
+  const Eigen::MatrixXd points = r.matrix_f64();
+  r.expect_end();
+  if (points.cols() != 3) r.fail("corrupt (the mean head's points are not 3D)");
+  const Points3D mean_head = points;
+  if (const std::string problem = mean_head_problem(mean_head); !problem.empty())
+    r.fail("corrupt (mean 3D head: " + problem + ")");
+  return HeadPoseEstimator(mean_head);
 }
 
 }  // namespace facetrack

@@ -16,7 +16,8 @@ ImageAligner::ImageAligner(const FaceModel& model, FitOptions fit_options, FaceD
       detector_(std::move(detector_options)),
       profile_refit_(std::move(profile_refit)) {
   profile_refit_.validate();
-  if (!profile_refit_.head_pose.empty() && !model.profiles.empty()) {
+  if (profile_refit_.head_pose.empty()) profile_refit_.head_pose = model.head_pose;
+  if (profile_refit_.enabled && !profile_refit_.head_pose.empty() && !model.profiles.empty()) {
     const TextureModel* texture = model.texture_or_null();
     const TextureRegressor* regressor = model.texture_regressor_or_null();
     positive_yaw_fitter_ =

@@ -48,6 +48,8 @@ std::vector<LabelledImage> positive_yaw_faces(const std::vector<LabelledImage>& 
   std::vector<LabelledImage> out;
   for (const auto& item : images) {
     if (item.image.empty()) throw Error(item.image_path.string() + ": profile views need the images loaded");
+    if (item.shape.rows() != head_pose.mean_head().rows())
+      throw Error(item.name + ": profile views need the 68 iBUG landmarks (the mean 3D head's)");
     const double yaw = head_pose.estimate(item.shape).rotation.y() * kDegrees;
     if (yaw > min_yaw_degrees) {
       out.push_back(item);

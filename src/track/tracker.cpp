@@ -36,15 +36,19 @@ FrameResult to_frame_result(const TrackedFrame& tracked, int frame, double times
   row.confidence = tracked.confidence;
   if (row.success) {
     row.shape = tracked.shape;
-    row.rotation = tracked.head_pose.rotation;
-    row.scale = tracked.head_pose.scale;
-    row.translation = tracked.head_pose.translation;
+    if (tracked.head_pose) {
+      row.rotation = tracked.head_pose->rotation;
+      row.scale = tracked.head_pose->scale;
+      row.translation = tracked.head_pose->translation;
+    }
   }
   return row;
 }
 
 Tracker::Tracker(const FaceModel& model, TrackerOptions options, HeadPoseEstimator head_pose)
-    : model_(&model), options_(std::move(options)), head_pose_(std::move(head_pose)) {
+    : model_(&model),
+      options_(std::move(options)),
+      head_pose_(head_pose.empty() ? model.head_pose : std::move(head_pose)) {
   options_.validate();
   // The texture model is given when there is one; the fit options say whether it is used.
   const TextureModel* texture = model_->texture_or_null();
@@ -89,7 +93,7 @@ TrackedFrame Tracker::accept(const FitResult& fit, TrackStatus status, FaceView 
   frame.reason = status == TrackStatus::Tracked ? "followed from the previous frame" : "found by the detector";
   if (!head_pose_.empty()) frame.head_pose = head_pose_.estimate(fit.shape);
   if (positive_yaw_fitter_)
-    view_ = choose_view(frame.head_pose.rotation.y(), view_, options_.profile_enter_degrees,
+    view_ = choose_view(frame.head_pose->rotation.y(), view_, options_.profile_enter_degrees,
                         options_.profile_leave_degrees);
   before_previous_ = previous_;
   has_velocity_ = has_face_ && status == TrackStatus::Tracked;

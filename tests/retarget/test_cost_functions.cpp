@@ -6,7 +6,7 @@
 #include <catch2/catch.hpp>
 #include <random>
 
-#include "facetrack/retarget/weak_perspective.hpp"
+#include "facetrack/core/geometry3d.hpp"
 #include "retarget/cost_functions.hpp"
 #include "retarget_fixtures.hpp"
 

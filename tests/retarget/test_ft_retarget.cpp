@@ -9,7 +9,7 @@
 #include "facetrack/core/tracking_csv.hpp"
 #include "facetrack/retarget/avatar.hpp"
 #include "facetrack/retarget/gltf_animation.hpp"
-#include "facetrack/retarget/weak_perspective.hpp"
+#include "facetrack/core/geometry3d.hpp"
 #include "run_tool.hpp"
 #include "test_data.hpp"
 

@@ -28,9 +28,9 @@ TEST_CASE("profile views: the view follows the yaw with hysteresis") {
 
 TEST_CASE("profile views: the training faces are the turned ones, all turned to positive yaw", "[shared]") {
   FACETRACK_REQUIRE_SHARED(ict, "avatars/ict-face/ibug68_mean_neutral.txt");
-  const HeadPoseEstimator estimator = HeadPoseEstimator::load_ict_landmarks(ict);
+  const HeadPoseEstimator estimator = HeadPoseEstimator::load_landmarks_3d(ict);
   auto face_turned = [&](double yaw_degrees, const std::string& name) {
-    HeadPose pose;
+    WeakPerspectivePose pose;
     pose.rotation = Eigen::Vector3d(0.05, yaw_degrees * kRadians, 0.02);
     pose.scale = 8.0;
     pose.translation = Eigen::Vector2d(160, 120);

@@ -3,8 +3,8 @@
 // blendshape, and the 68 vertices that carry the iBUG landmarks.
 //
 // An animated mesh is neutral + sum_j b_j delta_j. Coordinates are the avatar's own (for the
-// ICT face: centimetres, +y up, +z out of the face towards the viewer, +x to the subject's
-// left); facetrack never rescales them.
+// ICT face: centimetres, in the avatar axes of facetrack/core/geometry3d.hpp); facetrack never
+// rescales them.
 
 #include <Eigen/Core>
 #include <array>
@@ -12,10 +12,10 @@
 #include <string>
 #include <vector>
 
+#include "facetrack/core/geometry3d.hpp"
+
 namespace facetrack {
 
-// N x 3 points, one per row (row-major: the memory is x0 y0 z0 x1 ...).
-using Points3D = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
 // Three vertex indices, counter-clockwise seen from outside the surface.
 using MeshTriangle = std::array<int, 3>;
 

@@ -7,7 +7,7 @@
 #include <vector>
 
 #include "facetrack/retarget/avatar.hpp"
-#include "facetrack/retarget/weak_perspective.hpp"
+#include "facetrack/core/geometry3d.hpp"
 
 namespace facetrack {
 

@@ -12,7 +12,7 @@
 #include "facetrack/core/geometry.hpp"
 #include "facetrack/core/tracking_csv.hpp"
 #include "facetrack/retarget/avatar.hpp"
-#include "facetrack/retarget/weak_perspective.hpp"
+#include "facetrack/retarget/pose_fit.hpp"
 
 namespace facetrack {
 

@@ -18,7 +18,7 @@
 #include "facetrack/core/geometry.hpp"
 #include "facetrack/retarget/animation_prior.hpp"
 #include "facetrack/retarget/key_shapes.hpp"
-#include "facetrack/retarget/weak_perspective.hpp"
+#include "facetrack/core/geometry3d.hpp"
 
 namespace facetrack {
 

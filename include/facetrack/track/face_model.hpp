@@ -1,6 +1,7 @@
 #pragma once
-// Everything ft-train learns, in one file: the shape model, the texture model, the patch
-// experts and the detector-box initialiser (docs/model-format.md lists the sections).
+// Everything ft-train learns, in one file: the shape model, the texture model and its regressor,
+// the patch experts and profile views, the detector-box initialiser, the start regressor and the
+// mean 3D head of the head pose (docs/model-format.md lists the sections).
 
 #include <filesystem>
 
@@ -9,6 +10,7 @@
 #include "facetrack/models/texture_regressor.hpp"
 #include "facetrack/patches/patch_experts.hpp"
 #include "facetrack/track/face_initialiser.hpp"
+#include "facetrack/track/head_pose.hpp"
 #include "facetrack/track/profile_views.hpp"
 #include "facetrack/track/start_regressor.hpp"
 
@@ -24,6 +26,9 @@ struct FaceModel {
   FaceInitialiser initialiser;
   ProfileViews profiles;           // may be empty (sections PTVP and PTVN, both or neither)
   StartRegressor start_regressor;  // may be empty (section SREG): the box placement alone
+  // The mean 3D head that gives a fit its head pose, and so the profile views their yaw (section
+  // HEAD): empty in models trained before it, which then need a 3D landmark file for a pose.
+  HeadPoseEstimator head_pose;
 
   // The texture model and regressor as a Fitter takes them: null when the model has none.
   const TextureModel* texture_or_null() const { return texture.empty() ? nullptr : &texture; }
@@ -41,6 +46,11 @@ struct FaceModel {
 // Where the fitter starts for a detected face: the box placement, moved by the start regressor
 // when the model has one. `gray` is the 8-bit grey image the face was detected in.
 ShapeParameters initial_estimate(const FaceModel& model, const cv::Mat& gray, const FaceDetection& detection);
+
+// The head pose of `model`'s fits: the mean 3D head of the 3D landmark file `landmarks_3d` when
+// one is given (HeadPoseEstimator::load_landmarks_3d, which throws Error for a bad file), else
+// the model's own (empty when the model has none).
+HeadPoseEstimator head_pose_estimator(const FaceModel& model, const std::filesystem::path& landmarks_3d = {});
 
 // The shipped model: $FACETRACK_MODEL if set, else share/facetrack/models/face68.ftm beside the
 // running executable's install prefix, else models/face68.ftm in the source tree. Throws Error

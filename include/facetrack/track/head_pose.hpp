@@ -1,48 +1,50 @@
 #pragma once
-// Head pose from 2D landmarks: a rigid 3D face (the 68 iBUG points of a mean head) fitted under
-// weak perspective, in closed form. The convention is the tracking CSV's (tracking_csv.hpp):
+// Head pose from 2D landmarks: a rigid mean 3D head (the 68 iBUG points) fitted under weak
+// perspective in closed form (initial_pose). The pose and its axes are those of
+// facetrack/core/geometry3d.hpp, which the tracking CSV's pose columns use too.
 //
-//     image point = scale * (R * p)_xy + translation,   R = Rx(pitch) * Ry(yaw) * Rz(roll),
-//
-// for a 3D point p in camera axes (x right, y down, z away from the camera).
+// A face model carries its mean head (section HEAD, written by ft-train), so a tracker has a
+// head pose without any other file.
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <filesystem>
 
 #include "facetrack/core/geometry.hpp"
+#include "facetrack/core/geometry3d.hpp"
 
 namespace facetrack {
 
-using Points3D68 = Eigen::Matrix<double, Eigen::Dynamic, 3>;
-
-struct HeadPose {
-  Eigen::Vector3d rotation = Eigen::Vector3d::Zero();  // pitch (Rx), yaw (Ry), roll (Rz), radians
-  double scale = 0.0;                                  // pixels per 3D unit
-  Eigen::Vector2d translation = Eigen::Vector2d::Zero();
-  double residual = 0.0;  // RMS reprojection error of the points used / inter-ocular distance
-};
+class ModelFile;
 
 class HeadPoseEstimator {
  public:
   HeadPoseEstimator() = default;
-  // `face`: 68 x 3 points in camera axes (x right, y down, z away from the camera).
-  explicit HeadPoseEstimator(Points3D68 face);
-  // Reads the ICT "vertex_id x y z" file of the avatar folder (../shared/avatars/ict-face/
-  // ibug68_mean_neutral.txt: y up, z towards the camera) and converts it to camera axes.
-  // Throws Error naming file:line.
-  static HeadPoseEstimator load_ict_landmarks(const std::filesystem::path& path);
+  // `mean_head`: the 68 iBUG landmarks of a mean 3D head in avatar axes (geometry3d.hpp), in any
+  // unit. Throws Error unless it is 68 x 3 and finite.
+  explicit HeadPoseEstimator(Points3D mean_head);
+  // The mean head of a 3D landmark file (read_landmarks_3d, e.g. the ICT avatar's
+  // ibug68_mean_neutral.txt). Throws Error naming the file (and line).
+  static HeadPoseEstimator load_landmarks_3d(const std::filesystem::path& path);
 
-  bool empty() const { return face_.rows() == 0; }
+  bool empty() const { return mean_head_.rows() == 0; }
+  const Points3D& mean_head() const { return mean_head_; }
+
   // The pose of a 68-point image shape. The jaw (points 0-16) is left out: a tracker's jaw points
-  // slide along the silhouette as the head turns, the 3D face's do not.
-  HeadPose estimate(const Shape2D& shape) const;
-  // Where the 3D face's points land under `pose` (for drawing).
-  Shape2D project(const HeadPose& pose) const;
-  // The rotation matrix of a pose.
-  static Eigen::Matrix3d rotation_matrix(const Eigen::Vector3d& pitch_yaw_roll);
+  // slide along the silhouette as the head turns, the 3D head's do not. Must not be empty.
+  WeakPerspectivePose estimate(const Shape2D& shape) const;
+  // Where the mean head's 68 points land under `pose` (for drawing, and for tests).
+  Shape2D project(const WeakPerspectivePose& pose) const;
+
+  // Section HEAD (docs/model-format.md). read() throws Error for a missing, newer or corrupt
+  // section.
+  static constexpr char kSectionTag[5] = "HEAD";
+  static constexpr std::uint32_t kSectionVersion = 1;
+  void write(ModelFile& file) const;
+  static HeadPoseEstimator read(const ModelFile& file);
 
  private:
-  Points3D68 face_;
+  Points3D mean_head_;
 };
 
 }  // namespace facetrack

@@ -20,10 +20,12 @@ struct ImageAlignment {
 };
 
 // The second pass of a still-image fit for a turned head: when the model has profile views and
-// a 3D face is given, a frontal fit whose head pose is turned beyond min_yaw_degrees is fitted
-// again, from where it ended, with that side's profile experts.
+// there is a mean 3D head, a frontal fit whose head pose is turned beyond min_yaw_degrees is
+// fitted again, from where it ended, with that side's profile experts.
 struct ProfileRefitOptions {
-  HeadPoseEstimator head_pose;  // empty: no second pass
+  bool enabled = true;
+  // The head pose's mean 3D head; empty: the model's (without one there is no second pass).
+  HeadPoseEstimator head_pose;
   double min_yaw_degrees = 25.0;
 
   void validate() const;  // throws Error: min_yaw_degrees must be in (0, 90)

@@ -5,8 +5,8 @@
 // changes with the view is the local appearance around each landmark (a jaw point on the
 // silhouette against the background, a nose wing hidden behind the nose).
 //
-// The views are named by the sign of the head-pose yaw (HeadPoseEstimator: camera axes, x right,
-// y down, z away): `positive_yaw` experts are trained on faces with yaw > +min_yaw and on the
+// The views are named by the sign of the head-pose yaw (HeadPoseEstimator; the axes of
+// facetrack/core/geometry3d.hpp): `positive_yaw` experts are trained on faces with yaw > +min_yaw and on the
 // mirror images of faces with yaw < -min_yaw (a mirror flips the yaw's sign); `negative_yaw` on
 // the mirror images of all of those.
 
@@ -47,7 +47,8 @@ struct ProfileViewOptions {
 };
 
 // The training faces of the positive-yaw view: faces with yaw > min_yaw as they are, and the
-// mirror images of faces with yaw < -min_yaw. Images must be loaded.
+// mirror images of faces with yaw < -min_yaw. Images must be loaded, shapes of the mean head's 68
+// points; throws Error otherwise or when `head_pose` is empty.
 std::vector<LabelledImage> positive_yaw_faces(const std::vector<LabelledImage>& images,
                                               const HeadPoseEstimator& head_pose, double min_yaw_degrees);
 

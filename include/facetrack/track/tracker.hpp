@@ -5,6 +5,7 @@
 
 #include <memory>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 
 #include "facetrack/core/tracking_csv.hpp"
@@ -17,13 +18,10 @@
 namespace facetrack {
 
 struct TrackerOptions {
-  // The fit after a detection, from the start regressor's estimate (FitOptions' defaults). Both
-  // fits use the eye and lip texture (clm+aam): on the demo video it lowers the jitter (0.31% ->
-  // 0.24% of the inter-ocular distance) and lets the eyelids follow blinks (docs/results.md).
-  // Both keep the paper's texture weight w = 0.6, which the video was measured with (the
-  // still-image default is 0.4), and the paper's project-out texture step: the learned one
-  // (TextureDescent::Learned), best on still images, follows the video's lids and lips less
-  // (lid closures 30 and 29 against 55 and 57, jawOpen r 0.47 against 0.87; docs/results.md).
+  // The fit after a detection, from the start regressor's estimate. Both fits use the eye and
+  // lip texture (clm+aam), with the paper's texture weight w = 0.6 and its project-out texture
+  // step, which follow a video's eyelids and lips best; the still-image defaults (FitOptions)
+  // differ. docs/results.md has the measurements behind these choices.
   FitOptions detection_fit = [] {
     FitOptions o;
     o.method = FitMethod::ClmAam;
@@ -40,8 +38,8 @@ struct TrackerOptions {
     o.windows = {7};
     o.rigid_iterations = 1;
     o.iterations = 2;
-    // The paper's prior weight, not the stronger still-image default: on the demo video a weight
-    // of 2 damps the eyelids (51 lid closures seen at 1, 32 at 2; bench_animation_video).
+    // The paper's shape prior weight, not the stronger still-image default, which damps the
+    // eyelids in a video (docs/results.md).
     o.prior_weight = 1.0;
     return o;
   }();
@@ -53,7 +51,7 @@ struct TrackerOptions {
   int redetect_interval = 1;
   // Start each frame from the previous fit moved by the last frame's motion (constant velocity).
   bool motion_prediction = true;
-  // Profile views (when the model has them and there is a 3D face for the head pose): the
+  // Profile views (when the model has them and there is a mean 3D head for the head pose): the
   // tracking fit uses the profile experts of the side the head is turned to once the yaw of the
   // previous frame is beyond profile_enter_degrees, and goes back to the frontal ones below
   // profile_leave_degrees. The fit after a detection always uses the frontal experts, also from
@@ -78,8 +76,8 @@ struct TrackedFrame {
   double confidence = 0.0;
   Shape2D shape;  // 68 x 2, empty when lost
   ShapeParameters params;
-  HeadPose head_pose;                 // zero when lost or without a 3D face
-  FaceView view = FaceView::Frontal;  // the patch experts this frame was fitted with
+  std::optional<WeakPerspectivePose> head_pose;  // empty when lost or without a mean 3D head
+  FaceView view = FaceView::Frontal;             // the patch experts this frame was fitted with
   bool success() const { return status != TrackStatus::Lost; }
 };
 
@@ -96,7 +94,9 @@ struct TrackerStatistics {
 
 class Tracker {
  public:
-  // `model` must outlive the tracker. `head_pose` may be empty (no pose is then estimated).
+  // `model` must outlive the tracker. The head pose (and so the profile views' yaw) comes from
+  // `head_pose`, or when that is empty from the model's mean head; with neither, frames have no
+  // head pose and the frontal patch experts only.
   Tracker(const FaceModel& model, TrackerOptions options = {}, HeadPoseEstimator head_pose = {});
   ~Tracker();
   Tracker(Tracker&&) noexcept;

@@ -1,14 +1,50 @@
-#include "facetrack/retarget/weak_perspective.hpp"
+#include "facetrack/core/geometry3d.hpp"
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <charconv>
 #include <cmath>
+#include <fstream>
+#include <string>
+#include <string_view>
+#include <vector>
 
 #include "facetrack/core/check.hpp"
 #include "facetrack/core/error.hpp"
-#include "retarget/cost_functions.hpp"
+#include "facetrack/core/landmarks.hpp"
+#include "facetrack/core/model_file.hpp"
 
 namespace facetrack {
+
+namespace {
+
+// F: avatar axes to camera axes (its own inverse).
+Eigen::Matrix3d avatar_to_camera() {
+  return Eigen::Vector3d(1, -1, -1).asDiagonal();
+}
+
+// The numbers of one line of a 3D landmark file (after any '#'); throws naming path:line.
+std::vector<double> parse_numbers(std::string_view text, const std::filesystem::path& path, std::size_t line) {
+  std::vector<double> values;
+  std::size_t pos = 0;
+  while (pos < text.size()) {
+    while (pos < text.size() && (text[pos] == ' ' || text[pos] == '\t' || text[pos] == '\r')) ++pos;
+    const std::size_t start = pos;
+    while (pos < text.size() && text[pos] != ' ' && text[pos] != '\t' && text[pos] != '\r') ++pos;
+    if (start == pos) break;
+    const std::string_view token = text.substr(start, pos - start);
+    // from_chars does not take a leading '+', and is independent of the C locale.
+    const char* begin = token.data() + (token.front() == '+' ? 1 : 0);
+    double value = 0;
+    const auto [end, ec] = std::from_chars(begin, token.data() + token.size(), value);
+    if (ec != std::errc() || end != token.data() + token.size() || !std::isfinite(value))
+      throw_file_error(path, line, "'" + std::string(token) + "' is not a number");
+    values.push_back(value);
+  }
+  return values;
+}
+
+}  // namespace
 
 Eigen::Matrix3d euler_to_matrix(const Eigen::Vector3d& e) {
   const Eigen::Matrix3d rx = Eigen::AngleAxisd(e.x(), Eigen::Vector3d::UnitX()).toRotationMatrix();
@@ -29,7 +65,7 @@ double rotation_distance(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 }
 
 Eigen::Matrix3d WeakPerspectivePose::model_rotation() const {
-  return euler_to_matrix(rotation) * Eigen::Vector3d(1, -1, -1).asDiagonal();
+  return euler_to_matrix(rotation) * avatar_to_camera();
 }
 
 Shape2D WeakPerspectivePose::project(const Points3D& points) const {
@@ -68,42 +104,34 @@ WeakPerspectivePose initial_pose(const Points3D& points, const Shape2D& image, c
   WeakPerspectivePose pose;
   pose.scale = svd.singularValues().mean();
   // rf = R F, so R = rf F (F is its own inverse).
-  pose.rotation = matrix_to_euler(rf * Eigen::Vector3d(1, -1, -1).asDiagonal());
+  pose.rotation = matrix_to_euler(rf * avatar_to_camera());
   const Eigen::Vector2d projected_mean = pose.scale * rows * mean3.transpose();
   pose.translation = mean2.transpose() - projected_mean;
   return pose;
 }
 
-PoseFitResult fit_pose(const Points3D& points, const Shape2D& image, const Eigen::VectorXd& weights,
-                       const WeakPerspectivePose& initial, int max_iterations) {
-  FACETRACK_CHECK(points.rows() == image.rows());
-  const int n = static_cast<int>(points.rows());
-  const Eigen::VectorXd sqrt_w = (weights.size() == n ? weights : Eigen::VectorXd::Ones(n)).cwiseSqrt();
-  const Shape2D targets = image;
-  double euler[3] = {initial.rotation.x(), initial.rotation.y(), initial.rotation.z()};
-  double st[3] = {initial.scale, initial.translation.x(), initial.translation.y()};
-  ceres::Problem::Options problem_options;
-  problem_options.enable_fast_removal = false;
-  ceres::Problem problem(problem_options);
-  problem.AddResidualBlock(costs::PoseReprojection::create(points.data(), targets.data(), sqrt_w.data(), n, 1.0),
-                           nullptr, euler, st);
-  ceres::Solver::Options options;
-  options.linear_solver_type = ceres::DENSE_QR;
-  options.max_num_iterations = max_iterations;
-  options.logging_type = ceres::SILENT;
-  options.num_threads = 1;
-  ceres::Solver::Summary summary;
-  ceres::Solve(options, &problem, &summary);
-
-  PoseFitResult result;
-  // Back to the canonical range (LM may wander past +-pi).
-  result.pose.rotation = matrix_to_euler(euler_to_matrix(Eigen::Vector3d(euler[0], euler[1], euler[2])));
-  result.pose.scale = st[0];
-  result.pose.translation = Eigen::Vector2d(st[1], st[2]);
-  result.converged = summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
-  result.message = summary.message;
-  result.rms = std::sqrt(2.0 * summary.final_cost / (sqrt_w.squaredNorm()));
-  return result;
+Points3D read_landmarks_3d(const std::filesystem::path& path) {
+  require_regular_file(path, "3D landmark file");
+  std::ifstream in(path);
+  if (!in) throw_file_error(path, 0, "cannot open the 3D landmark file");
+  std::vector<double> coordinates;
+  std::string line;
+  std::size_t number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    const std::string_view text = std::string_view(line).substr(0, line.find('#'));
+    const std::vector<double> values = parse_numbers(text, path, number);
+    if (values.empty()) continue;
+    if (values.size() != 3 && values.size() != 4) throw_file_error(path, number, "expected 'vertex_id x y z'");
+    if (coordinates.size() == 3 * ibug68::kNumPoints)
+      throw_file_error(path, number, "more than " + std::to_string(ibug68::kNumPoints) + " points");
+    coordinates.insert(coordinates.end(), values.end() - 3, values.end());
+  }
+  if (coordinates.size() != 3 * ibug68::kNumPoints)
+    throw_file_error(
+        path, 0,
+        std::to_string(coordinates.size() / 3) + " points (" + std::to_string(ibug68::kNumPoints) + " expected)");
+  return Eigen::Map<const Points3D>(coordinates.data(), ibug68::kNumPoints, 3);
 }
 
 }  // namespace facetrack

@@ -1,21 +1,30 @@
 #pragma once
-// The weak-perspective camera of the paper's eq. 20: image = sigma * R(p)_xy + T.
+// The 3D face geometry that the tracker's head pose and the retargeter share: 3D points, the
+// weak-perspective camera of the paper's eq. 20 (image = sigma * R(p)_xy + T), its closed-form
+// fit, and the reader of the 3D landmark files that come with an avatar.
 //
-// Conventions (the same as the pose columns of the tracking CSV, tracking_csv.hpp):
+// Conventions (the pose columns of the tracking CSV, tracking_csv.hpp, are these):
 // - 3D face points p are in the avatar's axes (+y up, +z out of the face towards the camera,
-//   +x to the subject's left); F = diag(1, -1, -1) turns them into camera axes (x right, y
-//   down, z away from the camera), so a face with R = I looks straight at the camera, upright.
+//   +x to the subject's left), as the ICT face and its landmark files have them. F =
+//   diag(1, -1, -1) turns them into camera axes (x right, y down, z away from the camera), so a
+//   face with R = I looks straight at the camera, upright.
 // - R = Rx(rx) * Ry(ry) * Rz(rz) in camera axes; rotation = (rx, ry, rz) in radians: pitch
-//   (positive looks down), yaw, roll.
+//   (positive looks down), yaw (positive turns the nose towards the image's left, the
+//   subject's right), roll.
 // - image point = scale * (R * F * p)_xy + translation, in 0-based pixels.
+//
+// The iterative refinement of a pose (Levenberg-Marquardt) is the retargeter's
+// (facetrack/retarget/pose_fit.hpp).
 
 #include <Eigen/Core>
-#include <string>
+#include <filesystem>
 
 #include "facetrack/core/geometry.hpp"
-#include "facetrack/retarget/avatar.hpp"
 
 namespace facetrack {
+
+// N x 3 points, one per row (row-major: the memory is x0 y0 z0 x1 ...).
+using Points3D = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
 
 struct WeakPerspectivePose {
   Eigen::Vector3d rotation = Eigen::Vector3d::Zero();  // (rx, ry, rz), radians
@@ -40,15 +49,10 @@ double rotation_distance(const Eigen::Vector3d& euler_a, const Eigen::Vector3d& 
 // residuals. Needs at least 4 points not all in a plane.
 WeakPerspectivePose initial_pose(const Points3D& points, const Shape2D& image, const Eigen::VectorXd& weights = {});
 
-struct PoseFitResult {
-  WeakPerspectivePose pose;
-  bool converged = false;
-  std::string message;  // Ceres' termination report
-  double rms = 0.0;     // weighted RMS reprojection error, pixels
-};
-
-// Levenberg-Marquardt (Ceres) over rotation, scale and translation from `initial`.
-PoseFitResult fit_pose(const Points3D& points, const Shape2D& image, const Eigen::VectorXd& weights,
-                       const WeakPerspectivePose& initial, int max_iterations = 20);
+// The 68 iBUG landmarks of a 3D landmark file such as an ICT avatar's ibug68_mean_neutral.txt
+// (the mean head): one point a line, "vertex_id x y z" or "x y z", blank lines and '#' comments
+// skipped. The points keep the file's units and axes (avatar axes, above). Throws Error naming
+// the file, and the line where one is wrong.
+Points3D read_landmarks_3d(const std::filesystem::path& path);
 
 }  // namespace facetrack

@@ -8,10 +8,8 @@
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/model_file.hpp"
 #include "facetrack/models/model_figures.hpp"
-#include "facetrack/models/shape_model.hpp"
-#include "facetrack/models/texture_model.hpp"
-#include "facetrack/models/texture_regressor.hpp"
 #include "facetrack/retarget/animation_prior.hpp"
+#include "facetrack/track/face_model_training.hpp"
 
 using namespace facetrack;
 
@@ -46,23 +44,18 @@ int main(int argc, char** argv) {
       if (!figures.empty()) throw Error(model_path.string() + ": an animation prior has no figures to draw");
       return 0;
     }
-    const ShapeModel shape = ShapeModel::read(file);
-    std::printf("shape model: %d points, %d modes, %.1f%% of variance, %d training shapes\n", shape.num_points(),
-                shape.num_modes(), 100 * shape.variance_fraction(), shape.training_shapes());
-    if (file.has(make_tag("TXRG"))) {
-      const TextureRegressor regressor = TextureRegressor::read(file);
-      const TextureModel& frame = regressor.texture();
-      std::printf("texture regressor: %d x %d frame, %d pixels, %d features (%s), %d landmarks, %d training fits\n",
-                  frame.warp().frame_size().width, frame.warp().frame_size().height, regressor.num_pixels(),
-                  regressor.num_features(), to_string(regressor.feature_options()).c_str(), regressor.num_points(),
-                  regressor.training_fits());
+    // A face model, or its first parts alone (a shape model, with or without the texture).
+    FaceModel model;
+    if (file.has(make_tag("PTCH"))) {
+      model = FaceModel::read(file);
+    } else {
+      model.shape = ShapeModel::read(file);
+      if (file.has(make_tag("TEXR"))) model.texture = TextureModel::read(file);
+      if (file.has(make_tag("TXRG"))) model.texture_regressor = TextureRegressor::read(file);
     }
-    if (file.has(make_tag("TEXR"))) {
-      const TextureModel texture = TextureModel::read(file);
-      std::printf("texture model: %d x %d frame, %zu triangles, %d pixels, %d modes, %.1f%% of variance, %d images\n",
-                  texture.warp().frame_size().width, texture.warp().frame_size().height,
-                  texture.warp().triangles().size(), texture.num_pixels(), texture.num_modes(),
-                  100 * texture.variance_fraction(), texture.training_images());
+    std::printf("%s", face_model_report(model).c_str());
+    if (!model.texture.empty()) {
+      const TextureModel& texture = model.texture;
       if (!figures.empty()) {
         std::error_code ec;
         std::filesystem::create_directories(figures, ec);

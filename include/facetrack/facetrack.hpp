@@ -39,6 +39,7 @@
 #include "facetrack/track/face_detector.hpp"
 #include "facetrack/track/face_initialiser.hpp"
 #include "facetrack/track/face_model.hpp"
+#include "facetrack/track/face_model_training.hpp"
 #include "facetrack/track/head_pose.hpp"
 #include "facetrack/track/image_aligner.hpp"
 #include "facetrack/track/profile_views.hpp"

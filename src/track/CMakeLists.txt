@@ -1,5 +1,5 @@
 facetrack_add_library(NAME facetrack_track
-  SOURCES face_detector.cpp face_initialiser.cpp face_model.cpp image_aligner.cpp drawing.cpp head_pose.cpp
+  SOURCES face_detector.cpp face_initialiser.cpp face_model.cpp face_model_training.cpp face_model_report.cpp image_aligner.cpp drawing.cpp head_pose.cpp
           tracker.cpp profile_views.cpp start_regressor.cpp
   PUBLIC_DEPS facetrack_fit facetrack_patches facetrack_models facetrack_core opencv_core
   PRIVATE_DEPS opencv_imgproc opencv_objdetect OpenMP::OpenMP_CXX)

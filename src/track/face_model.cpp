@@ -14,41 +14,45 @@ namespace fs = std::filesystem;
 namespace facetrack {
 
 FaceModel FaceModel::load(const fs::path& path) {
-  const ModelFile file = ModelFile::load(path);
+  return read(ModelFile::load(path));
+}
+
+FaceModel FaceModel::read(const ModelFile& file) {
+  const std::string path = file.source();
   FaceModel model;
   model.shape = ShapeModel::read(file);
   model.patches = PatchExperts::read(file);
   model.initialiser = FaceInitialiser::read(file);
   if (file.has(make_tag("TEXR"))) model.texture = TextureModel::read(file);
   if (file.has(make_tag("PTVP")) != file.has(make_tag("PTVN")))
-    throw Error(path.string() + ": corrupt model (only one of the two profile views)");
+    throw Error(path + ": corrupt model (only one of the two profile views)");
   if (file.has(make_tag("PTVP"))) {
     model.profiles.positive_yaw = PatchExperts::read(file, "PTVP");
     model.profiles.negative_yaw = PatchExperts::read(file, "PTVN");
     for (const PatchExperts* view : {&model.profiles.positive_yaw, &model.profiles.negative_yaw})
       if (view->num_landmarks() != model.shape.num_points())
-        throw Error(path.string() + ": corrupt model (a profile view and the shape model disagree on the landmarks)");
+        throw Error(path + ": corrupt model (a profile view and the shape model disagree on the landmarks)");
   }
   if (file.has(make_tag("SREG"))) {
     model.start_regressor = StartRegressor::read(file);
     if (model.start_regressor.num_points() != model.shape.num_points() ||
         model.start_regressor.shape_modes() > model.shape.num_modes())
-      throw Error(path.string() + ": corrupt model (start regressor and shape model disagree)");
+      throw Error(path + ": corrupt model (start regressor and shape model disagree)");
   }
   if (file.has(make_tag("TXRG"))) {
     model.texture_regressor = TextureRegressor::read(file);
     if (model.texture_regressor.num_points() != model.shape.num_points())
-      throw Error(path.string() + ": corrupt model (texture regressor and shape model disagree on the landmarks)");
+      throw Error(path + ": corrupt model (texture regressor and shape model disagree on the landmarks)");
   }
   if (file.has(make_tag(HeadPoseEstimator::kSectionTag))) {
     model.head_pose = HeadPoseEstimator::read(file);
     if (model.head_pose.mean_head().rows() != model.shape.num_points())
-      throw Error(path.string() + ": corrupt model (mean 3D head and shape model disagree on the landmarks)");
+      throw Error(path + ": corrupt model (mean 3D head and shape model disagree on the landmarks)");
   }
   if (model.patches.num_landmarks() != model.shape.num_points())
-    throw Error(path.string() + ": corrupt model (patch experts and shape model disagree on the landmarks)");
+    throw Error(path + ": corrupt model (patch experts and shape model disagree on the landmarks)");
   if (!model.texture.empty() && model.texture.warp().reference().rows() != model.shape.num_points())
-    throw Error(path.string() + ": corrupt model (texture frame and shape model disagree on the landmarks)");
+    throw Error(path + ": corrupt model (texture frame and shape model disagree on the landmarks)");
   return model;
 }
 

@@ -16,6 +16,8 @@
 
 namespace facetrack {
 
+class ModelFile;
+
 struct FaceModel {
   ShapeModel shape;
   TextureModel texture;  // may be empty in models trained without it
@@ -39,6 +41,8 @@ struct FaceModel {
   // Reads and checks every section; throws Error naming the file and what is wrong (not a
   // model, a model without patch experts, newer or corrupt sections, parts that disagree).
   static FaceModel load(const std::filesystem::path& path);
+  // The same from a loaded file (its source() names it in the messages).
+  static FaceModel read(const ModelFile& file);
   // Written to a temporary name and renamed.
   void save(const std::filesystem::path& path) const;
 };

@@ -1,0 +1,128 @@
+#pragma once
+// Training a whole face model, as ft-train does: the order of the stages, what may be taken
+// from an earlier model, what is left out when there are too few faces, and the summary that
+// ft-train prints (and ft-inspect prints again from a model file).
+//
+// The stages, in their order (each section of docs/model-format.md):
+//   1. the shape model (SHAP) from the labelled shapes;
+//   2. the texture model (TEXR) and 3. the patch experts (PTCH) from the images and that model;
+//   4. the profile views (PTVP, PTVN) on the faces the mean 3D head finds turned;
+//   5. the texture regressor (TXRF, TXRG) from the CLM's fits with those patch experts;
+//   6. the detector-box initialiser (INIT) from the detector run over the images;
+//   7. the start regressor (SREG) from the detector's starts.
+// The mean 3D head itself is stored too (HEAD), so that the model gives a head pose anywhere.
+// With a base model, stages 1-4 (and its mean head) are taken from it; with an initialiser
+// source, stage 6 is, and stage 7 when the two shape models are the same.
+
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "facetrack/core/dataset.hpp"
+#include "facetrack/fit/texture_regressor_training.hpp"
+#include "facetrack/models/shape_model_training.hpp"
+#include "facetrack/models/texture_model_training.hpp"
+#include "facetrack/patches/patch_expert_training.hpp"
+#include "facetrack/track/face_detector.hpp"
+#include "facetrack/track/face_model.hpp"
+#include "facetrack/track/profile_views.hpp"
+#include "facetrack/track/start_regressor.hpp"
+
+namespace facetrack {
+
+struct FaceModelTrainingOptions {
+  // Each stage's options. Their add_mirrored fields are set from add_mirrored below; the patch
+  // experts' seed is the seed of the training's random choices (negatives, held-out images).
+  ShapeModelTrainingOptions shape;
+  TextureModelTrainingOptions texture;
+  PatchTrainingOptions patches;
+  ProfileViewOptions profile_views;
+  TextureRegressorTrainingOptions texture_regressor;
+  FaceDetectorOptions detector;
+  StartRegressorOptions start_regressor;
+
+  // The stages that may be left out: without the profile views the fitter has the frontal patch
+  // experts only; without the texture regressor clm+aam takes the paper's project-out step;
+  // without the start regressor the fit starts from the box placement alone.
+  bool train_profile_views = true;
+  bool train_texture_regressor = true;
+  bool train_start_regressor = true;
+  // Add the mirror image of every training face, in every stage that takes them.
+  bool add_mirrored = true;
+
+  // A 3D landmark file of a mean head (read_landmarks_3d; the ICT avatar's
+  // ibug68_mean_neutral.txt): the training faces' yaw for the profile views, and the model's
+  // mean head (HEAD). Empty: none, so no profile views, and no HEAD unless the base model has one.
+  std::filesystem::path mean_head;
+  // A face model to take the shape and texture models, the patch experts, the profile views and
+  // (when mean_head is empty) the mean head from: only the texture regressor, the initialiser and
+  // the start regressor are trained (for another detector, to try their options, or to add a
+  // texture regressor to an older model). Empty: train everything.
+  std::filesystem::path base_model;
+  // A face model to take the detector-box initialiser from instead of running the detector over
+  // the training images again (it depends only on the detector and the data), and its start
+  // regressor when its shape model is the new one's (the start regressor predicts that shape
+  // model's parameters). Empty: run the detector.
+  std::filesystem::path initialiser_from;
+
+  void validate() const;  // throws Error
+};
+
+// What a training run did, besides the model: what ft-train reports.
+struct FaceModelTrainingSummary {
+  FaceModelTrainingOptions options;     // as used (every stage's add_mirrored set)
+  int images = 0;                       // training images
+  std::vector<DatasetProblem> skipped;  // images the dataset left out (DatasetOptions::skip_bad)
+  // Profile views: the faces per view found turned beyond options.profile_views.min_yaw_degrees
+  // (also when too few to train them); -1 when not attempted or taken from the base model.
+  int profile_faces = -1;
+  TextureRegressorSummary texture_regressor;  // training_fits 0 when none was trained
+  StartRegressorSummary start_regressor;      // held_out_nme empty when none was trained
+  // Where the mean head came from: options.mean_head, options.base_model, or empty for none.
+  std::filesystem::path mean_head_source;
+  // What was left out and why (too few faces, a start regressor of another shape model, no mean
+  // head), one sentence each.
+  std::vector<std::string> warnings;
+};
+
+struct FaceModelTraining {
+  FaceModel model;
+  FaceModelTrainingSummary summary;
+  // The summary ft-train prints: face_model_report(model, &summary).
+  std::string report() const;
+};
+
+// `progress(stage, done, total)`: the stage's name and how far it is (optional).
+using TrainingProgress = std::function<void(const std::string& stage, int done, int total)>;
+
+class FaceModelTrainer {
+ public:
+  // Validates `options` and reads every file they name (the base model, the initialiser's
+  // source, the mean head) and the detector's cascades: a bad one throws Error here, before any
+  // image is loaded.
+  explicit FaceModelTrainer(FaceModelTrainingOptions options);
+
+  // Trains on `dataset` (images loaded, 8-bit grey; its problems go into the summary). Throws
+  // Error for an empty dataset and for what a stage refuses (e.g. a detector that finds none of
+  // the faces).
+  FaceModelTraining train(const Dataset& dataset, const TrainingProgress& progress = {}) const;
+
+ private:
+  FaceModelTrainingOptions options_;
+  std::optional<FaceModel> base_model_, initialiser_source_;
+  HeadPoseEstimator mean_head_;  // from options_.mean_head; empty when none is given
+};
+
+// FaceModelTrainer(options).train(dataset, progress).
+FaceModelTraining train_face_model(const Dataset& dataset, const FaceModelTrainingOptions& options,
+                                   const TrainingProgress& progress = {});
+
+// What a face model holds, one line per part (the model's own numbers: modes, frames, patch
+// scales, profile views, start regressor stages, the detector's training rate, the mean head),
+// with what its training measured when `training` is given. ft-train prints it after training
+// and ft-inspect for a model file; parts a model lacks are "none".
+std::string face_model_report(const FaceModel& model, const FaceModelTrainingSummary* training = nullptr);
+
+}  // namespace facetrack

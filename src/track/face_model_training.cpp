@@ -1,0 +1,184 @@
+#include "facetrack/track/face_model_training.hpp"
+
+#include <cstdio>
+
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/landmarks.hpp"
+
+namespace facetrack {
+
+namespace {
+
+// The options with every stage's add_mirrored set from the training's.
+FaceModelTrainingOptions with_mirroring(FaceModelTrainingOptions options) {
+  options.shape.add_mirrored = options.texture.add_mirrored = options.patches.add_mirrored =
+      options.texture_regressor.add_mirrored = options.start_regressor.add_mirrored = options.add_mirrored;
+  return options;
+}
+
+// A stage's progress as a (done, total) callback.
+std::function<void(int, int)> stage_progress(const TrainingProgress& progress, const std::string& stage) {
+  return [&progress, stage](int done, int total) {
+    if (progress) progress(stage, done, total);
+  };
+}
+
+// Stages 1-3: the shape model, the texture model and the frontal patch experts.
+void train_frontal_models(const Dataset& dataset, const FaceModelTrainingOptions& options,
+                          const TrainingProgress& progress, FaceModel& model) {
+  const auto shape_progress = stage_progress(progress, "shape model");
+  shape_progress(0, 1);
+  std::vector<Shape2D> shapes;
+  for (const auto& item : dataset.items) shapes.push_back(item.shape);
+  model.shape = train_shape_model(shapes, options.shape);
+  shape_progress(1, 1);
+
+  model.texture = train_texture_model(dataset.items, model.shape, options.texture,
+                                      stage_progress(progress, "texture model: sampling images"));
+  model.patches = train_patch_experts(dataset.items, model.shape, options.patches, progress);
+}
+
+bool has_mean_head_points(const Dataset& dataset) {
+  return dataset.items.front().shape.rows() == ibug68::kNumPoints;
+}
+
+// Stage 4: the profile views on the faces the mean head finds turned.
+void train_views(const Dataset& dataset, const FaceModelTrainingOptions& options, const HeadPoseEstimator& mean_head,
+                 const TrainingProgress& progress, FaceModel& model, FaceModelTrainingSummary& summary) {
+  if (!options.train_profile_views || mean_head.empty()) return;
+  model.profiles =
+      train_profile_views(dataset.items, model.shape, mean_head, options.patches, options.profile_views, progress);
+  summary.profile_faces = model.profiles.training_faces;
+}
+
+// Stage 5: the texture regressor, from the CLM's fits with the model's patch experts. A base
+// model's regressor is replaced too: it belongs to the fits of the patch experts.
+void train_regressor(const Dataset& dataset, const FaceModelTrainingOptions& options, const TrainingProgress& progress,
+                     FaceModel& model, FaceModelTrainingSummary& summary) {
+  model.texture_regressor = {};
+  if (!options.train_texture_regressor) return;
+  if (dataset.items.size() < static_cast<std::size_t>(kTextureRegressorMinFaces)) {
+    summary.warnings.push_back(std::to_string(dataset.items.size()) + " training faces, fewer than the " +
+                               std::to_string(kTextureRegressorMinFaces) +
+                               " a texture regressor needs, so none is trained");
+    return;
+  }
+  model.texture_regressor = train_texture_regressor(
+      dataset.items, model.shape, model.patches, options.texture_regressor, &summary.texture_regressor,
+      stage_progress(progress, "texture regressor: CLM fits of the training faces"));
+}
+
+bool same_matrix(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() && a == b;
+}
+
+// Stage 6 (and 7) from another model: its initialiser, and its start regressor when it predicts
+// the parameters of this shape model (the placement depends on the detector and the data alone).
+void take_initialiser(const FaceModel& source, const FaceModelTrainingOptions& options, FaceModel& model,
+                      FaceModelTrainingSummary& summary) {
+  model.initialiser = source.initialiser;
+  if (!options.train_start_regressor || source.start_regressor.empty()) return;
+  if (same_matrix(source.shape.mean(), model.shape.mean()) && same_matrix(source.shape.basis(), model.shape.basis()))
+    model.start_regressor = source.start_regressor;
+  else
+    summary.warnings.push_back(options.initialiser_from.string() +
+                               "'s start regressor belongs to another shape model, so none is copied");
+}
+
+// Stages 6 and 7: the detector over the training images, its box placements, and the start
+// regressor from the starts of the faces it found.
+void train_initialisation(const Dataset& dataset, const FaceModelTrainingOptions& options,
+                          const TrainingProgress& progress, FaceModel& model, FaceModelTrainingSummary& summary) {
+  std::vector<std::optional<FaceDetection>> detections;
+  model.initialiser =
+      train_face_initialiser(dataset.items, model.shape, options.detector,
+                             stage_progress(progress, "face detector on the training images"), &detections);
+  if (!options.train_start_regressor) return;
+  std::vector<StartTrainingFace> faces;
+  for (std::size_t i = 0; i < dataset.items.size(); ++i)
+    if (detections[i]) faces.push_back({&dataset.items[i], model.initialiser.initial(*detections[i])});
+  if (faces.size() < static_cast<std::size_t>(kStartRegressorMinFaces)) {
+    summary.warnings.push_back("the detector found " + std::to_string(faces.size()) +
+                               " training faces, fewer than the " + std::to_string(kStartRegressorMinFaces) +
+                               " a start regressor needs, so none is trained");
+    return;
+  }
+  model.start_regressor = train_start_regressor(faces, model.shape, options.start_regressor, &summary.start_regressor,
+                                                stage_progress(progress, "start regressor stages"));
+}
+
+}  // namespace
+
+void FaceModelTrainingOptions::validate() const {
+  shape.validate();
+  texture.validate();
+  patches.validate();
+  profile_views.validate();
+  texture_regressor.validate();
+  detector.validate();
+  start_regressor.validate();
+}
+
+std::string FaceModelTraining::report() const {
+  return face_model_report(model, &summary);
+}
+
+FaceModelTrainer::FaceModelTrainer(FaceModelTrainingOptions options) : options_(with_mirroring(std::move(options))) {
+  options_.validate();
+  if (!options_.base_model.empty()) base_model_ = FaceModel::load(options_.base_model);
+  if (!options_.initialiser_from.empty()) {
+    initialiser_source_ = FaceModel::load(options_.initialiser_from);
+  } else {
+    const FaceDetector check(options_.detector);  // a cascade that does not load fails here
+  }
+  if (!options_.mean_head.empty()) mean_head_ = HeadPoseEstimator::load_landmarks_3d(options_.mean_head);
+}
+
+FaceModelTraining FaceModelTrainer::train(const Dataset& dataset, const TrainingProgress& progress) const {
+  if (dataset.items.empty()) throw Error("face model training: no training images");
+  FaceModelTraining result;
+  FaceModel& model = result.model;
+  FaceModelTrainingSummary& summary = result.summary;
+  summary.options = options_;
+  summary.images = static_cast<int>(dataset.items.size());
+  summary.skipped = dataset.problems;
+
+  // The mean head needs the 68 iBUG points; another markup trains without it.
+  HeadPoseEstimator mean_head = mean_head_;
+  if (!mean_head.empty() && !has_mean_head_points(dataset)) {
+    summary.warnings.push_back("the training shapes have " + std::to_string(dataset.items.front().shape.rows()) +
+                               " points, not the mean 3D head's 68, so no profile views and no mean head");
+    mean_head = {};
+  }
+  if (base_model_) {
+    model = *base_model_;
+    model.start_regressor = {};
+    if (!mean_head.empty()) model.head_pose = mean_head;
+    summary.mean_head_source = mean_head.empty() ? options_.base_model : options_.mean_head;
+  } else {
+    train_frontal_models(dataset, options_, progress, model);
+    train_views(dataset, options_, mean_head, progress, model, summary);
+    model.head_pose = mean_head;
+    summary.mean_head_source = options_.mean_head;
+  }
+  if (model.head_pose.empty()) {
+    summary.mean_head_source.clear();
+    const bool views_lost = !base_model_ && options_.train_profile_views;
+    summary.warnings.push_back(std::string("no mean 3D head, so the model has ") +
+                               (views_lost ? "no profile views and " : "") +
+                               "no head pose of its own (a tracker then needs a 3D landmark file)");
+  }
+  train_regressor(dataset, options_, progress, model, summary);
+  if (initialiser_source_)
+    take_initialiser(*initialiser_source_, options_, model, summary);
+  else
+    train_initialisation(dataset, options_, progress, model, summary);
+  return result;
+}
+
+FaceModelTraining train_face_model(const Dataset& dataset, const FaceModelTrainingOptions& options,
+                                   const TrainingProgress& progress) {
+  return FaceModelTrainer(options).train(dataset, progress);
+}
+
+}  // namespace facetrack

@@ -1,0 +1,308 @@
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <fstream>
+#include <random>
+
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/model_file.hpp"
+#include "facetrack/track/face_model_training.hpp"
+#include "model_fixtures.hpp"
+#include "synthetic_faces.hpp"
+#include "test_data.hpp"
+#include "track_fixtures.hpp"
+
+using namespace facetrack;
+using namespace facetrack::testing;
+
+namespace {
+
+constexpr double kRadians = 3.14159265358979323846 / 180.0;
+
+const Points3D& mean_head() {
+  static const Points3D head = mean_head_from(synthetic_face(0, 0));
+  return head;
+}
+
+// Blob faces of the mean head turned by up to 40 degrees either way (so that some are profile
+// faces), in 240 x 240 images, with their labels.
+Dataset turned_blob_faces(int n, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  Dataset dataset;
+  for (int k = 0; k < n; ++k) {
+    WeakPerspectivePose pose;
+    pose.rotation = {8 * kRadians * u(rng), 40 * kRadians * u(rng), 6 * kRadians * u(rng)};
+    pose.scale = 1.5 + 0.1 * u(rng);
+    pose.translation = {120 + 6 * u(rng), 125 + 6 * u(rng)};
+    LabelledImage item;
+    item.name = "blob" + std::to_string(k);
+    item.shape = pose.project(mean_head());
+    item.image = render_blob_face(item.shape, cv::Size(240, 240), rng);
+    dataset.items.push_back(std::move(item));
+  }
+  return dataset;
+}
+
+// Small and quick stages; mirrors left out (they only double the work here).
+FaceModelTrainingOptions quick_options() {
+  FaceModelTrainingOptions options;
+  options.add_mirrored = false;
+  options.patches.scales = {25.0, 40.0};
+  options.profile_views.min_faces = 5;
+  options.texture_regressor.starts_per_face = 1;
+  options.texture_regressor.fit.windows = {15, 9};
+  options.texture_regressor.texture.frame_inter_ocular = 12.0;
+  return options;
+}
+
+// What training needs besides the images, in files: the mean head, and a model to take the
+// detector-box initialiser from (the face detector finds no blob faces). The source's start
+// regressor (all zero weights) predicts the parameters of the shape model that `options` trains
+// from `dataset`, so it is copied.
+struct Sources {
+  TempDir dir;
+  std::filesystem::path mean_head, initialiser;
+};
+
+const Sources& sources(const Dataset& dataset, const FaceModelTrainingOptions& options) {
+  static Sources s;
+  if (!s.initialiser.empty()) return s;
+  s.mean_head = s.dir / "mean_head.txt";
+  write_landmarks_3d(s.mean_head, mean_head());
+  FaceModel source;
+  std::vector<Shape2D> shapes;
+  for (const auto& item : dataset.items) shapes.push_back(item.shape);
+  ShapeModelTrainingOptions shape_options = options.shape;
+  shape_options.add_mirrored = options.add_mirrored;
+  source.shape = train_shape_model(shapes, shape_options);
+  PatchTrainingOptions patch_options;
+  patch_options.scales = {25.0};
+  patch_options.patch_size = 5;
+  source.patches =
+      train_patch_experts({dataset.items.begin(), dataset.items.begin() + 10}, source.shape, patch_options);
+  BoxPlacement frontal;
+  frontal.scale_per_width = 0.4;
+  frontal.samples = 30;
+  source.initialiser = FaceInitialiser(frontal, {}, 0.9);
+  StartRegressorStage stage;
+  stage.crop_size = 32;
+  stage.model_to_crop = SimilarityTransform::from_scale_rotation(10.0, 0.0, 0.0, 0.0);
+  const int features = StartRegressor::feature_size(stage.kind, stage.crop_size, 68);
+  stage.weights = Eigen::MatrixXf::Zero(features + 1, 4 + 2);
+  source.start_regressor = StartRegressor(68, 2, {stage});
+  s.initialiser = s.dir / "source.ftm";
+  source.save(s.initialiser);
+  return s;
+}
+
+struct Trained {
+  Dataset dataset;
+  FaceModelTrainingOptions options;
+  FaceModelTraining training;
+};
+
+// One training run of every stage but the detector's, shared by the tests below.
+const Trained& trained() {
+  static const Trained t = [] {
+    Trained out;
+    out.dataset = turned_blob_faces(30, 5);
+    out.options = quick_options();
+    const Sources& files = sources(out.dataset, out.options);
+    out.options.mean_head = files.mean_head;
+    out.options.initialiser_from = files.initialiser;
+    out.training = train_face_model(out.dataset, out.options);
+    return out;
+  }();
+  return t;
+}
+
+std::vector<std::uint8_t> saved_bytes(const FaceModel& model, const TempDir& dir, const std::string& name) {
+  model.save(dir / name);
+  std::ifstream in(dir / name, std::ios::binary);
+  return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+}  // namespace
+
+TEST_CASE("face model training: every stage, in order, from blob faces and the files it is given") {
+  const Trained& t = trained();
+  const FaceModel& model = t.training.model;
+  const FaceModelTrainingSummary& summary = t.training.summary;
+  CHECK(model.shape.num_points() == 68);
+  CHECK(model.shape.training_shapes() == 30);  // without mirrors
+  CHECK(model.texture.num_modes() > 0);
+  CHECK(model.patches.num_scales() == 2);
+  // Profile views on the faces turned beyond 25 degrees (about 3 in 8 of them).
+  CHECK(summary.profile_faces >= 5);
+  REQUIRE_FALSE(model.profiles.empty());
+  CHECK(model.profiles.positive_yaw.num_scales() == 2);
+  // The texture regressor from the CLM's fits with these patch experts.
+  CHECK(summary.texture_regressor.training_fits == 30);
+  CHECK_FALSE(model.texture_regressor.empty());
+  // The initialiser and the start regressor of the source (same shape model).
+  const FaceModel source = FaceModel::load(t.options.initialiser_from);
+  CHECK(model.initialiser.frontal().scale_per_width == source.initialiser.frontal().scale_per_width);
+  CHECK(model.start_regressor.num_stages() == 1);
+  // The mean head, as read from its file.
+  CHECK(model.head_pose.mean_head().isApprox(mean_head(), 1e-14));
+  CHECK(summary.mean_head_source == t.options.mean_head);
+  CHECK(summary.warnings.empty());
+  // The model file keeps all of it, HEAD included.
+  TempDir dir;
+  model.save(dir / "m.ftm");
+  const FaceModel back = FaceModel::load(dir / "m.ftm");
+  CHECK(back.head_pose.mean_head() == model.head_pose.mean_head());
+  CHECK_FALSE(back.profiles.empty());
+}
+
+TEST_CASE("face model training: the same data and options give the same bytes") {
+  const Trained& t = trained();
+  const FaceModelTraining again = train_face_model(t.dataset, t.options);
+  TempDir dir;
+  CHECK(saved_bytes(again.model, dir, "a.ftm") == saved_bytes(t.training.model, dir, "b.ftm"));
+}
+
+TEST_CASE("face model training: the report says what each part is and what training measured") {
+  const Trained& t = trained();
+  const std::string report = t.training.report();
+  INFO(report);
+  CHECK_THAT(report, Catch::StartsWith("training images: 30 used, 0 skipped\nshape model: 68 points, "));
+  CHECK_THAT(report, Catch::Contains("texture regressor: 30 training fits, on intensities + gradient histograms"));
+  CHECK_THAT(report, Catch::Contains("patch experts: 68 landmarks x 2 scales (IOD 25 40 px), 11 x 11 patches"));
+  CHECK_THAT(report, Catch::Contains("profile views: yaw beyond +-25 degrees, " +
+                                     std::to_string(t.training.summary.profile_faces) + " faces per view"));
+  CHECK_THAT(report, Catch::Contains("start regressor: 1 global and 0 local stages, 2 shape modes\n"));
+  CHECK_THAT(report, Catch::Contains("(from " + t.options.initialiser_from.string() + ")"));
+  CHECK_THAT(report, Catch::EndsWith("mean 3D head: 68 points, for the head pose and the profile views' yaw (from " +
+                                     t.options.mean_head.string() + ")\n"));
+  // From the model alone (ft-inspect): its own numbers, the same lines where they are the same.
+  const std::string from_file = face_model_report(t.training.model);
+  INFO(from_file);
+  CHECK_THAT(from_file, Catch::StartsWith("shape model: 68 points, "));
+  CHECK_THAT(from_file, Catch::Contains("profile views: one each way, 68 landmarks x 2 scales"));
+  CHECK_THAT(from_file, Catch::Contains("features (intensities + gradient histograms"));
+  CHECK_THAT(from_file, Catch::EndsWith("mean 3D head: 68 points, for the head pose and the profile views' yaw\n"));
+  CHECK_THAT(face_model_report(FaceModel()),
+             Catch::Contains("patch experts: none\n") && Catch::Contains("mean 3D head: none"));
+}
+
+TEST_CASE("face model training: a base model's parts are taken, the rest retrained") {
+  const Trained& t = trained();
+  TempDir dir;
+  t.training.model.save(dir / "base.ftm");
+  FaceModelTrainingOptions options = t.options;
+  options.base_model = dir / "base.ftm";
+  options.mean_head.clear();  // the base model's is kept
+  options.texture_regressor.ridge = 30.0;
+  const FaceModelTraining again = train_face_model(t.dataset, options);
+  const FaceModel& model = again.model;
+  CHECK(model.shape.mean() == t.training.model.shape.mean());
+  CHECK(cv::norm(model.patches.scale(0).experts[0].weights[0], t.training.model.patches.scale(0).experts[0].weights[0],
+                 cv::NORM_INF) == 0.0);
+  CHECK_FALSE(model.profiles.empty());
+  CHECK(model.head_pose.mean_head() == t.training.model.head_pose.mean_head());
+  CHECK(again.summary.mean_head_source == options.base_model);
+  CHECK(again.summary.profile_faces == -1);
+  // The texture regressor is trained again (here with another ridge), the start regressor taken
+  // from the initialiser's source again.
+  CHECK(again.summary.texture_regressor.training_fits == 30);
+  CHECK_FALSE(model.texture_regressor.weights().isApprox(t.training.model.texture_regressor.weights()));
+  CHECK(model.start_regressor.num_stages() == 1);
+  CHECK_THAT(again.report(), Catch::Contains("profile views: yes (from " + options.base_model.string() + ")"));
+}
+
+TEST_CASE("face model training: what is left out, and why") {
+  const Trained& t = trained();
+  SECTION("a start regressor of another shape model is not copied") {
+    FaceModelTrainingOptions options = t.options;
+    options.shape.variance_fraction = 0.8;
+    options.train_profile_views = false;
+    options.train_texture_regressor = false;
+    const FaceModelTraining other = train_face_model(t.dataset, options);
+    CHECK(other.model.start_regressor.empty());
+    REQUIRE(other.summary.warnings.size() == 1);
+    CHECK_THAT(other.summary.warnings[0],
+               Catch::Contains("source.ftm's start regressor belongs to another shape model"));
+    CHECK(other.model.texture_regressor.empty());
+    CHECK(other.model.profiles.empty());
+    CHECK_THAT(other.report(), Catch::Contains("profile views: not trained\n") &&
+                                   Catch::Contains("texture regressor: none\n") &&
+                                   Catch::Contains("start regressor: none\n"));
+  }
+  SECTION("too few faces for a texture regressor, too few turned ones for profile views") {
+    Dataset few = turned_blob_faces(12, 6);
+    FaceModelTrainingOptions options = t.options;
+    options.profile_views.min_faces = 30;
+    options.train_start_regressor = false;
+    const FaceModelTraining small = train_face_model(few, options);
+    CHECK(small.model.texture_regressor.empty());
+    CHECK(small.model.profiles.empty());
+    REQUIRE(small.summary.warnings.size() == 1);
+    CHECK(small.summary.warnings[0] ==
+          "12 training faces, fewer than the 20 a texture regressor needs, so none is trained");
+    CHECK_THAT(small.report(), Catch::Contains("profile views: none (" + std::to_string(small.summary.profile_faces) +
+                                               " faces turned beyond 25 degrees, fewer than 30)"));
+  }
+  SECTION("no mean head: no profile views and no head pose of the model's own") {
+    FaceModelTrainingOptions options = t.options;
+    options.mean_head.clear();
+    options.train_texture_regressor = false;
+    const FaceModelTraining headless = train_face_model(t.dataset, options);
+    CHECK(headless.model.head_pose.empty());
+    CHECK(headless.model.profiles.empty());
+    REQUIRE(headless.summary.warnings.size() == 1);
+    CHECK_THAT(headless.summary.warnings[0], Catch::Contains("no profile views and no head pose of its own"));
+    CHECK_THAT(headless.report(), Catch::Contains("mean 3D head: none"));
+  }
+}
+
+TEST_CASE("face model training: bad options and files are refused before any image is seen") {
+  TempDir dir;
+  FaceModelTrainingOptions options;
+  options.shape.variance_fraction = 1.5;
+  CHECK_THROWS_AS(FaceModelTrainer(options), Error);
+  options = {};
+  std::ofstream(dir / "garbage.ftm") << "not a model";
+  options.base_model = dir / "garbage.ftm";
+  CHECK_THROWS_WITH(FaceModelTrainer(options), Catch::Contains("garbage.ftm") && Catch::Contains("not a facetrack"));
+  options = {};
+  options.initialiser_from = dir / "missing.ftm";
+  CHECK_THROWS_WITH(FaceModelTrainer(options), Catch::Contains("missing.ftm"));
+  options = {};
+  options.mean_head = dir / "head.txt";
+  CHECK_THROWS_WITH(FaceModelTrainer(options), Catch::Contains("head.txt: 3D landmark file not found"));
+  options = {};
+  options.detector.frontal_cascade = dir / "no-cascade.xml";
+  CHECK_THROWS_WITH(FaceModelTrainer(options), Catch::Contains("no-cascade.xml"));
+  CHECK_THROWS_WITH(train_face_model(Dataset(), FaceModelTrainingOptions()), Catch::Contains("no training images"));
+}
+
+TEST_CASE("face model training: the detector's stages on real faces, and too few of them for a start regressor",
+          "[shared]") {
+  FACETRACK_REQUIRE_SHARED(data, "data/300w-train");
+  FACETRACK_REQUIRE_SHARED(fit_list, "data/300w-train-fit.txt");
+  // The first 12 faces of the fit split: fewer than a texture or start regressor needs.
+  TempDir dir;
+  {
+    std::ifstream in(fit_list);
+    std::ofstream list(dir / "list.txt");
+    std::string name;
+    for (int i = 0; i < 12 && std::getline(in, name); ++i) list << name << "\n";
+  }
+  DatasetOptions dataset_options;
+  dataset_options.directory = data;
+  dataset_options.list_file = dir / "list.txt";
+  const Dataset dataset = load_dataset(dataset_options);
+  FaceModelTrainingOptions options;
+  options.patches.scales = {25.0};
+  options.train_profile_views = false;
+  const FaceModelTraining training = train_face_model(dataset, options);
+  CHECK(training.model.initialiser.frontal().samples > 0);
+  CHECK(training.model.start_regressor.empty());
+  CHECK(training.model.texture_regressor.empty());
+  bool start_warning = false;
+  for (const auto& warning : training.summary.warnings)
+    start_warning = start_warning || warning.find("a start regressor needs, so none is trained") != std::string::npos;
+  CHECK(start_warning);
+  CHECK_THAT(training.report(), Catch::Contains("face detector: found "));
+}

@@ -19,17 +19,28 @@ struct ToolRun {
   std::string output;  // stdout and stderr together
 };
 
-// Runs "<bin>/<command line>" through the shell and collects what it printed.
-inline ToolRun run_tool(const std::string& command_line) {
-  const std::string command = std::string(FACETRACK_BIN_DIR) + "/" + command_line + " 2>&1 </dev/null";
+// Runs a shell command and collects what it printed (stdout and stderr).
+inline ToolRun run_shell(const std::string& command) {
   ToolRun result;
-  FILE* pipe = popen(command.c_str(), "r");
+  FILE* pipe = popen((command + " 2>&1 </dev/null").c_str(), "r");
   REQUIRE(pipe);
   char buffer[4096];
   while (std::fgets(buffer, sizeof buffer, pipe)) result.output += buffer;
   const int status = pclose(pipe);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;
+}
+
+// Runs "<bin>/<command line>" through the shell and collects what it printed.
+inline ToolRun run_tool(const std::string& command_line) {
+  return run_shell(std::string(FACETRACK_BIN_DIR) + "/" + command_line);
+}
+
+// The same, run from `folder` with FACETRACK_DATA and FACETRACK_MODEL unset: as a user runs an
+// installed tool from anywhere, without the shared data beside it.
+inline ToolRun run_tool_in(const std::filesystem::path& folder, const std::string& command_line) {
+  return run_shell("cd '" + folder.string() + "' && env -u FACETRACK_DATA -u FACETRACK_MODEL " +
+                   std::string(FACETRACK_BIN_DIR) + "/" + command_line);
 }
 
 // Links the first `n` images of the shared fit split (and their .pts) into `dir`; false (and a

@@ -29,9 +29,9 @@
 #include <vector>
 
 #include "facetrack/core/geometry.hpp"
+#include "facetrack/core/geometry3d.hpp"
 #include "facetrack/retarget/animation_prior.hpp"
 #include "facetrack/retarget/key_shapes.hpp"
-#include "facetrack/retarget/weak_perspective.hpp"
 
 namespace facetrack {
 
@@ -48,9 +48,9 @@ struct RetargetOptions {
   // on the same side: "Left" with "Left", "Right" with "Right", and unsided names with all).
   double antagonist_weight = 5.0;
   std::vector<std::pair<std::string, std::string>> antagonists = {
-      {"eyeWide", "eyeSquint"},  {"eyeWide", "eyeBlink"},       {"mouthSmile", "mouthFrown"},
-      {"browDown", "browOuterUp"}, {"browDown", "browInnerUp"}, {"jawLeft", "jawRight"},
-      {"mouthLeft", "mouthRight"}, {"mouthPucker", "mouthStretch"}, {"mouthPucker", "mouthSmile"},
+      {"eyeWide", "eyeSquint"},     {"eyeWide", "eyeBlink"},         {"mouthSmile", "mouthFrown"},
+      {"browDown", "browOuterUp"},  {"browDown", "browInnerUp"},     {"jawLeft", "jawRight"},
+      {"mouthLeft", "mouthRight"},  {"mouthPucker", "mouthStretch"}, {"mouthPucker", "mouthSmile"},
       {"mouthFunnel", "mouthSmile"}};
   // The residuals E is measured in are pixels of a face whose 3D inter-ocular distance (K0's
   // points 36-45) projects to this many pixels, so the weights mean the same at any resolution.

@@ -15,11 +15,11 @@
 #include <string>
 #include <vector>
 
+#include "facetrack/core/geometry3d.hpp"
 #include "facetrack/core/tracking_csv.hpp"
 #include "facetrack/retarget/animation_prior_training.hpp"
 #include "facetrack/retarget/avatar.hpp"
 #include "facetrack/retarget/landmark_model_3d.hpp"
-#include "facetrack/retarget/weak_perspective.hpp"
 
 namespace facetrack {
 

@@ -41,28 +41,24 @@ void FitOptions::validate() const {
     throw Error("fit options: unknown texture descent");
 }
 
-const char* to_string(FitStatus status) {
-  switch (status) {
-    case FitStatus::Converged:
-      return "converged";
-    case FitStatus::MaxIterations:
-      return "max_iterations";
-    case FitStatus::BadStart:
-      return "bad_start";
-    case FitStatus::Diverged:
-      return "diverged";
-  }
-  return "unknown";
+const char* to_string(ResponseApproximation approximation) {
+  return enum_word(approximation);
 }
 
 const char* to_string(FitMethod method) {
-  switch (method) {
-    case FitMethod::Clm:
-      return "clm";
-    case FitMethod::ClmAam:
-      return "clm+aam";
-  }
-  return "unknown";
+  return enum_word(method);
+}
+
+const char* to_string(TextureScaling scaling) {
+  return enum_word(scaling);
+}
+
+const char* to_string(TextureDescent descent) {
+  return enum_word(descent);
+}
+
+const char* to_string(FitStatus status) {
+  return enum_word(status);
 }
 
 Fitter::Fitter(const ShapeModel& shape_model, const PatchExperts& patch_experts, FitOptions options)
@@ -111,6 +107,13 @@ namespace {
 constexpr double kMinPoseScale = 1e-6;
 constexpr double kMaxFrameCoordinate = 1e5;  // reference-frame pixels
 
+// The fit warps the image by the pose's inverse, so a scale of (nearly) zero or a non-finite
+// pose would put the patch lookups at infinite coordinates.
+bool usable_pose(const SimilarityTransform& pose) {
+  return std::isfinite(pose.a) && std::isfinite(pose.b) && std::isfinite(pose.tx) && std::isfinite(pose.ty) &&
+         pose.scale() > kMinPoseScale && pose.scale() < 1.0 / kMinPoseScale;
+}
+
 // The pull of every landmark for one Gauss-Newton step: a target position and a 2x2 weight
 // (inverse covariance) per landmark, in reference-frame pixels.
 struct LandmarkTargets {
@@ -124,6 +127,30 @@ struct LevelState {
   SimilarityTransform pose;  // model -> reference frame
   Eigen::VectorXd params;
 };
+
+// One level's image: warped once into its patch scale's reference frame, with the patch
+// experts' channels and (for a texture level) the texture's image, all in that frame's pixels.
+struct LevelImage {
+  int scale = 0;
+  int window = 0;
+  double temperature = 1.0;
+  ResponseApproximation approximation = ResponseApproximation::Gaussian;
+  SimilarityTransform image_to_frame;
+  std::vector<cv::Mat> channels;
+  bool uses_texture = false;
+  detail::TextureImage texture_image;
+};
+
+// The normal equations of one Gauss-Newton step, h delta = g (g the negative gradient), and the
+// objective at the current estimate.
+struct NormalEquations {
+  Eigen::MatrixXd h;
+  Eigen::VectorXd g;
+  double cost = 0.0;
+};
+
+// How a level ended.
+enum class LevelEnd { Converged, MaxIterations, NonFiniteStep, Diverged };
 
 // d x_i / d (a, b, tx, ty, p) for x_i = Q(m_i + B_i p), stacked for all landmarks (2N x 4+n).
 Eigen::MatrixXd jacobian(const ShapeModel& model, const LevelState& state, const Eigen::VectorXd& local) {
@@ -141,188 +168,283 @@ Eigen::MatrixXd jacobian(const ShapeModel& model, const LevelState& state, const
   return j;
 }
 
+// The patch experts' term of eqs. 12 and 17, 1/2 sum |x_i - u_i|^2_{W_i}, linearised for the
+// first `unknowns` parameters.
+NormalEquations landmark_equations(const Eigen::MatrixXd& j, const Shape2D& current, const LandmarkTargets& targets,
+                                   Eigen::Index unknowns) {
+  NormalEquations equations{Eigen::MatrixXd::Zero(unknowns, unknowns), Eigen::VectorXd::Zero(unknowns), 0.0};
+  for (Eigen::Index i = 0; i < current.rows(); ++i) {
+    const auto ji = j.block(2 * i, 0, 2, unknowns);
+    const Eigen::Vector2d r = targets.target[i] - current.row(i).transpose();
+    const Eigen::Matrix<double, Eigen::Dynamic, 2> jt_w = ji.transpose() * targets.weight[i];
+    equations.h.noalias() += jt_w * ji;
+    equations.g.noalias() += jt_w * r;
+    equations.cost += 0.5 * r.dot(targets.weight[i] * r);
+  }
+  return equations;
+}
+
+// trace(H_c) over all parameters (pose and shape), for K = trace(H_c) / trace(H_a).
+double landmark_hessian_trace(const Eigen::MatrixXd& j, const LandmarkTargets& targets) {
+  double trace = 0.0;
+  for (std::size_t i = 0; i < targets.weight.size(); ++i) {
+    const auto ji = j.block(2 * static_cast<Eigen::Index>(i), 0, 2, j.cols());
+    trace += (ji.transpose() * targets.weight[i] * ji).trace();
+  }
+  return trace;
+}
+
+// The fit's texture state (ClmAam): K and Q_0 (eq. 18) are fixed at the first texture step, the
+// initial estimate; w follows eq. 18 when adaptive.
+struct TextureState {
+  double scale = 0.0;         // K
+  double initial_cost = 0.0;  // Q_0
+  double weight = 0.0;        // w
+  int steps = 0;
+};
+
+// One call of Fitter::fit: the models, the options and the state of the fit, with each stage of
+// the fit a method.
+class FitRun {
+ public:
+  FitRun(const ShapeModel& model, const PatchExperts& experts, const FitOptions& options,
+         const detail::TextureTerm* texture_term, TextureDescent descent)
+      : model_(model),
+        experts_(experts),
+        options_(options),
+        texture_term_(options.method == FitMethod::ClmAam ? texture_term : nullptr),
+        descent_(descent),
+        inverse_eigenvalues_(model.eigenvalues().cwiseInverse()),
+        levels_(static_cast<int>(options.windows.size())) {
+    const std::size_t n = static_cast<std::size_t>(model.num_points());
+    targets_.target.resize(n);
+    targets_.weight.resize(n);
+    targets_.probability.resize(n);
+    maps_.resize(n);
+    texture_.weight = options.texture_weight;
+  }
+
+  FitResult run(const cv::Mat& image, const ShapeParameters& initial) {
+    const Eigen::Index modes = model_.num_modes();
+    result_.params.params =
+        initial.params.size() == modes ? model_.clamp(initial.params, options_.clamp_sd) : Eigen::VectorXd::Zero(modes);
+    result_.params.pose = initial.pose;
+    if (!usable_pose(initial.pose) || !result_.params.params.allFinite())
+      return stop(FitStatus::BadStart, "the start pose is not finite or its scale is not positive");
+    LevelEnd end = LevelEnd::MaxIterations;
+    LevelImage level_image;
+    for (int level = 0; level < levels_; ++level) {
+      level_image = prepare_level(image, level);
+      if (!usable_pose(level_image.image_to_frame))
+        return stop(FitStatus::Diverged, "the pose ran off to a degenerate scale");
+      end = fit_level(level_image);
+      if (end == LevelEnd::Diverged) return stop(FitStatus::Diverged, "the landmarks ran off the reference frame");
+    }
+    return finish(end, level_image);
+  }
+
+ private:
+  // The patch scale, window, temperature and approximation of `level`, and the image warped into
+  // its frame at the current pose. Within the level the fit moves in the frame.
+  LevelImage prepare_level(const cv::Mat& image, int level) const {
+    LevelImage li;
+    const int first_scale = std::max(0, experts_.num_scales() - levels_);
+    li.scale = std::min(first_scale + level, experts_.num_scales() - 1);
+    li.window = options_.windows[static_cast<std::size_t>(level)];
+    li.temperature = options_.temperatures[std::min<std::size_t>(level, options_.temperatures.size() - 1)];
+    li.approximation = level + 1 == levels_ ? options_.final_approximation : options_.approximation;
+    const ReferenceFrame& frame = experts_.scale(li.scale).frame;
+    li.image_to_frame = frame.image_to_frame(result_.params.pose);
+    if (!usable_pose(li.image_to_frame)) return li;
+    const cv::Mat warped = frame.warp(image, li.image_to_frame);
+    li.channels = patch_channels(warped, experts_.num_channels());
+    // The finest `texture_levels` levels use the texture, sampled from the same warped image as
+    // the patches, so that the shape, the Jacobians and the image derivatives are all in this
+    // level's frame pixels.
+    const int texture_levels = options_.texture_levels <= 0 ? levels_ : std::min(levels_, options_.texture_levels);
+    li.uses_texture = texture_term_ != nullptr && level >= levels_ - texture_levels;
+    if (li.uses_texture) li.texture_image = detail::make_texture_image(warped, options_.texture_blur);
+    return li;
+  }
+
+  // The rigid steps, then the full steps of one level. The estimate (in image coordinates) is
+  // in result_.params afterwards.
+  LevelEnd fit_level(const LevelImage& li) {
+    LevelState state{li.image_to_frame * result_.params.pose, result_.params.params};
+    LevelEnd end = LevelEnd::MaxIterations;
+    const int steps = options_.rigid_iterations + options_.iterations;
+    for (int step = 0; step < steps && end == LevelEnd::MaxIterations; ++step)
+      end = gauss_newton_step(li, state, step < options_.rigid_iterations);
+    result_.params.pose = li.image_to_frame.inverse() * state.pose;
+    result_.params.params = state.params;
+    return end;
+  }
+
+  // One regularised Gauss-Newton step (eqs. 12 and 17; with the texture, eqs. 11 and 15), pose
+  // only when `rigid`. MaxIterations: the level goes on.
+  LevelEnd gauss_newton_step(const LevelImage& li, LevelState& state, bool rigid) {
+    const Eigen::Index modes = model_.num_modes();
+    const Eigen::VectorXd local = model_.mean() + model_.basis() * state.params;
+    const Shape2D current = state.pose.apply(as_shape(local));
+    if (!(current.cwiseAbs().maxCoeff() < kMaxFrameCoordinate)) return LevelEnd::Diverged;
+
+    compute_targets(li, current);
+    const Eigen::MatrixXd j = jacobian(model_, state, local);
+    const Eigen::Index unknowns = rigid ? 4 : 4 + modes;
+    NormalEquations equations = landmark_equations(j, current, targets_, unknowns);
+    if (li.uses_texture) add_texture_term(li, current, j, unknowns, equations);
+    add_shape_prior(state.params, rigid, equations);
+    result_.cost = equations.cost;
+    const Eigen::VectorXd delta = equations.h.ldlt().solve(equations.g);
+    // A degenerate system (e.g. a flat image): the estimate before the step is kept.
+    if (!delta.allFinite()) return LevelEnd::NonFiniteStep;
+
+    state.pose.a += delta(0);
+    state.pose.b += delta(1);
+    state.pose.tx += delta(2);
+    state.pose.ty += delta(3);
+    if (!rigid) state.params = model_.clamp(state.params + delta.tail(modes), options_.clamp_sd);
+    ++result_.iterations;
+
+    const Shape2D moved = state.pose.apply(as_shape(model_.mean() + model_.basis() * state.params));
+    const double movement = (moved - current).rowwise().norm().maxCoeff();
+    return !rigid && movement < options_.tolerance ? LevelEnd::Converged : LevelEnd::MaxIterations;
+  }
+
+  // Every landmark's response map around `current` and the target and weight it gives (eq. 5,
+  // or the mean-shift target).
+  void compute_targets(const LevelImage& li, const Shape2D& current) {
+    const Eigen::Index n = current.rows();
+#pragma omp parallel for if (options_.parallel) schedule(static)
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Eigen::Vector2d x = current.row(i).transpose();
+      maps_[i] = experts_.response(li.channels, li.scale, static_cast<int>(i), x, li.window, li.temperature);
+      targets_.probability[i] = detail::probability_at(maps_[i], x);
+      if (li.approximation == ResponseApproximation::Gaussian) {
+        const detail::GaussianTarget g = detail::gaussian_target(maps_[i], options_.subpixel_peak);
+        targets_.target[i] = g.mean;
+        targets_.weight[i] = (g.covariance + options_.covariance_floor * Eigen::Matrix2d::Identity()).inverse();
+      } else {
+        targets_.target[i] = detail::mean_shift_target(maps_[i], x, options_.kde_sigma);
+        targets_.weight[i] = Eigen::Matrix2d::Identity() / (options_.kde_sigma * options_.kde_sigma);
+      }
+    }
+  }
+
+  // The texture term (eqs. 11 and 15): h = (1 - w) h + w K H_a, g = (1 - w) g - w K SD^T r (g is
+  // the negative gradient). The first texture step, at the initial estimate, fixes K and Q_0.
+  void add_texture_term(const LevelImage& li, const Shape2D& current, const Eigen::MatrixXd& j, Eigen::Index unknowns,
+                        NormalEquations& equations) {
+    // The texture's full-size terms are needed once, at the initial estimate, for K.
+    const bool first = texture_.steps == 0;
+    const Eigen::Index texture_unknowns = first ? j.cols() : unknowns;
+    const detail::TextureLinearisation texture =
+        descent_ == TextureDescent::Learned
+            ? texture_term_->linearise_learned(li.texture_image, current, j, texture_unknowns)
+            : texture_term_->linearise(li.texture_image, current, j, texture_unknowns);
+    if (!texture.valid) return;
+    if (first) choose_texture_scale(texture, landmark_hessian_trace(j, targets_), equations.cost);
+    const bool update =
+        options_.texture_weight_update_iterations == 0 || texture_.steps < options_.texture_weight_update_iterations;
+    if (options_.adaptive_texture_weight && update && texture_.initial_cost > 0.0) {
+      const double a = -std::log(options_.texture_weight);  // eq. 19
+      const double ratio = texture.cost / texture_.initial_cost;
+      texture_.weight = std::exp(-a * ratio * ratio);
+    }
+    ++texture_.steps;
+    const double w = texture_.weight;
+    const double wk = w * texture_.scale;
+    equations.h *= 1.0 - w;
+    equations.g *= 1.0 - w;
+    equations.h.noalias() += wk * texture.hessian.topLeftCorner(unknowns, unknowns);
+    equations.g.noalias() -= wk * texture.gradient.head(unknowns);
+    result_.texture_cost = texture.cost;
+    result_.texture_weight = w;
+    result_.texture_scale = texture_.scale;
+  }
+
+  // K of eq. 8 (TextureScaling) and Q_0 of eq. 18, from the first texture step.
+  void choose_texture_scale(const detail::TextureLinearisation& texture, double landmark_trace, double landmark_cost) {
+    const double k = options_.texture_scaling == TextureScaling::HessianTrace ? landmark_trace / texture.hessian.trace()
+                                                                              : landmark_cost / texture.cost;
+    texture_.scale = std::isfinite(k) && k > 0.0 ? options_.texture_scale_factor * k : 0.0;
+    texture_.initial_cost = texture.cost;
+  }
+
+  // The shape prior 1/2 |p|^2_{Lambda^-1}, weighted (in the cost always, in the step when the
+  // shape moves).
+  void add_shape_prior(const Eigen::VectorXd& params, bool rigid, NormalEquations& equations) const {
+    const Eigen::Index modes = model_.num_modes();
+    equations.cost += 0.5 * options_.prior_weight * params.dot(inverse_eigenvalues_.cwiseProduct(params));
+    if (rigid) return;
+    equations.h.bottomRightCorner(modes, modes).diagonal() += options_.prior_weight * inverse_eigenvalues_;
+    equations.g.tail(modes) -= options_.prior_weight * inverse_eigenvalues_.cwiseProduct(params);
+  }
+
+  // The mean calibrated probability at the returned landmarks, with the finest level's experts:
+  // a one-pixel response map at each (the map's probability is per pixel, whatever its window).
+  double confidence_at_result(const LevelImage& li) const {
+    const Eigen::Index n = model_.num_points();
+    if (n == 0) return 0.0;
+    const SimilarityTransform model_to_frame = li.image_to_frame * result_.params.pose;
+    const Shape2D landmarks = model_to_frame.apply(as_shape(model_.mean() + model_.basis() * result_.params.params));
+    double total = 0.0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Eigen::Vector2d x = landmarks.row(i).transpose();
+      total += detail::probability_at(
+          experts_.response(li.channels, li.scale, static_cast<int>(i), x, 1, li.temperature), x);
+    }
+    return total / static_cast<double>(n);
+  }
+
+  FitResult finish(LevelEnd end, const LevelImage& finest) {
+    result_.shape = model_.instance(result_.params.params, result_.params.pose);
+    result_.confidence = confidence_at_result(finest);
+    switch (end) {
+      case LevelEnd::Converged:
+        result_.status = FitStatus::Converged;
+        result_.reason = "the landmarks moved less than the tolerance at the finest level";
+        break;
+      case LevelEnd::NonFiniteStep:
+        result_.status = FitStatus::NonFiniteStep;
+        result_.reason =
+            "the finest level's Gauss-Newton step was not finite (a degenerate system, e.g. a flat image); the "
+            "estimate before it is returned";
+        break;
+      default:
+        result_.status = FitStatus::MaxIterations;
+        result_.reason = "all iterations of the finest level were used";
+    }
+    return result_;
+  }
+
+  // No fit (BadStart, Diverged): the shape where the estimate is, confidence 0.
+  FitResult stop(FitStatus status, const char* reason) {
+    result_.shape = model_.instance(result_.params.params, result_.params.pose);
+    result_.status = status;
+    result_.reason = reason;
+    result_.confidence = 0.0;
+    return result_;
+  }
+
+  const ShapeModel& model_;
+  const PatchExperts& experts_;
+  const FitOptions& options_;
+  const detail::TextureTerm* texture_term_;  // null for Clm
+  const TextureDescent descent_;
+  const Eigen::VectorXd inverse_eigenvalues_;
+  const int levels_;
+  LandmarkTargets targets_;
+  std::vector<ResponseMap> maps_;
+  TextureState texture_;
+  FitResult result_;
+};
+
 }  // namespace
 
 FitResult Fitter::fit(const cv::Mat& image, const ShapeParameters& initial) const {
   if (image.empty() || image.type() != CV_8U) throw Error("fitter: the image must be 8-bit grey");
-  const ShapeModel& model = shape_model_;
-  const Eigen::Index n = model.num_points();
-  const Eigen::Index modes = model.num_modes();
-  const Eigen::VectorXd inverse_eigenvalues = model.eigenvalues().cwiseInverse();
-
-  FitResult result;
-  result.params.params =
-      initial.params.size() == modes ? model.clamp(initial.params, options_.clamp_sd) : Eigen::VectorXd::Zero(modes);
-  result.params.pose = initial.pose;
-  // The fit warps the image by the pose's inverse, so a scale of (nearly) zero or a non-finite
-  // pose would put the patch lookups at infinite coordinates.
-  const auto usable = [](const SimilarityTransform& pose) {
-    return std::isfinite(pose.a) && std::isfinite(pose.b) && std::isfinite(pose.tx) && std::isfinite(pose.ty) &&
-           pose.scale() > kMinPoseScale && pose.scale() < 1.0 / kMinPoseScale;
-  };
-  const auto stop = [&](FitStatus status, const char* reason) {
-    result.shape = model.instance(result.params.params, result.params.pose);
-    result.status = status;
-    result.reason = reason;
-    result.confidence = 0.0;
-    return result;
-  };
-  if (!usable(initial.pose) || !result.params.params.allFinite())
-    return stop(FitStatus::BadStart, "the start pose is not finite or its scale is not positive");
-
-  const int levels = static_cast<int>(options_.windows.size());
-  const int first_scale = std::max(0, patch_experts_.num_scales() - levels);
-  bool converged = false;
-  LandmarkTargets targets;
-  targets.target.resize(n);
-  targets.weight.resize(n);
-  targets.probability.resize(n);
-  std::vector<ResponseMap> maps(n);
-
-  // The texture term (ClmAam): the finest `texture_levels` levels use it. K and Q_0 (eq. 18)
-  // are fixed at the first texture step, the initial estimate; w follows eq. 18 if adaptive.
-  const bool use_texture = options_.method == FitMethod::ClmAam && texture_term_;
-  const int texture_levels = options_.texture_levels <= 0 ? levels : std::min(levels, options_.texture_levels);
-  const double adaptive_a = options_.adaptive_texture_weight ? -std::log(options_.texture_weight) : 0.0;
-  double texture_scale = 0.0;         // K
-  double initial_texture_cost = 0.0;  // Q_0
-  double texture_weight = options_.texture_weight;
-  int texture_steps = 0;
-
-  for (int level = 0; level < levels; ++level) {
-    const int s = std::min(first_scale + level, patch_experts_.num_scales() - 1);
-    const int window = options_.windows[static_cast<std::size_t>(level)];
-    const ReferenceFrame& frame = patch_experts_.scale(s).frame;
-    // The image is warped once per level; within it the fit moves in the frame.
-    const SimilarityTransform image_to_frame = frame.image_to_frame(result.params.pose);
-    if (!usable(image_to_frame)) return stop(FitStatus::Diverged, "the pose ran off to a degenerate scale");
-    const cv::Mat warped = frame.warp(image, image_to_frame);
-    const std::vector<cv::Mat> channels = patch_channels(warped, patch_experts_.num_channels());
-    LevelState state{image_to_frame * result.params.pose, result.params.params};
-    // The texture is sampled from the same warped image as the patches, so that the shape, the
-    // Jacobians and the image derivatives are all in this level's frame pixels.
-    const bool level_texture = use_texture && level >= levels - texture_levels;
-    const detail::TextureImage texture_image =
-        level_texture ? detail::make_texture_image(warped, options_.texture_blur) : detail::TextureImage{};
-
-    const double temperature = options_.temperatures[std::min<std::size_t>(level, options_.temperatures.size() - 1)];
-    const ResponseApproximation approximation =
-        level + 1 == levels ? options_.final_approximation : options_.approximation;
-    converged = false;
-    const int steps = options_.rigid_iterations + options_.iterations;
-    for (int step = 0; step < steps; ++step) {
-      const bool rigid = step < options_.rigid_iterations;
-      const Eigen::VectorXd local = model.mean() + model.basis() * state.params;
-      const Shape2D current = state.pose.apply(as_shape(local));
-      if (!(current.cwiseAbs().maxCoeff() < kMaxFrameCoordinate)) {
-        result.params.pose = image_to_frame.inverse() * state.pose;
-        result.params.params = state.params;
-        return stop(FitStatus::Diverged, "the landmarks ran off the reference frame");
-      }
-
-#pragma omp parallel for if (options_.parallel) schedule(static)
-      for (Eigen::Index i = 0; i < n; ++i) {
-        const Eigen::Vector2d x = current.row(i).transpose();
-        maps[i] = patch_experts_.response(channels, s, static_cast<int>(i), x, window, temperature);
-        targets.probability[i] = detail::probability_at(maps[i], x);
-        if (approximation == ResponseApproximation::Gaussian) {
-          const detail::GaussianTarget g = detail::gaussian_target(maps[i], options_.subpixel_peak);
-          targets.target[i] = g.mean;
-          targets.weight[i] = (g.covariance + options_.covariance_floor * Eigen::Matrix2d::Identity()).inverse();
-        } else {
-          targets.target[i] = detail::mean_shift_target(maps[i], x, options_.kde_sigma);
-          targets.weight[i] = Eigen::Matrix2d::Identity() / (options_.kde_sigma * options_.kde_sigma);
-        }
-      }
-
-      // Gauss-Newton on 1/2 |p|^2_{Lambda^-1} + 1/2 sum |x_i - u_i|^2_{W_i}  (eqs. 12, 17).
-      const Eigen::MatrixXd j = jacobian(model, state, local);
-      const Eigen::Index unknowns = rigid ? 4 : 4 + modes;
-      Eigen::MatrixXd h = Eigen::MatrixXd::Zero(unknowns, unknowns);
-      Eigen::VectorXd g = Eigen::VectorXd::Zero(unknowns);
-      double cost = 0.0;
-      for (Eigen::Index i = 0; i < n; ++i) {
-        const auto ji = j.block(2 * i, 0, 2, unknowns);
-        const Eigen::Vector2d r = targets.target[i] - current.row(i).transpose();
-        const Eigen::Matrix<double, Eigen::Dynamic, 2> jt_w = ji.transpose() * targets.weight[i];
-        h.noalias() += jt_w * ji;
-        g.noalias() += jt_w * r;
-        cost += 0.5 * r.dot(targets.weight[i] * r);
-      }
-      if (level_texture) {
-        // The texture's full-size terms are needed once, at the initial estimate, for K.
-        const bool first = texture_steps == 0;
-        const Eigen::Index texture_unknowns = first ? 4 + modes : unknowns;
-        const detail::TextureLinearisation texture =
-            descent_ == TextureDescent::Learned
-                ? texture_term_->linearise_learned(texture_image, current, j, texture_unknowns)
-                : texture_term_->linearise(texture_image, current, j, texture_unknowns);
-        if (texture.valid) {
-          if (first) {
-            double landmark_trace = 0.0;
-            for (Eigen::Index i = 0; i < n; ++i) {
-              const auto ji = j.block(2 * i, 0, 2, 4 + modes);
-              landmark_trace += (ji.transpose() * targets.weight[i] * ji).trace();
-            }
-            const double k = options_.texture_scaling == TextureScaling::HessianTrace
-                                 ? landmark_trace / texture.hessian.trace()
-                                 : cost / texture.cost;
-            texture_scale = std::isfinite(k) && k > 0.0 ? options_.texture_scale_factor * k : 0.0;
-            initial_texture_cost = texture.cost;
-          }
-          const bool update = options_.texture_weight_update_iterations == 0 ||
-                              texture_steps < options_.texture_weight_update_iterations;
-          if (options_.adaptive_texture_weight && update && initial_texture_cost > 0.0) {
-            const double ratio = texture.cost / initial_texture_cost;
-            texture_weight = std::exp(-adaptive_a * ratio * ratio);
-          }
-          ++texture_steps;
-          // Eqs. 11 and 15; g is the negative gradient here, hence the minus on SD^T r.
-          const double wk = texture_weight * texture_scale;
-          h *= 1.0 - texture_weight;
-          g *= 1.0 - texture_weight;
-          h.noalias() += wk * texture.hessian.topLeftCorner(unknowns, unknowns);
-          g.noalias() -= wk * texture.gradient.head(unknowns);
-          result.texture_cost = texture.cost;
-          result.texture_weight = texture_weight;
-          result.texture_scale = texture_scale;
-        }
-      }
-      cost += 0.5 * options_.prior_weight * state.params.dot(inverse_eigenvalues.cwiseProduct(state.params));
-      if (!rigid) {
-        h.bottomRightCorner(modes, modes).diagonal() += options_.prior_weight * inverse_eigenvalues;
-        g.tail(modes) -= options_.prior_weight * inverse_eigenvalues.cwiseProduct(state.params);
-      }
-      result.cost = cost;
-      const Eigen::VectorXd delta = h.ldlt().solve(g);
-      if (!delta.allFinite()) break;  // degenerate system (e.g. a flat image): keep the estimate
-
-      state.pose.a += delta(0);
-      state.pose.b += delta(1);
-      state.pose.tx += delta(2);
-      state.pose.ty += delta(3);
-      if (!rigid) state.params = model.clamp(state.params + delta.tail(modes), options_.clamp_sd);
-      ++result.iterations;
-
-      const Shape2D moved = state.pose.apply(as_shape(model.mean() + model.basis() * state.params));
-      const double movement = (moved - current).rowwise().norm().maxCoeff();
-      if (!rigid && movement < options_.tolerance) {
-        converged = true;
-        break;
-      }
-    }
-    result.params.pose = image_to_frame.inverse() * state.pose;
-    result.params.params = state.params;
-  }
-
-  result.shape = model.instance(result.params.params, result.params.pose);
-  double total = 0.0;
-  for (double p : targets.probability) total += p;
-  result.confidence = n > 0 ? total / static_cast<double>(n) : 0.0;
-  result.status = converged ? FitStatus::Converged : FitStatus::MaxIterations;
-  result.reason = converged ? "the landmarks moved less than the tolerance at the finest level"
-                            : "all iterations of the finest level were used";
-  return result;
+  return FitRun(shape_model_, patch_experts_, options_, texture_term_.get(), descent_).run(image, initial);
 }
 
 }  // namespace facetrack

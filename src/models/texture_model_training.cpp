@@ -10,6 +10,10 @@
 
 namespace facetrack {
 
+const char* to_string(TextureRegion region) {
+  return enum_word(region);
+}
+
 void TextureModelTrainingOptions::validate() const {
   if (!(frame_inter_ocular >= 8.0 && frame_inter_ocular <= 400.0))
     throw Error("texture model: frame_inter_ocular must be in [8, 400] pixels");

@@ -68,6 +68,7 @@ TEST_CASE("fitting a synthetic face from a perturbed start recovers the truth") 
   const auto faces = synthetic_blob_faces(s.model, 5, 33);
   for (auto approximation : {ResponseApproximation::Gaussian, ResponseApproximation::KdeMeanShift}) {
     FitOptions options;
+    options.method = FitMethod::Clm;
     options.windows = {15, 9};
     options.approximation = approximation;
     const Fitter fitter(s.model, s.experts, options);
@@ -103,15 +104,88 @@ TEST_CASE("fit options are validated") {
   options.iterations = 2000000000;  // would look like a hang
   CHECK_THROWS_AS(options.validate(), Error);
   const auto& s = setup();
-  CHECK_THROWS_AS(Fitter(s.model, PatchExperts()), Error);
-  const Fitter fitter(s.model, s.experts);
+  FitOptions clm;
+  clm.method = FitMethod::Clm;
+  CHECK_THROWS_AS(Fitter(s.model, PatchExperts(), clm), Error);
+  const Fitter fitter(s.model, s.experts, clm);
   CHECK_THROWS_AS(fitter.fit(cv::Mat(), {}), Error);
+  // The default is the tools' clm+aam, which needs a texture model.
+  CHECK(FitOptions{}.method == FitMethod::ClmAam);
+  CHECK_THROWS_WITH(Fitter(s.model, s.experts, FitOptions{}), Catch::Contains("texture"));
+}
+
+TEST_CASE("the fit options' words are defined once and parse back") {
+  CHECK(std::string(to_string(FitMethod::ClmAam)) == "clm+aam");
+  CHECK(parse_enum<FitMethod>("clm") == FitMethod::Clm);
+  CHECK(parse_enum<ResponseApproximation>("kde") == ResponseApproximation::KdeMeanShift);
+  CHECK(parse_enum<TextureScaling>("cost") == TextureScaling::CostRatio);
+  CHECK(parse_enum<TextureDescent>("project-out") == TextureDescent::ProjectOut);
+  CHECK(enum_word_list<TextureDescent>(",") == "auto,learned,project-out");
+  for (const std::string& word : enum_words<FitStatus>())
+    CHECK(to_string(parse_enum<FitStatus>(word)) == word);
+  CHECK_THROWS_WITH(parse_enum<FitMethod>("aam"), "'aam' is not a fit method (one of: clm, clm+aam)");
+  CHECK_FALSE(find_enum<ResponseApproximation>("Gaussian"));  // exactly as written
+}
+
+TEST_CASE("the confidence is the patch experts' probability at the returned landmarks") {
+  const auto& s = setup();
+  const auto faces = synthetic_blob_faces(s.model, 3, 41);
+  // One level, so that its frame is the start pose's: the fit warps the image into the level's
+  // frame once, at the pose the level starts from.
+  FitOptions options;
+  options.method = FitMethod::Clm;
+  options.windows = {9};
+  const Fitter fitter(s.model, s.experts, options);
+  for (const auto& face : faces) {
+    const ShapeParameters truth = s.model.project(face.shape);
+    ShapeParameters start{Eigen::VectorXd::Zero(s.model.num_modes()), truth.pose};
+    start.pose.tx += 2.0;
+    const FitResult result = fitter.fit(face.image, start);
+    REQUIRE(result.status != FitStatus::Diverged);
+    // Measured independently: a one-pixel response map at each returned landmark.
+    const int finest = s.experts.num_scales() - 1;
+    const ReferenceFrame& frame = s.experts.scale(finest).frame;
+    const SimilarityTransform to_frame = frame.image_to_frame(start.pose);
+    const std::vector<cv::Mat> channels = patch_channels(frame.warp(face.image, to_frame), s.experts.num_channels());
+    const Shape2D landmarks = to_frame.apply(result.shape);
+    double total = 0.0;
+    for (Eigen::Index i = 0; i < landmarks.rows(); ++i) {
+      const Eigen::Vector2d x = landmarks.row(i).transpose();
+      total += s.experts.response(channels, finest, static_cast<int>(i), x, 1, 1.0).probability.at<float>(0, 0);
+    }
+    CHECK(result.confidence == Approx(total / static_cast<double>(landmarks.rows())).epsilon(1e-5));
+    CHECK(result.confidence > 0.0);
+  }
+}
+
+TEST_CASE("a degenerate step is its own status, not 'all iterations used'") {
+  const auto& s = setup();
+  // A shape model with a mode of no variance: its prior term is infinite, so the full
+  // Gauss-Newton steps have no finite solution.
+  Eigen::VectorXd eigenvalues = s.model.eigenvalues();
+  eigenvalues(0) = 0.0;
+  const ShapeModel degenerate(s.model.mean(), s.model.basis(), eigenvalues);
+  FitOptions options;
+  options.method = FitMethod::Clm;
+  const Fitter fitter(degenerate, s.experts, options);
+  const auto faces = synthetic_blob_faces(s.model, 1, 7);
+  const ShapeParameters start = s.model.project(faces.front().shape);
+  const FitResult result = fitter.fit(faces.front().image, start);
+  INFO(result.reason);
+  CHECK(result.status == FitStatus::NonFiniteStep);
+  CHECK(std::string(to_string(result.status)) == "non_finite_step");
+  CHECK_THAT(result.reason, Catch::Contains("not finite"));
+  CHECK(result.shape.allFinite());
+  CHECK(result.confidence > 0.0);
+  CHECK(result.confidence <= 1.0);
 }
 
 TEST_CASE("a start pose of no scale or not finite is a failed fit, not a crash") {
   const auto& s = setup();
   const auto faces = synthetic_blob_faces(s.model, 1, 5);
-  const Fitter fitter(s.model, s.experts);
+  FitOptions clm;
+  clm.method = FitMethod::Clm;
+  const Fitter fitter(s.model, s.experts, clm);
   const ShapeParameters truth = s.model.project(faces.front().shape);
   for (const SimilarityTransform pose :
        {SimilarityTransform{1e-311, 0.0, 50.0, 50.0}, SimilarityTransform{0.0, 0.0, 50.0, 50.0},

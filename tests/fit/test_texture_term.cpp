@@ -201,6 +201,7 @@ TEST_CASE("CLM + AAM recovers synthetic faces from perturbed starts") {
 TEST_CASE("the Clm method is unaffected by the texture model, and w = 0 is the plain CLM") {
   const auto& s = setup();
   FitOptions options;
+  options.method = FitMethod::Clm;
   options.windows = {15, 9};
   const Fitter plain(s.model, s.experts, options);
   const Fitter with_texture(s.model, s.experts, &s.texture, options);
@@ -321,6 +322,7 @@ TEST_CASE("a texture regressor trained on the CLM's fits of synthetic faces brin
   CHECK(summary.corrected_nme < 0.8 * summary.fitted_nme);
 
   FitOptions clm;
+  clm.method = FitMethod::Clm;
   clm.windows = options.fit.windows;
   FitOptions learned = clm;
   learned.method = FitMethod::ClmAam;

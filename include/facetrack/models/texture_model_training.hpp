@@ -2,10 +2,12 @@
 // Training the texture model: the mean-shape frame, its triangulation and region mask, and PCA
 // of the normalised masked textures of the training faces (and their mirrors).
 
+#include <array>
 #include <functional>
 #include <vector>
 
 #include "facetrack/core/dataset.hpp"
+#include "facetrack/core/enum_words.hpp"
 #include "facetrack/models/shape_model.hpp"
 #include "facetrack/models/texture_model.hpp"
 
@@ -16,6 +18,14 @@ enum class TextureRegion {
   EyesAndLips,  // the paper's: the hulls of either eye and of the outer lips
   Face,         // the hull of all 68 landmarks: the texture then also speaks for the brows, the
                 // nose and, through the shape model, the jaw
+};
+const char* to_string(TextureRegion region);  // "eyes-lips" or "face"
+
+template <>
+struct EnumWords<TextureRegion> {
+  static constexpr const char* kind = "texture region";
+  static constexpr std::array<EnumWord<TextureRegion>, 2> words{
+      {{TextureRegion::EyesAndLips, "eyes-lips"}, {TextureRegion::Face, "face"}}};
 };
 
 struct TextureModelTrainingOptions {

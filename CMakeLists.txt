@@ -25,6 +25,10 @@ include(cmake/FacetrackDependencies.cmake)
 include(cmake/FacetrackHelpers.cmake)
 
 add_subdirectory(src)
+# What the tools and the benchmarks share (option binding, plots): ft_tool_support.
+if(FACETRACK_BUILD_APPS OR FACETRACK_BUILD_BENCHMARKS)
+  add_subdirectory(apps/support)
+endif()
 if(FACETRACK_BUILD_APPS)
   add_subdirectory(apps)
 endif()

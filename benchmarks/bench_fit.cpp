@@ -4,6 +4,9 @@
 //
 //   build/bin/bench_fit --model MODEL [--data ROOT] [--list data/300w-train-dev.txt] [fit options]
 //
+// The fit options (apps::add_fit_options) and their defaults are the library's, which are
+// ft-track's still-image fit: clm+aam; `--method clm` gives the plain CLM.
+//
 // With --sweep-plot PNG it runs the paper's Fig. 5 instead: the mean error of clm+aam for fixed
 // texture weights w = 0, 0.1, ..., 1 and for the adaptive weight (eq. 18), as a table and a plot.
 
@@ -18,7 +21,7 @@
 #include <optional>
 #include <sstream>
 
-#include "app_common.hpp"
+#include "cli_options.hpp"
 #include "facetrack/core/dataset.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/evaluation.hpp"
@@ -253,62 +256,20 @@ void sweep_texture_weight(const FaceModel& model, const std::vector<Face>& faces
   std::printf("plot written to %s\n", plot.string().c_str());
 }
 
-}  // namespace
-
-int main(int argc, char** argv) {
-  CLI::App app{"bench_fit: accuracy and speed of the fitter from detections on labelled images"};
-  std::filesystem::path model_path, data = apps::shared_data_root(), list = "data/300w-train-dev.txt";
-  FitOptions fit_options;
-  std::string approximation = "gaussian", final_approximation = "gaussian";
-  RunSettings run;
+// What bench_fit measures beyond the fit options.
+struct BenchOptions {
+  std::filesystem::path model, data = apps::shared_data_root(), list = "data/300w-train-dev.txt";
+  std::filesystem::path detections_cache, sweep_plot;
   double oracle_texture_variance = 0.0;
-  std::filesystem::path sweep_plot;
   double adaptive_w1 = 0.6;
-  std::string method = "clm", texture_scaling = "trace";
-  app.add_option("--model", model_path, "Model file")->required();
-  app.add_option("--data", data, "The shared data root ($FACETRACK_DATA, else ../shared)")->capture_default_str();
-  app.add_option("--list", list, "Image list, relative to --data")->capture_default_str();
-  app.add_option("--windows", fit_options.windows,
-                 "Search window per level, coarse to fine (odd, reference-frame pixels; one level per entry)")
-      ->capture_default_str();
-  app.add_option("--rigid-iterations", fit_options.rigid_iterations, "Pose-only steps per level")
-      ->capture_default_str();
-  app.add_option("--iterations", fit_options.iterations, "Full steps per level")->capture_default_str();
-  app.add_option("--prior-weight", fit_options.prior_weight,
-                 "Weight of the shape prior against the landmark terms (1: the paper's eq. 6)")
-      ->capture_default_str();
-  app.add_option("--covariance-floor", fit_options.covariance_floor,
-                 "Gaussian responses: added to every covariance (px^2)")
-      ->capture_default_str();
-  app.add_option("--kde-sigma", fit_options.kde_sigma, "KDE responses: the kernel's standard deviation (px)")
-      ->capture_default_str();
-  app.add_option("--temperatures", fit_options.temperatures,
-                 "Response map temperature per level, coarse to fine (above 1 flattens; the last repeats)")
-      ->capture_default_str();
-  app.add_option("--method", method, "The objective: the plain CLM, or CLM plus the AAM texture term")
-      ->check(CLI::IsMember({"clm", "clm+aam"}))
-      ->capture_default_str();
-  app.add_option("--texture-weight", fit_options.texture_weight, "w of eq. 8 (w1 with --adaptive)")
-      ->capture_default_str();
-  app.add_flag("--adaptive", fit_options.adaptive_texture_weight, "Adapt the texture weight by eq. 18");
-  app.add_option("--weight-updates", fit_options.texture_weight_update_iterations,
-                 "Adaptive weight: stop updating after this many texture steps (0: never)")
-      ->capture_default_str();
-  app.add_option("--texture-scaling", texture_scaling, "How K is chosen at the initial estimate")
-      ->check(CLI::IsMember({"trace", "cost"}))
-      ->capture_default_str();
-  apps::add_texture_descent_option(app, "texture-descent", fit_options.texture_descent, "");
-  app.add_option("--texture-scale-factor", fit_options.texture_scale_factor, "A factor on K")->capture_default_str();
-  app.add_option("--texture-levels", fit_options.texture_levels, "Finest levels that use the texture (0: all)")
-      ->capture_default_str();
-  app.add_option("--texture-modes", fit_options.texture_modes, "Appearance modes projected out (0: all)")
-      ->capture_default_str();
-  app.add_option("--texture-blur", fit_options.texture_blur, "Gaussian sigma on the texture's image (0: none)")
-      ->capture_default_str();
-  app.add_option("--response", approximation,
-                 "Response map approximation: gaussian (the paper's eq. 5) or kde (mean-shift)")
-      ->check(CLI::IsMember({"gaussian", "kde"}))
-      ->capture_default_str();
+  RunSettings run;
+};
+
+void add_bench_options(CLI::App& app, BenchOptions& bench) {
+  RunSettings& run = bench.run;
+  app.add_option("--model", bench.model, "Model file")->required();
+  app.add_option("--data", bench.data, "The shared data root ($FACETRACK_DATA, else ../shared)")->capture_default_str();
+  app.add_option("--list", bench.list, "Image list, relative to --data")->capture_default_str();
   app.add_option("--init", run.init_mode,
                  "Start from the detector box moved by the model's start regressor (detector), the box placement "
                  "alone (box), or (to measure the patch experts alone) from the truth's similarity pose or its full "
@@ -317,16 +278,13 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--hypotheses", run.hypotheses,
                  "Experimental: fit from 1, 3 or 5 starting scales, keep the most confident")
+      ->check(CLI::Range(1, 5))
       ->capture_default_str();
-  std::filesystem::path detections_cache;
-  app.add_option("--detections", detections_cache,
+  app.add_option("--detections", bench.detections_cache,
                  "Cache of the matched detections: read if the file exists, else written (saves the detector's "
                  "time when comparing fit options)");
   app.add_flag("--per-image", run.per_image, "Print every image's initial and fitted error");
-  app.add_option("--final-response", final_approximation, "The approximation of the last (finest) level")
-      ->check(CLI::IsMember({"gaussian", "kde"}))
-      ->capture_default_str();
-  app.add_option("--oracle-texture", oracle_texture_variance,
+  app.add_option("--oracle-texture", bench.oracle_texture_variance,
                  "Experiment, an upper bound and not a result: replace the model's texture model by one trained on "
                  "the very images being fitted, keeping this fraction of the variance (e.g. 0.999; 0: off)")
       ->check(CLI::Range(0.0, 1.0));
@@ -334,47 +292,59 @@ int main(int argc, char** argv) {
                "Experiment, a ceiling and not a result: fit each face with its own true texture as the template "
                "(sampled at the truth in the finest level's frame, no appearance modes), i.e. with perfect "
                "knowledge of its appearance");
-  app.add_option("--sweep-plot", sweep_plot,
+  app.add_option("--sweep-plot", bench.sweep_plot,
                  "Run the paper's Fig. 5 instead: clm+aam at w = 0, 0.1, ..., 1 and adaptive, as a table and this PNG");
-  app.add_option("--sweep-adaptive-w1", adaptive_w1, "--sweep-plot: w1 of the adaptive weight (the paper's best)")
+  app.add_option("--sweep-adaptive-w1", bench.adaptive_w1, "--sweep-plot: w1 of the adaptive weight (the paper's best)")
       ->check(CLI::Range(0.01, 1.0))
       ->capture_default_str();
-  app.add_option("--repeats", run.repeats, "Fit each face this many times for the timing")->capture_default_str();
+  app.add_option("--repeats", run.repeats, "Fit each face this many times for the timing")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+}
+
+// How much the texture term could give if its appearance model knew these faces exactly.
+void replace_texture_by_oracle(FaceModel& model, const Dataset& dataset, double variance) {
+  TextureModelTrainingOptions texture_options;
+  texture_options.variance_fraction = variance;
+  model.texture = train_texture_model(dataset.items, model.shape, texture_options);
+  std::fprintf(stderr, "oracle texture model: %d modes trained on the %zu images being fitted\n",
+               model.texture.num_modes(), dataset.items.size());
+}
+
+void run_benchmark(const BenchOptions& bench, const FitOptions& fit_options) {
+  fit_options.validate();
+  if (!bench.sweep_plot.empty()) {
+    // Refused before the minutes of fitting, not after.
+    const std::filesystem::path folder = bench.sweep_plot.parent_path().empty() ? "." : bench.sweep_plot.parent_path();
+    if (!std::filesystem::is_directory(folder))
+      throw Error(bench.sweep_plot.string() + ": cannot write (folder does not exist)");
+  }
+  FaceModel model = FaceModel::load(bench.model);
+  const Dataset dataset = load_dataset(DatasetOptions{bench.data / "data" / "300w-train", bench.data / bench.list});
+  if (bench.oracle_texture_variance > 0.0) replace_texture_by_oracle(model, dataset, bench.oracle_texture_variance);
+  // The aligner is used for its detector only; its own fitter is the plain CLM.
+  FitOptions detector_fit_options = fit_options;
+  detector_fit_options.method = FitMethod::Clm;
+  ImageAligner aligner(model, detector_fit_options);
+  const std::vector<Face> faces = matched_faces(dataset, aligner.detector(), bench.detections_cache);
+  if (!bench.sweep_plot.empty()) {
+    sweep_texture_weight(model, faces, fit_options, bench.run, bench.adaptive_w1, bench.sweep_plot);
+  } else {
+    print_measurement(measure(model, faces, fit_options, bench.run), static_cast<int>(dataset.items.size()));
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"bench_fit: accuracy and speed of the fitter from detections on labelled images"};
+  BenchOptions bench;
+  FitOptions fit_options;  // the library's defaults, as ft-track's still-image fit
+  add_bench_options(app, bench);
+  apps::add_fit_options(*app.add_option_group("Fit options"), fit_options, {"", "", true, true});
   CLI11_PARSE(app, argc, argv);
   try {
-    fit_options.approximation =
-        approximation == "kde" ? ResponseApproximation::KdeMeanShift : ResponseApproximation::Gaussian;
-    fit_options.final_approximation =
-        final_approximation == "kde" ? ResponseApproximation::KdeMeanShift : ResponseApproximation::Gaussian;
-    fit_options.method = method == "clm+aam" ? FitMethod::ClmAam : FitMethod::Clm;
-    fit_options.texture_scaling = texture_scaling == "cost" ? TextureScaling::CostRatio : TextureScaling::HessianTrace;
-    if (!sweep_plot.empty()) {
-      // Refused before the minutes of fitting, not after.
-      const std::filesystem::path folder = sweep_plot.parent_path().empty() ? "." : sweep_plot.parent_path();
-      if (!std::filesystem::is_directory(folder))
-        throw Error(sweep_plot.string() + ": cannot write (folder does not exist)");
-    }
-    FaceModel model = FaceModel::load(model_path);
-    DatasetOptions options{data / "data" / "300w-train", data / list};
-    const Dataset dataset = load_dataset(options);
-    if (oracle_texture_variance > 0.0) {
-      // How much the texture term could give if its appearance model knew these faces exactly.
-      TextureModelTrainingOptions texture_options;
-      texture_options.variance_fraction = oracle_texture_variance;
-      model.texture = train_texture_model(dataset.items, model.shape, texture_options);
-      std::fprintf(stderr, "oracle texture model: %d modes trained on the %zu images being fitted\n",
-                   model.texture.num_modes(), dataset.items.size());
-    }
-    // The aligner is used for its detector only; its own fitter is the plain CLM.
-    FitOptions detector_fit_options = fit_options;
-    detector_fit_options.method = FitMethod::Clm;
-    ImageAligner aligner(model, detector_fit_options);
-    const std::vector<Face> faces = matched_faces(dataset, aligner.detector(), detections_cache);
-    if (!sweep_plot.empty()) {
-      sweep_texture_weight(model, faces, fit_options, run, adaptive_w1, sweep_plot);
-    } else {
-      print_measurement(measure(model, faces, fit_options, run), static_cast<int>(dataset.items.size()));
-    }
+    run_benchmark(bench, fit_options);
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_fit: error: %s\n", e.what());
     return 1;

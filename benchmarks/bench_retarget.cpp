@@ -27,7 +27,7 @@
 #include <string>
 #include <vector>
 
-#include "app_common.hpp"
+#include "cli_options.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/model_file.hpp"
 #include "facetrack/retarget/animation_prior_training.hpp"

@@ -10,7 +10,7 @@
 #include <cstdlib>
 #include <vector>
 
-#include "app_common.hpp"
+#include "cli_options.hpp"
 #include "facetrack/core/dataset.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/landmarks.hpp"

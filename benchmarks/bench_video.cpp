@@ -5,6 +5,7 @@
 //
 //   build/bin/bench_video [--model MODEL] [--video ../shared/video/talking-face.mp4] [--method clm|clm+aam]
 //                         [--no-dlib] [--no-profile-views] [--threads N] [--videos N]
+//                         [--detection-* / --tracking-* fit options, as ft-track's]
 
 #include <omp.h>
 
@@ -18,7 +19,7 @@
 #include <optional>
 #include <thread>
 
-#include "app_common.hpp"
+#include "cli_options.hpp"
 #include "dlib_peer.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/image.hpp"
@@ -142,96 +143,137 @@ std::optional<int> recovery_frames(const FaceModel& model, const TrackerOptions&
   return -1;
 }
 
+struct BenchOptions {
+  fs::path model_path, video, landmarks_3d;
+  int max_frames = 0, dlib_upsample = 0;
+  bool no_dlib = false, no_profile_views = false;
+  int fit_threads = 1, videos = 1;
+  TrackerOptions tracker;  // the library's defaults, as ft-track's
+};
+
+void add_bench_options(CLI::App& app, BenchOptions& bench) {
+  app.add_option("--model", bench.model_path, "Model file (default: the shipped model)");
+  app.add_option("--video", bench.video, "The video to track")->capture_default_str();
+  app.add_option("--landmarks-3d", bench.landmarks_3d,
+                 "3D landmarks of a mean head, for the head pose and the profile views (as ft-track)")
+      ->capture_default_str();
+  app.add_option("--max-frames", bench.max_frames, "Track at most this many frames (0: all)")->capture_default_str();
+  app.add_option("--dlib-upsample", bench.dlib_upsample,
+                 "pyramid_up steps before dlib's detector (the demo video's face "
+                 "is large enough without)")
+      ->capture_default_str();
+  app.add_flag("--no-dlib", bench.no_dlib, "Skip the peer");
+  app.add_flag("--no-profile-views", bench.no_profile_views, "Frontal patch experts only");
+  app.add_option("--threads", bench.fit_threads,
+                 "OpenMP threads within each fit (over the landmarks); 1 is the reference")
+      ->check(CLI::Range(1, 256))
+      ->capture_default_str();
+  app.add_option("--videos", bench.videos,
+                 "Also track this many copies of the video at once (one Tracker each, one shared model, one "
+                 "thread each) and report the total frames per second")
+      ->check(CLI::Range(1, 64))
+      ->capture_default_str();
+}
+
+// --method and --texture-descent set both fits (a given --detection-* or --tracking-* option is
+// overridden by them).
+struct BothFits {
+  FitMethod method = TrackerOptions{}.tracking_fit.method;
+  TextureDescent texture_descent = TrackerOptions{}.tracking_fit.texture_descent;
+  CLI::Option* method_option = nullptr;
+  CLI::Option* descent_option = nullptr;
+
+  void add(CLI::App& app) {
+    method_option =
+        apps::add_choice_option(app, "--method", method, "Fit objective of both the detection and the tracking fits");
+    descent_option =
+        apps::add_choice_option(app, "--texture-descent", texture_descent, "Both fits: clm+aam's texture step");
+  }
+  void apply(TrackerOptions& tracker) const {
+    if (method_option->count() > 0) tracker.detection_fit.method = tracker.tracking_fit.method = method;
+    if (descent_option->count() > 0)
+      tracker.detection_fit.texture_descent = tracker.tracking_fit.texture_descent = texture_descent;
+  }
+};
+
+// Several videos at once: the models are immutable and shared, each thread has its own Tracker
+// (all per-video state).
+void run_several_videos(const FaceModel& model, const BenchOptions& bench, const HeadPoseEstimator& pose) {
+  std::vector<Run> runs(static_cast<std::size_t>(bench.videos));
+  std::vector<TrackerStatistics> run_stats(static_cast<std::size_t>(bench.videos));
+  TrackerOptions single = bench.tracker;
+  single.detection_fit.parallel = single.tracking_fit.parallel = false;
+  const auto start = Clock::now();
+  std::vector<std::thread> threads;
+  for (int v = 0; v < bench.videos; ++v)
+    threads.emplace_back([&, v] {
+      runs[static_cast<std::size_t>(v)] =
+          run_facetrack(model, single, pose, bench.video, bench.max_frames, run_stats[static_cast<std::size_t>(v)]);
+    });
+  for (auto& t : threads) t.join();
+  const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  std::size_t frames = 0;
+  for (const auto& r : runs) frames += r.shapes.size();
+  std::printf("%d videos at once (one thread each): %zu frames in %.1f s, %.0f fps in total\n", bench.videos, frames,
+              seconds, frames / seconds);
+}
+
+// Re-detection after the face is gone: a separate run over the first 1,000 frames (not limited
+// by --max-frames), then blank frames, then the video again.
+void report_recovery(const FaceModel& model, const BenchOptions& bench) {
+  for (int gap : {5, 30}) {
+    const std::optional<int> k = recovery_frames(model, bench.tracker, bench.video, 1000, gap);
+    if (!k)
+      std::printf("face gone for %d blank frames after frame 1000: not measured (the video is too short)\n", gap);
+    else if (*k < 0)
+      std::printf("face gone for %d blank frames after frame 1000: not found again within 50 frames\n", gap);
+    else
+      std::printf("face gone for %d blank frames after frame 1000: found again %d frames after its return\n", gap, *k);
+  }
+}
+
+void run_benchmark(BenchOptions& bench) {
+  bench.tracker.validate();
+  omp_set_num_threads(bench.fit_threads);
+  cv::setNumThreads(1);
+  const FaceModel model = FaceModel::load(bench.model_path.empty() ? default_model_path() : bench.model_path);
+  const HeadPoseEstimator pose = HeadPoseEstimator::load_ict_landmarks(bench.landmarks_3d);
+  bench.tracker.profile_views = !bench.no_profile_views;
+  bench.tracker.detection_fit.parallel = bench.tracker.tracking_fit.parallel = bench.fit_threads > 1;
+  TrackerStatistics stats;
+  const Run ours = run_facetrack(model, bench.tracker, pose, bench.video, bench.max_frames, stats);
+  report("facetrack", ours, bench.fit_threads);
+  std::printf("           re-detections %d, detector runs %d, frames in a profile view %d\n", stats.redetections,
+              stats.detector_runs, stats.profile_frames);
+  if (bench.videos > 1) run_several_videos(model, bench, pose);
+  report_recovery(model, bench);
+  if (!bench.no_dlib) {
+    const Run peer = run_dlib(bench.video, bench.max_frames, bench.dlib_upsample);
+    report("dlib", peer);
+    std::printf("speed ratio facetrack / dlib: %.1fx\n",
+                (ours.shapes.size() / ours.seconds) / (peer.shapes.size() / peer.seconds));
+  }
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   CLI::App app{"bench_video: tracking quality and speed on a video, against dlib"};
   const fs::path data = apps::shared_data_root();
-  fs::path model_path, video = data / "video" / "talking-face.mp4",
-                       landmarks_3d = data / "avatars" / "ict-face" / "ibug68_mean_neutral.txt";
-  int max_frames = 0, dlib_upsample = 0;
-  bool no_dlib = false, no_profile_views = false;
-  int fit_threads = 1, videos = 1;
-  std::string method = "clm+aam";
-  app.add_option("--model", model_path, "Model file (default: the shipped model)");
-  app.add_option("--video", video, "The video to track")->capture_default_str();
-  app.add_option("--landmarks-3d", landmarks_3d,
-                 "3D landmarks of a mean head, for the head pose and the profile views (as ft-track)")
-      ->capture_default_str();
-  app.add_option("--max-frames", max_frames, "Track at most this many frames (0: all)")->capture_default_str();
-  app.add_option("--dlib-upsample", dlib_upsample,
-                 "pyramid_up steps before dlib's detector (the demo video's face "
-                 "is large enough without)")
-      ->capture_default_str();
-  app.add_flag("--no-dlib", no_dlib, "Skip the peer");
-  app.add_flag("--no-profile-views", no_profile_views, "Frontal patch experts only");
-  app.add_option("--threads", fit_threads, "OpenMP threads within each fit (over the landmarks); 1 is the reference")
-      ->capture_default_str();
-  app.add_option("--videos", videos,
-                 "Also track this many copies of the video at once (one Tracker each, one shared model, one "
-                 "thread each) and report the total frames per second")
-      ->capture_default_str();
-  TextureDescent texture_descent = TrackerOptions{}.tracking_fit.texture_descent;
-  apps::add_texture_descent_option(app, "texture-descent", texture_descent, "Both fits: ");
-  app.add_option("--method", method, "Fit objective of both the detection and the tracking fits")
-      ->check(CLI::IsMember({"clm", "clm+aam"}))
-      ->capture_default_str();
+  BenchOptions bench;
+  bench.video = data / "video" / "talking-face.mp4";
+  bench.landmarks_3d = data / "avatars" / "ict-face" / "ibug68_mean_neutral.txt";
+  add_bench_options(app, bench);
+  BothFits both;
+  both.add(app);
+  apps::add_fit_options(*app.add_option_group("Fit after a detection"), bench.tracker.detection_fit,
+                        {"detection-", "Fit after a detection"});
+  apps::add_fit_options(*app.add_option_group("Fit from the previous frame"), bench.tracker.tracking_fit,
+                        {"tracking-", "Fit from the previous frame"});
   CLI11_PARSE(app, argc, argv);
   try {
-    if (fit_threads < 1 || videos < 1) throw Error("--threads and --videos must be at least 1");
-    omp_set_num_threads(fit_threads);
-    cv::setNumThreads(1);
-    const FaceModel model = FaceModel::load(model_path.empty() ? default_model_path() : model_path);
-    const HeadPoseEstimator pose = HeadPoseEstimator::load_ict_landmarks(landmarks_3d);
-    TrackerOptions options;
-    options.profile_views = !no_profile_views;
-    options.detection_fit.parallel = options.tracking_fit.parallel = fit_threads > 1;
-    options.detection_fit.method = options.tracking_fit.method = method == "clm" ? FitMethod::Clm : FitMethod::ClmAam;
-    options.detection_fit.texture_descent = options.tracking_fit.texture_descent = texture_descent;
-    TrackerStatistics stats;
-    const Run ours = run_facetrack(model, options, pose, video, max_frames, stats);
-    report("facetrack", ours, fit_threads);
-    std::printf("           re-detections %d, detector runs %d, frames in a profile view %d\n", stats.redetections,
-                stats.detector_runs, stats.profile_frames);
-    if (videos > 1) {
-      // Several videos at once: the models are immutable and shared, each thread has its own
-      // Tracker (all per-video state).
-      std::vector<Run> runs(static_cast<std::size_t>(videos));
-      std::vector<TrackerStatistics> run_stats(static_cast<std::size_t>(videos));
-      TrackerOptions single = options;
-      single.detection_fit.parallel = single.tracking_fit.parallel = false;
-      const auto start = Clock::now();
-      std::vector<std::thread> threads;
-      for (int v = 0; v < videos; ++v)
-        threads.emplace_back([&, v] {
-          runs[static_cast<std::size_t>(v)] =
-              run_facetrack(model, single, pose, video, max_frames, run_stats[static_cast<std::size_t>(v)]);
-        });
-      for (auto& t : threads) t.join();
-      const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-      std::size_t frames = 0;
-      for (const auto& r : runs) frames += r.shapes.size();
-      std::printf("%d videos at once (one thread each): %zu frames in %.1f s, %.0f fps in total\n", videos, frames,
-                  seconds, frames / seconds);
-    }
-    // Re-detection after the face is gone: a separate run over the first 1,000 frames (not
-    // limited by --max-frames), then blank frames, then the video again.
-    for (int gap : {5, 30}) {
-      const std::optional<int> k = recovery_frames(model, options, video, 1000, gap);
-      if (!k)
-        std::printf("face gone for %d blank frames after frame 1000: not measured (the video is too short)\n", gap);
-      else if (*k < 0)
-        std::printf("face gone for %d blank frames after frame 1000: not found again within 50 frames\n", gap);
-      else
-        std::printf("face gone for %d blank frames after frame 1000: found again %d frames after its return\n", gap,
-                    *k);
-    }
-    if (!no_dlib) {
-      const Run peer = run_dlib(video, max_frames, dlib_upsample);
-      report("dlib", peer);
-      std::printf("speed ratio facetrack / dlib: %.1fx\n",
-                  (ours.shapes.size() / ours.seconds) / (peer.shapes.size() / peer.seconds));
-    }
+    both.apply(bench.tracker);
+    run_benchmark(bench);
   } catch (const Error& e) {
     std::fprintf(stderr, "bench_video: error: %s\n", e.what());
     return 1;

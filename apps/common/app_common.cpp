@@ -17,11 +17,6 @@ namespace fs = std::filesystem;
 
 namespace facetrack::apps {
 
-fs::path shared_data_root() {
-  const char* env = std::getenv("FACETRACK_DATA");
-  return env && *env ? fs::path(env) : fs::path("../shared");
-}
-
 std::filesystem::path beside_avatar(const std::filesystem::path& avatar, const std::string& name) {
   namespace fs = std::filesystem;
   std::error_code ec;
@@ -42,6 +37,11 @@ int run_tool(const char* tool, CLI::App& app, int argc, char** argv, const std::
     return app.exit(e);
   } catch (const CLI::CallForAllHelp& e) {
     return app.exit(e);
+  } catch (const CLI::ConfigError& e) {
+    // CLI11 says "INI was not able to parse NAME" for a name that is no option.
+    std::cerr << tool << ": error: --config: " << e.what() << " (an unknown option or a bad value; see --help)"
+              << std::endl;
+    return 2;
   } catch (const CLI::ParseError& e) {
     std::cerr << tool << ": error: " << e.what() << " (see --help)" << std::endl;
     return 2;
@@ -159,17 +159,6 @@ void StagedProgress::operator()(const std::string& stage, int done, int total) {
 void StagedProgress::finish() {
   if (current_) current_->finish();
   current_.reset();
-}
-
-void add_texture_descent_option(CLI::App& app, const std::string& name, TextureDescent& descent,
-                                const std::string& what) {
-  add_choice_option(app, "--" + name, descent,
-                    {{"auto", TextureDescent::Auto},
-                     {"learned", TextureDescent::Learned},
-                     {"project-out", TextureDescent::ProjectOut}},
-                    what +
-                        "clm+aam's texture step: learned (the model's texture regressor), project-out (the "
-                        "paper's eq. 14), or auto (learned when the model has a regressor)");
 }
 
 ProfileRefitOptions profile_refit_options(const FaceModel& model, bool enabled, double min_yaw_degrees,

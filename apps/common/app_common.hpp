@@ -1,6 +1,7 @@
 #pragma once
-// What every ft-* tool shares: the data folder default, progress lines on stderr, and the
-// top-level error handling that turns a facetrack::Error into one line and exit code 1.
+// What every ft-* tool shares: the top-level error handling that turns a facetrack::Error into
+// one line and exit code 1, the checks of outputs against inputs, and progress lines on stderr.
+// The option binding, which the benchmarks share too, is cli_options.hpp (ft_tool_support).
 
 #include <chrono>
 #include <filesystem>
@@ -9,16 +10,11 @@
 #include <string>
 #include <vector>
 
+#include "cli_options.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/track/image_aligner.hpp"
 
-#include <CLI/CLI.hpp>
-#include <utility>
-
 namespace facetrack::apps {
-
-// $FACETRACK_DATA, else "../shared" (relative to the working directory).
-std::filesystem::path shared_data_root();
 
 // A file that comes with an avatar: beside a .glb/.gltf, or in (else beside) an OBJ folder.
 std::filesystem::path beside_avatar(const std::filesystem::path& avatar, const std::string& name);
@@ -69,41 +65,6 @@ void check_outputs(const std::vector<NamedFile>& inputs, const std::vector<Named
 // is a model without the section `kind` (a face model where an animation prior would go, or
 // the reverse).
 void check_model_output(const std::filesystem::path& path, const char (&kind)[5]);
-
-// `--NAME WORD` bound to an enum through `words`: the help's type lists the words, the default
-// shown is the word of `value`'s current setting, and a word not in the list is refused with the
-// list ("--NAME: foo is not one of: a, b").
-template <typename Enum>
-CLI::Option* add_choice_option(CLI::App& app, const std::string& name, Enum& value,
-                               const std::vector<std::pair<std::string, Enum>>& words, const std::string& help) {
-  std::string list, current;
-  for (const auto& [word, choice] : words) {
-    list += (list.empty() ? "" : ",") + word;
-    if (choice == value) current = word;
-  }
-  return app
-      .add_option_function<std::string>(
-          name,
-          [&value, words](const std::string& given) {
-            for (const auto& [word, choice] : words)
-              if (word == given) value = choice;
-          },
-          help)
-      ->check(
-          [words, list](const std::string& given) -> std::string {
-            for (const auto& entry : words)
-              if (entry.first == given) return {};
-            return given + " is not one of: " + list;
-          },
-          "")
-      ->type_name("TEXT:{" + list + "}")
-      ->default_str(current);
-}
-
-// `--NAME auto|learned|project-out`, bound to a FitOptions::texture_descent (`what` prefixes the
-// help).
-void add_texture_descent_option(CLI::App& app, const std::string& name, TextureDescent& descent,
-                                const std::string& what);
 
 // The still-image profile second pass as ft-track and ft-eval run it: on when `enabled`, the
 // model has profile views and the 3D landmarks file exists (without it the frontal fit stands).

@@ -139,16 +139,11 @@ int main(int argc, char** argv) {
   app.add_option("--image-root", fitting.image_root,
                  "Folder that relative names in an --images list are relative to (default: the list's)");
   app.add_option("--model", fitting.model, "Model for --images (default: the shipped models/face68.ftm)");
-  std::vector<std::string> methods{"clm+aam"};
-  app.add_option("--method", methods,
-                 "Fitting methods for --images, one row each: clm (patch experts and shape prior) and/or clm+aam "
-                 "(plus the texture term, eq. 8)")
-      ->check(CLI::IsMember({"clm", "clm+aam"}))
-      ->expected(1, -1)
-      ->capture_default_str();
-  app.add_option("--texture-weight", fitting.fit.texture_weight, "--images: w of eq. 8 for clm+aam")
-      ->capture_default_str();
-  apps::add_texture_descent_option(app, "texture-descent", fitting.fit.texture_descent, "--images: ");
+  apps::add_choice_list_option(app, "--method", fitting.methods,
+                               "Fitting methods for --images, one row each: clm (patch experts and shape prior) "
+                               "and/or clm+aam (plus the texture term, eq. 8)");
+  apps::add_fit_options(*app.add_option_group("Fitting --images (advanced)", "Each --method's fit of every image"),
+                        fitting.fit, {"", "--images", false});
   app.add_option("--landmarks-3d", fitting.landmarks_3d,
                  "--images: 3D landmarks of a mean head, for choosing the profile views (as ft-track)")
       ->capture_default_str();
@@ -162,9 +157,8 @@ int main(int argc, char** argv) {
   app.add_option("--threshold", options.threshold, "Failure threshold, as a fraction of the inter-ocular distance")
       ->capture_default_str();
   app.add_flag("--skip-missing", options.skip_missing, "Leave out rows without a truth file (default: error)");
+  apps::add_config_option(app);
   return apps::run_tool("ft-eval", app, argc, argv, [&] {
-    fitting.methods.clear();
-    for (const auto& name : methods) fitting.methods.push_back(name == "clm" ? FitMethod::Clm : FitMethod::ClmAam);
     fitting.profile_views = !no_profile_views;
     apps::validate_usage(fitting.fit);
     return evaluate(options);

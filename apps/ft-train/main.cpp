@@ -54,7 +54,6 @@ int main(int argc, char** argv) {
                  "Texture frame resolution: pixels between the outer eye corners")
       ->capture_default_str();
   apps::add_choice_option(app, "--texture-region", texture_options.region,
-                          {{"eyes-lips", TextureRegion::EyesAndLips}, {"face", TextureRegion::Face}},
                           "Texture model region: eyes-lips (the paper's) or face (all 68 landmarks' hull; try it "
                           "with --texture-iod 20, docs/results.md)");
   app.add_option("--texture-margin", texture_options.region_margin,

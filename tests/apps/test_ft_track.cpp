@@ -154,3 +154,67 @@ TEST_CASE("ft-track gives failed rows or clear errors for bad input, never a cra
     CHECK_THAT(r.output, Catch::Contains("r.csv"));
   }
 }
+
+TEST_CASE("ft-track --help shows what a user needs first, the fitting knobs after it in advanced groups") {
+  const ToolRun r = run_tool("ft-track --help");
+  REQUIRE(r.exit_code == 0);
+  const std::string& help = r.output;
+  const auto at = [&](const std::string& text) {
+    const std::size_t position = help.find(text);
+    INFO(text);
+    CHECK(position != std::string::npos);
+    return position;
+  };
+  const std::size_t first_group = at("[Option Group: ");
+  for (const char* main :
+       {"--model", "--images", "--video", "--camera", "--csv", "--overlay", "--avatar", "--render", "--config"})
+    CHECK(at(std::string("  ") + main + " ") < first_group);
+  for (const char* group : {"Still-image fit (advanced)", "Video fit after a detection (advanced)",
+                            "Video fit from the previous frame (advanced)"})
+    CHECK(at(group) >= first_group);
+  for (const char* knob : {"--windows", "--prior-weight", "--detection-texture-descent", "--tracking-iterations",
+                           "--min-confidence", "--rotated-search", "--neutral-frame"})
+    CHECK(at(knob) > first_group);
+}
+
+TEST_CASE("ft-track reads its options from a --config file, and refuses a bad one", "[shared]") {
+  FACETRACK_REQUIRE_SHARED(
+      image, "data/300w-train/" + [] {
+        const auto list = shared_data("data/300w-train-dev.txt");
+        std::string name;
+        if (list) std::getline(std::ifstream(*list), name);
+        return name;
+      }() + ".jpg");
+  TempDir dir;
+  const std::string base = "ft-track --images " + image.string() + " --csv ";
+  // The same settings given on the command line and in a file give the same fit.
+  const ToolRun given = run_tool(base + (dir / "given.csv").string() + " --method clm --windows 9 7 --prior-weight 1");
+  INFO(given.output);
+  REQUIRE(given.exit_code == 0);
+  std::ofstream(dir / "fit.toml") << "# the plain CLM, wider\nmethod = \"clm\"\nwindows = [9, 7]\nprior-weight = 1\n";
+  const ToolRun from_file = run_tool(base + (dir / "file.csv").string() + " --config " + (dir / "fit.toml").string());
+  INFO(from_file.output);
+  REQUIRE(from_file.exit_code == 0);
+  CHECK(slurp(dir / "file.csv") == slurp(dir / "given.csv"));
+  const ToolRun defaults = run_tool(base + (dir / "default.csv").string());
+  REQUIRE(defaults.exit_code == 0);
+  CHECK(slurp(dir / "default.csv") != slurp(dir / "given.csv"));
+  // The command line wins over the file.
+  const ToolRun both = run_tool(base + (dir / "both.csv").string() + " --config " + (dir / "fit.toml").string() +
+                                " --method clm+aam --windows 7 5 --prior-weight 2");
+  REQUIRE(both.exit_code == 0);
+  CHECK(slurp(dir / "both.csv") == slurp(dir / "default.csv"));
+  // A misspelt option, a bad value, a missing file: usage errors in one line.
+  std::ofstream(dir / "typo.toml") << "prior-wieght = 1\n";
+  std::ofstream(dir / "even.toml") << "windows = [8]\n";
+  for (const auto& [file, message] :
+       {std::pair{dir / "typo.toml", "prior-wieght"}, std::pair{dir / "even.toml", "window sizes must be odd"},
+        std::pair{dir / "none.toml", "none.toml"}}) {
+    const ToolRun bad = run_tool(base + (dir / "bad.csv").string() + " --config " + file.string());
+    INFO(bad.output);
+    CHECK(bad.exit_code == 2);
+    CHECK_THAT(bad.output, Catch::StartsWith("ft-track: error: ") && Catch::Contains(message));
+    CHECK(std::count(bad.output.begin(), bad.output.end(), '\n') == 1);
+  }
+  CHECK_FALSE(std::filesystem::exists(dir / "bad.csv"));
+}

@@ -1,4 +1,4 @@
-// The tools' line plots (apps/common/line_plot.hpp): what is drawn, where, and bad layouts.
+// The tools' line plots (apps/support/line_plot.hpp): what is drawn, where, and bad layouts.
 
 #include <catch2/catch.hpp>
 #include <opencv2/imgcodecs.hpp>

@@ -1,9 +1,10 @@
 #pragma once
 // A run's outputs committed together: each output is written in full to a hidden staging name
 // beside it, and only when every output of the run is complete does commit() rename them all
-// onto their names. A run that fails, or is stopped by SIGINT, SIGTERM or SIGHUP, before the
-// commit leaves every old output as it was (and no staging file: they are registered for the
-// interrupt cleanup). A SIGKILL can leave hidden staging files, never a replaced output.
+// onto their names. A run that fails, or is stopped by a signal that install_interrupt_cleanup()
+// handles (model_file.hpp), before the commit leaves every old output as it was, and no staging
+// file (they are registered for that cleanup). A SIGKILL can leave hidden staging files, never a
+// replaced output.
 
 #include <filesystem>
 #include <vector>

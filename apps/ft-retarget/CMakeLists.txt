@@ -1,1 +1,1 @@
-facetrack_add_app(NAME ft-retarget SOURCES main.cpp DEPS opencv_videoio opencv_imgproc)
+facetrack_add_app(NAME ft-retarget SOURCES main.cpp retarget_csv.cpp DEPS opencv_videoio opencv_imgproc)

@@ -1,5 +1,6 @@
 facetrack_add_library(NAME facetrack_retarget
   SOURCES avatar.cpp avatar_gltf.cpp weak_perspective.cpp landmark_model_3d.cpp key_shapes.cpp
           animation_prior.cpp animation_prior_training.cpp retargeter.cpp sequence_retargeter.cpp avatar_render.cpp gltf_animation.cpp
+          sequence_timeline.cpp
   PUBLIC_DEPS facetrack_core Eigen3::Eigen opencv_core
   PRIVATE_DEPS Ceres::ceres TinyGLTF::TinyGLTF opencv_imgproc opencv_ml OpenMP::OpenMP_CXX)

@@ -24,6 +24,39 @@ Run run(const std::string& arguments) {
   return facetrack::testing::run_tool(arguments);
 }
 
+// Rows of the avatar's own landmarks, seen at 10 px per cm, at these frame numbers (timestamps
+// frame / 24 s).
+TrackingCsv avatar_rows(const Avatar& avatar, const std::vector<int>& frames) {
+  TrackingCsv csv;
+  for (int frame : frames) {
+    FrameResult f;
+    f.frame = frame;
+    f.timestamp = frame / 24.0;
+    f.success = true;
+    f.confidence = 0.9;
+    WeakPerspectivePose pose;
+    pose.scale = 10;
+    pose.translation = Eigen::Vector2d(160, 120);
+    f.shape = pose.project(avatar.landmarks(Eigen::VectorXd::Zero(avatar.num_blendshapes())));
+    csv.frames.push_back(f);
+  }
+  return csv;
+}
+
+std::vector<int> frames_up_to(int count) {
+  std::vector<int> frames(static_cast<std::size_t>(count));
+  for (int i = 0; i < count; ++i) frames[static_cast<std::size_t>(i)] = i;
+  return frames;
+}
+
+// Every name in `folder`, hidden ones too.
+std::vector<std::string> names_in(const std::filesystem::path& folder) {
+  std::vector<std::string> names;
+  for (const auto& entry : std::filesystem::directory_iterator(folder)) names.push_back(entry.path().filename());
+  std::sort(names.begin(), names.end());
+  return names;
+}
+
 }  // namespace
 
 TEST_CASE("ft-retarget --help lists its options") {
@@ -155,4 +188,82 @@ TEST_CASE("ft-retarget writes the CSV, the glTF animation and the video; bad inp
       run("ft-retarget --landmarks " + (dir / "huge.csv").string() + " --csv " + (dir / "x.csv").string());
   CHECK(absurd.exit_code == 1);
   CHECK_THAT(absurd.output, Catch::Contains("huge.csv:2: column x_0: '1e300' is not a pixel coordinate"));
+}
+
+// Issue 20's findings, each with its minimised input.
+TEST_CASE("ft-retarget: a timestamp of 1e17 is no crash: the times become frame / fps", "[shared]") {
+  FACETRACK_REQUIRE_SHARED(root, "avatars/ict-face/ict-face.glb");
+  const Avatar avatar = load_avatar(root);
+  TempDir dir;
+  TrackingCsv csv = avatar_rows(avatar, {0});
+  csv.frames[0].timestamp = 1e17;  // one row is enough
+  write_tracking_csv(dir / "t.csv", csv);
+  for (const char* prior : {"", " --no-prior"}) {
+    const Run r = run("ft-retarget --landmarks " + (dir / "t.csv").string() + " --avatar " + root.string() + prior +
+                      " --csv " + (dir / "o.csv").string());
+    INFO(r.output);
+    CHECK(r.exit_code == 0);
+    CHECK_THAT(r.output, Catch::Contains("timestamps are out of range: 1e+17 s at frame 0"));
+    CHECK(read_tracking_csv(dir / "o.csv").frames.at(0).timestamp == 0.0);
+  }
+}
+
+TEST_CASE("ft-retarget: frame numbers that jump to 1,000,000 are refused for --render, in one line", "[shared]") {
+  FACETRACK_REQUIRE_SHARED(root, "avatars/ict-face/ict-face.glb");
+  const Avatar avatar = load_avatar(root);
+  TempDir dir;
+  write_tracking_csv(dir / "t.csv", avatar_rows(avatar, {0, 1, 1'000'000}));
+  std::ofstream(dir / "o.csv") << "previous\n";
+  const Run r = run("ft-retarget --landmarks " + (dir / "t.csv").string() + " --avatar " + root.string() +
+                    " --no-prior --csv " + (dir / "o.csv").string() + " --render " + (dir / "o.mp4").string());
+  INFO(r.output);
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Catch::StartsWith("ft-retarget: error: " + (dir / "t.csv").string() +
+                                         ": the frame numbers leave 999998 frames without a row"));
+  CHECK(std::count(r.output.begin(), r.output.end(), '\n') == 1);
+  CHECK(slurp(dir / "o.csv") == "previous\n");
+  CHECK(names_in(dir.path()) == std::vector<std::string>{"o.csv", "t.csv"});
+  // With the video the render is the video's frames, however the CSV counts.
+}
+
+TEST_CASE("ft-retarget: duplicated frames blame the input CSV, not the output", "[shared]") {
+  FACETRACK_REQUIRE_SHARED(root, "avatars/ict-face/ict-face.glb");
+  const Avatar avatar = load_avatar(root);
+  TempDir dir;
+  write_tracking_csv(dir / "t.csv", avatar_rows(avatar, {0, 1, 1}));
+  const Run r = run("ft-retarget --landmarks " + (dir / "t.csv").string() + " --avatar " + root.string() +
+                    " --no-prior --gltf " + (dir / "o.glb").string());
+  INFO(r.output);
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Catch::StartsWith("ft-retarget: error: " + (dir / "t.csv").string() +
+                                         ": frame 1 follows frame 1: frame numbers must increase"));
+  CHECK_THAT(r.output, !Catch::Contains("o.glb"));
+  CHECK_FALSE(std::filesystem::exists(dir / "o.glb"));
+}
+
+TEST_CASE("ft-retarget: stopped while rendering, it keeps every old output and leaves no temporary file", "[shared]") {
+  FACETRACK_REQUIRE_SHARED(root, "avatars/ict-face/ict-face.glb");
+  const Avatar avatar = load_avatar(root);
+  TempDir dir;
+  // 24 rows, then one at frame 15000: the render draws 15,001 frames, which takes seconds.
+  std::vector<int> frames = frames_up_to(24);
+  frames.push_back(15'000);
+  write_tracking_csv(dir / "t.csv", avatar_rows(avatar, frames));
+  std::ofstream(dir / "o.csv") << "previous csv\n";
+  std::ofstream(dir / "o.glb") << "previous glb\n";
+  // The CSV and the glTF are complete once the render starts; the signal comes then.
+  const std::string tool = std::string(FACETRACK_BIN_DIR) + "/ft-retarget --landmarks " + (dir / "t.csv").string() +
+                           " --avatar " + root.string() + " --no-prior --csv " + (dir / "o.csv").string() + " --gltf " +
+                           (dir / "o.glb").string() + " --render " + (dir / "o.mp4").string();
+  const std::string log = (dir.path().parent_path() / (dir.path().filename().string() + ".log")).string();
+  const std::string script = tool + " >" + log + " 2>&1 & pid=$!; for i in $(seq 1200); do grep -q rendering " + log +
+                             " && break; sleep 0.05; done; kill -TERM $pid; wait $pid; echo $?";
+  const Run r = facetrack::testing::run_shell(script);
+  INFO(r.output << slurp(log));
+  CHECK_THAT(slurp(log), Catch::Contains("rendering"));
+  CHECK_THAT(r.output, Catch::EndsWith("143\n"));  // ended by the signal (128 + 15), not finished
+  CHECK(slurp(dir / "o.csv") == "previous csv\n");
+  CHECK(slurp(dir / "o.glb") == "previous glb\n");
+  CHECK(names_in(dir.path()) == std::vector<std::string>{"o.csv", "o.glb", "t.csv"});
+  std::filesystem::remove(log);
 }

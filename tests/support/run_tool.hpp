@@ -19,9 +19,9 @@ struct ToolRun {
   std::string output;  // stdout and stderr together
 };
 
-// Runs "<bin>/<command line>" through the shell and collects what it printed.
-inline ToolRun run_tool(const std::string& command_line) {
-  const std::string command = std::string(FACETRACK_BIN_DIR) + "/" + command_line + " 2>&1 </dev/null";
+// Runs a shell command line and collects what it printed (stdout and stderr).
+inline ToolRun run_shell(const std::string& command_line) {
+  const std::string command = "(" + command_line + ") 2>&1 </dev/null";
   ToolRun result;
   FILE* pipe = popen(command.c_str(), "r");
   REQUIRE(pipe);
@@ -30,6 +30,11 @@ inline ToolRun run_tool(const std::string& command_line) {
   const int status = pclose(pipe);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;
+}
+
+// Runs "<bin>/<command line>" through the shell and collects what it printed.
+inline ToolRun run_tool(const std::string& command_line) {
+  return run_shell(std::string(FACETRACK_BIN_DIR) + "/" + command_line);
 }
 
 // Links the first `n` images of the shared fit split (and their .pts) into `dir`; false (and a

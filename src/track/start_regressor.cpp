@@ -125,6 +125,160 @@ Eigen::VectorXf predict(const Eigen::MatrixXf& stage, const Eigen::VectorXf& x) 
   const long d = stage.rows() - 1;
   return stage.topRows(d).transpose() * x + stage.row(d).transpose();
 }
+// The stages, untrained: each one's crop holds the mean shape's bounding box centred, its larger
+// side a fraction of the crop.
+std::vector<StartRegressorStage> untrained_stages(const ShapeModel& shape_model, const StartRegressorOptions& options) {
+  const Shape2D mean = shape_model.mean_shape();
+  const Eigen::RowVector2d lo = mean.colwise().minCoeff(), hi = mean.colwise().maxCoeff();
+  const Eigen::RowVector2d mid = 0.5 * (lo + hi);
+  const auto make_stage = [&](StartRegressorStage::Kind kind, int crop_size, double face_fraction) {
+    const double scale = face_fraction * crop_size / (hi - lo).maxCoeff();
+    return StartRegressorStage{kind, crop_size, {scale, 0.0, -scale * mid.x(), -scale * mid.y()}, {}};
+  };
+  std::vector<StartRegressorStage> stages;
+  for (int i = 0; i < options.global_stages; ++i)
+    stages.push_back(make_stage(StartRegressorStage::Kind::Global, options.crop_size, options.face_fraction));
+  for (int i = 0; i < options.local_stages; ++i)
+    stages.push_back(
+        make_stage(StartRegressorStage::Kind::Local, options.local_crop_size, options.local_face_fraction));
+  return stages;
+}
+
+// A training image with its truth and its detector start.
+struct TrainingView {
+  cv::Mat image;
+  Shape2D truth;
+  ShapeParameters detector_start;
+  bool held_out = false;
+};
+
+// The training images and truths, with mirrors. A tenth of the faces is held out (to choose the
+// ridge), by image, so that a face's mirror and perturbed starts stay on one side.
+std::vector<TrainingView> training_views(const std::vector<StartTrainingFace>& faces,
+                                         const StartRegressorOptions& options, std::mt19937_64& rng) {
+  std::vector<int> order(faces.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::shuffle(order.begin(), order.end(), rng);
+  std::vector<bool> held_out(faces.size(), false);
+  for (std::size_t i = 0; i < faces.size() / 10; ++i) held_out[order[i]] = true;
+  std::vector<TrainingView> views;
+  for (std::size_t i = 0; i < faces.size(); ++i) {
+    const StartTrainingFace& face = faces[i];
+    if (face.image == nullptr || face.image->image.empty())
+      throw Error("start regressor: a training face has no image loaded");
+    views.push_back({face.image->image, face.image->shape, face.start, held_out[i]});
+    if (options.add_mirrored) {
+      auto [image, shape] = mirror(face.image->image, face.image->shape);
+      ShapeParameters start = face.start;
+      // The mean is symmetric (the shape model is trained with mirrors), so the mirrored start
+      // is the mirrored pose: x -> width - 1 - x flips the rotation.
+      start.pose = {start.pose.a, -start.pose.b, face.image->image.cols - 1 - start.pose.tx, start.pose.ty};
+      start.params = Eigen::VectorXd();
+      views.push_back({image, shape, start, held_out[i]});
+    }
+  }
+  return views;
+}
+
+struct TrainingStart {
+  int view;
+  ShapeParameters params;
+};
+
+// Every view's starts: its detector start and perturbed copies of it.
+std::vector<TrainingStart> training_starts(const std::vector<TrainingView>& views, const StartRegressorOptions& options,
+                                           std::mt19937_64& rng) {
+  std::vector<TrainingStart> starts;
+  std::normal_distribution<double> normal(0.0, 1.0);
+  for (int v = 0; v < static_cast<int>(views.size()); ++v) {
+    for (int k = 0; k < options.starts_per_face; ++k) {
+      ShapeParameters s = views[v].detector_start;
+      if (k > 0) {
+        const SimilarityTransform delta = SimilarityTransform::from_scale_rotation(
+            std::exp(options.scale_sd * normal(rng)), options.rotation_sd_degrees * kPi / 180.0 * normal(rng),
+            options.translation_sd * normal(rng), options.translation_sd * normal(rng));
+        s.pose = s.pose * delta;
+      }
+      starts.push_back({v, s});
+    }
+  }
+  return starts;
+}
+
+// The cascade's training: the views, their starts split into training and held-out rows, and
+// every start's current estimate, which each trained stage moves on.
+class CascadeTraining {
+ public:
+  CascadeTraining(std::vector<TrainingView> views, std::vector<TrainingStart> starts, const ShapeModel& shape_model,
+                  int shape_modes)
+      : views_(std::move(views)), starts_(std::move(starts)), shape_model_(shape_model), shape_modes_(shape_modes) {
+    for (int r = 0; r < static_cast<int>(starts_.size()); ++r)
+      (views_[starts_[r].view].held_out ? held_rows_ : train_rows_).push_back(r);
+    for (const TrainingStart& start : starts_) current_.push_back(start.params);
+  }
+
+  int training_starts() const { return static_cast<int>(train_rows_.size()); }
+
+  // The mean NME over the held-out starts of the current estimates.
+  double held_out_nme() const {
+    return held_out_nme([&](int r) { return current_[r]; });
+  }
+
+  // Trains `stage` on every start's current estimate (the ridge that does best on the held-out
+  // faces, then refitted on all of them), moves the estimates by it, and returns the ridge and
+  // the held-out NME it gave.
+  std::pair<double, double> train_stage(StartRegressorStage& stage, const std::vector<double>& ridge_candidates) {
+    const int n = static_cast<int>(starts_.size());
+    const int d = StartRegressor::feature_size(stage.kind, stage.crop_size, shape_model_.num_points());
+    Eigen::MatrixXf X(n, d), Y(n, kPoseOutputs + shape_modes_);
+#pragma omp parallel for schedule(dynamic, 16)
+    for (int r = 0; r < n; ++r) {
+      const TrainingView& view = views_[starts_[r].view];
+      X.row(r) = StartRegressor::features(stage, view.image, current_[r], shape_model_).transpose();
+      Y.row(r) = stage_target(current_[r], view.truth, stage.model_to_crop, shape_modes_, shape_model_).transpose();
+    }
+    RegressionSums sums(X, Y, train_rows_);
+    double best_nme = 0.0, best_lambda = ridge_candidates.front();
+    for (double lambda : ridge_candidates) {
+      if (held_rows_.empty()) break;
+      const Eigen::MatrixXf W = fit_ridge(sums, lambda);
+      const double nme = held_out_nme([&](int r) { return moved(W, X, r, stage.model_to_crop); });
+      if (lambda == ridge_candidates.front() || nme < best_nme) {
+        best_nme = nme;
+        best_lambda = lambda;
+      }
+    }
+    if (!held_rows_.empty()) sums += RegressionSums(X, Y, held_rows_);
+    stage.weights = fit_ridge(sums, best_lambda);
+    for (int r = 0; r < n; ++r) current_[r] = moved(stage.weights, X, r, stage.model_to_crop);
+    return {best_lambda, best_nme};
+  }
+
+ private:
+  ShapeParameters moved(const Eigen::MatrixXf& weights, const Eigen::MatrixXf& X, int r,
+                        const SimilarityTransform& model_to_crop) const {
+    return apply_stage_output(predict(weights, X.row(r).transpose()), current_[r], model_to_crop, shape_modes_,
+                              shape_model_);
+  }
+
+  template <typename Estimate>
+  double held_out_nme(const Estimate& estimate) const {
+    double sum = 0.0;
+    for (int r : held_rows_) {
+      const ShapeParameters e = estimate(r);
+      sum += inter_ocular_nme(shape_model_.instance(e.params, e.pose), views_[starts_[r].view].truth);
+    }
+    return held_rows_.empty() ? 0.0 : sum / static_cast<double>(held_rows_.size());
+  }
+
+  std::vector<TrainingView> views_;
+  std::vector<TrainingStart> starts_;
+  const ShapeModel& shape_model_;
+  int shape_modes_;
+  std::vector<int> train_rows_, held_rows_;
+  std::vector<ShapeParameters> current_;
+};
+
 }  // namespace
 
 void StartRegressorOptions::validate() const {
@@ -203,130 +357,21 @@ StartRegressor train_start_regressor(const std::vector<StartTrainingFace>& faces
   if (faces.size() < static_cast<std::size_t>(kStartRegressorMinFaces))
     throw Error("start regressor: at least " + std::to_string(kStartRegressorMinFaces) + " training faces are needed");
   const int shape_modes = std::min(options.shape_modes, shape_model.num_modes());
-
-  // The stages' crops: the mean shape's bounding box centred, its larger side a fraction of the
-  // crop.
-  const Shape2D mean = shape_model.mean_shape();
-  const Eigen::RowVector2d lo = mean.colwise().minCoeff(), hi = mean.colwise().maxCoeff();
-  const Eigen::RowVector2d mid = 0.5 * (lo + hi);
-  auto make_stage = [&](StartRegressorStage::Kind kind, int crop_size, double face_fraction) {
-    const double scale = face_fraction * crop_size / (hi - lo).maxCoeff();
-    return StartRegressorStage{kind, crop_size, {scale, 0.0, -scale * mid.x(), -scale * mid.y()}, {}};
-  };
-  std::vector<StartRegressorStage> stages;
-  for (int i = 0; i < options.global_stages; ++i)
-    stages.push_back(make_stage(StartRegressorStage::Kind::Global, options.crop_size, options.face_fraction));
-  for (int i = 0; i < options.local_stages; ++i)
-    stages.push_back(
-        make_stage(StartRegressorStage::Kind::Local, options.local_crop_size, options.local_face_fraction));
-
-  // The training images and truths, with mirrors; faces are split into training and held-out
-  // ones by image, so that a face's mirror and perturbed starts stay on one side.
-  struct View {
-    cv::Mat image;
-    Shape2D truth;
-    ShapeParameters detector_start;
-    bool held_out = false;
-  };
-  std::vector<View> views;
+  std::vector<StartRegressorStage> stages = untrained_stages(shape_model, options);
   std::mt19937_64 rng(options.seed);
-  std::vector<int> order(faces.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::shuffle(order.begin(), order.end(), rng);
-  std::vector<bool> held_out(faces.size(), false);
-  for (std::size_t i = 0; i < faces.size() / 10; ++i) held_out[order[i]] = true;
-  for (std::size_t i = 0; i < faces.size(); ++i) {
-    const StartTrainingFace& face = faces[i];
-    if (face.image == nullptr || face.image->image.empty())
-      throw Error("start regressor: a training face has no image loaded");
-    views.push_back({face.image->image, face.image->shape, face.start, held_out[i]});
-    if (options.add_mirrored) {
-      auto [image, shape] = mirror(face.image->image, face.image->shape);
-      ShapeParameters start = face.start;
-      // The mean is symmetric (the shape model is trained with mirrors), so the mirrored start
-      // is the mirrored pose: x -> width - 1 - x flips the rotation.
-      start.pose = {start.pose.a, -start.pose.b, face.image->image.cols - 1 - start.pose.tx, start.pose.ty};
-      start.params = Eigen::VectorXd();
-      views.push_back({image, shape, start, held_out[i]});
-    }
-  }
+  std::vector<TrainingView> views = training_views(faces, options, rng);
+  std::vector<TrainingStart> starts = training_starts(views, options, rng);
+  CascadeTraining training(std::move(views), std::move(starts), shape_model, shape_modes);
 
-  // Every view's starts: its detector start and perturbed copies.
-  struct Start {
-    int view;
-    ShapeParameters params;
-  };
-  std::vector<Start> starts;
-  std::normal_distribution<double> normal(0.0, 1.0);
-  for (int v = 0; v < static_cast<int>(views.size()); ++v) {
-    for (int k = 0; k < options.starts_per_face; ++k) {
-      ShapeParameters s = views[v].detector_start;
-      if (k > 0) {
-        const SimilarityTransform delta = SimilarityTransform::from_scale_rotation(
-            std::exp(options.scale_sd * normal(rng)), options.rotation_sd_degrees * kPi / 180.0 * normal(rng),
-            options.translation_sd * normal(rng), options.translation_sd * normal(rng));
-        s.pose = s.pose * delta;
-      }
-      starts.push_back({v, s});
-    }
-  }
-  std::vector<int> train_rows, held_rows;
-  for (int r = 0; r < static_cast<int>(starts.size()); ++r)
-    (views[starts[r].view].held_out ? held_rows : train_rows).push_back(r);
-
-  const int n = static_cast<int>(starts.size());
-  const int k = kPoseOutputs + shape_modes;
-  // The mean NME over the held-out starts of the estimates estimate(r).
-  auto held_out_nme = [&](const auto& estimate) {
-    double sum = 0.0;
-    for (int r : held_rows) {
-      const ShapeParameters e = estimate(r);
-      sum += inter_ocular_nme(shape_model.instance(e.params, e.pose), views[starts[r].view].truth);
-    }
-    return held_rows.empty() ? 0.0 : sum / static_cast<double>(held_rows.size());
-  };
-
-  std::vector<ShapeParameters> current(n);
-  for (int r = 0; r < n; ++r) current[r] = starts[r].params;
   StartRegressorSummary local_summary;
-  local_summary.training_starts = static_cast<int>(train_rows.size());
-  local_summary.held_out_nme.push_back(held_out_nme([&](int r) { return current[r]; }));
-
+  local_summary.training_starts = training.training_starts();
+  local_summary.held_out_nme.push_back(training.held_out_nme());
   const int num_stages = static_cast<int>(stages.size());
   for (int index = 0; index < num_stages; ++index) {
     if (progress) progress(index, num_stages);
-    StartRegressorStage& stage = stages[index];
-    const SimilarityTransform& model_to_crop = stage.model_to_crop;
-    const int d = StartRegressor::feature_size(stage.kind, stage.crop_size, shape_model.num_points());
-    Eigen::MatrixXf X(n, d), Y(n, k);
-#pragma omp parallel for schedule(dynamic, 16)
-    for (int r = 0; r < n; ++r) {
-      const View& view = views[starts[r].view];
-      X.row(r) = StartRegressor::features(stage, view.image, current[r], shape_model).transpose();
-      Y.row(r) = stage_target(current[r], view.truth, model_to_crop, shape_modes, shape_model).transpose();
-    }
-    // The ridge that does best on the held-out faces, then refitted on all of them.
-    RegressionSums sums(X, Y, train_rows);
-    double best_nme = 0.0, best_lambda = options.ridge_candidates.front();
-    for (double lambda : options.ridge_candidates) {
-      if (held_rows.empty()) break;
-      const Eigen::MatrixXf W = fit_ridge(sums, lambda);
-      const double nme = held_out_nme([&](int r) {
-        return apply_stage_output(predict(W, X.row(r).transpose()), current[r], model_to_crop, shape_modes,
-                                  shape_model);
-      });
-      if (lambda == options.ridge_candidates.front() || nme < best_nme) {
-        best_nme = nme;
-        best_lambda = lambda;
-      }
-    }
-    if (!held_rows.empty()) sums += RegressionSums(X, Y, held_rows);
-    stage.weights = fit_ridge(sums, best_lambda);
-    local_summary.ridge.push_back(best_lambda);
-    local_summary.held_out_nme.push_back(best_nme);
-    for (int r = 0; r < n; ++r)
-      current[r] = apply_stage_output(predict(stage.weights, X.row(r).transpose()), current[r], model_to_crop,
-                                      shape_modes, shape_model);
+    const auto [ridge, nme] = training.train_stage(stages[index], options.ridge_candidates);
+    local_summary.ridge.push_back(ridge);
+    local_summary.held_out_nme.push_back(nme);
   }
   if (progress) progress(num_stages, num_stages);
   if (summary) *summary = local_summary;

@@ -1,0 +1,70 @@
+// Landmarks in a still image (ImageAligner): detect, place, refine the start, fit; which
+// detections are accepted; and the profile refit's options.
+
+#include <catch2/catch.hpp>
+
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/evaluation.hpp"
+#include "facetrack/track/image_aligner.hpp"
+#include "track_photo.hpp"
+
+using namespace facetrack;
+using namespace facetrack::testing;
+
+TEST_CASE("image aligner: the landmarks of a frontal photo, with the default fit", "[shared]") {
+  const auto photo = frontal_photo();
+  if (!photo) return;
+  ImageAligner aligner(shipped_model());
+  const ImageAlignment alignment = aligner.align(photo->gray);
+  INFO(alignment.fit.reason);
+  REQUIRE(alignment.found);
+  CHECK(alignment.view == FaceView::Frontal);
+  CHECK(alignment.fit.status != FitStatus::BadStart);
+  CHECK(alignment.fit.status != FitStatus::Diverged);
+  CHECK(alignment.fit.confidence > 0.0);
+  CHECK(inter_ocular_nme(alignment.fit.shape, photo->truth) < 0.06);
+  const Eigen::RowVector2d centre = photo->truth.colwise().mean();
+  CHECK(alignment.detection.box.contains(cv::Point2d(centre.x(), centre.y())));
+  // The same fit from the same box: align_in_box is what align does with the detector's box.
+  const ImageAlignment in_box = aligner.align_in_box(photo->gray, alignment.detection);
+  CHECK(in_box.fit.shape == alignment.fit.shape);
+  // The plain CLM fits too, a little less well than the default clm+aam (docs/results.md).
+  FitOptions clm;
+  clm.method = FitMethod::Clm;
+  const ImageAlignment plain = ImageAligner(shipped_model(), clm).align(photo->gray);
+  REQUIRE(plain.found);
+  CHECK(inter_ocular_nme(plain.fit.shape, photo->truth) < 0.08);
+}
+
+TEST_CASE("image aligner: no detection is no face; a rotated box must give a confident fit", "[shared]") {
+  const auto photo = frontal_photo();
+  if (!photo) return;
+  const ImageAligner aligner(shipped_model());
+  CHECK_FALSE(aligner.align_detections(photo->gray, {}).found);
+  // A box on a blank image: the fit finds nothing to hold on to. From an upright box it is
+  // still "found" (the caller asked for that box); from a box of the rotated search, whose
+  // boxes are less sure, it is refused.
+  const cv::Mat blank(photo->gray.size(), CV_8U, cv::Scalar(128));
+  FaceDetection box;
+  box.box = cv::Rect2d(100, 100, 120, 120);
+  CHECK(aligner.align_detections(blank, {box}).found);
+  box.rotation = 0.4;
+  CHECK_FALSE(aligner.align_detections(blank, {box}).found);
+  // The first accepted detection wins: the refused rotated box, then the real face's box.
+  ImageAligner detecting(shipped_model());
+  const std::vector<FaceDetection> detections = detecting.detector().detect(photo->gray);
+  REQUIRE_FALSE(detections.empty());
+  const ImageAlignment second = aligner.align_detections(blank, {box, detections.front()});
+  CHECK(second.found);
+  CHECK(second.detection.rotation == 0.0);
+}
+
+TEST_CASE("image aligner: the profile refit's yaw is checked") {
+  ProfileRefitOptions options;
+  options.min_yaw_degrees = 95.0;
+  CHECK_THROWS_AS(options.validate(), Error);
+  options.min_yaw_degrees = 0.0;
+  CHECK_THROWS_AS(options.validate(), Error);
+  options.min_yaw_degrees = 25.0;
+  CHECK_NOTHROW(options.validate());
+}

@@ -1,0 +1,108 @@
+// The per-video tracker: detect, follow from frame to frame, lose the face and find it again,
+// on a real photo moved a little every frame (a video whose truth is known).
+
+#include <catch2/catch.hpp>
+
+#include "facetrack/core/error.hpp"
+#include "facetrack/core/evaluation.hpp"
+#include "facetrack/track/tracker.hpp"
+#include "track_photo.hpp"
+
+using namespace facetrack;
+using namespace facetrack::testing;
+
+TEST_CASE("tracker: detects the face, follows it as it moves, loses it on a blank frame and finds it again",
+          "[shared]") {
+  const auto photo = frontal_photo();
+  if (!photo) return;
+  const FaceModel& model = shipped_model();
+  Tracker tracker(model);
+  const TrackerOptions& options = tracker.options();
+
+  const TrackedFrame first = tracker.track(photo->gray);
+  INFO(first.reason);
+  REQUIRE(first.status == TrackStatus::Redetected);
+  CHECK(first.success());
+  CHECK(first.view == FaceView::Frontal);
+  CHECK(first.confidence >= options.min_confidence);
+  CHECK(inter_ocular_nme(first.shape, photo->truth) < 0.08);
+  // Two pixels right and one down per frame: each fit starts from the last one, moved as the
+  // last frame moved, and lands on the moved face.
+  for (int k = 1; k <= 5; ++k) {
+    const LabelledPhoto frame = shifted(*photo, 2.0 * k, 1.0 * k);
+    const TrackedFrame tracked = tracker.track(frame.gray);
+    INFO("frame " << k << ": " << tracked.reason);
+    CHECK(tracked.status == TrackStatus::Tracked);
+    CHECK(inter_ocular_nme(tracked.shape, frame.truth) < 0.08);
+    // It follows the motion: the fitted face moved with the photo, not by chance near it.
+    const Eigen::RowVector2d moved = tracked.shape.colwise().mean() - first.shape.colwise().mean();
+    CHECK(moved.x() == Approx(2.0 * k).margin(1.5));
+    CHECK(moved.y() == Approx(1.0 * k).margin(1.5));
+  }
+  const cv::Mat blank(photo->gray.size(), CV_8U, cv::Scalar(128));
+  const TrackedFrame lost = tracker.track(blank);
+  INFO(lost.reason);
+  CHECK(lost.status == TrackStatus::Lost);
+  CHECK_FALSE(lost.success());
+  CHECK(lost.shape.rows() == 0);
+  CHECK_THAT(lost.reason, Catch::Contains("lost") || Catch::Contains("no face"));
+  const TrackedFrame again = tracker.track(photo->gray);
+  CHECK(again.status == TrackStatus::Redetected);
+  CHECK(inter_ocular_nme(again.shape, photo->truth) < 0.08);
+
+  const TrackerStatistics& stats = tracker.statistics();
+  CHECK(stats.frames == 8);
+  CHECK(stats.tracked == 7);
+  CHECK(stats.redetections == 1);  // the first detection is not a re-detection
+  // The first frame, the blank one (once the tracking fit lost the face) and the face's return.
+  CHECK(stats.detector_runs == 3);
+  // reset() forgets the face: the next frame is a detection again.
+  tracker.reset();
+  CHECK(tracker.track(photo->gray).status == TrackStatus::Redetected);
+}
+
+TEST_CASE("tracker: the CSV row of a frame, tracked and lost", "[shared]") {
+  const auto photo = frontal_photo();
+  if (!photo) return;
+  Tracker tracker(shipped_model());
+  const TrackedFrame tracked = tracker.track(photo->gray);
+  REQUIRE(tracked.success());
+  const FrameResult row = to_frame_result(tracked, 12, 0.5);
+  CHECK(row.frame == 12);
+  CHECK(row.timestamp == 0.5);
+  CHECK(row.success);
+  CHECK(row.confidence == tracked.confidence);
+  CHECK(row.shape == tracked.shape);
+  const FrameResult lost = to_frame_result(TrackedFrame{}, 13, 0.54);
+  CHECK_FALSE(lost.success);
+  CHECK(lost.shape.rows() == 0);
+}
+
+TEST_CASE("tracker: bad options and frames are errors, not a crash", "[shared]") {
+  const auto photo = frontal_photo();
+  if (!photo) return;
+  const FaceModel& model = shipped_model();
+  TrackerOptions options;
+  options.min_confidence = 1.5;
+  CHECK_THROWS_AS(Tracker(model, options), Error);
+  options = {};
+  options.redetect_interval = 0;
+  CHECK_THROWS_AS(Tracker(model, options), Error);
+  options = {};
+  options.profile_leave_degrees = 30.0;  // beyond the entering yaw
+  CHECK_THROWS_AS(Tracker(model, options), Error);
+  Tracker tracker(model);
+  CHECK_THROWS_AS(tracker.track(cv::Mat()), Error);
+  CHECK_THROWS_AS(tracker.track(cv::Mat(10, 10, CV_8UC3)), Error);
+}
+
+TEST_CASE("tracker: while lost it runs the detector every redetect_interval frames", "[shared]") {
+  const auto photo = frontal_photo();
+  if (!photo) return;
+  TrackerOptions options;
+  options.redetect_interval = 3;
+  Tracker tracker(shipped_model(), options);
+  const cv::Mat blank(photo->gray.size(), CV_8U, cv::Scalar(128));
+  for (int k = 0; k < 6; ++k) CHECK(tracker.track(blank).status == TrackStatus::Lost);
+  CHECK(tracker.statistics().detector_runs == 2);
+}

@@ -1,11 +1,10 @@
 #pragma once
 // Always-on checks for programmer errors: wrong sizes passed between library calls, broken
-// invariants. Unlike FACETRACK_CHECK() they stay in Release builds (the build the tests and users run),
+// invariants. Unlike the C assert macro they stay in Release builds (the build the tests and users run),
 // and they throw std::logic_error rather than abort, so a host program can report the bug.
 // Bad input (files, images, options) is never a check failure: it is a facetrack::Error.
 
 #include <stdexcept>
-#include "facetrack/core/check.hpp"
 
 namespace facetrack::detail {
 
@@ -14,7 +13,7 @@ namespace facetrack::detail {
 }  // namespace facetrack::detail
 
 // Throws std::logic_error("facetrack: internal check failed: <condition> (<file>:<line>)").
-#define FACETRACK_CHECK(condition)                                                 \
-  do {                                                                             \
+#define FACETRACK_CHECK(condition)                                                              \
+  do {                                                                                          \
     if (!(condition)) ::facetrack::detail::throw_check_failure(#condition, __FILE__, __LINE__); \
   } while (false)

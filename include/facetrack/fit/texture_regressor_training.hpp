@@ -6,10 +6,9 @@
 // correction each fit needed from its texture residual.
 //
 // The starts are the truth moved by random pose and shape errors, so that the fits end about as
-// far from the truth as the CLM's fits of unseen faces do (4.3% NME on the fit split against 4.7%
-// on the dev split with the defaults): the regressor then learns the errors the CLM makes, not
-// arbitrary ones (trained on random perturbations without the CLM fit it did not gain at all on
-// the dev split; docs/results.md).
+// far from the truth as the CLM's fits of unseen faces do: the regressor then learns the errors
+// the CLM makes, not arbitrary ones (trained on random perturbations without the CLM fit it
+// does not gain; docs/results.md, "The learned texture step").
 
 #include <cstdint>
 #include <functional>
@@ -34,15 +33,11 @@ struct TextureRegressorTrainingOptions {
   double scale_sd = 0.02;
   double rotation_sd_degrees = 2.0;
   double translation_sd = 0.05;
-  // Ridge strength relative to the mean squared norm of a feature vector. 1, 3 and 10 measured
-  // within 0.03 of each other on the dev split (bench_fit, 4.31-4.34%, on the intensities
-  // alone); 12 starts per face instead of 6 and smaller or larger start errors did not change
-  // it either.
+  // Ridge strength relative to the mean squared norm of a feature vector (the result is not
+  // sensitive to it, nor to the number of starts or their errors: docs/results.md).
   double ridge = 3.0;
-  // The texture frame the regressor reads: the whole face at inter-ocular distance 20 px (829
-  // pixels). Measured on the intensities alone (bench_fit, dev split, the fit split's model):
-  // 4.31% mean NME, against 4.30% at 30 px (1,900 pixels) and 4.44% for the paper's eyes and
-  // lips at 40 px.
+  // The texture frame the regressor reads: the whole face at an inter-ocular distance of 20 px,
+  // which measured as well as a finer frame and better than the paper's eyes and lips.
   TextureModelTrainingOptions texture = [] {
     TextureModelTrainingOptions o;
     o.region = TextureRegion::Face;

@@ -33,12 +33,10 @@ struct TextureModelTrainingOptions {
   double frame_inter_ocular = 40.0;
   // Border around the mean shape's bounding box, in frame pixels.
   int frame_border = 2;
-  // The paper's eyes and lips, or the whole face. Measured on the dev split (docs/results.md,
-  // `ft-eval --images ... --method clm clm+aam`, model trained on the fit split): clm+aam 4.21%
-  // with the eyes and lips (clm 4.25%); 4.15% with the face at frame_inter_ocular 20 (829
-  // pixels against 666 for the eyes and lips at 40; fit time 1.29x clm's against 1.17x in the
-  // same bench_fit runs). On the demo video the face region tracks more steadily but follows the
-  // eyelids less (21 lid closures against 54, docs/results.md), so the default stays the paper's.
+  // The paper's eyes and lips, or the whole face. The face fits still images a little better
+  // (best at frame_inter_ocular 20) but costs more and follows the eyelids of a video less, so
+  // the default stays the paper's (docs/results.md: the texture region table under "What the
+  // texture could give").
   TextureRegion region = TextureRegion::EyesAndLips;
   // The regions are their landmarks' convex hulls grown by this fraction of the inter-ocular
   // distance.

@@ -5,8 +5,8 @@
 // The paper's texture term (eq. 9) asks "how far is this face's texture from the appearance
 // model?", and its Gauss-Newton step follows that residual's image gradient (eq. 14). On faces
 // the model has not seen, most of that residual is the face's own appearance, not misalignment,
-// so the step is small and partly wrong (docs/results.md, issue 4: 1-3% below the plain CLM at
-// best). The regressor learns instead, from the CLM's own fits of the training faces, the linear
+// so the step is small and partly wrong (docs/results.md, "CLM + AAM texture term"). The
+// regressor learns instead, from the CLM's own fits of the training faces, the linear
 // map from the texture residual t - A0 to the landmark correction that those fits needed:
 //
 //   d = R^T [t - A0; 1]   (2L values: x0, y0, x1, y1, ... in the mean shape's model frame)
@@ -15,17 +15,17 @@
 // goes with a misplaced landmark. The fitter turns d into a texture term of eq. 8's form
 // (FitOptions::texture_descent, TextureDescent::Learned).
 //
-// The regressor reads its own texture frame, not the model's TEXR: the whole face at a coarse
-// frame (inter-ocular distance 20 px, 829 pixels) by default, which measured better for it than
-// the paper's eyes and lips (docs/results.md), while the tracker keeps the eyes and lips for
-// the paper's project-out term, which follows the eyelids better in video. Only the frame, the
+// The regressor reads its own texture frame, not the model's TEXR: by default the whole face at
+// a coarse frame (TextureRegressorTrainingOptions::texture), which measured better for it than
+// the paper's eyes and lips, while the tracker keeps the eyes and lips for the paper's
+// project-out term, which follows the eyelids better in video (docs/results.md). Only the frame, the
 // mask and the mean A0 of that texture model are used (it has no modes).
 //
 // Its features are the residual's intensities and, by default, histograms of the texture's
 // oriented gradients over small cells of that frame (TextureFeatureOptions), the features of
 // HOG-AAMs (Antonakos et al., 2014): an edge's direction says which way a misplaced contour
 // lies, whatever the skin's brightness, and the linear map reads it better from histograms
-// than from the raw intensities (docs/results.md: 3.96% -> 3.89% mean NME on the dev split).
+// than from the raw intensities (docs/results.md, "Its features").
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -43,9 +43,9 @@ class ModelFile;
 struct TextureFeatureOptions {
   // Beside the intensities, histograms of oriented gradients of the normalised texture t over
   // square cells of its frame, each cell's histogram divided by the gradient energy of the 3 x 3
-  // cells around it (so that the histograms do not follow the contrast). Measured (bench_fit,
-  // dev split): 4.25% against 4.31% for the intensities alone; cells of 3-5 px, 9 or 12 bins
-  // and weights 1-6 all within 0.02 of each other.
+  // cells around it (so that the histograms do not follow the contrast). The layout is not
+  // tuned to a point: nearby cell sizes, bin counts and weights measure the same
+  // (docs/results.md, "Its features").
   bool gradient_histograms = true;
   int cell_size = 4;         // frame pixels per side of a cell
   int orientation_bins = 9;  // unsigned orientations, over 180 degrees

@@ -23,8 +23,8 @@ struct FaceDetectorOptions {
   // Images are shrunk so that their longer side is at most this (speed); boxes are mapped back.
   int max_image_side = 640;
   // Where neither cascade finds a face, the frontal one searches the image turned by this many
-  // degrees either way (0: never). The cascades tolerate about 15 degrees of head roll; on the
-  // dev split 6 of the 10 faces they missed were tilted by 20-32 degrees.
+  // degrees either way (0: never). The cascades tolerate only some head roll, and most of the
+  // faces they miss are tilted beyond it (docs/results.md, "The rotated search").
   double rotated_search_degrees = 25.0;
   // The rotated search finds more false faces than the upright one, so a still-image fit from
   // one of its boxes counts only if its confidence (FitResult::confidence) reaches this: the

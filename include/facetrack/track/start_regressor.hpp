@@ -2,8 +2,8 @@
 // A learned correction of the fitter's start. A face detector's box fixes where a face is only
 // roughly (its boxes drift with the head's roll, the hairline and the background), and from a
 // start more than a few pixels off the patch experts' response maps can lock onto the wrong
-// edge: on the dev split the detector-box start is 13.6% NME away from the truth and the CLM
-// ends above 8% on one face in eight. This regressor moves the start before the fit.
+// edge, and a detector-box start leaves a heavy tail of failed fits (docs/results.md, "The
+// start regressor"). This regressor moves the start before the fit.
 //
 // It is a short cascade of linear regressors (supervised descent, Xiong and De la Torre 2013):
 // each stage warps the image into a square crop at the current pose, describes it by HOG

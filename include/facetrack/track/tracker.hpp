@@ -17,13 +17,12 @@
 namespace facetrack {
 
 struct TrackerOptions {
-  // The fit after a detection, from the start regressor's estimate (FitOptions' defaults). Both
-  // fits use the eye and lip texture (clm+aam): on the demo video it lowers the jitter (0.31% ->
-  // 0.24% of the inter-ocular distance) and lets the eyelids follow blinks (docs/results.md).
-  // Both keep the paper's texture weight w = 0.6, which the video was measured with (the
-  // still-image default is 0.4), and the paper's project-out texture step: the learned one
-  // (TextureDescent::Learned), best on still images, follows the video's lids and lips less
-  // (lid closures 30 and 29 against 55 and 57, jawOpen r 0.47 against 0.87; docs/results.md).
+  // The fit after a detection, from the start regressor's estimate (FitOptions' defaults but
+  // for the texture). Both fits use the eye and lip texture (clm+aam), which on video lowers the
+  // jitter and lets the eyelids follow blinks, with the paper's texture weight w = 0.6 (the
+  // still-image default is 0.4) and the paper's project-out step: the learned step, best on
+  // still images, follows a video's lids and lips less (docs/results.md, "Video tracking" and
+  // "The learned texture step").
   FitOptions detection_fit = [] {
     FitOptions o;
     o.method = FitMethod::ClmAam;
@@ -40,8 +39,8 @@ struct TrackerOptions {
     o.windows = {7};
     o.rigid_iterations = 1;
     o.iterations = 2;
-    // The paper's prior weight, not the stronger still-image default: on the demo video a weight
-    // of 2 damps the eyelids (51 lid closures seen at 1, 32 at 2; bench_animation_video).
+    // The paper's prior weight, not the stronger still-image default, which damps the eyelids
+    // of a video (docs/results.md, "Video tracking").
     o.prior_weight = 1.0;
     return o;
   }();

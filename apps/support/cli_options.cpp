@@ -11,13 +11,17 @@ std::filesystem::path shared_data_root() {
 
 namespace {
 
-// A help line: "<what>: text", or the text alone, capitalised.
+// A help line: "<what>: text", or the text alone. Texts start with an English word, capitalised
+// alone and in lower case after the prefix ("KDE ..." stays as it is).
 class HelpText {
  public:
   explicit HelpText(const std::string& what) : prefix_(what.empty() ? std::string() : what + ": ") {}
   std::string operator()(std::string text) const {
-    if (prefix_.empty() && !text.empty() && text[0] >= 'a' && text[0] <= 'z')
-      text[0] = static_cast<char>(text[0] - 'a' + 'A');
+    const auto lower = [](char c) { return c >= 'a' && c <= 'z'; };
+    if (text.size() > 1 && (lower(text[1]) || text[1] == ' ')) {
+      if (prefix_.empty() && lower(text[0])) text[0] = static_cast<char>(text[0] - 'a' + 'A');
+      if (!prefix_.empty() && text[0] >= 'A' && text[0] <= 'Z') text[0] = static_cast<char>(text[0] - 'A' + 'a');
+    }
     return prefix_ + text;
   }
 
@@ -31,7 +35,7 @@ void add_experiment_options(CLI::App& app, FitOptions& fit, const std::string& p
   app.add_option("--" + p + "covariance-floor", fit.covariance_floor,
                  help("gaussian responses: added to every covariance (px^2)"))
       ->capture_default_str();
-  app.add_option("--" + p + "kde-sigma", fit.kde_sigma, help("kde responses: the kernel's standard deviation (px)"))
+  app.add_option("--" + p + "kde-sigma", fit.kde_sigma, help("KDE responses: the kernel's standard deviation (px)"))
       ->capture_default_str();
   app.add_option("--" + p + "temperatures", fit.temperatures,
                  help("response map temperature per level, coarse to fine (above 1 flattens; the last repeats)"))
@@ -59,14 +63,16 @@ void add_fit_options(CLI::App& app, FitOptions& fit, const FitOptionNames& names
   const std::string& p = names.prefix;
   const HelpText help(names.what);
   if (names.method)
-    add_choice_option(app, "--" + p + "method", fit.method,
-                      help("clm (patch experts and shape prior) or clm+aam (plus the texture term, eq. 8)"));
+    add_choice_option(
+        app, "--" + p + "method", fit.method,
+        help("the objective: clm (patch experts and shape prior) or clm+aam (plus the texture term, eq. 8)"));
   app.add_option("--" + p + "texture-weight", fit.texture_weight,
-                 help("w of eq. 8 for clm+aam (w1 with --" + p + "adaptive-weight)"))
+                 help("the texture's weight w of eq. 8 for clm+aam (w1 with --" + p + "adaptive-weight)"))
       ->capture_default_str();
-  add_choice_option(app, "--" + p + "texture-descent", fit.texture_descent,
-                    help("clm+aam's texture step: learned (the model's texture regressor), project-out (the paper's "
-                         "eq. 14), or auto (learned when the model has a regressor)"));
+  add_choice_option(
+      app, "--" + p + "texture-descent", fit.texture_descent,
+      help("the texture step of clm+aam: learned (the model's texture regressor), project-out (the paper's "
+           "eq. 14), or auto (learned when the model has a regressor)"));
   app.add_flag("--" + p + "adaptive-weight", fit.adaptive_texture_weight,
                help("adapt w per iteration by eq. 18 (clm+aam)"));
   app.add_option("--" + p + "windows", fit.windows,
@@ -87,7 +93,7 @@ CLI::Option* add_config_option(CLI::App& app) {
   app.allow_config_extras(false);  // a misspelt option is an error, not silently ignored
   return app.set_config("--config", "",
                         "Read options from this file (TOML or INI: one 'name = value' line per option, named without "
-                        "the dashes, e.g. tracking-prior-weight = 1.5; lists as [7, 5]); the command line wins");
+                        "the dashes, e.g. prior-weight = 1.5; lists as [7, 5]); the command line wins");
 }
 
 }  // namespace facetrack::apps

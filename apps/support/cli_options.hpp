@@ -55,7 +55,7 @@ CLI::Option* add_choice_list_option(CLI::App& app, const std::string& name, std:
           },
           help)
       ->check(&detail::refuse_unknown_word<Enum>, "")
-      ->type_name("TEXT:{" + enum_word_list<Enum>(",") + "} ...")
+      ->type_name("TEXT:{" + enum_word_list<Enum>(",") + "}")
       ->expected(1, -1)
       ->default_str(current);
 }

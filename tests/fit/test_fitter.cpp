@@ -121,8 +121,7 @@ TEST_CASE("the fit options' words are defined once and parse back") {
   CHECK(parse_enum<TextureScaling>("cost") == TextureScaling::CostRatio);
   CHECK(parse_enum<TextureDescent>("project-out") == TextureDescent::ProjectOut);
   CHECK(enum_word_list<TextureDescent>(",") == "auto,learned,project-out");
-  for (const std::string& word : enum_words<FitStatus>())
-    CHECK(to_string(parse_enum<FitStatus>(word)) == word);
+  for (const std::string& word : enum_words<FitStatus>()) CHECK(to_string(parse_enum<FitStatus>(word)) == word);
   CHECK_THROWS_WITH(parse_enum<FitMethod>("aam"), "'aam' is not a fit method (one of: clm, clm+aam)");
   CHECK_FALSE(find_enum<ResponseApproximation>("Gaussian"));  // exactly as written
 }

@@ -25,6 +25,7 @@
 #include <string>
 #include <vector>
 
+#include "cli_options.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/model_file.hpp"
 #include "facetrack/retarget/animation_prior.hpp"
@@ -37,11 +38,6 @@
 using namespace facetrack;
 
 namespace {
-
-std::filesystem::path default_data_root() {
-  const char* env = std::getenv("FACETRACK_DATA");
-  return env && *env ? std::filesystem::path(env) : std::filesystem::path("../shared");
-}
 
 struct Case {
   double inter_ocular = 70;
@@ -211,7 +207,7 @@ void run_bars(const Setup& setup) {
 
 int main(int argc, char** argv) {
   CLI::App app{"bench_retarget: retargeting accuracy and speed on synthetic truth, swept (docs/retargeting.md)"};
-  std::filesystem::path root = default_data_root();
+  std::filesystem::path root = apps::shared_data_root();
   std::filesystem::path prior_path = "models/animation-prior.ftm";
   std::vector<double> iods = {60, 80, 120}, noises = {0.25, 0.5, 1.0}, offsets = {0.0, 1.0};
   std::vector<std::string> identities = {"avatar", "random"};

@@ -8,8 +8,8 @@
 
 namespace facetrack::apps {
 
-// Adds the options to `app` in the option group `group` ("" for none). `prefix` goes before
-// each help line ("Videos with --avatar: " in ft-track).
+// Adds the options to `app` (which may be an option group), under the help heading `group` (""
+// for the app's own). `prefix` goes before each help line.
 void add_retarget_options(CLI::App& app, SequenceRetargetOptions& options, const std::string& group,
                           const std::string& prefix = {});
 

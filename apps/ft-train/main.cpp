@@ -33,7 +33,6 @@ void bind_model_options(const Bind& bind, FaceModelTrainingOptions& o) {
   bind("--texture-max-modes", o.texture.max_modes, "Texture PCA: at most this many modes (0: no limit)");
   bind("--texture-iod", o.texture.frame_inter_ocular, "Texture frame resolution: pixels between the outer eye corners");
   apps::add_choice_option(bind.app, "--texture-region", o.texture.region,
-                          {{"eyes-lips", TextureRegion::EyesAndLips}, {"face", TextureRegion::Face}},
                           "Texture model region: eyes-lips (the paper's) or face (all 68 landmarks' hull; try it "
                           "with --texture-iod 20, docs/results.md)");
   bind("--texture-margin", o.texture.region_margin, "Texture regions grown by this fraction of the IOD");

@@ -19,8 +19,9 @@ struct ToolRun {
   std::string output;  // stdout and stderr together
 };
 
-// Runs a shell command and collects what it printed (stdout and stderr).
-inline ToolRun run_shell(const std::string& command) {
+// Runs a shell command line and collects what it printed (stdout and stderr).
+inline ToolRun run_shell(const std::string& command_line) {
+  const std::string command = "(" + command_line + ") 2>&1 </dev/null";
   ToolRun result;
   FILE* pipe = popen((command + " 2>&1 </dev/null").c_str(), "r");
   REQUIRE(pipe);

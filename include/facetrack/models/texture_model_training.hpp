@@ -2,10 +2,12 @@
 // Training the texture model: the mean-shape frame, its triangulation and region mask, and PCA
 // of the normalised masked textures of the training faces (and their mirrors).
 
+#include <array>
 #include <functional>
 #include <vector>
 
 #include "facetrack/core/dataset.hpp"
+#include "facetrack/core/enum_words.hpp"
 #include "facetrack/models/shape_model.hpp"
 #include "facetrack/models/texture_model.hpp"
 
@@ -17,18 +19,24 @@ enum class TextureRegion {
   Face,         // the hull of all 68 landmarks: the texture then also speaks for the brows, the
                 // nose and, through the shape model, the jaw
 };
+const char* to_string(TextureRegion region);  // "eyes-lips" or "face"
+
+template <>
+struct EnumWords<TextureRegion> {
+  static constexpr const char* kind = "texture region";
+  static constexpr std::array<EnumWord<TextureRegion>, 2> words{
+      {{TextureRegion::EyesAndLips, "eyes-lips"}, {TextureRegion::Face, "face"}}};
+};
 
 struct TextureModelTrainingOptions {
   // The frame: the mean shape scaled so that its outer eye corners are this many pixels apart.
   double frame_inter_ocular = 40.0;
   // Border around the mean shape's bounding box, in frame pixels.
   int frame_border = 2;
-  // The paper's eyes and lips, or the whole face. Measured on the dev split (docs/results.md,
-  // `ft-eval --images ... --method clm clm+aam`, model trained on the fit split): clm+aam 4.21%
-  // with the eyes and lips (clm 4.25%); 4.15% with the face at frame_inter_ocular 20 (829
-  // pixels against 666 for the eyes and lips at 40; fit time 1.29x clm's against 1.17x in the
-  // same bench_fit runs). On the demo video the face region tracks more steadily but follows the
-  // eyelids less (21 lid closures against 54, docs/results.md), so the default stays the paper's.
+  // The paper's eyes and lips, or the whole face. The face fits still images a little better
+  // (best at frame_inter_ocular 20) but costs more and follows the eyelids of a video less, so
+  // the default stays the paper's (docs/results.md: the texture region table under "What the
+  // texture could give").
   TextureRegion region = TextureRegion::EyesAndLips;
   // The regions are their landmarks' convex hulls grown by this fraction of the inter-ocular
   // distance.

@@ -18,10 +18,12 @@
 namespace facetrack {
 
 struct TrackerOptions {
-  // The fit after a detection, from the start regressor's estimate. Both fits use the eye and
-  // lip texture (clm+aam), with the paper's texture weight w = 0.6 and its project-out texture
-  // step, which follow a video's eyelids and lips best; the still-image defaults (FitOptions)
-  // differ. docs/results.md has the measurements behind these choices.
+  // The fit after a detection, from the start regressor's estimate (FitOptions' defaults but
+  // for the texture). Both fits use the eye and lip texture (clm+aam), which on video lowers the
+  // jitter and lets the eyelids follow blinks, with the paper's texture weight w = 0.6 (the
+  // still-image default is 0.4) and the paper's project-out step: the learned step, best on
+  // still images, follows a video's lids and lips less (docs/results.md, "Video tracking" and
+  // "The learned texture step").
   FitOptions detection_fit = [] {
     FitOptions o;
     o.method = FitMethod::ClmAam;
@@ -38,8 +40,8 @@ struct TrackerOptions {
     o.windows = {7};
     o.rigid_iterations = 1;
     o.iterations = 2;
-    // The paper's shape prior weight, not the stronger still-image default, which damps the
-    // eyelids in a video (docs/results.md).
+    // The paper's prior weight, not the stronger still-image default, which damps the eyelids
+    // of a video (docs/results.md, "Video tracking").
     o.prior_weight = 1.0;
     return o;
   }();

@@ -1,7 +1,7 @@
 # The tools' private library: the runner (run_tool), output checks, staged outputs, video files
 # and the side-by-side video. ft_tool_support (apps/support) holds what the benchmarks share.
 add_library(ft_app_common STATIC common/app_common.cpp common/side_by_side.cpp common/video_files.cpp
-                                common/staged_outputs.cpp common/retarget_options.cpp)
+                                common/staged_outputs.cpp)
 target_include_directories(ft_app_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/common)
 target_link_libraries(ft_app_common PUBLIC ft_tool_support facetrack::facetrack opencv_videoio
                                     PRIVATE opencv_imgproc opencv_imgcodecs)

@@ -17,10 +17,10 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <ctime>
 #include <map>
 #include <string>
 #include <vector>
@@ -34,6 +34,7 @@
 #include "facetrack/retarget/retargeter.hpp"
 #include "facetrack/retarget/sequence_retargeter.hpp"
 #include "facetrack/retarget/synthetic_sequence.hpp"
+#include "retarget_options.hpp"
 
 using namespace facetrack;
 
@@ -157,11 +158,13 @@ Figures run_case(const Setup& setup, const Case& c) {
     synthetic.seed = setup.first_seed + static_cast<unsigned>(s);
     const SyntheticSequence sequence = make_synthetic_sequence(setup.avatar, setup.landmark_model, synthetic);
     SequenceRetargeter retargeter(setup.avatar, setup.landmark_model, setup.prior, setup.options);
-    const auto start = std::chrono::steady_clock::now();
+    // Processor time, not wall time: the figure holds on a loaded machine, and it counts every
+    // thread the solve uses (the bar is for one).
+    const std::clock_t start = std::clock();
     const Eigen::MatrixXd estimate = setup.true_neutral
                                          ? retarget_with_true_neutral(setup, sequence)
                                          : retarget_sequence(retargeter, sequence, setup.avatar.num_blendshapes());
-    const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    const double ms = 1000.0 * static_cast<double>(std::clock() - start) / CLOCKS_PER_SEC;
     std::vector<int> solved;
     for (int j = 0; j < setup.avatar.num_blendshapes(); ++j) {
       const std::string& name = setup.avatar.names()[static_cast<std::size_t>(j)];
@@ -213,7 +216,6 @@ int main(int argc, char** argv) {
   std::vector<std::string> identities = {"avatar", "random"};
   bool quick = false, no_prior = false, deformation = false;
   Setup setup;
-  RetargetOptions& retarget = setup.options.retarget;  // the options below bind straight to its fields
   app.add_option("--data", root, "The shared data root ($FACETRACK_DATA, else ../shared)")->capture_default_str();
   app.add_option("--prior", prior_path, "Animation prior")->capture_default_str();
   app.add_flag("--no-prior", no_prior, "Retarget without the animation prior");
@@ -228,42 +230,21 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_flag("--deformation-transfer", deformation,
                "Give other identities the avatar's expressions by deformation transfer (default: its displacements)");
-  app.add_option("--frames", setup.frames, "Frames per sequence")->check(CLI::Range(200, 1000000))->capture_default_str();
+  app.add_option("--frames", setup.frames, "Frames per sequence")
+      ->check(CLI::Range(200, 1000000))
+      ->capture_default_str();
   app.add_option("--seeds", setup.seeds, "Sequences per case")->check(CLI::Range(1, 100))->capture_default_str();
   app.add_option("--first-seed", setup.first_seed, "Seed of the first sequence")->capture_default_str();
   app.add_flag("--true-neutral", setup.true_neutral,
                "Make the key shapes on the true neutral face instead of calibrating (what the solve alone does)");
-  app.add_option("--calibration-rounds", setup.options.calibration.rounds, "Rounds of the neutral calibration (0: none)")
-      ->capture_default_str();
-  app.add_option("--rest-quantile", setup.options.calibration.rest_quantile,
-                 "The quantile of a shape's calibration coefficients taken as its rest level")
-      ->capture_default_str();
-  app.add_option("--neutral-seconds", setup.options.neutral.search_seconds, "The calibration window, seconds")
-      ->capture_default_str();
-  app.add_option("--max-rotation", setup.options.neutral.max_rotation_degrees,
-                 "Calibration frames are turned at most this far, degrees")
-      ->capture_default_str();
   app.add_flag("--quick", quick, "Only the three bar cases at 70 px");
-  app.add_option("--prior-weight", retarget.prior_weight, "w1 of eq. 21")->capture_default_str();
-  app.add_option("--coefficient-weight", retarget.coefficient_weight, "Ridge weight on the coefficients")
-      ->capture_default_str();
-  app.add_option("--sparsity-weight", retarget.sparsity_weight, "Sparsity (L1) weight on the coefficients")
-      ->capture_default_str();
-  app.add_option("--antagonist-weight", retarget.antagonist_weight, "Weight of the antagonistic shapes' products")
-      ->capture_default_str();
-  app.add_option("--reference-noise", retarget.reference_noise,
-                 "Landmark noise (reference pixels) at which the prior weights apply as given")
-      ->capture_default_str();
-  app.add_flag("!--fixed-noise", retarget.adapt_to_noise, "Do not scale the prior terms by the measured noise");
-  app.add_option("--exclude", retarget.excluded_prefixes, "Blendshape name prefixes left out of the solve")
-      ->delimiter(',')
-      ->capture_default_str();
+  // The animation options as ft-track and ft-retarget bind them (one binding).
+  apps::add_retarget_options(app, setup.options, "Animation");
   CLI11_PARSE(app, argc, argv);
   try {
     const auto ict = root / "avatars" / "ict-face";
     setup.avatar = load_avatar(ict / "ict-face.glb");
-    setup.landmark_model =
-        LandmarkModel3D::load(ict / "ibug68_mean_neutral.txt", ict / "ibug68_identity_basis.txt");
+    setup.landmark_model = LandmarkModel3D::load(ict / "ibug68_mean_neutral.txt", ict / "ibug68_identity_basis.txt");
     if (!no_prior) setup.prior = AnimationPrior::read(ModelFile::load(prior_path));
     setup.transfer = deformation ? ExpressionTransfer::Deformation : ExpressionTransfer::Displacement;
     setup.options.validate();

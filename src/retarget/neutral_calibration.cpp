@@ -12,7 +12,7 @@ namespace facetrack {
 
 void NeutralCalibrationOptions::validate() const {
   if (rounds < 0) throw Error("neutral calibration: rounds must be >= 0");
-  if (!(rest_quantile <= 1)) throw Error("neutral calibration: rest_quantile must be in [0, 1]");
+  if (!(rest_quantile >= 0 && rest_quantile <= 1)) throw Error("neutral calibration: rest_quantile must be in [0, 1]");
   if (!(lower_bound <= 0)) throw Error("neutral calibration: lower_bound must be <= 0");
   if (!(neutral_share > 0 && neutral_share <= 1)) throw Error("neutral calibration: neutral_share must be in (0, 1]");
   if (!(prior_frames > 0)) throw Error("neutral calibration: prior_frames must be positive");
@@ -29,25 +29,13 @@ double quantile(std::vector<double> values, double q) {
   return values[k];
 }
 
-// Step 2: each key shape's rest level over the frames. The lower tail of a shape's values is
-// its rest level plus the estimation noise, whatever the shape does in its active frames; so
-// the rest level is read off the lower quartile, corrected by the noise's spread (taken from the
-// distance between the 10% and 25% quantiles, 0.607 standard deviations for a normal
-// distribution), and never above the median. A shape that is active in more than half of the
-// frames (a jaw that talks through the whole window) still gets its rest level.
+// Each key shape's rest level over the frames: a quantile of its coefficients.
 Eigen::VectorXd rest_levels(const std::vector<CalibrationFrame>& frames, int shapes, double rest_quantile) {
   Eigen::VectorXd rest(shapes);
   std::vector<double> values(frames.size());
   for (int j = 0; j < shapes; ++j) {
     for (std::size_t i = 0; i < frames.size(); ++i) values[i] = frames[i].coefficients(j);
-    const double median = quantile(values, 0.5);
-    if (rest_quantile >= 0) {
-      rest(j) = quantile(values, rest_quantile);
-      continue;
-    }
-    const double q10 = quantile(values, 0.10), q25 = quantile(values, 0.25);
-    const double spread = std::max(0.0, q25 - q10) / 0.607;
-    rest(j) = std::min(median, q25 + 0.674 * spread);
+    rest(j) = quantile(values, rest_quantile);
   }
   return rest;
 }
@@ -95,7 +83,8 @@ Points3D residual_offsets(const std::vector<CalibrationFrame>& frames, const Key
   Points3D offsets(points, 3);
   std::vector<Eigen::Matrix<double, 2, 3>> a(frames.size());
   std::vector<Eigen::Vector2d> r(frames.size());
-  for (std::size_t i = 0; i < frames.size(); ++i) a[i] = frames[i].pose.scale * frames[i].pose.model_rotation().topRows<2>();
+  for (std::size_t i = 0; i < frames.size(); ++i)
+    a[i] = frames[i].pose.scale * frames[i].pose.model_rotation().topRows<2>();
   for (Eigen::Index p = 0; p < points; ++p) {
     for (std::size_t i = 0; i < frames.size(); ++i) r[i] = residuals[i].row(p).transpose();
     offsets.row(p) = robust_offset(a, r, threshold, prior).transpose();
@@ -115,8 +104,8 @@ std::vector<CalibrationFrame> least_expressive(const std::vector<CalibrationFram
     order.emplace_back(std::sqrt(moved.rowwise().squaredNorm().mean()) / ibug68::inter_ocular_distance(f.shape), i);
   }
   std::sort(order.begin(), order.end());
-  const auto keep = std::max<std::size_t>(
-      1, static_cast<std::size_t>(std::ceil(share * static_cast<double>(order.size()))));
+  const auto keep =
+      std::max<std::size_t>(1, static_cast<std::size_t>(std::ceil(share * static_cast<double>(order.size()))));
   std::vector<CalibrationFrame> out;
   for (std::size_t k = 0; k < keep && k < order.size(); ++k) out.push_back(frames[order[k].second]);
   return out;
@@ -133,11 +122,11 @@ NeutralCalibration update_neutral(const std::vector<CalibrationFrame>& frames, c
       throw Error("neutral calibration: a frame's landmarks or coefficients do not match the key shapes");
   NeutralCalibration result;
   result.candidates = static_cast<int>(frames.size());
-  for (const auto& f : frames) result.frames.push_back(f.frame);
-  const Eigen::VectorXd rest = options.rest_levels ? rest_levels(frames, keys.num_shapes(), options.rest_quantile)
-                                                  : Eigen::VectorXd::Zero(keys.num_shapes());
-  const Points3D offsets =
-      residual_offsets(least_expressive(frames, keys, options.neutral_share), keys, options, &result.residual);
+  const std::vector<CalibrationFrame> combined = least_expressive(frames, keys, options.neutral_share);
+  const Eigen::VectorXd rest = options.rest_levels ? rest_levels(combined, keys.num_shapes(), options.rest_quantile)
+                                                   : Eigen::VectorXd::Zero(keys.num_shapes());
+  for (const auto& f : combined) result.frames.push_back(f.frame);
+  const Points3D offsets = residual_offsets(combined, keys, options, &result.residual);
   result.neutral = keys.evaluate(rest) + offsets;
   return result;
 }

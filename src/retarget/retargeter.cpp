@@ -1,16 +1,17 @@
 #include "facetrack/retarget/retargeter.hpp"
 
 #include <Eigen/Cholesky>
-#include <Eigen/QR>
 #include <algorithm>
 #include <cmath>
 #include <optional>
+#include <string>
 #include <utility>
 
 #include "facetrack/core/check.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/landmarks.hpp"
 #include "facetrack/retarget/landmark_model_3d.hpp"
+#include "retarget/box_qp.hpp"
 #include "retarget/cost_functions.hpp"
 
 namespace facetrack {
@@ -78,8 +79,11 @@ std::vector<std::pair<int, int>> antagonist_pairs_of(const KeyShapes& keys, cons
         const std::string& na = keys.names[static_cast<std::size_t>(solved[a])];
         const std::string& nb = keys.names[static_cast<std::size_t>(solved[b])];
         if (a == b || !starts_with(na, first) || !starts_with(nb, second)) continue;
+        // Sided shapes oppose their own side's ("eyeWideLeft" and "eyeSquintLeft"), unless the
+        // pair is itself one of sides ("jawLeft" and "jawRight").
         const std::string sa = side_of(na), sb = side_of(nb);
-        if (!sa.empty() && !sb.empty() && sa != sb) continue;
+        const bool pair_of_sides = !side_of(first).empty() || !side_of(second).empty();
+        if (!pair_of_sides && !sa.empty() && !sb.empty() && sa != sb) continue;
         const std::pair<int, int> pair(static_cast<int>(std::min(a, b)), static_cast<int>(std::max(a, b)));
         if (std::find(pairs.begin(), pairs.end(), pair) == pairs.end()) pairs.push_back(pair);
       }
@@ -117,9 +121,9 @@ class FrameSolve {
     update_normaliser();
     pose_to_parameters();
     ceres::Problem problem;
-    problem.AddResidualBlock(costs::PoseReprojection::create(shape_.data(), targets_.data(), sqrt_w_.data(), kPoints,
-                                                             normaliser_),
-                             nullptr, euler_, scale_translation_);
+    problem.AddResidualBlock(
+        costs::PoseReprojection::create(shape_.data(), targets_.data(), sqrt_w_.data(), kPoints, normaliser_), nullptr,
+        euler_, scale_translation_);
     ceres::Solver::Options options = base_options_;
     options.linear_solver_type = ceres::DENSE_QR;
     options.max_num_iterations = in_.options.pose_iterations;
@@ -132,23 +136,19 @@ class FrameSolve {
   }
 
   // (b) the coefficients with the pose fixed: the reprojection is linear in b, so the data and
-  // prior terms become one small linear residual block.
+  // prior terms make one convex quadratic in b, minimised exactly over the coefficients' box.
   bool coefficient_step() {
     Eigen::MatrixXd jacobian;
     Eigen::VectorXd offset;
     linearised_reprojection(&jacobian, &offset);
     append_prior_rows(&jacobian, &offset);
-    // |J b + r0|^2 = |R b + Q^T r0|^2 + const for J = QR: the same problem with m residuals instead
-    // of 2N + m, which makes every Ceres iteration cheaper.
-    const Eigen::Index m = b_.size();
-    Eigen::HouseholderQR<Eigen::MatrixXd> qr(jacobian);
-    const Eigen::MatrixXd r_factor = qr.matrixQR().topRows(m).triangularView<Eigen::Upper>();
-    const Eigen::VectorXd q_offset = (qr.householderQ().transpose() * offset).head(m);
-    ceres::Problem problem;
-    problem.AddResidualBlock(new costs::LinearResidual(r_factor, q_offset), nullptr, b_.data());
-    bound_coefficients(&problem);
-    ceres::Solve(coefficient_options(in_.options.coefficient_iterations), &problem, &summary_);
-    if (!summary_.IsSolutionUsable()) return fail("coefficient step failed: " + summary_.message);
+    // 0.5 |J b + r0|^2 = 0.5 b^T (J^T J) b + (J^T r0)^T b + const.
+    const Eigen::MatrixXd hessian = jacobian.transpose() * jacobian;
+    const Eigen::VectorXd linear = jacobian.transpose() * offset;
+    const BoxQpResult qp = solve_box_qp(hessian, linear, in_.options.coefficient_lower_bound, 1.0, &b_);
+    if (!qp.converged)
+      return fail("coefficient step failed: no minimiser after " + std::to_string(qp.iterations) +
+                  " active-set changes");
     update_shape();
     return true;
   }
@@ -215,8 +215,8 @@ class FrameSolve {
     for (int i = 0; i < kPoints; ++i) {
       const double w = sqrt_w_(i) * normaliser_;
       jacobian->middleRows(2 * i, 2).noalias() = w * rows * in_.basis.middleRows(3 * i, 3);
-      offset->segment<2>(2 * i) = w * (rows * in_.keys.neutral.row(i).transpose() + pose_.translation -
-                                       in_.landmarks.row(i).transpose());
+      offset->segment<2>(2 * i) =
+          w * (rows * in_.keys.neutral.row(i).transpose() + pose_.translation - in_.landmarks.row(i).transpose());
     }
   }
 
@@ -304,8 +304,10 @@ void RetargetOptions::validate() const {
   if (!(reference_noise > 0)) throw Error("retarget: reference_noise must be positive");
   if (!(noise_time_constant >= 1)) throw Error("retarget: noise_time_constant must be at least 1 frame");
   if (!(jaw_weight >= 0 && jaw_weight <= 1)) throw Error("retarget: jaw_weight must be in [0, 1]");
-  if (alternations < 1) throw Error("retarget: alternations must be at least 1");
-  if (pose_iterations < 1 || coefficient_iterations < 1) throw Error("retarget: iteration limits must be at least 1");
+  if (alternations < 0) throw Error("retarget: alternations must be >= 0");
+  if (alternations == 0 && joint_iterations == 0)
+    throw Error("retarget: alternations and joint_iterations cannot both be 0");
+  if (pose_iterations < 1) throw Error("retarget: pose_iterations must be at least 1");
   if (joint_iterations < 0) throw Error("retarget: joint_iterations must be >= 0");
   if (!(coefficient_lower_bound <= 0 && coefficient_lower_bound >= -1))
     throw Error("retarget: coefficient_lower_bound must be in [-1, 0]");
@@ -430,6 +432,7 @@ RetargetResult Retargeter::fit_frame(const Shape2D& landmarks, const std::vector
     result.message = solve.message();
     return result;
   }
+
   result.success = true;
   result.message = solve.message();
   result.coefficients = all_coefficients(solve.coefficients());

@@ -75,7 +75,7 @@ struct NeutralFrameOptions {
   // Look for the neutral frame among the frames with timestamp < first timestamp + this.
   double search_seconds = 5.0;
   // Frames more rotated than this (yaw or pitch of the fitted pose) are not candidates.
-  double max_rotation_degrees = 15.0;
+  double max_rotation_degrees = 25.0;
   // Score = fit residual (an expression the identity model cannot explain) + mouth opening
   // (inner lips, / inter-ocular) + rotation_penalty * rotation in degrees.
   double rotation_penalty = 0.002;
@@ -88,9 +88,9 @@ struct NeutralFrameChoice {
   int frame = 0;          // its frame number
   double score = 0.0;
   LandmarkFit fit;
-  int candidates = 0;  // frames considered
+  int candidates = 0;                          // frames considered
   std::vector<std::size_t> candidate_indices;  // those frames (into the frames given)
-  std::string reason;  // how it was chosen, for the log
+  std::string reason;                          // how it was chosen, for the log
 };
 
 // Picks a confident (confidence at least the median of the window's successful frames),

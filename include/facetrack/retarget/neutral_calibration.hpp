@@ -2,19 +2,18 @@
 // The user's neutral face K0 from many frames (the calibration of the animation). One frame
 // bakes its landmark noise and whatever expression it holds into every later frame's
 // coefficients; so K0 is estimated from many confident, near-frontal frames, in 3D, each with
-// its own head pose, and with each frame's expression taken out rather than assuming that any
-// of them is neutral. Starting from a first K0 (the best single frame, choose_neutral_frame,
-// lifted to 3D), each round
+// its own head pose, with each frame's expression taken out rather than assuming that one of
+// them is neutral. Starting from a first K0 (the best single frame, choose_neutral_frame, lifted
+// to 3D), each round
 //   1. makes the key shapes of the current K0 and retargets every candidate frame with them,
-//      letting the coefficients go below 0 (so that a frame more neutral than K0 says by how much);
-//   2. keeps the least expressive share of the frames (the fitted expression moves their
-//      landmarks least), and moves each landmark of K0 by the robust mean (Huber, in 3D through
-//      each frame's pose) of what their fits leave unexplained;
-//   3. optionally (rest_levels), first moves K0 along each key shape to the level that shape
-//      rests at over all the frames (read off the lower tail of its coefficients): right for a
-//      face that is busy throughout but at rest in each shape now and then, as the synthetic
-//      benchmark's faces are; on real video it costs the jaw (docs/results.md).
-// Noise averages out over the frames instead of being baked in.
+//      letting the coefficients go below 0 (a frame more neutral than K0 then says by how much);
+//   2. keeps the least expressive share of the frames (their fitted expression moves the
+//      landmarks least);
+//   3. moves K0 along each key shape to the level it rests at in those frames (the median of its
+//      coefficients): this corrects what of K0's error the key shapes can express;
+//   4. moves each landmark of K0 by the robust mean (Huber, in 3D through each frame's pose) of
+//      what those frames' fits leave unexplained: the rest of the error.
+// The frames' noise averages out instead of being baked in.
 
 #include <string>
 #include <vector>
@@ -29,15 +28,12 @@ namespace facetrack {
 struct NeutralCalibrationOptions {
   // Rounds of the steps (0: K0 stays the start).
   int rounds = 2;
-  // The least expressive share of the frames whose residuals move K0 (step 2).
+  // The least expressive share of the frames that K0 is estimated from (step 2).
   double neutral_share = 0.5;
-  // Step 3.
-  bool rest_levels = false;
-  // How each shape's rest level is read off its coefficients over the frames: a quantile in
-  // [0, 1] (0.5: the median, for shapes at rest in most frames), or < 0 for the lower quartile
-  // corrected by the spread of the lower tail (neutral_calibration.cpp), which also holds for a
-  // shape active in most of the frames.
-  double rest_quantile = -1.0;
+  // Step 3 (false: only step 4).
+  bool rest_levels = true;
+  // The quantile of a shape's coefficients over those frames taken as its rest level.
+  double rest_quantile = 0.5;
   // The coefficients may go this far below 0 in the calibration's fits (step 1).
   double lower_bound = -1.0;
   // Weight of the previous K0 in each landmark's least-squares update, in frames: 1 makes it
@@ -51,11 +47,11 @@ struct NeutralCalibrationOptions {
 };
 
 struct NeutralCalibration {
-  Points3D neutral;                // K0: 68 x 3, the avatar's axes and units
-  int candidates = 0;              // frames considered
-  std::vector<int> frames;         // frame numbers K0 was estimated from
-  double residual = 0.0;           // RMS of what the last round's fits left unexplained, fraction of the inter-ocular distance
-  int rounds = 0;                  // done
+  Points3D neutral;         // K0: 68 x 3, the avatar's axes and units
+  int candidates = 0;       // frames considered
+  std::vector<int> frames;  // frame numbers K0 was estimated from
+  double residual = 0.0;    // RMS of what the last round's fits left unexplained, fraction of the inter-ocular distance
+  int rounds = 0;           // done
 };
 
 // `candidates`: confident, near-frontal tracked frames (their `shape`s are used); `start`: the
@@ -76,7 +72,7 @@ struct CalibrationFrame {
   Eigen::VectorXd coefficients;  // one per key shape
 };
 
-// Steps 2 and 3 alone, for callers that retargeted the frames themselves (the live calibration
+// Steps 2 to 4 alone, for callers that retargeted the frames themselves (the live calibration
 // reuses each frame's own retargeting): the new K0. `keys` are the key shapes the coefficients
 // refer to.
 NeutralCalibration update_neutral(const std::vector<CalibrationFrame>& frames, const KeyShapes& keys,

@@ -14,8 +14,9 @@
 // - s^2 is measured on the sequence (the residuals of the fits), so that the prior terms weigh
 //   as much against the landmarks as the landmarks' own noise warrants: more for a small or
 //   noisy face, less for a large, clean one.
-// The solve alternates (a) the pose by Levenberg-Marquardt with b fixed and (b) b with the pose
-// fixed (Ceres, bounded trust region), then refines both together (bounded Levenberg-Marquardt).
+// The solve alternates (a) the pose by Levenberg-Marquardt (Ceres) with b fixed and (b) b with the
+// pose fixed: a convex quadratic over the box, minimised exactly by an active-set method
+// (src/retarget/box_qp.hpp); then it refines both together (Ceres, bounded Levenberg-Marquardt).
 // The mixture and the antagonist products are not least-squares terms: each step replaces them by
 // a quadratic that touches them at the current b (the mixture's majoriser, animation_prior.hpp;
 // the products' tangent plane).
@@ -66,15 +67,16 @@ struct RetargetOptions {
   // Weight of the jaw points 0-16 in E (squared residuals): a tracker's jaw points slide along
   // the silhouette as the head turns, the key shapes' are fixed vertices.
   double jaw_weight = 0.25;
-  // Alternations of the pose and coefficient steps per frame, and each step's iteration limit.
+  // Alternations of the pose and coefficient steps per frame, and the pose step's iteration limit
+  // (the coefficient step is exact).
   // (A frame without a previous pose gets at least 3 alternations and 4 x joint_iterations.)
   int alternations = 1;
   int pose_iterations = 10;
-  int coefficient_iterations = 10;
   // Then Levenberg-Marquardt over pose and b together for at most this many iterations:
   // alternation alone converges slowly where pose and expression trade off (pitch against
-  // jawOpen). 0: the paper's alternation only.
-  int joint_iterations = 5;
+  // jawOpen). 0: the paper's alternation only. (2: the synthetic benchmark's MAE is that of 5
+  // to three digits, at half the time: docs/retargeting.md.)
+  int joint_iterations = 2;
   // The coefficients' lower bound: 0 for animation. The neutral calibration lets them go below
   // 0, so that a frame more neutral than the current K0 says by how much.
   double coefficient_lower_bound = 0.0;

@@ -15,6 +15,10 @@ void add_retarget_options(CLI::App& app, SequenceRetargetOptions& options, const
       "The neutral face is calibrated on the confident near-frontal frames of the first this many seconds");
   add("--neutral-max-rotation", options.neutral.max_rotation_degrees,
       "Calibration frames are turned at most this far (yaw or pitch, degrees)");
+  grouped(app.add_flag("!--no-rest-levels", options.calibration.rest_levels,
+                       prefix + "Calibration: do not move the neutral face to each shape's rest level"));
+  add("--rest-quantile", options.calibration.rest_quantile,
+      "Calibration: the quantile of a shape's coefficients over the least expressive frames taken as its rest level");
   add("--calibration-rounds", options.calibration.rounds,
       "Rounds of the neutral calibration (0: the best single frame, as the paper)");
   grouped(app.add_flag_function(
@@ -23,7 +27,7 @@ void add_retarget_options(CLI::App& app, SequenceRetargetOptions& options, const
                "lasts (the default for cameras); default for files: hold the window back and calibrate first"));
   add("--prior-weight,--animation-prior-weight", solve.prior_weight,
       "W1 of eq. 21: the weight of the animation prior -ln N(b, b_-1, b_-2)");
-  add("--coefficient-weight", solve.coefficient_weight, "the ridge |b|^2 on the blendshape coefficients");
+  add("--coefficient-weight", solve.coefficient_weight, "The ridge |b|^2 on the blendshape coefficients");
   add("--sparsity-weight", solve.sparsity_weight,
       "The sparsity term sum_j b_j: shapes the landmarks do not need stay at 0");
   add("--antagonist-weight", solve.antagonist_weight,
@@ -32,13 +36,14 @@ void add_retarget_options(CLI::App& app, SequenceRetargetOptions& options, const
       "The landmark noise (pixels of a face 100 px between the eyes) at which the weights apply as given");
   grouped(app.add_flag("!--fixed-noise", solve.adapt_to_noise,
                        prefix + "Do not scale the prior terms by the landmark noise measured on the sequence"));
-  add("--jaw-weight", solve.jaw_weight, "weight of the jaw landmarks 0-16 (squared residuals)");
-  add("--alternations", solve.alternations, "pose/coefficient alternations per frame");
+  add("--jaw-weight", solve.jaw_weight, "Weight of the jaw landmarks 0-16 (squared residuals)");
+  add("--alternations", solve.alternations, "Pose/coefficient alternations per frame");
+  add("--pose-iterations", solve.pose_iterations, "Levenberg-Marquardt iterations of each alternation's pose step");
   add("--joint-iterations", solve.joint_iterations,
       "Joint pose+coefficient Levenberg-Marquardt iterations per frame after the alternation (0: none)");
   add("--exclude-shapes", solve.excluded_prefixes,
       "Blendshapes whose names start with these are left out of the solve and written as 0 (the animation prior "
-      "Must leave out the same ones: ft-train-prior --exclude, or --no-prior)");
+      "must leave out the same ones: ft-train-prior --exclude, or --no-prior)");
 }
 
 }  // namespace facetrack::apps

@@ -3,26 +3,28 @@
 #
 #   core ◀── models ◀── patches ◀── fit ◀── track
 #     ▲
-#     └───────────────────────────────────── retarget
+#     ├───────────────────────────────────── retarget
+#     └───────────────────────────────────── live
 #
 # A module's public headers (include/facetrack/<module>/) and sources (src/<module>/) may include
 # facetrack headers of the modules it depends on and its own, public ("facetrack/<m>/...") or
 # private ("<m>/..." from src/, or a file of its own folder). Public headers include no private
-# header and none of the PRIVATE dependencies (Ceres, tinygltf, liblinear, zlib, OpenMP), and
+# header and none of the PRIVATE dependencies (Ceres, tinygltf, liblinear, zlib, OpenMP, liblo), and
 # only the umbrella header and a handful of top-level headers stay in include/facetrack/.
 
 if(NOT SOURCE_DIR)
   message(FATAL_ERROR "layering: pass -DSOURCE_DIR=<repository root>")
 endif()
 
-set(modules core models patches fit track retarget)
+set(modules core models patches fit track retarget live)
 set(allowed_core core)
 set(allowed_models core models)
 set(allowed_patches core models patches)
 set(allowed_fit core models patches fit)
 set(allowed_track core models patches fit track)
 set(allowed_retarget core retarget)
-set(private_dependencies "ceres/" "tiny_gltf" "linear.h" "zlib.h" "omp.h")
+set(allowed_live core live)
+set(private_dependencies "ceres/" "tiny_gltf" "linear.h" "zlib.h" "omp.h" "lo/lo")
 
 set(violations "")
 set(files_checked 0)

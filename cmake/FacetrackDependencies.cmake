@@ -3,6 +3,8 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs objdetect videoio highgui)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(ZLIB REQUIRED)
+# std::thread: ft-track's camera reader and benchmarks.
+find_package(Threads REQUIRED)
 if(FACETRACK_BUILD_APPS OR FACETRACK_BUILD_BENCHMARKS)
   find_package(CLI11 REQUIRED)
 endif()
@@ -14,3 +16,7 @@ endif()
 find_package(Ceres 2 REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(OpenCV 4 REQUIRED COMPONENTS ml videoio)
+# facetrack_live: the VMC protocol's OSC bundles over UDP (liblo). Debian ships no CMake package
+# for it, so it is found like liblinear; the installed export names the library's path.
+find_path(LIBLO_INCLUDE_DIR lo/lo.h REQUIRED)
+find_library(LIBLO_LIBRARY NAMES lo REQUIRED)

@@ -5,6 +5,7 @@ add_subdirectory(patches)
 add_subdirectory(fit)
 add_subdirectory(track)
 add_subdirectory(retarget)
+add_subdirectory(live)
 
 # The umbrella target users link: facetrack::facetrack.
 get_property(facetrack_libraries GLOBAL PROPERTY FACETRACK_LIBRARIES)

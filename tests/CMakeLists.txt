@@ -19,6 +19,7 @@ add_test(NAME install_consumer
           -DWORK_DIR=${PROJECT_BINARY_DIR}/install-test -P ${PROJECT_SOURCE_DIR}/cmake/TestInstall.cmake)
 set_tests_properties(install_consumer PROPERTIES LABELS install)
 add_subdirectory(retarget)
+add_subdirectory(live)
 
 # The dependency rule between the modules (docs/architecture.md), from the #include lines; and
 # that the check itself catches a tree that breaks it.

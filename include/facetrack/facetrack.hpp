@@ -7,6 +7,7 @@
 //   fit       the CLM / CLM+AAM fitter
 //   track     detection, initialisation, still-image alignment, video tracking, head pose
 //   retarget  avatars, key shapes, the animation prior, blendshape retargeting, rendering, glTF
+//   live      live output: the eased face, the VMC protocol (OSC), the Live Link Face CSV, pacing
 // Each header can also be included on its own, as <facetrack/<module>/<name>.hpp>.
 
 #include "facetrack/core/dataset.hpp"
@@ -56,3 +57,8 @@
 #include "facetrack/retarget/retargeter.hpp"
 #include "facetrack/retarget/sequence_retargeter.hpp"
 #include "facetrack/retarget/pose_fit.hpp"
+
+#include "facetrack/live/live_face.hpp"
+#include "facetrack/live/livelink_csv.hpp"
+#include "facetrack/live/pacing.hpp"
+#include "facetrack/live/vmc.hpp"

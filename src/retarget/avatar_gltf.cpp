@@ -161,8 +161,20 @@ std::vector<long> read_indices(const tinygltf::Model& model, int index, const st
   return std::vector<long>(values.begin(), values.end());
 }
 
-tinygltf::Model load_model(const std::string& path) {
+namespace {
+
+bool keep_bytes(tinygltf::Image* image, const int, std::string*, std::string*, int, int, const unsigned char* bytes,
+                int size, void*) {
+  image->image.assign(bytes, bytes + size);
+  image->as_is = true;
+  return true;
+}
+
+}  // namespace
+
+tinygltf::Model load_model(const std::string& path, bool keep_image_bytes) {
   tinygltf::TinyGLTF loader;
+  if (keep_image_bytes) loader.SetImageLoader(&keep_bytes, nullptr);
   tinygltf::Model model;
   std::string error, warning;
   std::string extension = fs::path(path).extension().string();

@@ -19,6 +19,8 @@ std::vector<double> read_accessor(const tinygltf::Model& model, int accessor, in
 std::vector<long> read_indices(const tinygltf::Model& model, int accessor, const std::string& context);
 
 // Loads .glb or .gltf (by extension); throws Error naming the file with tinygltf's message.
-tinygltf::Model load_model(const std::string& path);
+// keep_image_bytes: images are not decoded; each Image holds its file's bytes as they are
+// (as_is), so that a writer can pass them on untouched.
+tinygltf::Model load_model(const std::string& path, bool keep_image_bytes = false);
 
 }  // namespace facetrack::gltf

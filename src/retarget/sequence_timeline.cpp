@@ -87,6 +87,7 @@ MorphAnimation keyframe_animation(const std::vector<FrameResult>& frames, const 
       throw Error("frame " + std::to_string(f.frame) + " has " + std::to_string(f.coefficients.size()) +
                   " coefficients for " + std::to_string(names.size()) + " blendshapes");
     animation.times.push_back(f.timestamp);
+    animation.head_rotations.push_back(f.rotation);
     for (std::size_t j = 0; j < names.size(); ++j)
       animation.weights(static_cast<Eigen::Index>(i), static_cast<Eigen::Index>(j)) = f.coefficients[j];
   }

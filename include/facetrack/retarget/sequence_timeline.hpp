@@ -56,7 +56,8 @@ SequenceTiming choose_frame_times(std::vector<FrameResult>& frames, const Sequen
 bool has_coefficients(const FrameResult& frame);
 
 // The morph-weight keyframes of the retargeted frames that have coefficients, at their
-// timestamps (strictly increasing after choose_frame_times), one column per name. Throws Error
+// timestamps (strictly increasing after choose_frame_times), one column per name, with the
+// frames' head rotations. Throws Error
 // when no frame has coefficients or a frame's coefficient count is not names.size().
 MorphAnimation keyframe_animation(const std::vector<FrameResult>& frames, const std::vector<std::string>& names);
 

@@ -1,5 +1,7 @@
 #include "app_common.hpp"
 
+#include <cctype>
+
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -23,6 +25,13 @@ std::filesystem::path beside_avatar(const std::filesystem::path& avatar, const s
   const fs::path folder = fs::is_directory(avatar, ec) ? avatar : avatar.parent_path();
   if (fs::exists(folder / name, ec) || !fs::exists(folder.parent_path() / name, ec)) return folder / name;
   return folder.parent_path() / name;
+}
+
+bool is_gltf_file(const std::filesystem::path& avatar) {
+  std::string extension = avatar.extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  std::error_code ec;
+  return (extension == ".glb" || extension == ".gltf") && !std::filesystem::is_directory(avatar, ec);
 }
 
 int run_tool(const char* tool, CLI::App& app, int argc, char** argv, const std::function<int()>& body) {

@@ -19,6 +19,9 @@ namespace facetrack::apps {
 // A file that comes with an avatar: beside a .glb/.gltf, or in (else beside) an OBJ folder.
 std::filesystem::path beside_avatar(const std::filesystem::path& avatar, const std::string& name);
 
+// An avatar given as a glTF file (.glb or .gltf, any case), not an OBJ folder.
+bool is_gltf_file(const std::filesystem::path& avatar);
+
 // A usage mistake that only shows after parsing (options that contradict each other, nothing to
 // do, a value out of range that CLI11 does not check): run_tool reports it like a parse error.
 struct UsageError : Error {

@@ -20,7 +20,8 @@ void add_retarget_options(CLI::App& app, SequenceRetargetOptions& options, const
   grouped(app.add_flag_function(
       "--live-calibration", [&options](std::int64_t) { options.mode = CalibrationMode::Live; },
       prefix + "Coefficients from the first tracked frame, the neutral face refined while the calibration window "
-               "lasts (the default for cameras); default for files: hold the window back and calibrate first"));
+               "lasts (the default for ft-track --camera, --vmc and --realtime); default for files: hold the window "
+               "back and calibrate first"));
   add("--prior-weight,--animation-prior-weight", solve.prior_weight,
       "W1 of eq. 21: the weight of the animation prior -ln N(b, b_-1, b_-2)");
   add("--coefficient-weight", solve.coefficient_weight, "the ridge |b|^2 on the blendshape coefficients");

@@ -10,6 +10,7 @@
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/model_file.hpp"
 #include "facetrack/core/tracking_csv.hpp"
+#include "facetrack/live/livelink_csv.hpp"
 #include "facetrack/retarget/animation_prior.hpp"
 #include "facetrack/retarget/avatar.hpp"
 #include "facetrack/retarget/gltf_animation.hpp"
@@ -37,8 +38,8 @@ auto about_input(const fs::path& csv, Step&& step) {
 }
 
 void check_usage(RetargetToolOptions& o) {
-  if (o.out_csv.empty() && o.out_render.empty() && o.out_gltf.empty())
-    throw UsageError("nothing to write: give --csv, --render and/or --gltf");
+  if (o.out_csv.empty() && o.out_render.empty() && o.out_gltf.empty() && o.out_livelink.empty())
+    throw UsageError("nothing to write: give --csv, --render, --gltf and/or --livelink-csv");
   if (!o.video.empty() && o.out_render.empty()) throw UsageError("--video is only used with --render");
   if (!(o.fps >= 0 && o.fps <= 1000)) throw UsageError("--fps must be in [0, 1000] (0: from the CSV or the video)");
   if (o.panel_height != 0 && !(o.panel_height >= 16 && o.panel_height <= 4320))
@@ -48,7 +49,7 @@ void check_usage(RetargetToolOptions& o) {
     excluded.erase(std::remove(excluded.begin(), excluded.end(), "eyeLook"), excluded.end());
   }
   if (o.no_prior) o.sequence.retarget.prior_weight = 0;
-  validate_usage(o.sequence);
+  validate_usage(o.sequence, o.live_face);
   if (o.no_prior && !o.prior.empty()) throw UsageError("--prior and --no-prior contradict each other");
 }
 
@@ -60,7 +61,9 @@ void check_files(const RetargetToolOptions& o) {
                                 {"--prior", o.prior},
                                 {"--video", o.video}};
   for (auto& input : avatar_inputs("--avatar", o.avatar)) inputs.push_back(std::move(input));
-  check_outputs(inputs, {{"--csv", o.out_csv}, {"--render", o.out_render}, {"--gltf", o.out_gltf}});
+  check_outputs(
+      inputs,
+      {{"--csv", o.out_csv}, {"--render", o.out_render}, {"--gltf", o.out_gltf}, {"--livelink-csv", o.out_livelink}});
   if (!o.out_render.empty()) VideoFileWriter::check_name(o.out_render);
 }
 
@@ -147,6 +150,7 @@ void print_summary(const RetargetToolOptions& o, const std::vector<FrameResult>&
   if (!o.out_csv.empty()) std::printf("coefficients written to %s\n", o.out_csv.string().c_str());
   if (!o.out_gltf.empty()) std::printf("animated avatar written to %s\n", o.out_gltf.string().c_str());
   if (!o.out_render.empty()) std::printf("side-by-side video written to %s\n", o.out_render.string().c_str());
+  if (!o.out_livelink.empty()) std::printf("Live Link Face CSV written to %s\n", o.out_livelink.string().c_str());
 }
 
 }  // namespace
@@ -185,7 +189,16 @@ int retarget_tracking_csv(RetargetToolOptions o) {
   if (!o.out_gltf.empty()) {
     const MorphAnimation animation =
         about_input(o.landmarks_csv, [&] { return keyframe_animation(output, avatar.names()); });
-    write_gltf_animation(staged.stage(o.out_gltf), avatar, animation);
+    GltfExportOptions gltf;
+    gltf.head_node = o.gltf_head_node;
+    if (is_gltf_file(o.avatar)) gltf.avatar_file = o.avatar;
+    write_gltf_animation(staged.stage(o.out_gltf), avatar, animation, gltf);
+  }
+  if (!o.out_livelink.empty()) {
+    LiveLinkCsvWriter writer(staged.stage(o.out_livelink), avatar.names());
+    LiveFaceState face(avatar.names().size(), o.live_face);
+    for (const auto& frame : output) writer.write(face.update(frame));
+    writer.close();
   }
   if (!o.out_render.empty()) render_video(staged.stage(o.out_render), o, avatar, output, capture, timeline.fps, drawn);
   staged.commit();

@@ -1,10 +1,11 @@
 #pragma once
 // ft-retarget's work, as a function of the parsed options (main.cpp binds them): read a
 // tracking CSV, retarget its frames onto the avatar, and write the CSV, the glTF animation and
-// the side-by-side video, all committed together.
+// the side-by-side video and the Live Link Face CSV, all committed together.
 
 #include <filesystem>
 
+#include "facetrack/live/live_face.hpp"
 #include "facetrack/retarget/avatar_render.hpp"
 #include "facetrack/retarget/sequence_retargeter.hpp"
 
@@ -13,13 +14,15 @@ namespace facetrack::apps {
 struct RetargetToolOptions {
   std::filesystem::path landmarks_csv;  // the input
   std::filesystem::path avatar, avatar_landmarks, landmark_mean, landmark_basis, prior;
-  std::filesystem::path out_csv, out_render, out_gltf;
+  std::filesystem::path out_csv, out_render, out_gltf, out_livelink;
+  std::string gltf_head_node;   // empty: found (gltf_animation.hpp)
   std::filesystem::path video;  // the tracked video, for --render
   bool no_prior = false;
   bool include_gaze = false;  // solve the eye-gaze shapes too (removes "eyeLook" from the excluded)
   double fps = 0.0;           // 0: from the CSV's timestamps, or the video's
   int panel_height = 0;       // 0: the video's
   SequenceRetargetOptions sequence;
+  LiveFaceOptions live_face;  // --livelink-csv: the easing of frames without a face
   RenderOptions render;
 };
 

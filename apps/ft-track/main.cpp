@@ -7,8 +7,9 @@
 #include <limits>
 
 #include "app_common.hpp"
-#include "retarget_options.hpp"
 #include "facetrack/core/error.hpp"
+#include "facetrack/live/vmc.hpp"
+#include "retarget_options.hpp"
 #include "track_modes.hpp"
 
 using namespace facetrack;
@@ -21,6 +22,7 @@ struct SharedOptions {
   bool no_profile_views = false;
   bool no_window = false;
   CLI::Option* landmarks_3d = nullptr;  // to tell a given file from the default
+  std::string vmc;                      // HOST[:PORT] as given
 };
 
 void add_main_options(CLI::App& app, apps::ImageModeOptions& images, apps::VideoModeOptions& video,
@@ -57,7 +59,8 @@ void add_main_options(CLI::App& app, apps::ImageModeOptions& images, apps::Video
       ->check(CLI::ExistingPath);
   app.add_option("--render", video.render,
                  "Videos with --avatar: write a side-by-side .mp4 (input with landmarks | animated avatar)");
-  app.add_flag("--no-window", shared.no_window, "Camera: do not show the live window");
+  app.add_flag("--no-window", shared.no_window,
+               "Camera: do not show the live window (in it: c recalibrates the neutral face, Esc stops)");
   apps::add_config_option(app);
 }
 
@@ -84,10 +87,9 @@ void add_tracking_group(CLI::App& app, apps::ImageModeOptions& images, apps::Vid
                   "Videos: while lost, run the detector every N frames")
       ->capture_default_str();
   shared.landmarks_3d =
-      group
-          .add_option("--landmarks-3d", video.landmarks_3d,
-                      "3D landmarks of a mean head (ICT format, e.g. ibug68_mean_neutral.txt) instead of the model's "
-                      "own: the head pose of videos, and choosing the profile views");
+      group.add_option("--landmarks-3d", video.landmarks_3d,
+                       "3D landmarks of a mean head (ICT format, e.g. ibug68_mean_neutral.txt) instead of the model's "
+                       "own: the head pose of videos, and choosing the profile views");
   group.add_flag("--no-profile-views", shared.no_profile_views,
                  "Use the frontal patch experts only, however turned the head");
   group
@@ -108,6 +110,60 @@ void add_animation_group(CLI::App& app, apps::VideoModeOptions& video) {
   apps::add_retarget_options(group, video.retarget, "");
 }
 
+void add_live_group(CLI::App& app, apps::VideoModeOptions& video, SharedOptions& shared) {
+  CLI::App& group = *app.add_option_group("Live output and animation files (videos with --avatar; docs/live.md)");
+  group.add_option(
+      "--vmc", shared.vmc,
+      "Send the animation live over the VMC protocol (OSC over UDP) to HOST[:PORT], one bundle per "
+      "frame: Blend/Val per blendshape, Blend/Apply, the Head bone, OK (1 tracked, 0 lost) and T. PORT "
+      "defaults to " +
+          std::to_string(kVmcDefaultPort) +
+          ", the protocol's port for a receiving application (a Marionette: EVMC4U, VMC4UE, VMC4B; VSeeFace "
+          "and VMagicMirror take it on the port their VMC receiver is set to)");
+  group.add_flag("--vmc-capitalised-names", video.vmc_options.capitalise_names,
+                 "Send the blendshape names with a capital first letter (EyeBlinkLeft), as perfect-sync VRM models "
+                 "name their clips (default: the avatar's, eyeBlinkLeft)");
+  group
+      .add_option("--ease-seconds", video.live_face.ease_seconds,
+                  "--vmc and --livelink-csv: a lost face eases to the neutral pose over this many seconds")
+      ->capture_default_str();
+  group.add_flag("--realtime", video.realtime,
+                 "Play a --video at its own frame rate, dropping frames when tracking falls behind, so that a "
+                 "recording can drive an application (a camera always runs in real time)");
+  group.add_option(
+      "--livelink-csv", video.livelink_csv,
+      "Write the animation as the CSV of Epic's Live Link Face app (Unreal's LiveLinkFaceImporter, Blender "
+      "add-ons): Timecode, BlendShapeCount, the 52 ARKit shapes, head and eye rotations");
+  group.add_option("--gltf", video.gltf,
+                   "Write the --avatar glTF file with the animation added (morph weights and the head's rotation), "
+                   "keeping its materials, textures, nodes and skins (.glb)");
+  group.add_option("--gltf-head-node", video.gltf_head_node,
+                   "--gltf: the node the head rotation drives (default: the VRM head bone, a joint named Head, else "
+                   "the mesh's node)");
+}
+
+// A camera, --vmc and --realtime drive an application as the frames come: the animation starts
+// with the first tracked frame (live calibration), and a neutral frame given by number, which
+// holds the frames back until it comes, cannot be used.
+void choose_live_output(apps::VideoModeOptions& video, const SharedOptions& shared) {
+  if (!shared.vmc.empty()) {
+    try {
+      video.vmc_options.receiver = parse_udp_endpoint(shared.vmc);
+    } catch (const Error& e) {
+      throw apps::UsageError(std::string("--vmc ") + e.what());
+    }
+    video.vmc = true;
+  }
+  if (video.realtime && video.camera >= 0) throw apps::UsageError("--realtime is for --video (a camera always is)");
+  const bool live = video.camera >= 0 || video.vmc || video.realtime;
+  if (!live) return;
+  if (video.retarget.neutral_frame >= 0)
+    throw apps::UsageError(
+        "--neutral-frame holds the frames back until that frame comes, so it cannot drive a live output (--camera, "
+        "--vmc, --realtime): the neutral face is calibrated live (press c in the window to recalibrate)");
+  video.retarget.mode = CalibrationMode::Live;
+}
+
 int run(apps::ImageModeOptions& images, apps::VideoModeOptions& video, const SharedOptions& shared) {
   // Without --landmarks-3d the model's mean head is used; a given file must exist.
   std::error_code ec;
@@ -126,7 +182,9 @@ int run(apps::ImageModeOptions& images, apps::VideoModeOptions& video, const Sha
     // Options of the other mode would be silently ignored.
     for (const auto& [given, name] :
          {std::pair{!video.avatar.empty(), "--avatar"}, std::pair{!video.render.empty(), "--render"},
-          std::pair{!video.prior.empty(), "--prior"}})
+          std::pair{!video.prior.empty(), "--prior"}, std::pair{!shared.vmc.empty(), "--vmc"},
+          std::pair{video.realtime, "--realtime"}, std::pair{!video.livelink_csv.empty(), "--livelink-csv"},
+          std::pair{!video.gltf.empty(), "--gltf"}})
       if (given) throw apps::UsageError(std::string(name) + " is for videos (--video, --camera), not --images");
     apps::validate_usage(images.fit, images.detector);
     return apps::track_images(images);
@@ -135,8 +193,12 @@ int run(apps::ImageModeOptions& images, apps::VideoModeOptions& video, const Sha
   if (!images.image_root.empty()) throw apps::UsageError("--image-root is for --images lists, not videos");
   video.threads = images.threads;
   video.tracker.detection_fit.parallel = video.tracker.tracking_fit.parallel = images.threads > 1;
-  apps::validate_usage(video.tracker, video.retarget);
-  if (video.avatar.empty() && !video.render.empty()) throw apps::UsageError("--render needs --avatar");
+  choose_live_output(video, shared);
+  apps::validate_usage(video.tracker, video.retarget, video.live_face);
+  for (const auto& [given, name] :
+       {std::pair{!video.render.empty(), "--render"}, std::pair{video.vmc, "--vmc"},
+        std::pair{!video.livelink_csv.empty(), "--livelink-csv"}, std::pair{!video.gltf.empty(), "--gltf"}})
+    if (given && video.avatar.empty()) throw apps::UsageError(std::string(name) + " needs --avatar");
   return apps::track_video(video);
 }
 
@@ -151,5 +213,6 @@ int main(int argc, char** argv) {
   add_fit_groups(app, images, video);
   add_tracking_group(app, images, video, shared);
   add_animation_group(app, video);
+  add_live_group(app, video, shared);
   return apps::run_tool("ft-track", app, argc, argv, [&] { return run(images, video, shared); });
 }

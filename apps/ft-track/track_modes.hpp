@@ -5,6 +5,8 @@
 #include <string>
 
 #include "facetrack/fit/fitter.hpp"
+#include "facetrack/live/live_face.hpp"
+#include "facetrack/live/vmc.hpp"
 #include "facetrack/retarget/sequence_retargeter.hpp"
 #include "facetrack/track/face_detector.hpp"
 #include "facetrack/track/tracker.hpp"
@@ -35,6 +37,16 @@ struct VideoModeOptions {
   // Retargeting in the same pass (when avatar is set).
   std::filesystem::path avatar, prior, render;
   SequenceRetargetOptions retarget;
+  // Animation outputs of the same pass (with avatar): the Live Link Face CSV and the avatar's
+  // glTF file with the animation (docs/live.md).
+  std::filesystem::path livelink_csv, gltf;
+  std::string gltf_head_node;  // empty: found (gltf_animation.hpp)
+  // Live output: the VMC protocol to vmc.receiver when `vmc` is set (with avatar).
+  bool vmc = false;
+  VmcOptions vmc_options;
+  LiveFaceOptions live_face;
+  // A video file played at its own frame rate, dropping frames when behind (a camera always is).
+  bool realtime = false;
 };
 int track_video(const VideoModeOptions& options);
 

@@ -1,4 +1,5 @@
-// ft-track --video / --camera: tracks the face through a video, one CSV row per frame.
+// ft-track --video / --camera: tracks the face through a video, one CSV row per frame; with
+// --avatar the animation and its outputs come along in the same pass (one_pass_animation.hpp).
 
 #include <omp.h>
 
@@ -24,7 +25,9 @@
 #include "facetrack/track/drawing.hpp"
 #include "facetrack/track/face_model.hpp"
 #include "facetrack/track/tracker.hpp"
-#include "side_by_side.hpp"
+#include "frame_source.hpp"
+#include "one_pass_animation.hpp"
+#include "staged_outputs.hpp"
 #include "track_modes.hpp"
 #include "video_files.hpp"
 
@@ -33,17 +36,6 @@ namespace fs = std::filesystem;
 namespace facetrack::apps {
 
 namespace {
-
-cv::VideoCapture open_input(const VideoModeOptions& options) {
-  // OpenCV's backends log each one they try; our own error says what went wrong.
-  cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
-  cv::VideoCapture capture;
-  if (options.camera >= 0) {
-    if (!capture.open(options.camera)) throw Error("camera " + std::to_string(options.camera) + ": cannot open it");
-    return capture;
-  }
-  return open_video_file(options.video);
-}
 
 void draw_overlay(cv::Mat& bgr, const TrackedFrame& tracked, int frame) {
   if (tracked.success()) {
@@ -66,89 +58,28 @@ void draw_overlay(cv::Mat& bgr, const TrackedFrame& tracked, int frame) {
               tracked.success() ? cv::Scalar(0, 255, 0) : cv::Scalar(0, 0, 255), 1, cv::LINE_AA);
 }
 
-// Retargeting in the same pass (--avatar): the sequence retargeter holds frames back until it has
-// chosen the neutral frame, so the rows (and, for --render, the frames, shrunk to the panel size)
-// are written when it hands them back.
-class OnePassAnimation {
- public:
-  explicit OnePassAnimation(const VideoModeOptions& options)
-      : avatar_(load_avatar(options.avatar)),
-        retargeter_(make_retargeter(avatar_, options)),
-        render_path_(options.render) {
-    std::fprintf(stderr, "ft-track: avatar %s, %d blendshapes\n", avatar_.source().c_str(), avatar_.num_blendshapes());
-  }
-
-  const std::vector<std::string>& names() const { return avatar_.names(); }
-
-  // Adds a tracked frame; writes the rows (and render frames) that are ready.
-  void push(FrameResult row, const cv::Mat& bgr, double fps, TrackingCsvWriter& csv) {
-    if (!render_path_.empty()) {
-      if (!render_) render_ = std::make_unique<SideBySideWriter>(render_path_, avatar_, bgr.size(), fps);
-      cv::Mat small;
-      cv::resize(bgr, small, render_->panel_size(), 0, 0, cv::INTER_AREA);
-      pending_frames_[row.frame] = small;
-    }
-    write(retargeter_.push(std::move(row)), csv);
-  }
-  void finish(TrackingCsvWriter& csv) {
-    write(retargeter_.finish(), csv);
-    if (render_) render_->close();
-    const auto& stats = retargeter_.statistics();
-    std::fprintf(stderr,
-                 "ft-track: %s; %d frames retargeted (%d of %d blendshapes solved), %d solves "
-                 "failed, reprojection RMS %.2f px\n",
-                 retargeter_.calibration_report().c_str(), stats.retargeted,
-                 retargeter_.num_solved(), avatar_.num_blendshapes(), stats.failed_solves, stats.rms_error);
-  }
-
- private:
-  static SequenceRetargeter make_retargeter(const Avatar& avatar, const VideoModeOptions& options) {
-    const LandmarkModel3D model = LandmarkModel3D::load(beside_avatar(options.avatar, "ibug68_mean_neutral.txt"),
-                                                        beside_avatar(options.avatar, "ibug68_identity_basis.txt"));
-    AnimationPrior prior;
-    if (options.retarget.retarget.prior_weight > 0)
-      prior =
-          AnimationPrior::read(ModelFile::load(options.prior.empty() ? default_animation_prior_path() : options.prior));
-    return SequenceRetargeter(avatar, model, prior, options.retarget);
-  }
-  void write(const std::vector<FrameResult>& ready, TrackingCsvWriter& csv) {
-    for (const auto& row : ready) {
-      csv.write(row);
-      if (!render_) continue;
-      const auto it = pending_frames_.find(row.frame);
-      render_->write(it->second, &row);
-      pending_frames_.erase(it);
-    }
-  }
-
-  Avatar avatar_;
-  SequenceRetargeter retargeter_;
-  std::filesystem::path render_path_;
-  std::unique_ptr<SideBySideWriter> render_;
-  std::map<int, cv::Mat> pending_frames_;
-};
-
-}  // namespace
-
-int track_video(const VideoModeOptions& options) {
+// Before any work: the options, the files read and written, and (for a given neutral frame) that
+// the video has it.
+void check_video_run(const VideoModeOptions& options, const std::filesystem::path& model_path) {
   if (options.threads < 1 || options.threads > kMaxThreads)
     throw apps::UsageError("--threads must be in [1, " + std::to_string(kMaxThreads) + "]");
   if (options.max_frames < 0) throw apps::UsageError("--max-frames must be >= 0 (0: all)");
-  omp_set_num_threads(options.threads);
-  const std::filesystem::path model_path = options.model.empty() ? default_model_path() : options.model;
   std::vector<NamedFile> inputs{{"--model", model_path},
                                 {"--video", options.video},
                                 {"--prior", options.prior},
                                 {"--landmarks-3d", options.landmarks_3d},
                                 {"--cascade", options.tracker.detector.frontal_cascade}};
   for (auto& input : avatar_inputs("--avatar", options.avatar)) inputs.push_back(std::move(input));
-  check_outputs(inputs, {{"--csv", options.csv}, {"--overlay", options.overlay}, {"--render", options.render}});
+  check_outputs(inputs, {{"--csv", options.csv},
+                         {"--overlay", options.overlay},
+                         {"--render", options.render},
+                         {"--livelink-csv", options.livelink_csv},
+                         {"--gltf", options.gltf}});
   for (const auto& video : {options.overlay, options.render})
     if (!video.empty()) VideoFileWriter::check_name(video);
-  // The input is opened first: a bad video is one line, before the model's.
-  cv::VideoCapture capture = open_input(options);
-  const double fps = capture.get(cv::CAP_PROP_FPS) > 0 ? capture.get(cv::CAP_PROP_FPS) : 25.0;
-  const int expected = static_cast<int>(capture.get(cv::CAP_PROP_FRAME_COUNT));
+}
+
+void check_neutral_frame(const VideoModeOptions& options, int expected) {
   // A neutral frame past the end would only be found missing after the whole video.
   const int last =
       options.max_frames > 0 && (expected <= 0 || options.max_frames < expected) ? options.max_frames : expected;
@@ -156,7 +87,10 @@ int track_video(const VideoModeOptions& options) {
       options.retarget.neutral_frame >= last)
     throw Error(options.video.string() + ": --neutral-frame " + std::to_string(options.retarget.neutral_frame) +
                 ": the video has " + std::to_string(last) + " frames (numbered from 0)");
-  const FaceModel model = FaceModel::load(model_path);
+}
+
+Tracker make_tracker(const VideoModeOptions& options, const std::filesystem::path& model_path, FaceModel& model) {
+  model = FaceModel::load(model_path);
   std::fprintf(stderr, "ft-track: model %s\n", model_path.string().c_str());
   const HeadPoseEstimator head_pose = head_pose_estimator(model, options.landmarks_3d);
   if (head_pose.empty())
@@ -165,58 +99,92 @@ int track_video(const VideoModeOptions& options) {
                  "pose (pose columns are 0) and no profile views; give one with --landmarks-3d, or retrain the "
                  "model\n",
                  model_path.string().c_str());
-  Tracker tracker(model, options.tracker, head_pose);
-  std::unique_ptr<OnePassAnimation> animation;
-  if (!options.avatar.empty()) animation = std::make_unique<OnePassAnimation>(options);
-  TrackingCsvWriter csv(options.csv, animation ? animation->names() : std::vector<std::string>{});
-  std::unique_ptr<VideoFileWriter> overlay;
-  const bool window = options.camera >= 0 && options.show_window && std::getenv("DISPLAY");
+  return Tracker(model, options.tracker, head_pose);
+}
 
-  Progress progress("frames", expected > 0 ? expected : 0);
-  const auto start = std::chrono::steady_clock::now();
-  int frame = 0, longest_loss = 0, current_loss = 0;
-  cv::Mat bgr, gray;
-  while ((options.max_frames == 0 || frame < options.max_frames) && capture.read(bgr) && !bgr.empty()) {
-    gray = to_gray8(bgr);
-    const TrackedFrame tracked = tracker.track(gray);
-    FrameResult row = to_frame_result(tracked, frame, frame / fps);
-    current_loss = row.success ? 0 : current_loss + 1;
-    if (animation)
-      animation->push(std::move(row), bgr, fps, csv);
-    else
-      csv.write(row);
-    longest_loss = std::max(longest_loss, current_loss);
-    if (!options.overlay.empty() || window) {
-      if (bgr.channels() == 1) cv::cvtColor(bgr, bgr, cv::COLOR_GRAY2BGR);
-      draw_overlay(bgr, tracked, frame);
-      if (!options.overlay.empty()) {
-        if (!overlay) overlay = std::make_unique<VideoFileWriter>(options.overlay, bgr.size(), fps);
-        overlay->write(bgr);
-      }
-      if (window) {
-        cv::imshow("ft-track", bgr);
-        if (cv::waitKey(1) == 27) break;  // Esc stops a live session
-      }
-    }
-    ++frame;
-    char detail[64];
-    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    std::snprintf(detail, sizeof detail, "%.0f fps, %d lost", frame / std::max(elapsed, 1e-9),
-                  tracker.statistics().frames - tracker.statistics().tracked);
-    progress.update(frame, detail);
+// The window's keys: Esc stops a live session, c recalibrates the neutral face.
+bool handle_window(cv::Mat& bgr, OnePassAnimation* animation) {
+  cv::putText(bgr, animation ? "c: recalibrate   Esc: stop" : "Esc: stop", cv::Point(8, bgr.rows - 10),
+              cv::FONT_HERSHEY_SIMPLEX, 0.5, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  cv::imshow("ft-track", bgr);
+  const int key = cv::waitKey(1);
+  if (key == 27) return false;
+  if ((key == 'c' || key == 'C') && animation) {
+    animation->recalibrate();
+    std::fprintf(stderr, "\nft-track: recalibrating the neutral face: look at the camera with a relaxed face\n");
   }
-  if (frame == 0) throw Error((options.camera >= 0 ? "camera" : options.video.string()) + ": no frames could be read");
-  if (animation) animation->finish(csv);
-  csv.close();
-  if (overlay) overlay->close();
-  progress.finish();
-  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return true;
+}
+
+void print_summary(const Tracker& tracker, const FrameSource& source, int frames, int longest_loss, double seconds) {
   const auto& stats = tracker.statistics();
   std::fprintf(stderr,
                "ft-track: %d frames, %d tracked (%.2f%%, %d in a profile view), longest loss %d frames, %d "
                "re-detections, %d detector runs; %.1f s, %.0f fps\n",
                stats.frames, stats.tracked, 100.0 * stats.tracked / std::max(1, stats.frames), stats.profile_frames,
-               longest_loss, stats.redetections, stats.detector_runs, seconds, frame / std::max(seconds, 1e-9));
+               longest_loss, stats.redetections, stats.detector_runs, seconds, frames / std::max(seconds, 1e-9));
+  if (source.dropped() > 0)
+    std::fprintf(stderr, "ft-track: %d frames dropped to keep up with real time\n", source.dropped());
+}
+
+}  // namespace
+
+int track_video(const VideoModeOptions& options) {
+  const std::filesystem::path model_path = options.model.empty() ? default_model_path() : options.model;
+  check_video_run(options, model_path);
+  omp_set_num_threads(options.threads);
+  // The input is opened first: a bad video is one line, before the model's.
+  const std::unique_ptr<FrameSource> source = FrameSource::open(options);
+  check_neutral_frame(options, source->expected_frames());
+  FaceModel model;
+  Tracker tracker = make_tracker(options, model_path, model);
+  // Every output is written under a staging name and renamed when all are complete.
+  StagedOutputs staged;
+  std::unique_ptr<OnePassAnimation> animation;
+  if (!options.avatar.empty()) animation = std::make_unique<OnePassAnimation>(options, staged);
+  TrackingCsvWriter csv(staged.stage(options.csv), animation ? animation->names() : std::vector<std::string>{});
+  std::unique_ptr<VideoFileWriter> overlay;
+  const bool window = options.camera >= 0 && options.show_window && std::getenv("DISPLAY");
+
+  Progress progress("frames", source->expected_frames());
+  const auto start = std::chrono::steady_clock::now();
+  int frames = 0, longest_loss = 0, current_loss = 0;
+  CapturedFrame captured;
+  while (source->next(captured)) {
+    cv::Mat& bgr = captured.bgr;
+    const TrackedFrame tracked = tracker.track(to_gray8(bgr));
+    FrameResult row = to_frame_result(tracked, captured.index, captured.timestamp);
+    current_loss = row.success ? 0 : current_loss + 1;
+    if (animation)
+      animation->push(std::move(row), bgr, source->fps(), captured.captured, csv);
+    else
+      csv.write(row);
+    longest_loss = std::max(longest_loss, current_loss);
+    if (!options.overlay.empty() || window) {
+      if (bgr.channels() == 1) cv::cvtColor(bgr, bgr, cv::COLOR_GRAY2BGR);
+      draw_overlay(bgr, tracked, captured.index);
+      if (!options.overlay.empty()) {
+        if (!overlay)
+          overlay = std::make_unique<VideoFileWriter>(staged.stage(options.overlay), bgr.size(), source->fps());
+        overlay->write(bgr);
+      }
+      if (window && !handle_window(bgr, animation.get())) break;
+    }
+    ++frames;
+    char detail[64];
+    const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    std::snprintf(detail, sizeof detail, "%.0f fps, %d lost", frames / std::max(elapsed, 1e-9),
+                  tracker.statistics().frames - tracker.statistics().tracked);
+    progress.update(captured.index + 1, detail);
+  }
+  if (frames == 0) throw Error((options.camera >= 0 ? "camera" : options.video.string()) + ": no frames could be read");
+  if (animation) animation->finish(csv);
+  csv.close();
+  if (overlay) overlay->close();
+  staged.commit();
+  progress.finish();
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  print_summary(tracker, *source, frames, longest_loss, seconds);
   return 0;
 }
 

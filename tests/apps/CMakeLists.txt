@@ -1,6 +1,8 @@
 # End-to-end tests of the command-line tools: they run the built executables.
 facetrack_add_test(NAME test_apps SOURCES test_ft_train.cpp test_ft_eval.cpp test_ft_track.cpp test_ft_track_video.cpp test_ft_track_anywhere.cpp
-  LIBS opencv_videoio opencv_imgproc LABELS apps)
+          test_ft_track_live.cpp
+  LIBS opencv_videoio opencv_imgproc ${LIBLO_LIBRARY} LABELS apps)
+target_include_directories(test_apps PRIVATE ${LIBLO_INCLUDE_DIR})
 add_dependencies(test_apps ft-train ft-inspect ft-eval ft-track)
 target_compile_definitions(test_apps PRIVATE FACETRACK_BIN_DIR="${PROJECT_BINARY_DIR}/bin")
 

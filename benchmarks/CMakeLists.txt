@@ -24,3 +24,9 @@ target_link_libraries(bench_video PRIVATE ft_tool_support dlib_peer OpenMP::Open
 
 add_executable(bench_animation_video bench_animation_video.cpp)
 target_link_libraries(bench_animation_video PRIVATE facetrack::facetrack CLI11::CLI11)
+
+# The live output's latency (capture to VMC bundle sent), with the tests' loopback receiver.
+add_executable(bench_live_latency bench_live_latency.cpp)
+target_link_libraries(bench_live_latency PRIVATE ft_tool_support facetrack::facetrack opencv_videoio Threads::Threads
+                                                 ${LIBLO_LIBRARY})
+target_include_directories(bench_live_latency PRIVATE ${PROJECT_SOURCE_DIR}/tests/support ${LIBLO_INCLUDE_DIR})

@@ -7,7 +7,7 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libopencv-dev libopencv-contrib-dev opencv-data
   libceres-dev liblinear-dev libtinygltf-dev libstb-dev nlohmann-json3-dev
-  catch2 libcli11-dev libbenchmark-dev zlib1g-dev
+  catch2 libcli11-dev libbenchmark-dev zlib1g-dev liblo-dev
   libdlib-dev libdlib-data ffmpeg
 )
 

@@ -17,7 +17,10 @@ namespace facetrack {
 
 namespace {
 
-constexpr int kTimecodeRate = 30;  // frames per second of the FF field
+// Frames per second of the FF field. 60: the older LiveLinkFaceImporter always reads FF / 60,
+// and the newer one infers 60 once some FF exceeds 30 (in any take over half a second from
+// 00:00:00), so both read the right times; with 30 the older one would halve every fraction.
+constexpr int kTimecodeRate = 60;
 constexpr int kRotationColumns = 9;
 
 std::string lower(std::string text) {
@@ -101,7 +104,7 @@ std::string live_link_face_header() {
 }
 
 std::string live_link_face_timecode(double seconds) {
-  // Whole thousandths of a frame, so that rounding carries into the seconds (29.9996 -> 00.000).
+  // Whole thousandths of a frame, so that rounding carries into the seconds (59.9996 -> 00.000).
   const long long milli_frames = std::llround(std::max(0.0, seconds) * kTimecodeRate * 1000.0);
   const long long per_second = 1000LL * kTimecodeRate;
   const long long total_seconds = milli_frames / per_second, frame_part = milli_frames % per_second;

@@ -1,5 +1,6 @@
 // The Live Link Face CSV: its 63 columns, the Timecode, and a row.
 
+#include <array>
 #include <catch2/catch.hpp>
 #include <fstream>
 #include <sstream>
@@ -35,14 +36,58 @@ TEST_CASE("the header is the app's: Timecode, BlendShapeCount, 52 shapes, 9 rota
   CHECK(columns[62] == "RightEyeRoll");
 }
 
-TEST_CASE("the Timecode is HH:MM:SS:FF.fff at 30 frames per second, rounding carried") {
+TEST_CASE("the Timecode is HH:MM:SS:FF.fff at 60 frames per second, rounding carried") {
   CHECK(live_link_face_timecode(0.0) == "00:00:00:00.000");
-  CHECK(live_link_face_timecode(1.0 / 30) == "00:00:00:01.000");
-  CHECK(live_link_face_timecode(0.5) == "00:00:00:15.000");
-  CHECK(live_link_face_timecode(0.04) == "00:00:00:01.200");  // 25 fps: frame 1 of 25 is 1.2 of 30
-  CHECK(live_link_face_timecode(3723.5) == "01:02:03:15.000");
-  CHECK(live_link_face_timecode(59.99999) == "00:01:00:00.000");
+  CHECK(live_link_face_timecode(1.0 / 60) == "00:00:00:01.000");
+  CHECK(live_link_face_timecode(0.5) == "00:00:00:30.000");
+  CHECK(live_link_face_timecode(0.04) == "00:00:00:02.400");  // 25 fps: frame 1 of 25 is 2.4 of 60
+  CHECK(live_link_face_timecode(3723.5) == "01:02:03:30.000");
+  CHECK(live_link_face_timecode(59.999999) == "00:01:00:00.000");
   CHECK(live_link_face_timecode(-1.0) == "00:00:00:00.000");
+}
+
+namespace {
+
+// The seconds Unreal's LiveLinkFaceImporter reads from a take's Timecodes
+// (LiveLinkFaceImporterFactory.cpp): hours, minutes and seconds, plus FF.fff / rate, the rate
+// 60 in the older importer and, in the newer, 60 when some FF exceeds 30 and 30 otherwise.
+std::vector<double> importer_seconds(const std::vector<std::string>& timecodes, bool infers_rate) {
+  std::vector<std::array<double, 4>> parts;
+  double rate = infers_rate ? 30 : 60;
+  for (const auto& timecode : timecodes) {
+    std::array<double, 4> part{};
+    std::stringstream in(timecode);
+    std::string token;
+    for (double& p : part) {
+      std::getline(in, token, ':');
+      p = std::stod(token);
+    }
+    if (infers_rate && part[3] > 30) rate = 60;
+    parts.push_back(part);
+  }
+  std::vector<double> seconds;
+  for (const auto& p : parts) seconds.push_back(p[0] * 3600 + p[1] * 60 + p[2] + p[3] / rate);
+  return seconds;
+}
+
+}  // namespace
+
+TEST_CASE("the Timecodes of a take read back as its times in both versions of Unreal's importer") {
+  for (const double fps : {24.0, 25.0, 30.0, 29.97, 60.0}) {
+    std::vector<std::string> timecodes;
+    std::vector<double> times;
+    for (int i = 0; i < static_cast<int>(2.5 * fps); ++i) {  // 2.5 s, over a minute boundary too
+      times.push_back(58.0 + i / fps);
+      timecodes.push_back(live_link_face_timecode(times.back()));
+    }
+    for (const bool infers_rate : {false, true}) {
+      const std::vector<double> read = importer_seconds(timecodes, infers_rate);
+      for (std::size_t i = 0; i < times.size(); ++i) {
+        INFO(fps << " fps, " << timecodes[i] << (infers_rate ? ", inferred rate" : ", rate 60"));
+        CHECK(read[i] == Approx(times[i]).margin(1e-4));
+      }
+    }
+  }
 }
 
 TEST_CASE("a row maps the avatar's names onto the app's columns, 0 for the others") {

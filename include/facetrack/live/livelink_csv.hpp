@@ -4,9 +4,10 @@
 //   Timecode,BlendShapeCount,EyeBlinkLeft,...,TongueOut,HeadYaw,HeadPitch,HeadRoll,
 //   LeftEyeYaw,LeftEyePitch,LeftEyeRoll,RightEyeYaw,RightEyePitch,RightEyeRoll
 // 63 columns: the 52 ARKit blendshapes, capitalised, in the app's order, then the head and eye
-// rotations. Each row: the Timecode "HH:MM:SS:FF.fff" (FF the frame at 30 frames per second,
-// with its fraction; the importer infers 30 or 60 fps from the largest FF and reads FF.fff /
-// rate), BlendShapeCount 61 (the app's value: 52 shapes and 9 rotations), then the values.
+// rotations. Each row: the Timecode "HH:MM:SS:FF.fff" (FF the frame at 60 frames per second,
+// with its fraction; Unreal's importer reads FF.fff / 60, or in its newer versions FF.fff / the
+// rate it infers, 60 once some FF exceeds 30), BlendShapeCount 61 (the app's value: 52 shapes
+// and 9 rotations), then the values.
 // Blendshapes the avatar does not have, or that it names otherwise, are 0; names match
 // ARKit's case-insensitively. HeadYaw, HeadPitch and HeadRoll are radians of the head's rotation
 // in the face's axes (live_face.hpp): yaw about +y (positive turns the face to its left), pitch
@@ -28,7 +29,7 @@ const std::array<const char*, 52>& live_link_face_blendshapes();
 // The header line (without the line end): 63 columns.
 std::string live_link_face_header();
 
-// The Timecode of a time in seconds from the start (>= 0), "HH:MM:SS:FF.fff" at 30 fps.
+// The Timecode of a time in seconds from the start (>= 0), "HH:MM:SS:FF.fff" at 60 fps.
 std::string live_link_face_timecode(double seconds);
 
 // (HeadYaw, HeadPitch, HeadRoll), radians, of a face-axes head rotation.

@@ -1,6 +1,7 @@
 #include "frame_source.hpp"
 
 #include <atomic>
+#include <charconv>
 #include <condition_variable>
 #include <mutex>
 #include <opencv2/core/utils/logger.hpp>
@@ -16,6 +17,14 @@ namespace facetrack::apps {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// A number is the camera's index; anything else a device path or stream URL.
+bool open_camera(cv::VideoCapture& capture, const std::string& camera) {
+  int index = 0;
+  const auto [end, ec] = std::from_chars(camera.data(), camera.data() + camera.size(), index);
+  if (ec == std::errc() && end == camera.data() + camera.size()) return index >= 0 && capture.open(index);
+  return capture.open(camera);
+}
 
 class FileSource : public FrameSource {
  public:
@@ -54,7 +63,7 @@ class FileSource : public FrameSource {
 class CameraSource : public FrameSource {
  public:
   CameraSource(const VideoModeOptions& options) : max_frames_(options.max_frames) {
-    if (!capture_.open(options.camera)) throw Error("camera " + std::to_string(options.camera) + ": cannot open it");
+    if (!open_camera(capture_, options.camera)) throw Error("camera " + options.camera + ": cannot open it");
     capture_.set(cv::CAP_PROP_BUFFERSIZE, 1);  // the driver's own queue, where the backend allows it
     const double fps = capture_.get(cv::CAP_PROP_FPS);
     if (fps > 0) fps_ = fps;
@@ -120,7 +129,7 @@ class CameraSource : public FrameSource {
 std::unique_ptr<FrameSource> FrameSource::open(const VideoModeOptions& options) {
   // OpenCV's backends log each one they try; our own error says what went wrong.
   cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_ERROR);
-  if (options.camera >= 0) return std::make_unique<CameraSource>(options);
+  if (options.is_camera()) return std::make_unique<CameraSource>(options);
   return std::make_unique<FileSource>(options);
 }
 

@@ -33,7 +33,11 @@ void add_main_options(CLI::App& app, apps::ImageModeOptions& images, apps::Video
   auto* video_option = app.add_option("--video", video.video,
                                       "A video file (any format FFmpeg reads) or an image sequence pattern "
                                       "such as frames/%04d.png");
-  auto* camera_option = app.add_option("--camera", video.camera, "Track live from camera N");
+  auto* camera_option = app.add_option(
+      "--camera", video.camera,
+      "Track live from camera N (or a device or stream OpenCV opens: /dev/video2, rtsp://...), always the newest "
+      "frame. With --avatar the neutral face is calibrated live: coefficients from the first tracked frame, the "
+      "neutral face refined over the first --neutral-seconds; in the window c recalibrates, Esc stops");
   images_option->excludes(video_option)->excludes(camera_option);
   video_option->excludes(camera_option);
   app.add_option("--csv", shared.csv,
@@ -154,8 +158,8 @@ void choose_live_output(apps::VideoModeOptions& video, const SharedOptions& shar
     }
     video.vmc = true;
   }
-  if (video.realtime && video.camera >= 0) throw apps::UsageError("--realtime is for --video (a camera always is)");
-  const bool live = video.camera >= 0 || video.vmc || video.realtime;
+  if (video.realtime && video.is_camera()) throw apps::UsageError("--realtime is for --video (a camera always is)");
+  const bool live = video.is_camera() || video.vmc || video.realtime;
   if (!live) return;
   if (video.retarget.neutral_frame >= 0)
     throw apps::UsageError(
@@ -189,7 +193,7 @@ int run(apps::ImageModeOptions& images, apps::VideoModeOptions& video, const Sha
     apps::validate_usage(images.fit, images.detector);
     return apps::track_images(images);
   }
-  if (video.video.empty() && video.camera < 0) throw apps::UsageError("give --images, --video or --camera");
+  if (video.video.empty() && !video.is_camera()) throw apps::UsageError("give --images, --video or --camera");
   if (!images.image_root.empty()) throw apps::UsageError("--image-root is for --images lists, not videos");
   video.threads = images.threads;
   video.tracker.detection_fit.parallel = video.tracker.tracking_fit.parallel = images.threads > 1;

@@ -33,6 +33,18 @@ OnePassAnimation::OnePassAnimation(const VideoModeOptions& options, StagedOutput
       retargeter_(make_retargeter(avatar_, options)),
       live_(static_cast<std::size_t>(avatar_.num_blendshapes()), options.live_face) {
   std::fprintf(stderr, "ft-track: avatar %s, %d blendshapes\n", avatar_.source().c_str(), avatar_.num_blendshapes());
+  const double window = options.retarget.neutral.search_seconds;
+  if (options.retarget.neutral_frame >= 0)
+    std::fprintf(stderr, "ft-track: the neutral face is frame %d; the frames before it are held back\n",
+                 options.retarget.neutral_frame);
+  else if (options.retarget.mode == CalibrationMode::Live)
+    std::fprintf(stderr,
+                 "ft-track: live calibration: coefficients from the first tracked frame, the neutral face refined "
+                 "over its first %g s%s\n",
+                 window,
+                 options.is_camera() ? " (look at the camera with a relaxed face; c in the window recalibrates)" : "");
+  else
+    std::fprintf(stderr, "ft-track: the neutral face is calibrated on the first %g s, held back until then\n", window);
   if (options.vmc) {
     vmc_ = std::make_unique<VmcSender>(options.vmc_options, avatar_.names());
     std::fprintf(stderr, "ft-track: sending VMC to %s:%d\n", options.vmc_options.receiver.host.c_str(),

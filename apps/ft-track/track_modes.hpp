@@ -29,7 +29,10 @@ int track_images(const ImageModeOptions& options);
 
 struct VideoModeOptions {
   std::filesystem::path model, video, csv, overlay, landmarks_3d;
-  int camera = -1;  // >= 0: read this camera instead of a file
+  // Non-empty: read this camera instead of a file: its number (0, 1, ...), or a device path or a
+  // stream URL that OpenCV opens (/dev/video2, rtsp://..., http://.../video).
+  std::string camera;
+  bool is_camera() const { return !camera.empty(); }
   bool show_window = true;
   int max_frames = 0;  // 0: all
   int threads = 1;     // OpenMP threads for the fits' landmarks (tracker.*_fit.parallel)

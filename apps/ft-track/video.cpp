@@ -144,7 +144,7 @@ int track_video(const VideoModeOptions& options) {
   if (!options.avatar.empty()) animation = std::make_unique<OnePassAnimation>(options, staged);
   TrackingCsvWriter csv(staged.stage(options.csv), animation ? animation->names() : std::vector<std::string>{});
   std::unique_ptr<VideoFileWriter> overlay;
-  const bool window = options.camera >= 0 && options.show_window && std::getenv("DISPLAY");
+  const bool window = options.is_camera() && options.show_window && std::getenv("DISPLAY");
 
   Progress progress("frames", source->expected_frames());
   const auto start = std::chrono::steady_clock::now();
@@ -177,7 +177,9 @@ int track_video(const VideoModeOptions& options) {
                   tracker.statistics().frames - tracker.statistics().tracked);
     progress.update(captured.index + 1, detail);
   }
-  if (frames == 0) throw Error((options.camera >= 0 ? "camera" : options.video.string()) + ": no frames could be read");
+  if (frames == 0)
+    throw Error((options.is_camera() ? "camera " + options.camera : options.video.string()) +
+                ": no frames could be read");
   if (animation) animation->finish(csv);
   csv.close();
   if (overlay) overlay->close();

@@ -2,6 +2,7 @@
 // and compares it with the CSV of the same run; blank frames send OK 0 and no NaN; --realtime
 // takes the clip's duration; the Live Link Face CSV; bad HOST:PORT and contradicting options.
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
@@ -208,6 +209,45 @@ TEST_CASE("ft-track --realtime plays the clip at its frame rate", "[shared]") {
   CHECK(last.time == Approx((kClipFrames - 1) / fps).margin(1.5 / fps));
   CHECK(span == Approx(last.time - second.time).epsilon(0.10));
   CHECK(span > 0.8 * (kClipFrames - 2) / fps);
+}
+
+TEST_CASE("ft-track --camera: live calibration by default, coefficients from the first tracked frame", "[shared]") {
+  // No camera on a test machine: a clip given as the camera's stream is read as a camera is (its
+  // own thread, only the newest frame kept, timestamps from the capture times).
+  FACETRACK_REQUIRE_SHARED(demo, "video/talking-face.mp4");
+  TempDir out;
+  cut_clip(demo, out / "clip.mp4", 60, 60, 0);
+  VmcReceiver receiver;
+  const auto avatar = shared_data("avatars/ict-face/ict-face.glb");
+  const ToolRun r =
+      run_tool("ft-track --camera " + (out / "clip.mp4").string() + " --no-window --csv " + (out / "c.csv").string() +
+               " --avatar " + avatar->string() + " --vmc " + receiver.endpoint());
+  INFO(r.output);
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("live calibration: coefficients from the first tracked frame"));
+  CHECK_THAT(r.output, Catch::Contains("c in the window recalibrates"));
+  CHECK_THAT(r.output, !Catch::Contains("held back"));
+  const TrackingCsv csv = read_tracking_csv(out / "c.csv");
+  REQUIRE_FALSE(csv.frames.empty());
+  for (std::size_t f = 1; f < csv.frames.size(); ++f) {
+    CHECK(csv.frames[f].frame > csv.frames[f - 1].frame);
+    CHECK(csv.frames[f].timestamp > csv.frames[f - 1].timestamp);
+  }
+  receiver.wait_for(csv.frames.size(), std::chrono::milliseconds(3000));
+  CHECK(receiver.bundles().size() == csv.frames.size());
+  // The first tracked frame already has its coefficients (a provisional neutral face).
+  const auto first = std::find_if(csv.frames.begin(), csv.frames.end(), [](const FrameResult& f) { return f.success; });
+  REQUIRE(first != csv.frames.end());
+  REQUIRE(first->coefficients.size() == csv.coefficient_names.size());
+  CHECK(std::isfinite(first->coefficients.front()));
+}
+
+TEST_CASE("ft-track --help says how a camera session calibrates and how to recalibrate") {
+  const ToolRun r = run_tool("ft-track --help");
+  REQUIRE(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("calibrated live"));
+  CHECK_THAT(r.output, Catch::Contains("c recalibrates"));
+  CHECK_THAT(r.output, Catch::Contains("--live-calibration"));
 }
 
 TEST_CASE("ft-track --vmc: an unreachable receiver never stops the tracking", "[shared]") {

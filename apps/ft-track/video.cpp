@@ -4,6 +4,7 @@
 #include <omp.h>
 
 #include <chrono>
+#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <map>
@@ -116,6 +117,17 @@ bool handle_window(cv::Mat& bgr, OnePassAnimation* animation) {
   return true;
 }
 
+// A camera session has no end of its own: the first SIGINT (Ctrl-C) ends it as Esc does, with
+// its outputs written; a second one interrupts it as it does any tool (the temporary files
+// removed, the old outputs kept: install_interrupt_cleanup).
+volatile std::sig_atomic_t stop_requested = 0;
+void (*interrupt_cleanup)(int) = SIG_DFL;
+
+extern "C" void request_stop(int) {
+  stop_requested = 1;
+  std::signal(SIGINT, interrupt_cleanup);
+}
+
 void print_summary(const Tracker& tracker, const FrameSource& source, int frames, int longest_loss, double seconds) {
   const auto& stats = tracker.statistics();
   std::fprintf(stderr,
@@ -150,7 +162,8 @@ int track_video(const VideoModeOptions& options) {
   const auto start = std::chrono::steady_clock::now();
   int frames = 0, longest_loss = 0, current_loss = 0;
   CapturedFrame captured;
-  while (source->next(captured)) {
+  if (options.is_camera()) interrupt_cleanup = std::signal(SIGINT, request_stop);
+  while (!stop_requested && source->next(captured)) {
     cv::Mat& bgr = captured.bgr;
     const TrackedFrame tracked = tracker.track(to_gray8(bgr));
     FrameResult row = to_frame_result(tracked, captured.index, captured.timestamp);
@@ -177,6 +190,8 @@ int track_video(const VideoModeOptions& options) {
                   tracker.statistics().frames - tracker.statistics().tracked);
     progress.update(captured.index + 1, detail);
   }
+  if (stop_requested)
+    std::fprintf(stderr, "\nft-track: stopped (Ctrl-C): writing the outputs (Ctrl-C again discards them)\n");
   if (frames == 0)
     throw Error((options.is_camera() ? "camera " + options.camera : options.video.string()) +
                 ": no frames could be read");

@@ -2,7 +2,11 @@
 // and compares it with the CSV of the same run; blank frames send OK 0 and no NaN; --realtime
 // takes the clip's duration; the Live Link Face CSV; bad HOST:PORT and contradicting options.
 
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <algorithm>
+
 #include <catch2/catch.hpp>
 #include <chrono>
 #include <cmath>
@@ -240,6 +244,44 @@ TEST_CASE("ft-track --camera: live calibration by default, coefficients from the
   REQUIRE(first != csv.frames.end());
   REQUIRE(first->coefficients.size() == csv.coefficient_names.size());
   CHECK(std::isfinite(first->coefficients.front()));
+}
+
+TEST_CASE("ft-track --camera: Ctrl-C ends the session with its outputs written", "[shared]") {
+  FACETRACK_REQUIRE_SHARED(demo, "video/talking-face.mp4");
+  TempDir out;
+  VmcReceiver receiver;
+  const auto avatar = shared_data("avatars/ict-face/ict-face.glb");
+  // The whole demo video as the camera's stream: it runs for seconds, and the signal comes as
+  // soon as the first bundle arrives.
+  const std::string command = std::string("exec ") + FACETRACK_BIN_DIR + "/ft-track --camera " + demo.string() +
+                              " --no-window --csv " + (out / "c.csv").string() + " --avatar " + avatar->string() +
+                              " --livelink-csv " + (out / "ll.csv").string() + " --vmc " + receiver.endpoint() + " >" +
+                              (out / "log.txt").string() + " 2>&1 </dev/null";
+  const pid_t pid = fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    execl("/bin/sh", "sh", "-c", command.c_str(), static_cast<char*>(nullptr));
+    _exit(127);
+  }
+  receiver.wait_for(1, std::chrono::milliseconds(60000));
+  const bool started = !receiver.bundles().empty();
+  kill(pid, SIGINT);
+  int status = 0;
+  waitpid(pid, &status, 0);
+  std::ifstream log(out / "log.txt");
+  const std::string output((std::istreambuf_iterator<char>(log)), std::istreambuf_iterator<char>());
+  INFO(output);
+  REQUIRE(started);
+  CHECK(WIFEXITED(status));
+  CHECK(WEXITSTATUS(status) == 0);
+  CHECK_THAT(output, Catch::Contains("stopped (Ctrl-C): writing the outputs"));
+  const TrackingCsv csv = read_tracking_csv(out / "c.csv");
+  CHECK_FALSE(csv.frames.empty());
+  CHECK(fs::exists(out / "ll.csv"));
+  std::vector<std::string> left;
+  for (const auto& entry : fs::directory_iterator(out.path())) left.push_back(entry.path().filename().string());
+  std::sort(left.begin(), left.end());
+  CHECK(left == std::vector<std::string>{"c.csv", "ll.csv", "log.txt"});  // no temporary file left
 }
 
 TEST_CASE("ft-track --help says how a camera session calibrates and how to recalibrate") {

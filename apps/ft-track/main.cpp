@@ -64,7 +64,8 @@ void add_main_options(CLI::App& app, apps::ImageModeOptions& images, apps::Video
   app.add_option("--render", video.render,
                  "Videos with --avatar: write a side-by-side .mp4 (input with landmarks | animated avatar)");
   app.add_flag("--no-window", shared.no_window,
-               "Camera: do not show the live window (in it: c recalibrates the neutral face, Esc stops)");
+               "Camera: do not show the live window (in it: c recalibrates the neutral face, Esc stops; Ctrl-C in the "
+               "terminal stops too, the outputs written)");
   apps::add_config_option(app);
 }
 

@@ -5,6 +5,8 @@
 #include <string>
 
 #include "facetrack/fit/fitter.hpp"
+#include "facetrack/live/live_face.hpp"
+#include "facetrack/live/vmc.hpp"
 #include "facetrack/retarget/sequence_retargeter.hpp"
 #include "facetrack/track/face_detector.hpp"
 #include "facetrack/track/tracker.hpp"
@@ -27,7 +29,10 @@ int track_images(const ImageModeOptions& options);
 
 struct VideoModeOptions {
   std::filesystem::path model, video, csv, overlay, landmarks_3d;
-  int camera = -1;  // >= 0: read this camera instead of a file
+  // Non-empty: read this camera instead of a file: its number (0, 1, ...), or a device path or a
+  // stream URL that OpenCV opens (/dev/video2, rtsp://..., http://.../video).
+  std::string camera;
+  bool is_camera() const { return !camera.empty(); }
   bool show_window = true;
   int max_frames = 0;  // 0: all
   int threads = 1;     // OpenMP threads for the fits' landmarks (tracker.*_fit.parallel)
@@ -35,6 +40,16 @@ struct VideoModeOptions {
   // Retargeting in the same pass (when avatar is set).
   std::filesystem::path avatar, prior, render;
   SequenceRetargetOptions retarget;
+  // Animation outputs of the same pass (with avatar): the Live Link Face CSV and the avatar's
+  // glTF file with the animation (docs/live.md).
+  std::filesystem::path livelink_csv, gltf;
+  std::string gltf_head_node;  // empty: found (gltf_animation.hpp)
+  // Live output: the VMC protocol to vmc.receiver when `vmc` is set (with avatar).
+  bool vmc = false;
+  VmcOptions vmc_options;
+  LiveFaceOptions live_face;
+  // A video file played at its own frame rate, dropping frames when behind (a camera always is).
+  bool realtime = false;
 };
 int track_video(const VideoModeOptions& options);
 

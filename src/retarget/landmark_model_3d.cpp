@@ -169,6 +169,7 @@ NeutralFrameChoice choose_neutral_frame(const std::vector<FrameResult>& frames, 
   if (!any) throw Error("no successfully tracked frame to take the user's neutral face from");
 
   auto pick = [&](const std::vector<std::size_t>& pool, bool limit_rotation) {
+    if (pool.empty()) return NeutralFrameChoice{};  // no candidates (a window of non-finite times)
     std::vector<double> confidences;
     for (std::size_t i : pool) confidences.push_back(frames[i].confidence);
     std::nth_element(confidences.begin(), confidences.begin() + static_cast<long>(confidences.size() / 2),

@@ -17,14 +17,6 @@ namespace fs = std::filesystem;
 
 namespace facetrack::apps {
 
-std::filesystem::path beside_avatar(const std::filesystem::path& avatar, const std::string& name) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  const fs::path folder = fs::is_directory(avatar, ec) ? avatar : avatar.parent_path();
-  if (fs::exists(folder / name, ec) || !fs::exists(folder.parent_path() / name, ec)) return folder / name;
-  return folder.parent_path() / name;
-}
-
 int run_tool(const char* tool, CLI::App& app, int argc, char** argv, const std::function<int()>& body) {
   // FFmpeg prints its own lines for a broken video ("moov atom not found") before our one-line
   // error; OpenCV's FFmpeg backend reads its log level from here (-8: quiet). A value the user

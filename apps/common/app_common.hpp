@@ -12,12 +12,10 @@
 
 #include "cli_options.hpp"
 #include "facetrack/core/error.hpp"
+#include "facetrack/retarget/avatar.hpp"  // beside_avatar, which the tools use with their avatar options
 #include "facetrack/track/image_aligner.hpp"
 
 namespace facetrack::apps {
-
-// A file that comes with an avatar: beside a .glb/.gltf, or in (else beside) an OBJ folder.
-std::filesystem::path beside_avatar(const std::filesystem::path& avatar, const std::string& name);
 
 // A usage mistake that only shows after parsing (options that contradict each other, nothing to
 // do, a value out of range that CLI11 does not check): run_tool reports it like a parse error.

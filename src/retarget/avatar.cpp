@@ -254,4 +254,11 @@ Avatar load_avatar(const fs::path& path, const fs::path& landmark_file) {
   return load_gltf_avatar(path, landmarks);
 }
 
+fs::path beside_avatar(const fs::path& avatar, const std::string& name) {
+  std::error_code ec;
+  const fs::path folder = fs::is_directory(avatar, ec) ? avatar : avatar.parent_path();
+  if (fs::exists(folder / name, ec) || !fs::exists(folder.parent_path() / name, ec)) return folder / name;
+  return folder.parent_path() / name;
+}
+
 }  // namespace facetrack

@@ -64,6 +64,12 @@ class Avatar {
 // its parent folder).
 Avatar load_avatar(const std::filesystem::path& path, const std::filesystem::path& landmark_file = {});
 
+// A file that comes with the avatar at `avatar` (a .glb/.gltf file or an OBJ folder), such as
+// its 3D landmark model (ibug68_mean_neutral.txt, ibug68_identity_basis.txt): beside the glTF
+// file, or in the OBJ folder, else in that folder's parent when it is there and not in the
+// folder. The file need not exist (the caller's load names it when it does not).
+std::filesystem::path beside_avatar(const std::filesystem::path& avatar, const std::string& name);
+
 // glTF 2.0: the first mesh that has morph targets (else the first mesh); all its triangle
 // primitives, merged; POSITION morph targets (dense or sparse accessors) named by
 // mesh.extras.targetNames. Node transforms are ignored: the mesh is used in its own

@@ -12,11 +12,20 @@ add_subdirectory(track)
 if(FACETRACK_BUILD_APPS)
   add_subdirectory(apps)
 endif()
+if(FACETRACK_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 
 # The installed package works for a program outside this tree (examples/consumer).
+# With the Python bindings, the installed package too (import facetrack from site-packages).
+set(install_python_check "")
+if(FACETRACK_BUILD_PYTHON AND NOT IS_ABSOLUTE "${FACETRACK_PYTHON_INSTALL_DIR}")
+  set(install_python_check -DPYTHON=${Python3_EXECUTABLE} -DPYTHON_INSTALL_DIR=${FACETRACK_PYTHON_INSTALL_DIR})
+endif()
 add_test(NAME install_consumer
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
-          -DWORK_DIR=${PROJECT_BINARY_DIR}/install-test -P ${PROJECT_SOURCE_DIR}/cmake/TestInstall.cmake)
+          -DWORK_DIR=${PROJECT_BINARY_DIR}/install-test ${install_python_check}
+          -P ${PROJECT_SOURCE_DIR}/cmake/TestInstall.cmake)
 set_tests_properties(install_consumer PROPERTIES LABELS install)
 add_subdirectory(retarget)
 

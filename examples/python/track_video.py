@@ -11,6 +11,7 @@ The plot is drawn with matplotlib when it is installed, else with cv2 (python3-o
 import argparse
 import math
 import sys
+import time
 
 import cv2
 import numpy as np
@@ -31,6 +32,7 @@ def track(video, avatar_path, max_frames):
     tracker = facetrack.Tracker(model)
     animator = facetrack.Animator(facetrack.Avatar.load(avatar_path)) if avatar_path else None
     frames = []
+    start = time.monotonic()
     while max_frames == 0 or len(frames) < max_frames:
         ok, bgr = capture.read()
         if not ok:
@@ -38,8 +40,11 @@ def track(video, avatar_path, max_frames):
         t = len(frames) / fps
         tracked = tracker.track(bgr)
         frames.append((t, tracked, animator.push(tracked, t) if animator else {}))
+    elapsed = time.monotonic() - start
     stats = tracker.statistics
-    print(f"{stats.frames} frames, {stats.tracked} tracked", file=sys.stderr)
+    work = "decode, track and animate" if animator else "decode and track"
+    print(f"{stats.frames} frames, {stats.tracked} tracked; {elapsed:.1f} s, "
+          f"{stats.frames / max(elapsed, 1e-9):.0f} fps ({work})", file=sys.stderr)
     if animator:
         print(f"animation: {animator.calibration_report}", file=sys.stderr)
     return frames

@@ -9,6 +9,7 @@ packages=(
   libceres-dev liblinear-dev libtinygltf-dev libstb-dev nlohmann-json3-dev
   catch2 libcli11-dev libbenchmark-dev zlib1g-dev
   libdlib-dev libdlib-data ffmpeg
+  python3-dev pybind11-dev python3-pybind11 python3-numpy python3-opencv
 )
 
 missing=()

@@ -134,6 +134,14 @@ class Images(unittest.TestCase):
                 with self.assertRaisesRegex(facetrack.Error, message):
                     aligner.align(image)
 
+    def test_read_only_and_bgra_arrays_are_taken(self):
+        aligner = facetrack.ImageAligner(self.model)
+        grey = np.full((120, 160), 128, np.uint8)
+        grey.setflags(write=False)  # e.g. np.frombuffer over bytes: read in place, never written
+        self.assertFalse(aligner.align(grey).found)
+        self.assertFalse(aligner.align(np.full((120, 160, 4), 128, np.uint8)).found)
+        np.testing.assert_array_equal(grey, 128)
+
     def test_to_gray_is_the_library_conversion(self):
         bgr = np.zeros((2, 2, 3), np.uint8)
         bgr[0, 0] = (255, 0, 0)  # blue

@@ -37,3 +37,18 @@ endif()
 # reads <prefix>/lib/python3.X/dist-packages instead under /usr/local.
 set(FACETRACK_PYTHON_INSTALL_DIR "lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/site-packages"
     CACHE STRING "Where the facetrack Python package is installed (relative to the install prefix, or absolute)")
+# Say so when the interpreter would not find the package installed to CMAKE_INSTALL_PREFIX (as
+# Debian's python3 for /usr/local, which reads dist-packages there): PYTHONPATH, or another
+# FACETRACK_PYTHON_INSTALL_DIR, is then needed.
+if(IS_ABSOLUTE "${FACETRACK_PYTHON_INSTALL_DIR}")
+  set(_facetrack_python_target "${FACETRACK_PYTHON_INSTALL_DIR}")
+else()
+  set(_facetrack_python_target "${CMAKE_INSTALL_PREFIX}/${FACETRACK_PYTHON_INSTALL_DIR}")
+endif()
+execute_process(COMMAND "${Python3_EXECUTABLE}" -c "import sys; print(sys.argv[1] in sys.path)" "${_facetrack_python_target}"
+                OUTPUT_VARIABLE _facetrack_python_reads OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+if(NOT _facetrack_python_reads STREQUAL "True")
+  message(STATUS "facetrack: cmake --install puts the Python package in ${_facetrack_python_target}, which "
+                 "${Python3_EXECUTABLE} does not read by itself: set PYTHONPATH to it, or configure with "
+                 "-DFACETRACK_PYTHON_INSTALL_DIR=... (e.g. lib/python${Python3_VERSION_MAJOR}.${Python3_VERSION_MINOR}/dist-packages for Debian's python3 under /usr/local)")
+endif()

@@ -2,6 +2,7 @@
 // The parts of the module facetrack._facetrack (module.cpp puts them together), one per
 // library module they bind. Each adds its classes to `m`.
 
+#include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 
 #include <filesystem>
@@ -22,6 +23,18 @@ void bind_retarget(py::module_& m);     // Avatar, Animator and the animation op
 // `library_default` (default_model_path or default_animation_prior_path: the environment
 // variable `env`, which is then also honoured first, the executable's prefix, the source tree).
 std::filesystem::path shipped_file(const char* name, const char* env, std::filesystem::path (*library_default)());
+
+// The pose columns of ft-track's tracking CSV, pose_Rx, pose_Ry, pose_Rz (radians), pose_scale,
+// pose_Tx, pose_Ty (pixels), as a new float64 array: of a WeakPerspectivePose (the tracker's) or
+// a FrameResult (the retargeter's).
+template <typename Pose>
+py::array_t<double> pose_columns(const Pose& pose) {
+  py::array_t<double> row(6);
+  double* v = row.mutable_data();
+  v[0] = pose.rotation.x(), v[1] = pose.rotation.y(), v[2] = pose.rotation.z();
+  v[3] = pose.scale, v[4] = pose.translation.x(), v[5] = pose.translation.y();
+  return row;
+}
 
 // A library object that keeps per-video or per-image state (a Tracker, an ImageAligner, a
 // SequenceRetargeter), used from Python with the GIL released: one call at a time, whatever

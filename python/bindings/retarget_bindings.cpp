@@ -301,11 +301,7 @@ void bind_animator(py::module_& m) {
             return animator.read([](Animator& a) -> py::object {
               const FrameResult& f = a.last();
               if (!f.success || f.coefficients.empty()) return py::none();
-              py::array_t<double> row(6);
-              double* v = row.mutable_data();
-              v[0] = f.rotation.x(), v[1] = f.rotation.y(), v[2] = f.rotation.z();
-              v[3] = f.scale, v[4] = f.translation.x(), v[5] = f.translation.y();
-              return row;
+              return pose_columns(f);
             });
           },
           "The retargeter's head pose of the last pushed frame (Rx, Ry, Rz, scale, Tx, Ty, as ft-track --avatar's "

@@ -31,15 +31,6 @@ py::object landmarks_or_none(bool found, const Shape2D& shape) {
   return py::cast(Shape2D(shape));
 }
 
-// The pose columns of ft-track's tracking CSV: Rx, Ry, Rz (radians), scale, Tx, Ty (pixels).
-py::array_t<double> pose_row(const WeakPerspectivePose& pose) {
-  py::array_t<double> row(6);
-  double* v = row.mutable_data();
-  v[0] = pose.rotation.x(), v[1] = pose.rotation.y(), v[2] = pose.rotation.z();
-  v[3] = pose.scale, v[4] = pose.translation.x(), v[5] = pose.translation.y();
-  return row;
-}
-
 void bind_track_options(py::module_& m) {
   OptionsClass<FaceDetectorOptions>(m, "FaceDetectorOptions",
                                     "The face detector (OpenCV's Viola-Jones cascades from Debian's opencv-data; C++ "
@@ -91,7 +82,8 @@ void bind_geometry(py::module_& m) {
       .def_readwrite("translation", &WeakPerspectivePose::translation, "(tx, ty) in pixels.")
       .def("project", &WeakPerspectivePose::project, py::arg("points"),
            "Where N x 3 points land in the image: an N x 2 array of pixels.")
-      .def_property_readonly("row", &pose_row, "Rx, Ry, Rz, scale, Tx, Ty: the pose columns of ft-track's CSV.")
+      .def_property_readonly("row", &pose_columns<WeakPerspectivePose>,
+                             "Rx, Ry, Rz, scale, Tx, Ty: the pose columns of ft-track's CSV.")
       .def("__repr__", [](const WeakPerspectivePose& p) {
         return py::str("WeakPerspectivePose(rotation={}, scale={}, translation={})")
             .format(py::cast(p.rotation), p.scale, py::cast(p.translation));
@@ -218,7 +210,7 @@ void bind_tracker(py::module_& m) {
       .def_property_readonly(
           "pose",
           [](const TrackedFrame& t) {
-            return t.success() && t.head_pose ? py::object(pose_row(*t.head_pose)) : py::none();
+            return t.success() && t.head_pose ? py::object(pose_columns(*t.head_pose)) : py::none();
           },
           "The head pose as ft-track's CSV writes it: a float64 array Rx, Ry, Rz (radians), scale, Tx, Ty (pixels); "
           "None when lost or without a mean 3D head.")

@@ -23,8 +23,10 @@ else()
   set(models_install "/${CMAKE_INSTALL_DATADIR}/facetrack/models")
 endif()
 file(RELATIVE_PATH python_to_models "${python_package_install}" "${models_install}")
+# The package in the build tree does not look there (it finds the source tree's models).
 target_compile_definitions(facetrack_python PRIVATE FACETRACK_VERSION="${PROJECT_VERSION}"
-                                                    FACETRACK_PYTHON_TO_MODELS="${python_to_models}")
+                                                    FACETRACK_PYTHON_TO_MODELS="${python_to_models}"
+                                                    FACETRACK_PYTHON_BUILD_PACKAGE="${package_dir}")
 
 set(package_files __init__.py __init__.pyi py.typed)
 foreach(file IN LISTS package_files)

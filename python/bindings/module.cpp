@@ -16,8 +16,8 @@
 #ifndef FACETRACK_VERSION
 #error "the build defines FACETRACK_VERSION (python/CMakeLists.txt)"
 #endif
-#ifndef FACETRACK_PYTHON_TO_MODELS
-#error "the build defines FACETRACK_PYTHON_TO_MODELS (python/CMakeLists.txt)"
+#if !defined(FACETRACK_PYTHON_TO_MODELS) || !defined(FACETRACK_PYTHON_BUILD_PACKAGE)
+#error "the build defines FACETRACK_PYTHON_TO_MODELS and FACETRACK_PYTHON_BUILD_PACKAGE (python/CMakeLists.txt)"
 #endif
 
 namespace fs = std::filesystem;
@@ -28,8 +28,10 @@ namespace facetrack::python {
 fs::path shipped_file(const char* name, const char* env, fs::path (*library_default)()) {
   if (const char* value = std::getenv(env); value && *value) return library_default();
   const fs::path module_file = py::module_::import("facetrack._facetrack").attr("__file__").cast<std::string>();
-  const fs::path installed = module_file.parent_path() / FACETRACK_PYTHON_TO_MODELS / name;
+  const fs::path package = module_file.parent_path();
   std::error_code ec;
+  if (fs::equivalent(package, FACETRACK_PYTHON_BUILD_PACKAGE, ec)) return library_default();  // the build tree
+  const fs::path installed = package / FACETRACK_PYTHON_TO_MODELS / name;
   if (fs::is_regular_file(installed, ec)) return installed.lexically_normal();
   return library_default();
 }

@@ -19,14 +19,6 @@ namespace fs = std::filesystem;
 
 namespace facetrack::apps {
 
-std::filesystem::path beside_avatar(const std::filesystem::path& avatar, const std::string& name) {
-  namespace fs = std::filesystem;
-  std::error_code ec;
-  const fs::path folder = fs::is_directory(avatar, ec) ? avatar : avatar.parent_path();
-  if (fs::exists(folder / name, ec) || !fs::exists(folder.parent_path() / name, ec)) return folder / name;
-  return folder.parent_path() / name;
-}
-
 bool is_gltf_file(const std::filesystem::path& avatar) {
   std::string extension = avatar.extension().string();
   for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));

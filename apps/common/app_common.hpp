@@ -12,12 +12,10 @@
 
 #include "cli_options.hpp"
 #include "facetrack/core/error.hpp"
+#include "facetrack/retarget/avatar.hpp"  // beside_avatar, which the tools use with their avatar options
 #include "facetrack/track/image_aligner.hpp"
 
 namespace facetrack::apps {
-
-// A file that comes with an avatar: beside a .glb/.gltf, or in (else beside) an OBJ folder.
-std::filesystem::path beside_avatar(const std::filesystem::path& avatar, const std::string& name);
 
 // An avatar given as a glTF file (.glb or .gltf, any case), not an OBJ folder.
 bool is_gltf_file(const std::filesystem::path& avatar);

@@ -135,6 +135,8 @@ int track_video(const VideoModeOptions& options) {
     throw apps::UsageError("--threads must be in [1, " + std::to_string(kMaxThreads) + "]");
   if (options.max_frames < 0) throw apps::UsageError("--max-frames must be >= 0 (0: all)");
   omp_set_num_threads(options.threads);
+  // OpenCV's own pool too (warps, filters, conversions): at one thread it only adds hand-offs.
+  cv::setNumThreads(options.threads);
   const std::filesystem::path model_path = options.model.empty() ? default_model_path() : options.model;
   std::vector<NamedFile> inputs{{"--model", model_path},
                                 {"--video", options.video},

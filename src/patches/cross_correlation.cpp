@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 #include <vector>
+#if defined(__GNUC__) && defined(__x86_64__)
+#include <immintrin.h>
+#endif
 
 #include "facetrack/core/check.hpp"
 
@@ -33,6 +36,42 @@ void correlate_flat(const float* region, int side, const float* templ, int size,
     }
 }
 
+// The same sums for windows up to kRowLanes wide, one output row at a time with its window
+// positions in one AVX register: window x size^2 fused multiply-adds of 8 lanes, against the
+// flat loop's ((window - 1) side + window) size^2 lanes (2.2x more for the tracker's 7 px
+// window, 15x for the confidence's 1 px maps). Each lane's sum is the flat loop's AVX2 clone's,
+// in the same order and fused the same way, so the values are bit for bit the same (the
+// tracker's trajectory amplifies any rounding change, docs/results.md "Speed"). `region` must
+// have kRowLanes - window readable floats past its end; out gets stride `side`, like the flat
+// loop's. Elsewhere (no AVX2 and FMA, or not GCC/Clang on x86-64) the flat loop does it all.
+constexpr int kRowLanes = 8;
+
+#if defined(__GNUC__) && defined(__x86_64__)
+#define FACETRACK_HAS_ROW_CORRELATION 1
+__attribute__((target("avx2,fma"))) void correlate_rows(const float* region, int side, const float* templ, int size,
+                                                        int window, float* out) {
+  for (int r = 0; r < window; ++r) {
+    __m256 sums = _mm256_setzero_ps();
+    for (int i = 0; i < size; ++i) {
+      const float* source_row = region + (r + i) * side;
+      const float* template_row = templ + i * size;
+      for (int j = 0; j < size; ++j)
+        sums = _mm256_fmadd_ps(_mm256_set1_ps(template_row[j]), _mm256_loadu_ps(source_row + j), sums);
+    }
+    alignas(32) float lanes[kRowLanes];
+    _mm256_store_ps(lanes, sums);
+    for (int c = 0; c < window; ++c) out[r * side + c] = lanes[c];
+  }
+}
+
+bool cpu_has_row_correlation() {
+  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
+  return has;
+}
+#else
+#define FACETRACK_HAS_ROW_CORRELATION 0
+#endif
+
 }  // namespace
 
 void normalised_cross_correlation(const cv::Mat& region, const cv::Mat& templ, cv::Mat& out) {
@@ -46,7 +85,18 @@ void normalised_cross_correlation(const cv::Mat& region, const cv::Mat& templ, c
   const int count = (window - 1) * side + window;
   thread_local std::vector<float> correlation;
   correlation.resize(static_cast<std::size_t>(count));
-  correlate_flat(region.ptr<float>(0), side, templ.ptr<float>(0), size, count, correlation.data());
+#if FACETRACK_HAS_ROW_CORRELATION
+  if (window <= kRowLanes && cpu_has_row_correlation()) {
+    // A copy with the lanes' padding after it (a few hundred floats: cheap next to the sums).
+    thread_local std::vector<float> padded;
+    padded.assign(static_cast<std::size_t>(side) * side + kRowLanes, 0.0f);
+    std::copy(region.ptr<float>(0), region.ptr<float>(0) + side * side, padded.begin());
+    correlate_rows(padded.data(), side, templ.ptr<float>(0), size, window, correlation.data());
+  } else
+#endif
+  {
+    correlate_flat(region.ptr<float>(0), side, templ.ptr<float>(0), size, count, correlation.data());
+  }
 
   // Each position's patch norm about its mean: sums of values and squares over size x size by
   // running sums (in double: the squares' sums are beyond float's exact range, and the variance
@@ -54,10 +104,11 @@ void normalised_cross_correlation(const cv::Mat& region, const cv::Mat& templ, c
   thread_local std::vector<double> column_sum, column_sq;
   column_sum.assign(static_cast<std::size_t>(window) * side, 0.0);
   column_sq.assign(static_cast<std::size_t>(window) * side, 0.0);
+  const float* values = region.ptr<float>(0);
   for (int c = 0; c < side; ++c) {
     double s = 0.0, q = 0.0;
     for (int k = 0; k < size; ++k) {
-      const double v = region.at<float>(k, c);
+      const double v = values[k * side + c];
       s += v;
       q += v * v;
     }
@@ -65,15 +116,15 @@ void normalised_cross_correlation(const cv::Mat& region, const cv::Mat& templ, c
       column_sum[static_cast<std::size_t>(r) * side + c] = s;
       column_sq[static_cast<std::size_t>(r) * side + c] = q;
       if (r + 1 < window) {
-        const double out_v = region.at<float>(r, c), in_v = region.at<float>(r + size, c);
+        const double out_v = values[r * side + c], in_v = values[(r + size) * side + c];
         s += in_v - out_v;
         q += in_v * in_v - out_v * out_v;
       }
     }
   }
   double template_norm = 0.0;
-  for (int i = 0; i < size; ++i)
-    for (int j = 0; j < size; ++j) template_norm += static_cast<double>(templ.at<float>(i, j)) * templ.at<float>(i, j);
+  const float* weights = templ.ptr<float>(0);
+  for (int k = 0; k < size * size; ++k) template_norm += static_cast<double>(weights[k]) * weights[k];
   template_norm = std::sqrt(template_norm);
   const double n = static_cast<double>(size) * size;
   out.create(window, window, CV_32F);

@@ -49,18 +49,27 @@ ResponseMap PatchExperts::response(const std::vector<cv::Mat>& channels, int s, 
   const int side = window + patch_size_ - 1;
   const cv::Point2f at(static_cast<float>(centre.x()), static_cast<float>(centre.y()));
   ResponseMap map;
-  cv::Mat region, ncc;
+  // Reused between calls (68 landmarks, several steps a frame): no allocation but the map's.
+  thread_local cv::Mat region, ncc;
   for (int c = 0; c < num_channels_; ++c) {
     cv::getRectSubPix(channels[c], cv::Size(side, side), at, region, CV_32F);
     detail::normalised_cross_correlation(region, expert.weights[c], c == 0 ? map.probability : ncc);
-    const double norm = cv::norm(expert.weights[c]);
-    if (c == 0)
-      map.probability *= norm;
-    else
-      map.probability += norm * ncc;
+    // The channels' scores weighted by their templates' norms, in float as cv::Mat's scaling
+    // and cv::scaleAdd compute them (the same values, without the matrix expressions' temporaries).
+    const float norm = static_cast<float>(cv::norm(expert.weights[c]));
+    for (int r = 0; r < map.probability.rows; ++r) {
+      float* row = map.probability.ptr<float>(r);
+      if (c == 0) {
+        for (int k = 0; k < map.probability.cols; ++k) row[k] *= norm;
+      } else {
+        const float* channel_row = ncc.ptr<float>(r);
+        for (int k = 0; k < map.probability.cols; ++k) row[k] += norm * channel_row[k];
+      }
+    }
   }
-  // Calibrated probability, eq. 3. (A plain loop: cv::Mat::forEach would hand these few
-  // hundred values to OpenCV's thread pool, which costs more than the work.)
+  // Calibrated probability, eq. 3. (Plain loops: cv::Mat::forEach or matrix expressions would
+  // hand these few hundred values to OpenCV's thread pool or allocate, which costs more than
+  // the work.)
   const float alpha = static_cast<float>(expert.alpha / temperature);
   const float beta = static_cast<float>(expert.beta / temperature);
   for (int r = 0; r < map.probability.rows; ++r) {

@@ -64,6 +64,8 @@ TextureTerm::TextureTerm(const TextureModel& model, int modes, const TextureRegr
   mean_ = model.mean().cast<double>();
   const int kept = modes <= 0 ? model.num_modes() : std::min(modes, model.num_modes());
   basis_ = model.basis().leftCols(kept).cast<double>();
+  basis_rows_ = basis_;
+  basis_column_sums_ = basis_.colwise().sum();
   if (regressor_ && (regressor_->num_pixels() != num_pixels() || regressor_->num_points() != num_landmarks_ ||
                      mean_shape_.rows() != num_landmarks_))
     throw Error("texture term: the texture regressor does not belong to the texture model");
@@ -111,16 +113,14 @@ double TextureTerm::cost(const TextureImage& image, const Shape2D& shape) const 
 
 namespace {
 
-// d t / d theta transposed (U x N), given the normalised texture t, the raw samples' deviation
-// and the image derivative at each sample.
-Eigen::MatrixXd steepest_descent_transposed(const std::vector<std::array<int, 3>>& vertices,
-                                            const std::vector<std::array<double, 3>>& weights, const Eigen::VectorXd& t,
-                                            double deviation, const Eigen::MatrixX2d& gradients,
-                                            const Eigen::MatrixXd& shape_jacobian, Eigen::Index unknowns) {
-  const Eigen::Index n = t.size();
-  // Columns per landmark coordinate, so that each pixel's row is a sum of contiguous columns.
-  const Eigen::MatrixXd jt = shape_jacobian.leftCols(unknowns).transpose();
-  Eigen::MatrixXd sd(unknowns, n);
+// d v / d theta transposed (U x N) for the raw samples v, given the image derivative at each
+// sample: the landmark Jacobian J (2L x U) times the sparse M (2L x N) whose column j holds pixel
+// j's barycentric weights times its image derivative (six non-zeros), SD_v = J^T M.
+Eigen::MatrixXd raw_steepest_descent_transposed(const std::vector<std::array<int, 3>>& vertices,
+                                                const std::vector<std::array<double, 3>>& weights,
+                                                const Eigen::MatrixX2d& gradients, const Eigen::MatrixXd& jt) {
+  const Eigen::Index n = gradients.rows();
+  Eigen::MatrixXd sd(jt.rows(), n);
   for (Eigen::Index j = 0; j < n; ++j) {
     const auto& v = vertices[static_cast<std::size_t>(j)];
     const auto& w = weights[static_cast<std::size_t>(j)];
@@ -130,13 +130,73 @@ Eigen::MatrixXd steepest_descent_transposed(const std::vector<std::array<int, 3>
                 (w[1] * gy) * jt.col(2 * v[1] + 1) + (w[2] * gx) * jt.col(2 * v[2]) +
                 (w[2] * gy) * jt.col(2 * v[2] + 1);
   }
-  // Through the normalisation t = (v - mean v) / sd(v).
-  const Eigen::VectorXd mean = sd.rowwise().mean();
-  const Eigen::VectorXd along_t = sd * t / static_cast<double>(n);
-  sd.colwise() -= mean;
-  sd.noalias() -= along_t * t.transpose();
-  sd /= deviation;
   return sd;
+}
+
+// The normalisation's two corrections of a raw steepest-descent matrix (U x N): dt = (dv -
+// mean(dv) 1^T - (dv t / N) t^T) / sigma; `mean` and `along_t` are the two U-vectors.
+struct NormalisationTerms {
+  Eigen::VectorXd mean;
+  Eigen::VectorXd along_t;
+};
+NormalisationTerms normalisation_terms(const Eigen::MatrixXd& raw_sd, const Eigen::VectorXd& t) {
+  return {raw_sd.rowwise().mean(), raw_sd * t / static_cast<double>(t.size())};
+}
+void normalise_steepest_descent(Eigen::MatrixXd& sd, const NormalisationTerms& terms, const Eigen::VectorXd& t,
+                                double deviation) {
+  sd.colwise() -= terms.mean;
+  sd.noalias() -= terms.along_t * t.transpose();
+  sd /= deviation;
+}
+
+// d t / d theta transposed (U x N), given the normalised texture t, the raw samples' deviation
+// and the image derivative at each sample.
+Eigen::MatrixXd steepest_descent_transposed(const std::vector<std::array<int, 3>>& vertices,
+                                            const std::vector<std::array<double, 3>>& weights, const Eigen::VectorXd& t,
+                                            double deviation, const Eigen::MatrixX2d& gradients,
+                                            const Eigen::MatrixXd& shape_jacobian, Eigen::Index unknowns) {
+  // Columns per landmark coordinate, so that each pixel's row is a sum of contiguous columns.
+  const Eigen::MatrixXd jt = shape_jacobian.leftCols(unknowns).transpose();
+  Eigen::MatrixXd sd = raw_steepest_descent_transposed(vertices, weights, gradients, jt);
+  normalise_steepest_descent(sd, normalisation_terms(sd, t), t, deviation);
+  return sd;
+}
+
+// SD A (U x m) for the normalised SD, without forming SD A from SD (U N m multiply-adds, most of
+// a tracking fit's texture time with the shipped model's 189 modes): SD_v A = J^T (M A), where M
+// A (2L x m) costs 6 N m and J^T (M A) costs U 2L m; the normalisation then adds two rank-one
+// terms, mean (1^T A) and along_t (t^T A). The same sum in another order: equal to rounding.
+Eigen::MatrixXd steepest_descent_in_basis(
+    const std::vector<std::array<int, 3>>& vertices, const std::vector<std::array<double, 3>>& weights,
+    const Eigen::MatrixX2d& gradients,
+    const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>& basis_rows,
+    const Eigen::RowVectorXd& basis_column_sums, const Eigen::MatrixXd& jt, const NormalisationTerms& terms,
+    const Eigen::VectorXd& t, double deviation) {
+  const Eigen::Index modes = basis_rows.cols();
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> weighted_basis =
+      Eigen::MatrixXd::Zero(jt.cols(), modes);  // M A
+  for (Eigen::Index j = 0; j < gradients.rows(); ++j) {
+    const auto& v = vertices[static_cast<std::size_t>(j)];
+    const auto& w = weights[static_cast<std::size_t>(j)];
+    const double gx = gradients(j, 0), gy = gradients(j, 1);
+    const auto a = basis_rows.row(j);
+    for (int k = 0; k < 3; ++k) {
+      weighted_basis.row(2 * v[k]) += (w[k] * gx) * a;
+      weighted_basis.row(2 * v[k] + 1) += (w[k] * gy) * a;
+    }
+  }
+  Eigen::MatrixXd sd_in_basis = jt * weighted_basis;
+  sd_in_basis.noalias() -= terms.mean * basis_column_sums;
+  sd_in_basis.noalias() -= terms.along_t * (t.transpose() * basis_rows);
+  sd_in_basis /= deviation;
+  return sd_in_basis;
+}
+
+// S S^T for a wide S, through the symmetric rank update (half the multiply-adds of the product).
+Eigen::MatrixXd gram(const Eigen::MatrixXd& s) {
+  Eigen::MatrixXd lower = Eigen::MatrixXd::Zero(s.rows(), s.rows());
+  lower.selfadjointView<Eigen::Lower>().rankUpdate(s);
+  return lower.selfadjointView<Eigen::Lower>();
 }
 
 }  // namespace
@@ -168,13 +228,15 @@ TextureLinearisation TextureTerm::linearise(const TextureImage& image, const Sha
   Eigen::VectorXd r = t - mean_;
   r.noalias() -= basis_ * (basis_.transpose() * r);
   out.cost = 0.5 * r.squaredNorm();
-  const Eigen::MatrixXd sd =
-      steepest_descent_transposed(vertices_, weights_, t, deviation, gradients, shape_jacobian, unknowns);
+  const Eigen::MatrixXd jt = shape_jacobian.leftCols(unknowns).transpose();
+  Eigen::MatrixXd sd = raw_steepest_descent_transposed(vertices_, weights_, gradients, jt);
+  const NormalisationTerms terms = normalisation_terms(sd, t);
+  const Eigen::MatrixXd sd_in_basis = steepest_descent_in_basis(vertices_, weights_, gradients, basis_rows_,
+                                                                basis_column_sums_, jt, terms, t, deviation);  // U x m
+  normalise_steepest_descent(sd, terms, t, deviation);
   // Blocked (vectorised) products; facetrack_fit is built with EIGEN_DONT_PARALLELIZE, so they
   // never start OpenMP threads of their own (on a busy machine that costs far more than it saves).
-  const Eigen::MatrixXd sd_in_basis = sd * basis_;  // U x m
-  out.hessian.noalias() = sd * sd.transpose();
-  out.hessian.noalias() -= sd_in_basis * sd_in_basis.transpose();
+  out.hessian = gram(sd) - gram(sd_in_basis);
   out.gradient.noalias() = sd * r;  // r is already projected, so SD^T P r = SD^T r here
   out.valid = true;
   return out;

@@ -100,6 +100,10 @@ class TextureTerm {
   std::vector<std::array<double, 3>> weights_;
   Eigen::VectorXd mean_;   // A0
   Eigen::MatrixXd basis_;  // A (N x m), orthonormal columns
+  // A again, row-major (each pixel's row contiguous), and 1^T A: linearise() forms SD A through
+  // the landmark Jacobian's factor rather than from SD itself (texture_term.cpp says why).
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> basis_rows_;
+  Eigen::RowVectorXd basis_column_sums_;
   int num_landmarks_ = 0;
   // The regressor's map, bias and target weights (inverse residual variances), converted once:
   // the fit reads them at every step.

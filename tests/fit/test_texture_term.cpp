@@ -133,6 +133,39 @@ TEST_CASE("the texture term's gradient is the derivative of its cost") {
   CHECK(analytic == Approx(numeric).epsilon(0.15));
 }
 
+TEST_CASE("the texture term's Hessian is SD^T (I - A A^T) SD, whatever the Jacobian") {
+  // linearise() forms SD A through the Jacobian's factor and the normalisation's rank-one terms
+  // (the fast way); here the same Hessian and gradient from the explicit SD and A.
+  const auto& s = setup();
+  const detail::TextureTerm term(s.texture);
+  const detail::TextureImage image = detail::make_texture_image(s.faces[2].image);
+  Shape2D shape = s.faces[2].shape;
+  shape.col(1).array() -= 1.0;
+  const Eigen::Index points = shape.rows();
+  cv::theRNG().state = 5;
+  cv::Mat random_jacobian(static_cast<int>(2 * points), 9, CV_64F);
+  cv::randn(random_jacobian, 0.0, 1.0);
+  Eigen::MatrixXd jacobian(2 * points, 9);
+  for (Eigen::Index r = 0; r < jacobian.rows(); ++r)
+    for (Eigen::Index c = 0; c < jacobian.cols(); ++c)
+      jacobian(r, c) = random_jacobian.at<double>(static_cast<int>(r), static_cast<int>(c));
+  for (const Eigen::Index unknowns : {Eigen::Index{4}, Eigen::Index{9}}) {
+    const detail::TextureLinearisation lin = term.linearise(image, shape, jacobian, unknowns);
+    REQUIRE(lin.valid);
+    const Eigen::MatrixXd sd = term.steepest_descent(image, shape, jacobian, unknowns);  // N x U
+    const Eigen::MatrixXd a = s.texture.basis().cast<double>();
+    const Eigen::MatrixXd sd_in_basis = sd.transpose() * a;
+    const Eigen::MatrixXd expected = sd.transpose() * sd - sd_in_basis * sd_in_basis.transpose();
+    Eigen::VectorXd r = term.residual(image, shape);
+    r -= a * (a.transpose() * r);
+    const Eigen::VectorXd expected_gradient = sd.transpose() * r;
+    INFO("unknowns " << unknowns);
+    CHECK((lin.hessian - expected).norm() < 1e-9 * expected.norm());
+    CHECK((lin.hessian - lin.hessian.transpose()).norm() == 0.0);
+    CHECK((lin.gradient - expected_gradient).norm() < 1e-9 * expected_gradient.norm());
+  }
+}
+
 TEST_CASE("the texture term alone refines a face rendered from the texture model") {
   const auto& s = setup();
   const LabelledImage& face = s.faces[2];

@@ -24,3 +24,11 @@ target_link_libraries(bench_video PRIVATE ft_tool_support dlib_peer OpenMP::Open
 
 add_executable(bench_animation_video bench_animation_video.cpp)
 target_link_libraries(bench_animation_video PRIVATE facetrack::facetrack CLI11::CLI11)
+
+# The hot stages one by one (Google Benchmark), so that a regression in one shows up by itself.
+# It reads two private headers (the cross-correlation and the texture term) as the tests do.
+find_package(benchmark REQUIRED)
+add_executable(bench_stages bench_stages.cpp)
+target_include_directories(bench_stages PRIVATE ${PROJECT_SOURCE_DIR}/src/patches ${PROJECT_SOURCE_DIR}/src/fit)
+target_link_libraries(bench_stages PRIVATE ft_tool_support facetrack::facetrack benchmark::benchmark OpenMP::OpenMP_CXX
+                                           opencv_videoio)

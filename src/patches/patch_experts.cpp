@@ -10,7 +10,33 @@
 
 namespace facetrack {
 
-namespace {}
+namespace {
+
+// cv::getRectSubPix(image, (side, side), centre, region, CV_32F) for a CV_32F image: the same
+// bilinear weights and sums, in the same order (so the same values, bit for bit: the tracker's
+// trajectory amplifies any rounding change), but inlined and vectorisable over each row, and
+// into a reused buffer. A region that reaches the image border goes to OpenCV, which replicates
+// the border.
+void extract_region(const cv::Mat& image, int side, cv::Point2f centre, cv::Mat& region) {
+  FACETRACK_CHECK(image.type() == CV_32F);
+  const float x = centre.x - (side - 1) * 0.5f, y = centre.y - (side - 1) * 0.5f;
+  const int ix = cvFloor(x), iy = cvFloor(y);
+  if (!(0 <= ix && ix < image.cols - side && 0 <= iy && iy < image.rows - side)) {
+    cv::getRectSubPix(image, cv::Size(side, side), centre, region, CV_32F);
+    return;
+  }
+  const float a = x - static_cast<float>(ix), b = y - static_cast<float>(iy);
+  const float a11 = (1.f - a) * (1.f - b), a12 = a * (1.f - b), a21 = (1.f - a) * b, a22 = a * b;
+  region.create(side, side, CV_32F);
+  for (int r = 0; r < side; ++r) {
+    const float* top = image.ptr<float>(iy + r) + ix;
+    const float* bottom = image.ptr<float>(iy + r + 1) + ix;
+    float* out = region.ptr<float>(r);
+    for (int c = 0; c < side; ++c) out[c] = top[c] * a11 + top[c + 1] * a12 + bottom[c] * a21 + bottom[c + 1] * a22;
+  }
+}
+
+}  // namespace
 
 void normalise_patch(cv::Mat& patch) {
   FACETRACK_CHECK(patch.type() == CV_32F);
@@ -52,7 +78,7 @@ ResponseMap PatchExperts::response(const std::vector<cv::Mat>& channels, int s, 
   // Reused between calls (68 landmarks, several steps a frame): no allocation but the map's.
   thread_local cv::Mat region, ncc;
   for (int c = 0; c < num_channels_; ++c) {
-    cv::getRectSubPix(channels[c], cv::Size(side, side), at, region, CV_32F);
+    extract_region(channels[c], side, at, region);
     detail::normalised_cross_correlation(region, expert.weights[c], c == 0 ? map.probability : ncc);
     // The channels' scores weighted by their templates' norms, in float as cv::Mat's scaling
     // and cv::scaleAdd compute them (the same values, without the matrix expressions' temporaries).

@@ -335,13 +335,11 @@ class FitRun {
   // the negative gradient). The first texture step, at the initial estimate, fixes K and Q_0.
   void add_texture_term(const LevelImage& li, const Shape2D& current, const Eigen::MatrixXd& j, Eigen::Index unknowns,
                         NormalEquations& equations) {
-    // The texture's full-size terms are needed once, at the initial estimate, for K.
+    // K is fixed at the first texture step, the initial estimate, from whole traces.
     const bool first = texture_.steps == 0;
-    const Eigen::Index texture_unknowns = first ? j.cols() : unknowns;
     const detail::TextureLinearisation texture =
-        descent_ == TextureDescent::Learned
-            ? texture_term_->linearise_learned(li.texture_image, current, j, texture_unknowns)
-            : texture_term_->linearise(li.texture_image, current, j, texture_unknowns);
+        descent_ == TextureDescent::Learned ? texture_term_->linearise_learned(li.texture_image, current, j, unknowns)
+                                            : texture_term_->linearise(li.texture_image, current, j, unknowns);
     if (!texture.valid) return;
     if (first) choose_texture_scale(texture, landmark_hessian_trace(j, targets_), equations.cost);
     const bool update =
@@ -365,7 +363,7 @@ class FitRun {
 
   // K of eq. 8 (TextureScaling) and Q_0 of eq. 18, from the first texture step.
   void choose_texture_scale(const detail::TextureLinearisation& texture, double landmark_trace, double landmark_cost) {
-    const double k = options_.texture_scaling == TextureScaling::HessianTrace ? landmark_trace / texture.hessian.trace()
+    const double k = options_.texture_scaling == TextureScaling::HessianTrace ? landmark_trace / texture.full_trace
                                                                               : landmark_cost / texture.cost;
     texture_.scale = std::isfinite(k) && k > 0.0 ? options_.texture_scale_factor * k : 0.0;
     texture_.initial_cost = texture.cost;

@@ -193,7 +193,8 @@ Eigen::MatrixXd steepest_descent_in_basis(
 }
 
 // S S^T for a wide S, through the symmetric rank update (half the multiply-adds of the product).
-Eigen::MatrixXd gram(const Eigen::MatrixXd& s) {
+template <typename Rows>
+Eigen::MatrixXd gram(const Rows& s) {
   Eigen::MatrixXd lower = Eigen::MatrixXd::Zero(s.rows(), s.rows());
   lower.selfadjointView<Eigen::Lower>().rankUpdate(s);
   return lower.selfadjointView<Eigen::Lower>();
@@ -228,7 +229,9 @@ TextureLinearisation TextureTerm::linearise(const TextureImage& image, const Sha
   Eigen::VectorXd r = t - mean_;
   r.noalias() -= basis_ * (basis_.transpose() * r);
   out.cost = 0.5 * r.squaredNorm();
-  const Eigen::MatrixXd jt = shape_jacobian.leftCols(unknowns).transpose();
+  // SD for all the Jacobian's columns (the trace over all of them is wanted); the Hessian and
+  // the gradient for the first `unknowns` only.
+  const Eigen::MatrixXd jt = shape_jacobian.transpose();
   Eigen::MatrixXd sd = raw_steepest_descent_transposed(vertices_, weights_, gradients, jt);
   const NormalisationTerms terms = normalisation_terms(sd, t);
   const Eigen::MatrixXd sd_in_basis = steepest_descent_in_basis(vertices_, weights_, gradients, basis_rows_,
@@ -236,8 +239,9 @@ TextureLinearisation TextureTerm::linearise(const TextureImage& image, const Sha
   normalise_steepest_descent(sd, terms, t, deviation);
   // Blocked (vectorised) products; facetrack_fit is built with EIGEN_DONT_PARALLELIZE, so they
   // never start OpenMP threads of their own (on a busy machine that costs far more than it saves).
-  out.hessian = gram(sd) - gram(sd_in_basis);
-  out.gradient.noalias() = sd * r;  // r is already projected, so SD^T P r = SD^T r here
+  out.hessian = gram(sd.topRows(unknowns)) - gram(sd_in_basis.topRows(unknowns));
+  out.gradient.noalias() = sd.topRows(unknowns) * r;  // r is already projected, so SD^T P r = SD^T r here
+  out.full_trace = sd.squaredNorm() - sd_in_basis.squaredNorm();
   out.valid = true;
   return out;
 }
@@ -281,6 +285,7 @@ TextureLinearisation TextureTerm::linearise_learned(const TextureImage& image, c
   const Eigen::MatrixXd jt_w = j.transpose() * weight.asDiagonal();
   out.hessian.noalias() = jt_w * j;
   out.gradient.noalias() = -(jt_w * flat);
+  out.full_trace = (shape_jacobian.array().square().colwise() * weight.array()).sum();
   out.cost = 0.5 * flat.dot(weight.cwiseProduct(flat));
   out.valid = true;
   return out;

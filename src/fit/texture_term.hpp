@@ -43,7 +43,10 @@ struct TextureLinearisation {
   double cost = 0.0;         // Q_aam = 1/2 |r|^2, r projected off the appearance basis
   Eigen::MatrixXd hessian;   // SD^T SD (eq. 16), unknowns x unknowns
   Eigen::VectorXd gradient;  // SD^T r (eq. 13): d Q_aam / d theta
-  bool valid = false;        // false when the sampled texture is flat (no information)
+  // The Hessian's trace over all the Jacobian's columns, not only the `unknowns` solved for
+  // (K of eq. 8 compares whole traces, at the rigid first step too).
+  double full_trace = 0.0;
+  bool valid = false;  // false when the sampled texture is flat (no information)
 };
 
 class TextureTerm {

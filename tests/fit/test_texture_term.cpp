@@ -133,7 +133,7 @@ TEST_CASE("the texture term's gradient is the derivative of its cost") {
   CHECK(analytic == Approx(numeric).epsilon(0.15));
 }
 
-TEST_CASE("the texture term's Hessian is SD^T (I - A A^T) SD, whatever the Jacobian") {
+TEST_CASE("the texture term's Hessian is SD^T (I - A A^T) SD, whatever the Jacobian, and its full trace") {
   // linearise() forms SD A through the Jacobian's factor and the normalisation's rank-one terms
   // (the fast way); here the same Hessian and gradient from the explicit SD and A.
   const auto& s = setup();
@@ -159,7 +159,13 @@ TEST_CASE("the texture term's Hessian is SD^T (I - A A^T) SD, whatever the Jacob
     Eigen::VectorXd r = term.residual(image, shape);
     r -= a * (a.transpose() * r);
     const Eigen::VectorXd expected_gradient = sd.transpose() * r;
+    const Eigen::MatrixXd sd_all = term.steepest_descent(image, shape, jacobian, jacobian.cols());
+    const Eigen::MatrixXd sd_all_in_basis = sd_all.transpose() * a;
+    const double expected_full_trace =
+        (sd_all.transpose() * sd_all - sd_all_in_basis * sd_all_in_basis.transpose()).trace();
     INFO("unknowns " << unknowns);
+    CHECK(lin.hessian.rows() == unknowns);
+    CHECK(lin.full_trace == Approx(expected_full_trace).epsilon(1e-9));
     CHECK((lin.hessian - expected).norm() < 1e-9 * expected.norm());
     CHECK((lin.hessian - lin.hessian.transpose()).norm() == 0.0);
     CHECK((lin.gradient - expected_gradient).norm() < 1e-9 * expected_gradient.norm());
@@ -335,6 +341,8 @@ TEST_CASE("the learned texture term pulls each landmark by the regressor's corre
     cost += 0.5 * (expected.x() * expected.x() / variance(2 * i) + expected.y() * expected.y() / variance(2 * i + 1));
   }
   CHECK(lin.cost == Approx(cost).epsilon(1e-5));
+  CHECK(lin.full_trace == Approx(lin.hessian.trace()).epsilon(1e-12));
+  CHECK(term.linearise_learned(image, shape, identity, 4).full_trace == Approx(lin.hessian.trace()).epsilon(1e-12));
   // A flat image says nothing: no pull.
   const detail::TextureImage flat = detail::make_texture_image(cv::Mat(face.image.size(), CV_8U, cv::Scalar(90)));
   CHECK_FALSE(term.linearise_learned(flat, shape, identity, unknowns).valid);

@@ -74,7 +74,19 @@ bool cpu_has_row_correlation() {
 
 }  // namespace
 
+double template_norm(const cv::Mat& templ) {
+  FACETRACK_CHECK(templ.type() == CV_32F && templ.isContinuous());
+  double sum = 0.0;
+  const float* weights = templ.ptr<float>(0);
+  for (int k = 0; k < templ.rows * templ.cols; ++k) sum += static_cast<double>(weights[k]) * weights[k];
+  return std::sqrt(sum);
+}
+
 void normalised_cross_correlation(const cv::Mat& region, const cv::Mat& templ, cv::Mat& out) {
+  normalised_cross_correlation(region, templ, template_norm(templ), out);
+}
+
+void normalised_cross_correlation(const cv::Mat& region, const cv::Mat& templ, double template_norm, cv::Mat& out) {
   FACETRACK_CHECK(region.type() == CV_32F && templ.type() == CV_32F && region.isContinuous() && templ.isContinuous());
   const int size = templ.rows;
   const int window = region.cols - size + 1;
@@ -89,8 +101,9 @@ void normalised_cross_correlation(const cv::Mat& region, const cv::Mat& templ, c
   if (window <= kRowLanes && cpu_has_row_correlation()) {
     // A copy with the lanes' padding after it (a few hundred floats: cheap next to the sums).
     thread_local std::vector<float> padded;
-    padded.assign(static_cast<std::size_t>(side) * side + kRowLanes, 0.0f);
+    padded.resize(static_cast<std::size_t>(side) * side + kRowLanes);
     std::copy(region.ptr<float>(0), region.ptr<float>(0) + side * side, padded.begin());
+    std::fill(padded.begin() + side * side, padded.end(), 0.0f);
     correlate_rows(padded.data(), side, templ.ptr<float>(0), size, window, correlation.data());
   } else
 #endif
@@ -102,8 +115,8 @@ void normalised_cross_correlation(const cv::Mat& region, const cv::Mat& templ, c
   // running sums (in double: the squares' sums are beyond float's exact range, and the variance
   // is their difference), first along columns then along rows.
   thread_local std::vector<double> column_sum, column_sq;
-  column_sum.assign(static_cast<std::size_t>(window) * side, 0.0);
-  column_sq.assign(static_cast<std::size_t>(window) * side, 0.0);
+  column_sum.resize(static_cast<std::size_t>(window) * side);  // every entry is written below
+  column_sq.resize(static_cast<std::size_t>(window) * side);
   const float* values = region.ptr<float>(0);
   for (int c = 0; c < side; ++c) {
     double s = 0.0, q = 0.0;
@@ -122,10 +135,6 @@ void normalised_cross_correlation(const cv::Mat& region, const cv::Mat& templ, c
       }
     }
   }
-  double template_norm = 0.0;
-  const float* weights = templ.ptr<float>(0);
-  for (int k = 0; k < size * size; ++k) template_norm += static_cast<double>(weights[k]) * weights[k];
-  template_norm = std::sqrt(template_norm);
   const double n = static_cast<double>(size) * size;
   out.create(window, window, CV_32F);
   for (int r = 0; r < window; ++r) {

@@ -11,5 +11,9 @@ namespace facetrack::detail {
 // region: CV_32F, (window + size - 1)^2; templ: CV_32F size x size with zero mean; out: CV_32F
 // window x window (allocated if needed). A flat patch of the region gives 0.
 void normalised_cross_correlation(const cv::Mat& region, const cv::Mat& templ, cv::Mat& out);
+// The same with the template's norm given (template_norm(templ), computed once per template).
+void normalised_cross_correlation(const cv::Mat& region, const cv::Mat& templ, double template_norm, cv::Mat& out);
+// sqrt(sum of the squared weights), summed in double in row-major order.
+double template_norm(const cv::Mat& templ);
 
 }  // namespace facetrack::detail

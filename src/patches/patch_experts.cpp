@@ -65,6 +65,23 @@ PatchExperts::PatchExperts(int patch_size, int num_channels, std::vector<PatchSc
     : patch_size_(patch_size), num_channels_(num_channels), scales_(std::move(scales)) {
   FACETRACK_CHECK(patch_size_ % 2 == 1);
   FACETRACK_CHECK(num_channels_ >= 1 && num_channels_ <= kMaxPatchChannels);
+  for (const PatchScale& scale : scales_) {
+    FACETRACK_CHECK(scale.experts.size() == scales_.front().experts.size());
+    for (const PatchExpert& expert : scale.experts) {
+      FACETRACK_CHECK(static_cast<int>(expert.weights.size()) >= num_channels_);
+      for (int c = 0; c < num_channels_; ++c) {
+        weight_norms_.push_back(cv::norm(expert.weights[c]));
+        template_norms_.push_back(detail::template_norm(expert.weights[c]));
+      }
+    }
+  }
+}
+
+std::size_t PatchExperts::norm_index(int s, int landmark, int channel) const {
+  return (static_cast<std::size_t>(s) * static_cast<std::size_t>(num_landmarks()) +
+          static_cast<std::size_t>(landmark)) *
+             static_cast<std::size_t>(num_channels_) +
+         static_cast<std::size_t>(channel);
 }
 
 ResponseMap PatchExperts::response(const std::vector<cv::Mat>& channels, int s, int landmark,
@@ -79,10 +96,11 @@ ResponseMap PatchExperts::response(const std::vector<cv::Mat>& channels, int s, 
   thread_local cv::Mat region, ncc;
   for (int c = 0; c < num_channels_; ++c) {
     extract_region(channels[c], side, at, region);
-    detail::normalised_cross_correlation(region, expert.weights[c], c == 0 ? map.probability : ncc);
+    detail::normalised_cross_correlation(region, expert.weights[c], template_norms_[norm_index(s, landmark, c)],
+                                         c == 0 ? map.probability : ncc);
     // The channels' scores weighted by their templates' norms, in float as cv::Mat's scaling
     // and cv::scaleAdd compute them (the same values, without the matrix expressions' temporaries).
-    const float norm = static_cast<float>(cv::norm(expert.weights[c]));
+    const float norm = static_cast<float>(weight_norms_[norm_index(s, landmark, c)]);
     for (int r = 0; r < map.probability.rows; ++r) {
       float* row = map.probability.ptr<float>(r);
       if (c == 0) {

@@ -83,9 +83,14 @@ class PatchExperts {
   static PatchExperts read(const ModelFile& file, const char (&tag)[5] = "PTCH");
 
  private:
+  // Per scale, landmark and channel (flattened in that order): cv::norm of the weights and the
+  // correlation's own template norm, computed once rather than at each of a frame's hundreds
+  // of response maps.
+  std::size_t norm_index(int s, int landmark, int channel) const;
   int patch_size_ = 0;
   int num_channels_ = 1;
   std::vector<PatchScale> scales_;
+  std::vector<double> weight_norms_, template_norms_;
 };
 
 // Zero mean, unit norm (a flat patch becomes all zeros). `patch` is CV_32F.

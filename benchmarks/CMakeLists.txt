@@ -30,3 +30,10 @@ add_executable(bench_live_latency bench_live_latency.cpp)
 target_link_libraries(bench_live_latency PRIVATE ft_tool_support facetrack::facetrack opencv_videoio Threads::Threads
                                                  ${LIBLO_LIBRARY})
 target_include_directories(bench_live_latency PRIVATE ${PROJECT_SOURCE_DIR}/tests/support ${LIBLO_INCLUDE_DIR})
+# The hot stages one by one (Google Benchmark), so that a regression in one shows up by itself.
+# It reads two private headers (the cross-correlation and the texture term) as the tests do.
+find_package(benchmark REQUIRED)
+add_executable(bench_stages bench_stages.cpp)
+target_include_directories(bench_stages PRIVATE ${PROJECT_SOURCE_DIR}/src/patches ${PROJECT_SOURCE_DIR}/src/fit)
+target_link_libraries(bench_stages PRIVATE ft_tool_support facetrack::facetrack benchmark::benchmark OpenMP::OpenMP_CXX
+                                           opencv_videoio)

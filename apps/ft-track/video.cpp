@@ -145,6 +145,8 @@ int track_video(const VideoModeOptions& options) {
   const std::filesystem::path model_path = options.model.empty() ? default_model_path() : options.model;
   check_video_run(options, model_path);
   omp_set_num_threads(options.threads);
+  // OpenCV's own pool too (warps, filters, conversions): at one thread it only adds hand-offs.
+  cv::setNumThreads(options.threads);
   // The input is opened first: a bad video is one line, before the model's.
   const std::unique_ptr<FrameSource> source = FrameSource::open(options);
   check_neutral_frame(options, source->expected_frames());

@@ -43,7 +43,10 @@ struct TextureLinearisation {
   double cost = 0.0;         // Q_aam = 1/2 |r|^2, r projected off the appearance basis
   Eigen::MatrixXd hessian;   // SD^T SD (eq. 16), unknowns x unknowns
   Eigen::VectorXd gradient;  // SD^T r (eq. 13): d Q_aam / d theta
-  bool valid = false;        // false when the sampled texture is flat (no information)
+  // The Hessian's trace over all the Jacobian's columns, not only the `unknowns` solved for
+  // (K of eq. 8 compares whole traces, at the rigid first step too).
+  double full_trace = 0.0;
+  bool valid = false;  // false when the sampled texture is flat (no information)
 };
 
 class TextureTerm {
@@ -100,6 +103,10 @@ class TextureTerm {
   std::vector<std::array<double, 3>> weights_;
   Eigen::VectorXd mean_;   // A0
   Eigen::MatrixXd basis_;  // A (N x m), orthonormal columns
+  // A again, row-major (each pixel's row contiguous), and 1^T A: linearise() forms SD A through
+  // the landmark Jacobian's factor rather than from SD itself (texture_term.cpp says why).
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> basis_rows_;
+  Eigen::RowVectorXd basis_column_sums_;
   int num_landmarks_ = 0;
   // The regressor's map, bias and target weights (inverse residual variances), converted once:
   // the fit reads them at every step.

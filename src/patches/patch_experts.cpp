@@ -10,7 +10,33 @@
 
 namespace facetrack {
 
-namespace {}
+namespace {
+
+// cv::getRectSubPix(image, (side, side), centre, region, CV_32F) for a CV_32F image: the same
+// bilinear weights and sums, in the same order (so the same values, bit for bit: the tracker's
+// trajectory amplifies any rounding change), but inlined and vectorisable over each row, and
+// into a reused buffer. A region that reaches the image border goes to OpenCV, which replicates
+// the border.
+void extract_region(const cv::Mat& image, int side, cv::Point2f centre, cv::Mat& region) {
+  FACETRACK_CHECK(image.type() == CV_32F);
+  const float x = centre.x - (side - 1) * 0.5f, y = centre.y - (side - 1) * 0.5f;
+  const int ix = cvFloor(x), iy = cvFloor(y);
+  if (!(0 <= ix && ix < image.cols - side && 0 <= iy && iy < image.rows - side)) {
+    cv::getRectSubPix(image, cv::Size(side, side), centre, region, CV_32F);
+    return;
+  }
+  const float a = x - static_cast<float>(ix), b = y - static_cast<float>(iy);
+  const float a11 = (1.f - a) * (1.f - b), a12 = a * (1.f - b), a21 = (1.f - a) * b, a22 = a * b;
+  region.create(side, side, CV_32F);
+  for (int r = 0; r < side; ++r) {
+    const float* top = image.ptr<float>(iy + r) + ix;
+    const float* bottom = image.ptr<float>(iy + r + 1) + ix;
+    float* out = region.ptr<float>(r);
+    for (int c = 0; c < side; ++c) out[c] = top[c] * a11 + top[c + 1] * a12 + bottom[c] * a21 + bottom[c + 1] * a22;
+  }
+}
+
+}  // namespace
 
 void normalise_patch(cv::Mat& patch) {
   FACETRACK_CHECK(patch.type() == CV_32F);
@@ -39,6 +65,23 @@ PatchExperts::PatchExperts(int patch_size, int num_channels, std::vector<PatchSc
     : patch_size_(patch_size), num_channels_(num_channels), scales_(std::move(scales)) {
   FACETRACK_CHECK(patch_size_ % 2 == 1);
   FACETRACK_CHECK(num_channels_ >= 1 && num_channels_ <= kMaxPatchChannels);
+  for (const PatchScale& scale : scales_) {
+    FACETRACK_CHECK(scale.experts.size() == scales_.front().experts.size());
+    for (const PatchExpert& expert : scale.experts) {
+      FACETRACK_CHECK(static_cast<int>(expert.weights.size()) >= num_channels_);
+      for (int c = 0; c < num_channels_; ++c) {
+        weight_norms_.push_back(cv::norm(expert.weights[c]));
+        template_norms_.push_back(detail::template_norm(expert.weights[c]));
+      }
+    }
+  }
+}
+
+std::size_t PatchExperts::norm_index(int s, int landmark, int channel) const {
+  return (static_cast<std::size_t>(s) * static_cast<std::size_t>(num_landmarks()) +
+          static_cast<std::size_t>(landmark)) *
+             static_cast<std::size_t>(num_channels_) +
+         static_cast<std::size_t>(channel);
 }
 
 ResponseMap PatchExperts::response(const std::vector<cv::Mat>& channels, int s, int landmark,
@@ -49,18 +92,28 @@ ResponseMap PatchExperts::response(const std::vector<cv::Mat>& channels, int s, 
   const int side = window + patch_size_ - 1;
   const cv::Point2f at(static_cast<float>(centre.x()), static_cast<float>(centre.y()));
   ResponseMap map;
-  cv::Mat region, ncc;
+  // Reused between calls (68 landmarks, several steps a frame): no allocation but the map's.
+  thread_local cv::Mat region, ncc;
   for (int c = 0; c < num_channels_; ++c) {
-    cv::getRectSubPix(channels[c], cv::Size(side, side), at, region, CV_32F);
-    detail::normalised_cross_correlation(region, expert.weights[c], c == 0 ? map.probability : ncc);
-    const double norm = cv::norm(expert.weights[c]);
-    if (c == 0)
-      map.probability *= norm;
-    else
-      map.probability += norm * ncc;
+    extract_region(channels[c], side, at, region);
+    detail::normalised_cross_correlation(region, expert.weights[c], template_norms_[norm_index(s, landmark, c)],
+                                         c == 0 ? map.probability : ncc);
+    // The channels' scores weighted by their templates' norms, in float as cv::Mat's scaling
+    // and cv::scaleAdd compute them (the same values, without the matrix expressions' temporaries).
+    const float norm = static_cast<float>(weight_norms_[norm_index(s, landmark, c)]);
+    for (int r = 0; r < map.probability.rows; ++r) {
+      float* row = map.probability.ptr<float>(r);
+      if (c == 0) {
+        for (int k = 0; k < map.probability.cols; ++k) row[k] *= norm;
+      } else {
+        const float* channel_row = ncc.ptr<float>(r);
+        for (int k = 0; k < map.probability.cols; ++k) row[k] += norm * channel_row[k];
+      }
+    }
   }
-  // Calibrated probability, eq. 3. (A plain loop: cv::Mat::forEach would hand these few
-  // hundred values to OpenCV's thread pool, which costs more than the work.)
+  // Calibrated probability, eq. 3. (Plain loops: cv::Mat::forEach or matrix expressions would
+  // hand these few hundred values to OpenCV's thread pool or allocate, which costs more than
+  // the work.)
   const float alpha = static_cast<float>(expert.alpha / temperature);
   const float beta = static_cast<float>(expert.beta / temperature);
   for (int r = 0; r < map.probability.rows; ++r) {

@@ -125,14 +125,15 @@ struct RunSettings {
   int hypotheses = 1;
   bool per_image = false;
   bool oracle_template = false;
+  bool refine = true;  // also measure the model's landmark refiner after each fit
 };
 
 struct Measurement {
-  std::vector<double> init_nme, fit_nme;
-  std::vector<std::array<double, 5>> init_regions, fit_regions;
+  std::vector<double> init_nme, fit_nme, refined_nme;  // refined: with the model's landmark refiner
+  std::vector<std::array<double, 5>> init_regions, fit_regions, refined_regions;
   // Sums over the faces: the paper's figure is the RMSE in pixels with the face size.
   double init_rmse = 0.0, fit_rmse = 0.0, inter_ocular = 0.0;
-  double fit_seconds = 0.0, start_seconds = 0.0;
+  double fit_seconds = 0.0, start_seconds = 0.0, refine_seconds = 0.0;
   int fits = 0;
 
   double mean_fit_nme() const {
@@ -183,6 +184,14 @@ Measurement measure(const FaceModel& model, const std::vector<Face>& faces, cons
     m.fits += run.repeats;
     m.fit_nme.push_back(inter_ocular_nme(best.shape, item.shape));
     m.fit_regions.push_back(region_errors(best.shape, item.shape));
+    if (!model.refiner.empty() && run.refine) {
+      const auto r0 = std::chrono::steady_clock::now();
+      Shape2D refined;
+      for (int r = 0; r < run.repeats; ++r) refined = model.refiner.refine(item.image, best.shape);
+      m.refine_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - r0).count();
+      m.refined_nme.push_back(inter_ocular_nme(refined, item.shape));
+      m.refined_regions.push_back(region_errors(refined, item.shape));
+    }
     m.init_rmse += rmse_pixels(init_shape, item.shape);
     m.fit_rmse += rmse_pixels(best.shape, item.shape);
     m.inter_ocular += ibug68::inter_ocular_distance(item.shape);
@@ -206,6 +215,7 @@ Measurement measure(const FaceModel& model, const std::vector<Face>& faces, cons
 void print_measurement(const Measurement& m, int images) {
   report("initial", m.init_nme, images, m.init_regions);
   report("fitted", m.fit_nme, images, m.fit_regions);
+  if (!m.refined_nme.empty()) report("refined", m.refined_nme, images, m.refined_regions);
   std::printf("RMSE initial %.2f px  fitted %.2f px  (mean inter-ocular distance %.1f px)\n", m.init_rmse / m.faces(),
               m.fit_rmse / m.faces(), m.inter_ocular / m.faces());
   const double start_ms = 1000.0 * m.start_seconds / m.faces();
@@ -214,6 +224,10 @@ void print_measurement(const Measurement& m, int images) {
       "start %.2f ms per face (box placement and start regressor), fit %.2f ms per face, total %.2f ms "
       "(one thread, %d fits)\n",
       start_ms, fit_ms, start_ms + fit_ms, m.fits);
+  if (!m.refined_nme.empty())
+    std::printf("landmark refiner %.3f ms per face (one thread), start, fit and refiner %.2f ms\n",
+                1000.0 * m.refine_seconds / std::max(1, m.fits),
+                start_ms + fit_ms + 1000.0 * m.refine_seconds / std::max(1, m.fits));
 }
 
 // The paper's Fig. 5: clm+aam at fixed w = 0, 0.1, ..., 1 and with the adaptive weight from w1.
@@ -284,6 +298,9 @@ void add_bench_options(CLI::App& app, BenchOptions& bench) {
                  "Cache of the matched detections: read if the file exists, else written (saves the detector's "
                  "time when comparing fit options)");
   app.add_flag("--per-image", run.per_image, "Print every image's initial and fitted error");
+  app.add_flag_callback(
+      "--no-refiner", [&run] { run.refine = false; },
+      "Do not measure the model's landmark refiner after each fit (the \"refined\" row and its time)");
   app.add_option("--oracle-texture", bench.oracle_texture_variance,
                  "Experiment, an upper bound and not a result: replace the model's texture model by one trained on "
                  "the very images being fitted, keeping this fraction of the variance (e.g. 0.999; 0: off)")

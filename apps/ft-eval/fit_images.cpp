@@ -14,9 +14,8 @@ namespace fs = std::filesystem;
 
 namespace facetrack::eval {
 
-std::vector<CsvEvaluation> fit_and_evaluate(const FitImagesOptions& options, TruthFolder& truth, bool skip_missing) {
+std::vector<FitEvaluation> fit_and_evaluate(const FitImagesOptions& options, TruthFolder& truth, bool skip_missing) {
   if (options.methods.empty()) throw apps::UsageError("--method: at least one method is needed");
-  std::vector<CsvEvaluation> evaluations(options.methods.size());
   // The truth of every image is found before the (slower) model loading and fitting.
   struct Job {
     fs::path image;
@@ -24,13 +23,14 @@ std::vector<CsvEvaluation> fit_and_evaluate(const FitImagesOptions& options, Tru
     const Shape2D* truth;
   };
   std::vector<Job> jobs;
+  std::vector<std::string> skipped;
   for (const fs::path& path : list_images(options.images, options.image_root)) {
     const std::string stem = path.stem().string();
     const Shape2D* shape = truth.find(stem);
     if (shape) {
       jobs.push_back({path, stem, shape});
     } else if (skip_missing) {
-      for (auto& evaluation : evaluations) evaluation.skipped.push_back(path.string());
+      skipped.push_back(path.string());
     } else {
       throw Error(path.string() + ": no truth for this image: " + truth.pts_path(stem).string() +
                   " not found (--skip-missing leaves such images out)");
@@ -41,6 +41,7 @@ std::vector<CsvEvaluation> fit_and_evaluate(const FitImagesOptions& options, Tru
   const fs::path model_path = options.model.empty() ? default_model_path() : options.model;
   const FaceModel model = FaceModel::load(model_path);
   std::fprintf(stderr, "ft-eval: model %s\n", model_path.string().c_str());
+  const bool refined_rows = options.refine && !model.refiner.empty();
   const ProfileRefitOptions profile_refit =
       apps::profile_refit_options(model, options.profile_views, options.profile_yaw, options.landmarks_3d);
   // One aligner per method; each thread has its own set (the detector keeps scratch buffers).
@@ -49,14 +50,19 @@ std::vector<CsvEvaluation> fit_and_evaluate(const FitImagesOptions& options, Tru
     for (FitMethod method : options.methods) {
       FitOptions fit = options.fit;
       fit.method = method;
-      aligners.push_back(std::make_unique<ImageAligner>(model, fit, FaceDetectorOptions{}, profile_refit));
+      RefinementOptions refinement;
+      refinement.enabled = refined_rows;
+      aligners.push_back(std::make_unique<ImageAligner>(model, fit, FaceDetectorOptions{}, profile_refit, refinement));
     }
     return aligners;
   };
   make_aligners();  // a bad detector setup fails here, outside the parallel region
 
   // results[m][i]: method m on image i, filled in any order; problems[i]: why image i failed.
-  std::vector<std::vector<ImageEvaluation>> results(options.methods.size(), std::vector<ImageEvaluation>(jobs.size()));
+  // With refined rows, results[2m] is the fit alone and results[2m + 1] the refined fit.
+  const std::size_t rows_per_method = refined_rows ? 2 : 1;
+  std::vector<std::vector<ImageEvaluation>> results(options.methods.size() * rows_per_method,
+                                                    std::vector<ImageEvaluation>(jobs.size()));
   std::vector<std::string> problems(jobs.size());
   apps::Progress progress("fitting images", static_cast<int>(jobs.size()));
   int done = 0;
@@ -71,15 +77,18 @@ std::vector<CsvEvaluation> fit_and_evaluate(const FitImagesOptions& options, Tru
         // One detection for all methods: the comparison is of the fits alone.
         const std::vector<FaceDetection> detections = aligners.front()->detector().detect(gray);
         for (std::size_t m = 0; m < aligners.size(); ++m) {
-          ImageResult result;
-          result.file = job.image.string();
           const ImageAlignment alignment = aligners[m]->align_detections(gray, detections);
-          result.success = alignment.found;
-          if (alignment.found) {
-            result.shape = alignment.fit.shape;
-            result.confidence = alignment.fit.confidence;
+          for (std::size_t r = 0; r < rows_per_method; ++r) {
+            ImageResult result;
+            result.file = job.image.string();
+            result.success = alignment.found;
+            if (alignment.found) {
+              result.shape = r == 0 ? alignment.fitted_shape : alignment.fit.shape;
+              result.confidence = alignment.fit.confidence;
+            }
+            results[m * rows_per_method + r][static_cast<std::size_t>(i)] =
+                measure_result(result, job.stem, *job.truth);
           }
-          results[m][static_cast<std::size_t>(i)] = measure_result(result, job.stem, *job.truth);
         }
       } catch (const Error& e) {
         problems[static_cast<std::size_t>(i)] = e.what();
@@ -91,8 +100,16 @@ std::vector<CsvEvaluation> fit_and_evaluate(const FitImagesOptions& options, Tru
   progress.finish();
   for (const std::string& problem : problems)
     if (!problem.empty()) throw Error(problem);  // the first bad image in the list's order
-  for (std::size_t m = 0; m < evaluations.size(); ++m) evaluations[m].images = std::move(results[m]);
-  return evaluations;
+  std::vector<FitEvaluation> out;
+  for (std::size_t k = 0; k < results.size(); ++k) {
+    const std::string method = to_string(options.methods[k / rows_per_method]);
+    FitEvaluation evaluation;
+    evaluation.label = "fit:" + method + (k % rows_per_method == 1 ? "+refiner" : "");
+    evaluation.evaluation.images = std::move(results[k]);
+    evaluation.evaluation.skipped = skipped;
+    out.push_back(std::move(evaluation));
+  }
+  return out;
 }
 
 }  // namespace facetrack::eval

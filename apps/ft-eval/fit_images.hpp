@@ -22,10 +22,19 @@ struct FitImagesOptions {
   double profile_yaw = 25.0;
   std::filesystem::path landmarks_3d;  // the head pose for that pass
   int threads = 1;                     // images fitted in parallel (OpenMP)
+  // With a model that has a landmark refiner: each method gives two rows, the fit alone and the
+  // fit refined (what ft-track writes). False: the fit alone.
+  bool refine = true;
 };
 
-// One evaluation per method, in the order of options.methods. A missing truth file is an Error
-// naming it unless skip_missing (the row is then left out); an unreadable image is an Error.
-std::vector<CsvEvaluation> fit_and_evaluate(const FitImagesOptions& options, TruthFolder& truth, bool skip_missing);
+struct FitEvaluation {
+  std::string label;  // "fit:clm+aam", "fit:clm+aam+refiner"
+  CsvEvaluation evaluation;
+};
+
+// One evaluation per method in the order of options.methods, each followed by its refined one
+// when the model has a refiner. A missing truth file is an Error naming it unless skip_missing
+// (the row is then left out); an unreadable image is an Error.
+std::vector<FitEvaluation> fit_and_evaluate(const FitImagesOptions& options, TruthFolder& truth, bool skip_missing);
 
 }  // namespace facetrack::eval

@@ -106,9 +106,10 @@ int evaluate(const Options& options) {
   for (const auto& csv : options.csvs) evaluations.push_back(evaluate_csv(csv, truth, options.skip_missing));
   std::vector<std::string> labels = display_labels(options.csvs);
   if (!options.fitting.images.empty()) {
-    for (auto& evaluation : fit_and_evaluate(options.fitting, truth, options.skip_missing))
-      evaluations.push_back(std::move(evaluation));
-    for (FitMethod method : options.fitting.methods) labels.push_back(std::string("fit:") + to_string(method));
+    for (auto& fitted : fit_and_evaluate(options.fitting, truth, options.skip_missing)) {
+      evaluations.push_back(std::move(fitted.evaluation));
+      labels.push_back(fitted.label);
+    }
   }
 
   print_legend(options);
@@ -151,6 +152,9 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   bool no_profile_views = false;
   app.add_flag("--no-profile-views", no_profile_views, "--images: use the frontal patch experts only");
+  bool no_refiner = false;
+  app.add_flag("--no-refiner", no_refiner,
+               "--images: only the fits, not also the fits refined by the model's landmark refiner");
   app.add_option("--plot", options.plot, "Write the cumulative error curves of all CSVs to this PNG");
   app.add_option("--per-image", options.per_image, "Write every row's errors to this CSV");
   app.add_option("--threshold", options.threshold, "Failure threshold, as a fraction of the inter-ocular distance")
@@ -159,6 +163,7 @@ int main(int argc, char** argv) {
   apps::add_config_option(app);
   return apps::run_tool("ft-eval", app, argc, argv, [&] {
     fitting.profile_views = !no_profile_views;
+    fitting.refine = !no_refiner;
     apps::validate_usage(fitting.fit);
     return evaluate(options);
   });

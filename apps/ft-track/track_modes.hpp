@@ -19,6 +19,7 @@ struct ImageModeOptions {
   std::filesystem::path landmarks_3d;  // for the profile-view second pass (ImageAligner)
   bool profile_views = true;
   double profile_yaw = 25.0;
+  RefinementOptions refinement;  // the model's landmark refiner after each fit
   FitOptions fit;
   FaceDetectorOptions detector;
   int threads = 1;

@@ -81,6 +81,17 @@ void bind_regressor_options(const Bind& bind, FaceModelTrainingOptions& o) {
        "Start regressor: starts per face (the detector's and perturbed ones)");
   bind.no("--no-start-regressor", o.train_start_regressor,
           "Train no start regressor (the fitter starts from the box placement alone)");
+  LandmarkRefinerTrainingOptions& refiner = o.landmark_refiner;
+  bind("--refiner-levels", refiner.levels, "Landmark refiner: levels of the cascade");
+  bind("--refiner-trees", refiner.trees_per_level, "Landmark refiner: regression trees per level");
+  bind("--refiner-depth", refiner.tree_depth, "Landmark refiner: depth of each tree");
+  bind("--refiner-pixels", refiner.feature_pool_size, "Landmark refiner: pixels each level samples");
+  bind("--refiner-fits", refiner.fits_per_face,
+       "Landmark refiner: still-image fits per training face and per mirror, from starts near the truth");
+  bind("--refiner-nu", refiner.nu, "Landmark refiner: shrinkage of each tree's leaves");
+  bind.app.add_flag("--landmark-refiner", o.train_landmark_refiner,
+                    "Also train the landmark refiner, the regression trees run after every fit (off by default: "
+                    "docs/results.md, \"Refinement after the fit\")");
 }
 
 int train(const DatasetOptions& dataset, FaceModelTrainingOptions o, const std::filesystem::path& out,
@@ -118,7 +129,8 @@ int train(const DatasetOptions& dataset, FaceModelTrainingOptions o, const std::
 int main(int argc, char** argv) {
   CLI::App app{
       "ft-train: train a facetrack model from labelled face images: shape and texture PCA models, frontal and "
-      "profile-view patch experts, the texture regressor, the detector-box initialiser and the start regressor"};
+      "profile-view patch experts, the texture regressor, the detector-box initialiser, the start regressor and the "
+      "landmark refiner"};
   DatasetOptions dataset;
   dataset.directory = apps::shared_data_root() / "data" / "300w-train";
   FaceModelTrainingOptions o;

@@ -44,6 +44,11 @@ FaceModel FaceModel::read(const ModelFile& file) {
     if (model.texture_regressor.num_points() != model.shape.num_points())
       throw Error(path + ": corrupt model (texture regressor and shape model disagree on the landmarks)");
   }
+  if (file.has(make_tag("LREF"))) {
+    model.refiner = LandmarkRefiner::read(file);
+    if (model.refiner.num_points() != model.shape.num_points())
+      throw Error(path + ": corrupt model (landmark refiner and shape model disagree on the landmarks)");
+  }
   if (file.has(make_tag(HeadPoseEstimator::kSectionTag))) {
     model.head_pose = HeadPoseEstimator::read(file);
     if (model.head_pose.mean_head().rows() != model.shape.num_points())
@@ -68,6 +73,7 @@ void FaceModel::save(const fs::path& path) const {
   }
   initialiser.write(file);
   if (!start_regressor.empty()) start_regressor.write(file);
+  if (!refiner.empty()) refiner.write(file);
   if (!head_pose.empty()) head_pose.write(file);
   file.save(path);
 }

@@ -114,6 +114,17 @@ std::string start_line(const StartRegressor& regressor, const FaceModelTrainingS
   return text + "\n";
 }
 
+std::string refiner_line(const LandmarkRefiner& refiner, const FaceModelTrainingSummary* training) {
+  if (refiner.empty()) return line("landmark refiner: none");
+  std::string text = format("landmark refiner: %d levels, %d trees of depth %d, %d pixels per level, %d px crop",
+                            refiner.num_levels(), refiner.num_trees(), refiner.tree_depth(),
+                            refiner.features_per_level(), refiner.crop_size());
+  if (training && training->landmark_refiner.training_fits > 0)
+    text += format("; its %d training fits' NME %.2f%% -> %.2f%% refined", training->landmark_refiner.training_fits,
+                   100.0 * training->landmark_refiner.fitted_nme, 100.0 * training->landmark_refiner.refined_nme);
+  return text + "\n";
+}
+
 std::string detector_line(const FaceInitialiser& initialiser, const FaceModelTrainingSummary* training) {
   if (initialiser.empty()) return line("face detector: none");
   const bool taken = training && !training->options.initialiser_from.empty();
@@ -141,6 +152,7 @@ std::string face_model_report(const FaceModel& model, const FaceModelTrainingSum
   text += patch_line(model.patches);
   text += profile_line(model.profiles, training);
   text += start_line(model.start_regressor, training);
+  text += refiner_line(model.refiner, training);
   text += detector_line(model.initialiser, training);
   text += mean_head_line(model.head_pose, training);
   return text;

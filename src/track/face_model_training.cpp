@@ -12,7 +12,8 @@ namespace {
 // The options with every stage's add_mirrored set from the training's.
 FaceModelTrainingOptions with_mirroring(FaceModelTrainingOptions options) {
   options.shape.add_mirrored = options.texture.add_mirrored = options.patches.add_mirrored =
-      options.texture_regressor.add_mirrored = options.start_regressor.add_mirrored = options.add_mirrored;
+      options.texture_regressor.add_mirrored = options.start_regressor.add_mirrored =
+          options.landmark_refiner.add_mirrored = options.add_mirrored;
   return options;
 }
 
@@ -107,6 +108,24 @@ void train_initialisation(const Dataset& dataset, const FaceModelTrainingOptions
                                                 stage_progress(progress, "start regressor stages"));
 }
 
+// Stage 8: the landmark refiner, from the still-image fits of the training faces with the
+// model's own parts (so it is retrained whenever they may have changed).
+void train_refiner(const Dataset& dataset, const FaceModelTrainingOptions& options, const TrainingProgress& progress,
+                   FaceModel& model, FaceModelTrainingSummary& summary) {
+  model.refiner = {};
+  if (!options.train_landmark_refiner) return;
+  if (dataset.items.size() < static_cast<std::size_t>(kLandmarkRefinerMinFaces)) {
+    summary.warnings.push_back(std::to_string(dataset.items.size()) + " training faces, fewer than the " +
+                               std::to_string(kLandmarkRefinerMinFaces) +
+                               " a landmark refiner needs, so none is trained");
+    return;
+  }
+  const std::vector<RefinerTrainingFace> faces = refiner_training_fits(
+      dataset.items, model, options.landmark_refiner, stage_progress(progress, "landmark refiner: fits of the faces"));
+  model.refiner = train_landmark_refiner(faces, model.shape, options.landmark_refiner, &summary.landmark_refiner,
+                                         stage_progress(progress, "landmark refiner: levels of trees"));
+}
+
 }  // namespace
 
 void FaceModelTrainingOptions::validate() const {
@@ -117,6 +136,7 @@ void FaceModelTrainingOptions::validate() const {
   texture_regressor.validate();
   detector.validate();
   start_regressor.validate();
+  landmark_refiner.validate();
 }
 
 std::string FaceModelTraining::report() const {
@@ -173,6 +193,7 @@ FaceModelTraining FaceModelTrainer::train(const Dataset& dataset, const Training
     take_initialiser(*initialiser_source_, options_, model, summary);
   else
     train_initialisation(dataset, options_, progress, model, summary);
+  train_refiner(dataset, options_, progress, model, summary);
   return result;
 }
 

@@ -10,12 +10,13 @@ void ProfileRefitOptions::validate() const {
 }
 
 ImageAligner::ImageAligner(const FaceModel& model, FitOptions fit_options, FaceDetectorOptions detector_options,
-                           ProfileRefitOptions profile_refit)
+                           ProfileRefitOptions profile_refit, RefinementOptions refinement)
     : model_(model),
       fitter_(model.shape, model.patches, model.texture_or_null(), model.texture_regressor_or_null(), fit_options),
       detector_(std::move(detector_options)),
       profile_refit_(std::move(profile_refit)) {
   profile_refit_.validate();
+  if (refinement.enabled && !model.refiner.empty()) refiner_ = &model.refiner;
   if (profile_refit_.head_pose.empty()) profile_refit_.head_pose = model.head_pose;
   if (profile_refit_.enabled && !profile_refit_.head_pose.empty() && !model.profiles.empty()) {
     const TextureModel* texture = model.texture_or_null();
@@ -51,6 +52,11 @@ ImageAlignment ImageAligner::align_in_box(const cv::Mat& gray, const FaceDetecti
     result.view = choose_view(yaw, FaceView::Frontal, profile_refit_.min_yaw_degrees, profile_refit_.min_yaw_degrees);
     if (result.view == FaceView::PositiveYaw) result.fit = positive_yaw_fitter_->fit(gray, result.fit.params);
     if (result.view == FaceView::NegativeYaw) result.fit = negative_yaw_fitter_->fit(gray, result.fit.params);
+  }
+  result.fitted_shape = result.fit.shape;
+  if (refiner_ && result.fit.status != FitStatus::BadStart && result.fit.status != FitStatus::Diverged) {
+    result.fit.shape = refiner_->refine(gray, result.fit.shape);
+    result.refined = true;
   }
   return result;
 }

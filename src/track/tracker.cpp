@@ -58,6 +58,7 @@ Tracker::Tracker(const FaceModel& model, TrackerOptions options, HeadPoseEstimat
   tracking_fitter_ =
       std::make_unique<Fitter>(model_->shape, model_->patches, texture, regressor, options_.tracking_fit);
   detector_ = std::make_unique<FaceDetector>(options_.detector);
+  if (options_.refinement.enabled && !model_->refiner.empty()) refiner_ = &model_->refiner;
   if (options_.profile_views && !model_->profiles.empty() && !head_pose_.empty()) {
     positive_yaw_fitter_ = std::make_unique<Fitter>(model_->shape, model_->profiles.positive_yaw, texture, regressor,
                                                     options_.tracking_fit);
@@ -82,16 +83,16 @@ void Tracker::reset() {
   frames_since_detection_attempt_ = 0;
 }
 
-TrackedFrame Tracker::accept(const FitResult& fit, TrackStatus status, FaceView view) {
+TrackedFrame Tracker::accept(const cv::Mat& gray, const FitResult& fit, TrackStatus status, FaceView view) {
   TrackedFrame frame;
   frame.status = status;
   frame.view = view;
   if (view != FaceView::Frontal) ++statistics_.profile_frames;
   frame.confidence = fit.confidence;
-  frame.shape = fit.shape;
+  frame.shape = refiner_ ? refiner_->refine(gray, fit.shape) : fit.shape;
   frame.params = fit.params;
   frame.reason = status == TrackStatus::Tracked ? "followed from the previous frame" : "found by the detector";
-  if (!head_pose_.empty()) frame.head_pose = head_pose_.estimate(fit.shape);
+  if (!head_pose_.empty()) frame.head_pose = head_pose_.estimate(frame.shape);
   if (positive_yaw_fitter_)
     view_ = choose_view(frame.head_pose->rotation.y(), view_, options_.profile_enter_degrees,
                         options_.profile_leave_degrees);
@@ -126,7 +127,7 @@ TrackedFrame Tracker::track(const cv::Mat& gray) {
     }
     const FaceView view = view_;
     const FitResult fit = tracking_fitter(view).fit(gray, start);
-    if (fit.confidence >= options_.min_confidence) return accept(fit, TrackStatus::Tracked, view);
+    if (fit.confidence >= options_.min_confidence) return accept(gray, fit, TrackStatus::Tracked, view);
     char text[64];
     std::snprintf(text, sizeof text, "lost: confidence %.3f", fit.confidence);
     why_lost = text;
@@ -147,7 +148,7 @@ TrackedFrame Tracker::track(const cv::Mat& gray) {
     return lose(text);
   }
   if (statistics_.tracked > 0) ++statistics_.redetections;
-  return accept(fit, TrackStatus::Redetected, FaceView::Frontal);
+  return accept(gray, fit, TrackStatus::Redetected, FaceView::Frontal);
 }
 
 }  // namespace facetrack

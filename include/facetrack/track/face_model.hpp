@@ -1,7 +1,7 @@
 #pragma once
 // Everything ft-train learns, in one file: the shape model, the texture model and its regressor,
-// the patch experts and profile views, the detector-box initialiser, the start regressor and the
-// mean 3D head of the head pose (docs/model-format.md lists the sections).
+// the patch experts and profile views, the detector-box initialiser, the start regressor, the
+// landmark refiner and the mean 3D head of the head pose (docs/model-format.md lists the sections).
 
 #include <filesystem>
 
@@ -11,6 +11,7 @@
 #include "facetrack/patches/patch_experts.hpp"
 #include "facetrack/track/face_initialiser.hpp"
 #include "facetrack/track/head_pose.hpp"
+#include "facetrack/track/landmark_refiner.hpp"
 #include "facetrack/track/profile_views.hpp"
 #include "facetrack/track/start_regressor.hpp"
 
@@ -28,6 +29,9 @@ struct FaceModel {
   FaceInitialiser initialiser;
   ProfileViews profiles;           // may be empty (sections PTVP and PTVN, both or neither)
   StartRegressor start_regressor;  // may be empty (section SREG): the box placement alone
+  // The regression trees that refine every fit (section LREF): may be empty (older models, or
+  // trained without it), and the fit's landmarks are then the result.
+  LandmarkRefiner refiner;
   // The mean 3D head that gives a fit its head pose, and so the profile views their yaw (section
   // HEAD): empty in models trained before it, which then need a 3D landmark file for a pose.
   HeadPoseEstimator head_pose;

@@ -9,10 +9,12 @@
 //   4. the profile views (PTVP, PTVN) on the faces the mean 3D head finds turned;
 //   5. the texture regressor (TXRF, TXRG) from the CLM's fits with those patch experts;
 //   6. the detector-box initialiser (INIT) from the detector run over the images;
-//   7. the start regressor (SREG) from the detector's starts.
+//   7. the start regressor (SREG) from the detector's starts;
+//   8. the landmark refiner (LREF) from the still-image fits of the training faces.
 // The mean 3D head itself is stored too (HEAD), so that the model gives a head pose anywhere.
 // With a base model, stages 1-4 (and its mean head) are taken from it; with an initialiser
-// source, stage 6 is, and stage 7 when the two shape models are the same.
+// source, stage 6 is, and stage 7 when the two shape models are the same. Stage 8, when asked for, is always
+// trained afresh (it learns the fits of the model's own parts).
 
 #include <filesystem>
 #include <functional>
@@ -27,6 +29,7 @@
 #include "facetrack/patches/patch_expert_training.hpp"
 #include "facetrack/track/face_detector.hpp"
 #include "facetrack/track/face_model.hpp"
+#include "facetrack/track/landmark_refiner_training.hpp"
 #include "facetrack/track/profile_views.hpp"
 #include "facetrack/track/start_regressor.hpp"
 
@@ -42,6 +45,7 @@ struct FaceModelTrainingOptions {
   TextureRegressorTrainingOptions texture_regressor;
   FaceDetectorOptions detector;
   StartRegressorOptions start_regressor;
+  LandmarkRefinerTrainingOptions landmark_refiner;
 
   // The stages that may be left out: without the profile views the fitter has the frontal patch
   // experts only; without the texture regressor clm+aam takes the paper's project-out step;
@@ -49,6 +53,9 @@ struct FaceModelTrainingOptions {
   bool train_profile_views = true;
   bool train_texture_regressor = true;
   bool train_start_regressor = true;
+  // The landmark refiner is trained only on request (ft-train --landmark-refiner): without it
+  // the fit's landmarks are the result. docs/results.md, "Refinement after the fit", says why.
+  bool train_landmark_refiner = false;
   // Add the mirror image of every training face, in every stage that takes them.
   bool add_mirrored = true;
 
@@ -80,6 +87,7 @@ struct FaceModelTrainingSummary {
   int profile_faces = -1;
   TextureRegressorSummary texture_regressor;  // training_fits 0 when none was trained
   StartRegressorSummary start_regressor;      // held_out_nme empty when none was trained
+  LandmarkRefinerSummary landmark_refiner;    // training_fits 0 when none was trained
   // Where the mean head came from: options.mean_head, options.base_model, or empty for none.
   std::filesystem::path mean_head_source;
   // What was left out and why (too few faces, a start regressor of another shape model, no mean

@@ -1,5 +1,6 @@
 #pragma once
-// Landmarks in a still image: detect the face, place the mean shape in the box, fit.
+// Landmarks in a still image: detect the face, place the mean shape in the box, fit, and refine
+// the fit's landmarks (when the model has a landmark refiner).
 
 #include <memory>
 #include <opencv2/core.hpp>
@@ -15,7 +16,11 @@ namespace facetrack {
 struct ImageAlignment {
   bool found = false;  // false: no face detected (fit is then empty)
   FaceDetection detection;
+  // The fit; with a landmark refiner, fit.shape is the refined landmarks and fitted_shape the
+  // fit's own (fit.params stay the fit's).
   FitResult fit;
+  Shape2D fitted_shape;
+  bool refined = false;
   FaceView view = FaceView::Frontal;  // the patch experts of the final fit
 };
 
@@ -35,7 +40,7 @@ class ImageAligner {
  public:
   // `model` must outlive the aligner.
   explicit ImageAligner(const FaceModel& model, FitOptions fit_options = {}, FaceDetectorOptions detector_options = {},
-                        ProfileRefitOptions profile_refit = {});
+                        ProfileRefitOptions profile_refit = {}, RefinementOptions refinement = {});
 
   // The largest face of an 8-bit grey image: align_detections on the detector's faces.
   ImageAlignment align(const cv::Mat& gray);
@@ -53,6 +58,7 @@ class ImageAligner {
   Fitter fitter_;
   FaceDetector detector_;
   ProfileRefitOptions profile_refit_;
+  const LandmarkRefiner* refiner_ = nullptr;  // the model's; null when not refining
   std::unique_ptr<Fitter> positive_yaw_fitter_, negative_yaw_fitter_;
 };
 

@@ -61,6 +61,10 @@ struct TrackerOptions {
   bool profile_views = true;
   double profile_enter_degrees = 25.0;
   double profile_leave_degrees = 17.5;
+  // Every accepted fit's landmarks refined by the model's landmark refiner (when it has one):
+  // the frame's shape and head pose are the refined ones; the next frame still starts from the
+  // fit's own parameters.
+  RefinementOptions refinement;
 
   void validate() const;  // throws Error
 };
@@ -76,7 +80,7 @@ struct TrackedFrame {
   TrackStatus status = TrackStatus::Lost;
   std::string reason;  // why, in a few words ("low confidence 0.01", "no face detected", ...)
   double confidence = 0.0;
-  Shape2D shape;  // 68 x 2, empty when lost
+  Shape2D shape;  // 68 x 2, empty when lost (refined when the tracker refines)
   ShapeParameters params;
   std::optional<WeakPerspectivePose> head_pose;  // empty when lost or without a mean 3D head
   FaceView view = FaceView::Frontal;             // the patch experts this frame was fitted with
@@ -112,7 +116,7 @@ class Tracker {
   const TrackerOptions& options() const { return options_; }
 
  private:
-  TrackedFrame accept(const FitResult& fit, TrackStatus status, FaceView view);
+  TrackedFrame accept(const cv::Mat& gray, const FitResult& fit, TrackStatus status, FaceView view);
   const Fitter& tracking_fitter(FaceView view) const;
   TrackedFrame lose(std::string reason);
 
@@ -122,6 +126,7 @@ class Tracker {
   std::unique_ptr<Fitter> detection_fitter_, tracking_fitter_;
   std::unique_ptr<Fitter> positive_yaw_fitter_, negative_yaw_fitter_;  // set when profile views are used
   std::unique_ptr<FaceDetector> detector_;
+  const LandmarkRefiner* refiner_ = nullptr;  // the model's; null when not refining
   // The state of the video.
   bool has_face_ = false;
   FaceView view_ = FaceView::Frontal;  // for the next tracking fit

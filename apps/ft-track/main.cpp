@@ -91,8 +91,9 @@ void add_tracking_group(CLI::App& app, apps::ImageModeOptions& images, apps::Vid
                       "own: the head pose of videos, and choosing the profile views");
   group.add_flag("--no-profile-views", shared.no_profile_views,
                  "Use the frontal patch experts only, however turned the head");
-  group.add_flag("--no-refiner", shared.no_refiner,
-                 "Keep the fit's landmarks: do not refine them with the model's landmark refiner");
+  group.add_flag(
+      "--no-refiner", shared.no_refiner,
+      "Images: keep the fit's landmarks, do not refine them with the model's landmark refiner (videos never do)");
   group
       .add_option("--profile-yaw", video.tracker.profile_enter_degrees,
                   "Use a profile view beyond this yaw (degrees; videos leave it again below 0.7 x this)")
@@ -120,7 +121,7 @@ int run(apps::ImageModeOptions& images, apps::VideoModeOptions& video, const Sha
   images.csv = video.csv = shared.csv;
   images.landmarks_3d = video.landmarks_3d;
   images.profile_views = video.tracker.profile_views = !shared.no_profile_views;
-  images.refinement.enabled = video.tracker.refinement.enabled = !shared.no_refiner;
+  images.refinement.enabled = !shared.no_refiner;  // videos: off (TrackerOptions::refinement)
   images.profile_yaw = video.tracker.profile_enter_degrees;
   video.tracker.profile_leave_degrees = 0.7 * video.tracker.profile_enter_degrees;
   video.tracker.detector = images.detector;

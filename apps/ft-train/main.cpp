@@ -89,6 +89,8 @@ void bind_regressor_options(const Bind& bind, FaceModelTrainingOptions& o) {
   bind("--refiner-fits", refiner.fits_per_face,
        "Landmark refiner: still-image fits per training face and per mirror, from starts near the truth");
   bind("--refiner-nu", refiner.nu, "Landmark refiner: shrinkage of each tree's leaves");
+  bind("--refiner-folds", refiner.cross_fit_folds,
+       "Landmark refiner: fit each fold of the faces with parts trained on the others (1: the model's own parts)");
   bind.app.add_flag("--landmark-refiner", o.train_landmark_refiner,
                     "Also train the landmark refiner, the regression trees run after every fit (off by default: "
                     "docs/results.md, \"Refinement after the fit\")");

@@ -116,11 +116,14 @@ std::string start_line(const StartRegressor& regressor, const FaceModelTrainingS
 
 std::string refiner_line(const LandmarkRefiner& refiner, const FaceModelTrainingSummary* training) {
   if (refiner.empty()) return line("landmark refiner: none");
-  std::string text = format("landmark refiner: %d levels, %d trees of depth %d, %d pixels per level, %d px crop",
-                            refiner.num_levels(), refiner.num_trees(), refiner.tree_depth(),
-                            refiner.features_per_level(), refiner.crop_size());
+  std::string text =
+      format("landmark refiner: %d levels, %d trees of depth %d, %d pixels per level, %d px crop", refiner.num_levels(),
+             refiner.num_trees(), refiner.tree_depth(), refiner.features_per_level(), refiner.crop_size());
   if (training && training->landmark_refiner.training_fits > 0)
-    text += format("; its %d training fits' NME %.2f%% -> %.2f%% refined", training->landmark_refiner.training_fits,
+    text += format("; its %d training fits (%s) NME %.2f%% -> %.2f%% refined", training->landmark_refiner.training_fits,
+                   training->options.landmark_refiner.cross_fit_folds > 1
+                       ? format("cross-fitted in %d folds", training->options.landmark_refiner.cross_fit_folds).c_str()
+                       : "by the model's own parts",
                    100.0 * training->landmark_refiner.fitted_nme, 100.0 * training->landmark_refiner.refined_nme);
   return text + "\n";
 }

@@ -108,8 +108,36 @@ void train_initialisation(const Dataset& dataset, const FaceModelTrainingOptions
                                                 stage_progress(progress, "start regressor stages"));
 }
 
-// Stage 8: the landmark refiner, from the still-image fits of the training faces with the
-// model's own parts (so it is retrained whenever they may have changed).
+// The refiner's training fits of the faces of each fold, made by the frontal parts and texture
+// regressor trained on the other folds (stages 1-3 and 5 again, without the mirrored copies'
+// warnings), so that they err as fits of unseen faces do.
+std::vector<RefinerTrainingFace> cross_fitted_faces(const Dataset& dataset, const FaceModelTrainingOptions& options,
+                                                    const TrainingProgress& progress) {
+  const int folds = options.landmark_refiner.cross_fit_folds;
+  const std::vector<int> fold_of = cross_fit_fold_of(dataset.items, folds);
+  std::vector<RefinerTrainingFace> faces;
+  for (int fold = 0; fold < folds; ++fold) {
+    Dataset rest, held_out;
+    for (std::size_t i = 0; i < dataset.items.size(); ++i)
+      (fold_of[i] == fold ? held_out : rest).items.push_back(dataset.items[i]);
+    if (held_out.items.empty() || rest.items.empty()) continue;
+    const std::string stage = "landmark refiner: fold " + std::to_string(fold + 1) + "/" + std::to_string(folds);
+    const TrainingProgress fold_progress = [&progress, &stage](const std::string& what, int done, int total) {
+      if (progress) progress(stage + ", " + what, done, total);
+    };
+    FaceModel parts;
+    FaceModelTrainingSummary ignored;
+    train_frontal_models(rest, options, fold_progress, parts);
+    train_regressor(rest, options, fold_progress, parts, ignored);
+    for (RefinerTrainingFace& face : refiner_training_fits(held_out.items, parts, options.landmark_refiner,
+                                                           stage_progress(fold_progress, "fits of the held-out faces")))
+      faces.push_back(std::move(face));
+  }
+  return faces;
+}
+
+// Stage 8: the landmark refiner, from still-image fits of the training faces: cross-fitted
+// (each fold by parts trained on the others), or with the model's own parts.
 void train_refiner(const Dataset& dataset, const FaceModelTrainingOptions& options, const TrainingProgress& progress,
                    FaceModel& model, FaceModelTrainingSummary& summary) {
   model.refiner = {};
@@ -120,8 +148,11 @@ void train_refiner(const Dataset& dataset, const FaceModelTrainingOptions& optio
                                " a landmark refiner needs, so none is trained");
     return;
   }
-  const std::vector<RefinerTrainingFace> faces = refiner_training_fits(
-      dataset.items, model, options.landmark_refiner, stage_progress(progress, "landmark refiner: fits of the faces"));
+  const std::vector<RefinerTrainingFace> faces =
+      options.landmark_refiner.cross_fit_folds > 1
+          ? cross_fitted_faces(dataset, options, progress)
+          : refiner_training_fits(dataset.items, model, options.landmark_refiner,
+                                  stage_progress(progress, "landmark refiner: fits of the faces"));
   model.refiner = train_landmark_refiner(faces, model.shape, options.landmark_refiner, &summary.landmark_refiner,
                                          stage_progress(progress, "landmark refiner: levels of trees"));
 }

@@ -1,12 +1,16 @@
 #include "facetrack/track/landmark_refiner_training.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
+#include <cctype>
 #include <cmath>
+#include <map>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
+#include "facetrack/core/check.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/evaluation.hpp"
 #include "facetrack/core/landmarks.hpp"
@@ -134,11 +138,26 @@ Shape2D unnormalised(const Eigen::VectorXf& v, const Eigen::Vector2d& origin, do
   return s;
 }
 
+// A copy of a fit moved by a small random similarity about its centre (scale sd 3%, rotation
+// sd 2 degrees, translation sd 3% of the shape's size): another start near the same fit.
+Shape2D jittered_fit(const Shape2D& fit, std::mt19937_64& rng) {
+  std::normal_distribution<double> normal(0.0, 1.0);
+  const Eigen::RowVector2d centre = fit.colwise().mean();
+  const double size = (fit.colwise().maxCoeff() - fit.colwise().minCoeff()).maxCoeff();
+  const SimilarityTransform move =
+      SimilarityTransform{1.0, 0.0, centre.x(), centre.y()} *
+      SimilarityTransform::from_scale_rotation(std::exp(0.03 * normal(rng)), 2.0 * kPi / 180.0 * normal(rng),
+                                               0.03 * size * normal(rng), 0.03 * size * normal(rng)) *
+      SimilarityTransform{1.0, 0.0, -centre.x(), -centre.y()};
+  return move.apply(fit);
+}
+
 TrainingSamples make_samples(const std::vector<RefinerTrainingFace>& faces, const Shape2D& reference,
                              const Eigen::Vector2d& origin, double side, const LandmarkRefinerTrainingOptions& o) {
-  std::vector<std::pair<int, int>> fits;  // (face, fit)
+  std::vector<std::array<int, 3>> fits;  // (face, fit, copy)
   for (int f = 0; f < static_cast<int>(faces.size()); ++f)
-    for (int k = 0; k < static_cast<int>(faces[f].fits.size()); ++k) fits.emplace_back(f, k);
+    for (int k = 0; k < static_cast<int>(faces[f].fits.size()); ++k)
+      for (int c = 0; c < o.copies_per_fit; ++c) fits.push_back({f, k, c});
   const long count = static_cast<long>(fits.size()), n2 = reference.size();
   TrainingSamples samples;
   samples.crops.resize(count);
@@ -148,12 +167,13 @@ TrainingSamples make_samples(const std::vector<RefinerTrainingFace>& faces, cons
   samples.image_truth.resize(count);
 #pragma omp parallel for schedule(dynamic, 16)
   for (long i = 0; i < count; ++i) {
-    const RefinerTrainingFace& face = faces[fits[i].first];
-    const Shape2D& fit = face.fits[fits[i].second];
+    const RefinerTrainingFace& face = faces[fits[i][0]];
+    std::mt19937_64 rng(o.seed * 1000003u + static_cast<std::uint64_t>(i));
+    const Shape2D fit = fits[i][2] == 0 ? face.fits[fits[i][1]] : jittered_fit(face.fits[fits[i][1]], rng);
     const SimilarityTransform to_image = align_similarity(reference, fit);
     const SimilarityTransform to_crop = to_image.inverse();
     const Shape2D truth = to_crop.apply(face.truth);
-    samples.crops[i] = refiner_training_crop(face.image, to_image, truth, o, o.seed * 1000003u + i);
+    samples.crops[i] = refiner_training_crop(face.image, to_image, truth, o, rng());
     samples.truth.col(i) = normalised(truth, origin, side);
     samples.current.col(i) = normalised(to_crop.apply(fit), origin, side);
     samples.crop_to_image[i] = to_image;
@@ -368,6 +388,10 @@ void LandmarkRefinerTrainingOptions::validate() const {
   if (crop_size < 32 || crop_size > 512) throw Error("landmark refiner options: crop_size must be in [32, 512]");
   if (box_side < 16 || box_side > crop_size)
     throw Error("landmark refiner options: box_side must be in [16, crop_size]");
+  if (copies_per_fit < 1 || copies_per_fit > 20)
+    throw Error("landmark refiner options: copies_per_fit must be in [1, 20]");
+  if (cross_fit_folds < 1 || cross_fit_folds > 10)
+    throw Error("landmark refiner options: cross_fit_folds must be in [1, 10]");
   if (fits_per_face < 1 || fits_per_face > 100)
     throw Error("landmark refiner options: fits_per_face must be in [1, 100]");
   for (double sd : {shape_sd, scale_sd, rotation_sd_degrees, translation_sd})
@@ -383,6 +407,26 @@ void LandmarkRefinerTrainingOptions::validate() const {
   if (test_splits < 1 || test_splits > 1000) throw Error("landmark refiner options: test_splits must be in [1, 1000]");
   if (!(feature_pool_region_padding >= 0.0 && feature_pool_region_padding <= 1.0))
     throw Error("landmark refiner options: the pool's padding must be in [0, 1]");
+}
+
+std::string photo_key(const std::string& name) {
+  const std::size_t underscore = name.find_last_of('_');
+  if (underscore == std::string::npos || underscore + 1 == name.size() || name.size() - underscore > 3) return name;
+  for (std::size_t i = underscore + 1; i < name.size(); ++i)
+    if (!std::isdigit(static_cast<unsigned char>(name[i]))) return name;
+  return name.substr(0, underscore);
+}
+
+std::vector<int> cross_fit_fold_of(const std::vector<LabelledImage>& items, int folds) {
+  FACETRACK_CHECK(folds >= 1);
+  std::map<std::string, int> fold_of_photo;
+  std::vector<int> fold(items.size());
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const auto [it, added] =
+        fold_of_photo.emplace(photo_key(items[i].name), static_cast<int>(fold_of_photo.size()) % folds);
+    fold[i] = it->second;
+  }
+  return fold;
 }
 
 Shape2D refiner_reference(const ShapeModel& shape_model, int crop_size, int box_side) {

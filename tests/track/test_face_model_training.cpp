@@ -1,3 +1,4 @@
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <fstream>
@@ -254,6 +255,35 @@ TEST_CASE("face model training: what is left out, and why") {
     CHECK_THAT(headless.summary.warnings[0], Catch::Contains("no profile views and no head pose of its own"));
     CHECK_THAT(headless.report(), Catch::Contains("mean 3D head: none"));
   }
+}
+
+TEST_CASE("face model training: the landmark refiner, cross-fitted, when asked for") {
+  Dataset dataset = turned_blob_faces(30, 5);
+  FaceModelTrainingOptions options = quick_options();
+  const Sources& files = sources(dataset, options);
+  options.mean_head = files.mean_head;
+  options.initialiser_from = files.initialiser;
+  options.train_profile_views = false;
+  options.train_landmark_refiner = true;
+  LandmarkRefinerTrainingOptions& refiner = options.landmark_refiner;
+  refiner.cross_fit_folds = 2;
+  refiner.fits_per_face = 1;
+  refiner.levels = 2;
+  refiner.trees_per_level = 5;
+  refiner.feature_pool_size = 50;
+  refiner.fit.windows = {15, 9};
+  std::vector<std::string> stages;
+  const FaceModelTraining training =
+      train_face_model(dataset, options, [&](const std::string& stage, int, int) { stages.push_back(stage); });
+  REQUIRE_FALSE(training.model.refiner.empty());
+  CHECK(training.model.refiner.num_levels() == 2);
+  // Every face fitted once, by the parts of the fold that did not train on it.
+  CHECK(training.summary.landmark_refiner.training_fits == 30);
+  CHECK(std::count_if(stages.begin(), stages.end(),
+                      [](const std::string& s) { return s.find("landmark refiner: fold 2/2") == 0; }) > 0);
+  CHECK(training.report().find("cross-fitted in 2 folds") != std::string::npos);
+  // By default there is none.
+  CHECK(trained().training.model.refiner.empty());
 }
 
 TEST_CASE("face model training: bad options and files are refused before any image is seen") {

@@ -44,6 +44,9 @@ struct Scene {
 
 Scene make_scene(int n, unsigned seed) {
   Scene scene;
+  // The blob faces' background noise comes from OpenCV's thread-local generator: seeded here so
+  // that a scene is the same whichever tests ran before it.
+  cv::theRNG() = cv::RNG(seed);
   scene.model = train_shape_model(synthetic_training_shapes(200, 31));
   scene.images = synthetic_blob_faces(scene.model, n, seed);
   return scene;
@@ -263,5 +266,34 @@ TEST_CASE("landmark refiner training: the crops, too few faces and bad options r
   bad = small_options();
   bad.tree_depth = 9;
   CHECK_THROWS_AS(bad.validate(), Error);
+  bad = small_options();
+  bad.cross_fit_folds = 0;
+  CHECK_THROWS_AS(bad.validate(), Error);
+  bad = small_options();
+  bad.copies_per_fit = 0;
+  CHECK_THROWS_AS(bad.validate(), Error);
+  // Moved copies of each fit are further samples.
+  LandmarkRefinerTrainingOptions copies = small_options();
+  copies.copies_per_fit = 2;
+  copies.levels = 1;
+  copies.trees_per_level = 2;
+  LandmarkRefinerSummary summary;
+  train_landmark_refiner(misfitted_faces(scene.images, 1, 1), scene.model, copies, &summary);
+  CHECK(summary.training_fits == 50);
   CHECK_NOTHROW(LandmarkRefinerTrainingOptions{}.validate());
+}
+
+TEST_CASE("landmark refiner training: the folds of cross-fitting keep the faces of one photo together") {
+  CHECK(photo_key("afw_111076519_2") == "afw_111076519");
+  CHECK(photo_key("helen_trainset_2195220502_1") == "helen_trainset_2195220502");
+  CHECK(photo_key("lfpw_trainset_image_0001") == "lfpw_trainset_image_0001");  // the number is the photo's
+  CHECK(photo_key("face") == "face");
+  CHECK(photo_key("face_") == "face_");
+  CHECK(photo_key("face_x1") == "face_x1");
+  std::vector<LabelledImage> items(6);
+  const char* names[] = {"a_1", "a_2", "b_1", "c_1", "c_2", "d"};
+  for (int i = 0; i < 6; ++i) items[i].name = names[i];
+  CHECK(cross_fit_fold_of(items, 2) == std::vector<int>{0, 0, 1, 0, 0, 1});
+  CHECK(cross_fit_fold_of(items, 3) == std::vector<int>{0, 0, 1, 2, 2, 0});
+  CHECK(cross_fit_fold_of(items, 1) == std::vector<int>(6, 0));
 }

@@ -57,7 +57,17 @@ struct LandmarkRefinerTrainingOptions {
   double rotation_sd_degrees = 3.0;
   double translation_sd = 0.05;
   FitOptions fit;  // the still-image fit (clm+aam)
+  // Samples per fit: the fit itself, and copies moved by a small random similarity (each crop
+  // with its own degradations), more starts for the trees to learn from at no fitting cost.
+  int copies_per_fit = 1;
   bool add_mirrored = true;
+  // Cross-fitting (ft-train): the faces are cut into this many folds, photos kept together
+  // (photo_key), and each fold is fitted by a shape model, texture model, patch experts and
+  // texture regressor trained on the other folds, so that the fits' errors are those of faces
+  // the parts never saw. 1: the model's own parts fit every face (faster; but they fit their
+  // own training faces better, and differently, than unseen ones). 2 folds made the training
+  // fits' error that of the dev fits, but the dev figure did not move (docs/results.md).
+  int cross_fit_folds = 1;
   RefinerAugmentationOptions augmentation;
   // The cascade (dlib's names and, but for its size, defaults): levels of trees_per_level trees
   // of depth tree_depth, leaves shrunk by nu; per level a pool of feature_pool_size pixels in the
@@ -92,6 +102,13 @@ struct RefinerTrainingFace {
   Shape2D truth;
   std::vector<Shape2D> fits;
 };
+
+// The photo a training image shows, from its name: the name without a trailing face number
+// ("afw_111076519_2" -> "afw_111076519"; "lfpw_trainset_image_0001" is kept, its number being the
+// photo's). Faces of one photo go to one fold.
+std::string photo_key(const std::string& name);
+// The fold (0..folds-1) of every item: photos dealt out in turn in the order they first appear.
+std::vector<int> cross_fit_fold_of(const std::vector<LabelledImage>& items, int folds);
 
 // The reference of the crop: the shape model's mean, its bounding box's larger side box_side
 // pixels, centred in the crop.

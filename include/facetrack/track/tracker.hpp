@@ -63,8 +63,9 @@ struct TrackerOptions {
   double profile_leave_degrees = 17.5;
   // Every accepted fit's landmarks refined by the model's landmark refiner (when it has one):
   // the frame's shape and head pose are the refined ones; the next frame still starts from the
-  // fit's own parameters.
-  RefinementOptions refinement;
+  // fit's own parameters. Off by default: on the demo video the trees made the landmarks less
+  // steady and the tracker slower (docs/results.md, "Refinement after the fit").
+  RefinementOptions refinement{false};
 
   void validate() const;  // throws Error
 };

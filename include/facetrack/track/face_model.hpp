@@ -29,8 +29,9 @@ struct FaceModel {
   FaceInitialiser initialiser;
   ProfileViews profiles;           // may be empty (sections PTVP and PTVN, both or neither)
   StartRegressor start_regressor;  // may be empty (section SREG): the box placement alone
-  // The regression trees that refine every fit (section LREF): may be empty (older models, or
-  // trained without it), and the fit's landmarks are then the result.
+  // The regression trees that refine still-image fits (section LREF; the tracker's only when
+  // TrackerOptions::refinement asks): may be empty (older models, or trained without it), and
+  // the fit's landmarks are then the result.
   LandmarkRefiner refiner;
   // The mean 3D head that gives a fit its head pose, and so the profile views their yaw (section
   // HEAD): empty in models trained before it, which then need a 3D landmark file for a pose.

@@ -1,7 +1,8 @@
 #pragma once
 // A refinement of the fitted landmarks: an ensemble of regression trees (Kazemi and Sullivan,
 // "One millisecond face alignment with an ensemble of regression trees", CVPR 2014), run once
-// after the CLM fit, on still images and on every tracked frame.
+// after the CLM fit on still images (and on every tracked frame when TrackerOptions::refinement
+// asks; off by default, as it costs steadiness).
 //
 // The CLM places the face well (its pose) but each landmark only as well as its patch expert
 // and the shape model allow; the cascade reads the pixels around the whole current shape at once

@@ -115,59 +115,92 @@ double envelope(double u) {
 
 }  // namespace
 
-Eigen::MatrixXd synthesize_animation(const std::vector<std::string>& names, int frames,
-                                     const SyntheticAnimationOptions& options) {
-  options.validate();
-  constexpr double kPi = 3.14159265358979323846;
-  const auto m = static_cast<Eigen::Index>(names.size());
-  Eigen::MatrixXd out = Eigen::MatrixXd::Zero(frames, m);
-  std::mt19937 rng(options.seed);
-  auto uniform = [&](double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng); };
-  auto exponential = [&](double mean) { return std::exponential_distribution<double>(1.0 / mean)(rng); };
-  const double dt = 1.0 / options.fps;
-  const double duration = frames * dt;
-  auto add_bump = [&](Eigen::Index column, double start, double length, double peak) {
-    if (column < 0) return;
-    const int first = std::max(0, static_cast<int>(std::floor(start / dt)));
-    const int last = std::min(frames - 1, static_cast<int>(std::ceil((start + length) / dt)));
-    for (int f = first; f <= last; ++f)
-      out(f, column) = std::max(out(f, column), peak * envelope((f * dt - start) / length));
-  };
-  auto index = [&](const std::string& name) -> Eigen::Index {
-    const auto it = std::find(names.begin(), names.end(), name);
-    return it == names.end() ? -1 : static_cast<Eigen::Index>(it - names.begin());
-  };
+namespace {
 
-  // Groups: left/right pairs by name (stem -> (left, right), -1 where absent), and singles.
-  std::map<std::string, std::pair<Eigen::Index, Eigen::Index>> pairs;
-  auto pair_of = [&](const std::string& stem) -> std::pair<Eigen::Index, Eigen::Index>& {
-    return pairs.try_emplace(stem, Eigen::Index{-1}, Eigen::Index{-1}).first->second;
-  };
-  std::vector<Eigen::Index> singles;
-  for (Eigen::Index j = 0; j < m; ++j) {
-    const std::string& n = names[static_cast<std::size_t>(j)];
-    if (n == "jawOpen" || n == "mouthClose") continue;  // special below
-    if (ends_with(n, "Left"))
-      pair_of(n.substr(0, n.size() - 4)).first = j;
-    else if (ends_with(n, "Right"))
-      pair_of(n.substr(0, n.size() - 5)).second = j;
-    else
-      singles.push_back(j);
+// One synthetic sequence being written: its random source and the bumps it adds. The random
+// numbers are drawn in one fixed order, so that a seed gives the same sequence (and the shipped
+// prior stays reproducible).
+class AnimationSynthesis {
+ public:
+  AnimationSynthesis(const std::vector<std::string>& names, int frames, const SyntheticAnimationOptions& options)
+      : names_(names),
+        frames_(frames),
+        options_(options),
+        out_(Eigen::MatrixXd::Zero(frames, static_cast<Eigen::Index>(names.size()))),
+        rng_(options.seed),
+        dt_(1.0 / options.fps),
+        duration_(frames * dt_) {}
+
+  Eigen::MatrixXd run() {
+    const SideGroups groups = side_groups();
+    for (const auto& [stem, p] : groups.pairs) stem == "eyeBlink" ? blinks(p) : paired_motions(stem, p);
+    for (Eigen::Index j : groups.singles) single_motions(j);
+    const Eigen::Index jaw = index("jawOpen"), close = index("mouthClose");
+    if (jaw >= 0) talking_jaw(jaw);
+    if (close >= 0) mouth_close(close, jaw);
+    baseline();
+    if (jaw >= 0 && close >= 0) out_.col(close) = out_.col(close).cwiseMin(out_.col(jaw));
+    return out_.cwiseMax(0.0).cwiseMin(1.0);
   }
 
-  for (const auto& [stem, p] : pairs) {
-    if (stem == "eyeBlink") {
-      for (double t = uniform(0, 3); t < duration; t += uniform(1.5, 6.0)) {
-        const double length = uniform(0.15, 0.35), peak = uniform(0.8, 1.0);
-        add_bump(p.first, t, length, peak);
-        add_bump(p.second, t, length, std::min(1.0, peak * uniform(0.95, 1.05)));
-        t += length;
-      }
-      continue;
+ private:
+  // Left/right pairs by name (stem -> (left, right), -1 where absent), and the unsided shapes.
+  struct SideGroups {
+    std::map<std::string, std::pair<Eigen::Index, Eigen::Index>> pairs;
+    std::vector<Eigen::Index> singles;
+  };
+
+  SideGroups side_groups() const {
+    SideGroups groups;
+    auto pair_of = [&](const std::string& stem) -> std::pair<Eigen::Index, Eigen::Index>& {
+      return groups.pairs.try_emplace(stem, Eigen::Index{-1}, Eigen::Index{-1}).first->second;
+    };
+    for (Eigen::Index j = 0; j < out_.cols(); ++j) {
+      const std::string& n = names_[static_cast<std::size_t>(j)];
+      if (n == "jawOpen" || n == "mouthClose") continue;  // their own motions below
+      if (ends_with(n, "Left"))
+        pair_of(n.substr(0, n.size() - 4)).first = j;
+      else if (ends_with(n, "Right"))
+        pair_of(n.substr(0, n.size() - 5)).second = j;
+      else
+        groups.singles.push_back(j);
     }
-    // jawLeft/Right and mouthLeft/Right are opposite motions, never together.
+    return groups;
+  }
+
+  double uniform(double a, double b) { return std::uniform_real_distribution<double>(a, b)(rng_); }
+  double exponential(double mean) { return std::exponential_distribution<double>(1.0 / mean)(rng_); }
+
+  Eigen::Index index(const std::string& name) const {
+    const auto it = std::find(names_.begin(), names_.end(), name);
+    return it == names_.end() ? -1 : static_cast<Eigen::Index>(it - names_.begin());
+  }
+
+  // A smooth rise and fall of `peak` over [start, start + length] seconds (kept where higher).
+  void add_bump(Eigen::Index column, double start, double length, double peak) {
+    if (column < 0) return;
+    const int first = std::max(0, static_cast<int>(std::floor(start / dt_)));
+    const int last = std::min(frames_ - 1, static_cast<int>(std::ceil((start + length) / dt_)));
+    for (int f = first; f <= last; ++f)
+      out_(f, column) = std::max(out_(f, column), peak * envelope((f * dt_ - start) / length));
+  }
+
+  // Both eyes together, every 1.5-6 s, for 0.15-0.35 s.
+  void blinks(const std::pair<Eigen::Index, Eigen::Index>& p) {
+    for (double t = uniform(0, 3); t < duration_; t += uniform(1.5, 6.0)) {
+      const double length = uniform(0.15, 0.35), peak = uniform(0.8, 1.0);
+      add_bump(p.first, t, length, peak);
+      add_bump(p.second, t, length, std::min(1.0, peak * uniform(0.95, 1.05)));
+      t += length;
+    }
+  }
+
+  // Mostly both sides alike, sometimes one; jawLeft/Right and mouthLeft/Right are opposite
+  // motions, never together.
+  void paired_motions(const std::string& stem, const std::pair<Eigen::Index, Eigen::Index>& p) {
     const bool exclusive = stem == "jaw" || stem == "mouth";
-    for (double t = exponential(options.mean_gap_seconds); t < duration; t += exponential(options.mean_gap_seconds)) {
+    const double gap = options_.mean_gap_seconds;
+    for (double t = exponential(gap); t < duration_; t += exponential(gap)) {
       const double length = uniform(0.4, 2.0), peak = uniform(0.15, 1.0);
       const bool left = uniform(0, 1) < 0.5;
       if (exclusive) {
@@ -182,64 +215,83 @@ Eigen::MatrixXd synthesize_animation(const std::vector<std::string>& names, int 
       t += length;
     }
   }
-  for (Eigen::Index j : singles) {
-    for (double t = exponential(options.mean_gap_seconds); t < duration; t += exponential(options.mean_gap_seconds)) {
+
+  void single_motions(Eigen::Index j) {
+    const double gap = options_.mean_gap_seconds;
+    for (double t = exponential(gap); t < duration_; t += exponential(gap)) {
       const double length = uniform(0.4, 2.0);
       add_bump(j, t, length, uniform(0.15, 1.0));
       t += length;
     }
   }
 
-  const Eigen::Index jaw = index("jawOpen");
-  if (jaw >= 0) {
-    // Talking: bursts of syllables (sin^2 arcs of random height at 3-5 Hz), with pauses.
+  // Talking: bursts of syllables (sin^2 arcs of random height at 3-5 Hz) with pauses; and now
+  // and then a wide open mouth (surprise, yawn).
+  void talking_jaw(Eigen::Index jaw) {
+    constexpr double kPi = 3.14159265358979323846;
     const double talk_mean = 2.5;
     const double pause_mean =
-        options.talking_fraction > 0 ? talk_mean * (1 - options.talking_fraction) / options.talking_fraction : 1e9;
-    for (double t = exponential(pause_mean); t < duration;) {
+        options_.talking_fraction > 0 ? talk_mean * (1 - options_.talking_fraction) / options_.talking_fraction : 1e9;
+    for (double t = exponential(pause_mean); t < duration_;) {
       const double end = t + exponential(talk_mean);
-      while (t < end && t < duration) {
+      while (t < end && t < duration_) {
         const double syllable = 1.0 / uniform(3.0, 5.0), height = uniform(0.08, 0.6);
-        const int first = static_cast<int>(std::ceil(t / dt));
-        const int last = std::min(frames - 1, static_cast<int>(std::floor((t + syllable) / dt)));
+        const int first = static_cast<int>(std::ceil(t / dt_));
+        const int last = std::min(frames_ - 1, static_cast<int>(std::floor((t + syllable) / dt_)));
         for (int f = first; f <= last; ++f)
-          out(f, jaw) = std::max(out(f, jaw), height * std::pow(std::sin(kPi * (f * dt - t) / syllable), 2));
+          out_(f, jaw) = std::max(out_(f, jaw), height * std::pow(std::sin(kPi * (f * dt_ - t) / syllable), 2));
         t += syllable;
       }
       t += exponential(pause_mean);
     }
-    // And now and then a wide open mouth (surprise, yawn).
-    for (double t = exponential(3 * options.mean_gap_seconds); t < duration;
-         t += exponential(3 * options.mean_gap_seconds)) {
+    const double gap = 3 * options_.mean_gap_seconds;
+    for (double t = exponential(gap); t < duration_; t += exponential(gap)) {
       const double length = uniform(0.5, 2.0);
       add_bump(jaw, t, length, uniform(0.5, 1.0));
       t += length;
     }
   }
-  const Eigen::Index close = index("mouthClose");
-  if (close >= 0) {
-    for (double t = exponential(options.mean_gap_seconds); t < duration; t += exponential(options.mean_gap_seconds)) {
+
+  // A corrective of jawOpen: it closes the lips of an open jaw, never more.
+  void mouth_close(Eigen::Index close, Eigen::Index jaw) {
+    const double gap = options_.mean_gap_seconds;
+    for (double t = exponential(gap); t < duration_; t += exponential(gap)) {
       const double length = uniform(0.4, 2.0);
       add_bump(close, t, length, uniform(0.1, 0.6));
       t += length;
     }
-    // A corrective of jawOpen: it closes the lips of an open jaw, never more.
-    if (jaw >= 0) out.col(close) = out.col(close).cwiseMin(out.col(jaw));
+    if (jaw >= 0) out_.col(close) = out_.col(close).cwiseMin(out_.col(jaw));
   }
 
   // A small smooth baseline: faces are never perfectly still. AR(1) with a 1 s time constant and
   // a stationary deviation of 0.03, kept positive.
-  const double phi = std::exp(-dt / 1.0), deviation = 0.03;
-  std::normal_distribution<double> noise(0.0, deviation * std::sqrt(1 - phi * phi));
-  for (Eigen::Index j = 0; j < m; ++j) {
-    double x = std::normal_distribution<double>(0.0, deviation)(rng);
-    for (int f = 0; f < frames; ++f) {
-      x = phi * x + noise(rng);
-      out(f, j) += std::max(0.0, x);
+  void baseline() {
+    const double phi = std::exp(-dt_ / 1.0), deviation = 0.03;
+    std::normal_distribution<double> noise(0.0, deviation * std::sqrt(1 - phi * phi));
+    for (Eigen::Index j = 0; j < out_.cols(); ++j) {
+      double x = std::normal_distribution<double>(0.0, deviation)(rng_);
+      for (int f = 0; f < frames_; ++f) {
+        x = phi * x + noise(rng_);
+        out_(f, j) += std::max(0.0, x);
+      }
     }
   }
-  if (jaw >= 0 && close >= 0) out.col(close) = out.col(close).cwiseMin(out.col(jaw));
-  return out.cwiseMax(0.0).cwiseMin(1.0);
+
+  const std::vector<std::string>& names_;
+  const int frames_;
+  const SyntheticAnimationOptions& options_;
+  Eigen::MatrixXd out_;
+  std::mt19937 rng_;
+  const double dt_;
+  const double duration_;
+};
+
+}  // namespace
+
+Eigen::MatrixXd synthesize_animation(const std::vector<std::string>& names, int frames,
+                                     const SyntheticAnimationOptions& options) {
+  options.validate();
+  return AnimationSynthesis(names, frames, options).run();
 }
 
 }  // namespace facetrack

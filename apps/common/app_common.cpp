@@ -11,7 +11,9 @@
 #include <map>
 
 #include "facetrack/core/error.hpp"
+#include "facetrack/core/interrupt_cleanup.hpp"
 #include "facetrack/core/model_file.hpp"
+#include "facetrack/core/output_file.hpp"
 
 namespace fs = std::filesystem;
 
@@ -102,7 +104,7 @@ void check_outputs(const std::vector<NamedFile>& inputs, const std::vector<Named
   }
 }
 
-void check_model_output(const fs::path& path, const char (&kind)[5]) {
+void check_model_output(const fs::path& path, const SectionTag& kind) {
   std::error_code ec;
   if (!fs::exists(path, ec)) return;
   if (fs::is_directory(path, ec)) throw Error(path.string() + ": output is a folder");
@@ -113,12 +115,12 @@ void check_model_output(const fs::path& path, const char (&kind)[5]) {
     throw Error(path.string() + ": exists and is not a facetrack model; refusing to overwrite it");
   bool same_kind = false;
   try {
-    same_kind = ModelFile::load(path).has(make_tag(kind));
+    same_kind = ModelFile::load(path).has(kind);
   } catch (const Error&) {
     same_kind = true;  // a damaged model of ours may be replaced
   }
   if (!same_kind)
-    throw Error(path.string() + ": exists and is another kind of facetrack model (no " + kind +
+    throw Error(path.string() + ": exists and is another kind of facetrack model (no " + tag_string(kind) +
                 " section); refusing to overwrite it");
 }
 

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "facetrack/core/error.hpp"
+#include "facetrack/core/section_tag.hpp"
 #include "facetrack/track/image_aligner.hpp"
 
 #include <CLI/CLI.hpp>
@@ -66,9 +67,9 @@ std::vector<NamedFile> avatar_inputs(const std::string& option, const std::files
 void check_outputs(const std::vector<NamedFile>& inputs, const std::vector<NamedFile>& outputs);
 
 // Refuses (with Error) to write over an existing file that is not a facetrack model, or that
-// is a model without the section `kind` (a face model where an animation prior would go, or
-// the reverse).
-void check_model_output(const std::filesystem::path& path, const char (&kind)[5]);
+// is a model without the section `kind` (a face model, ShapeModel::kSectionTag, where an
+// animation prior, AnimationPrior::kSectionTag, would go, or the reverse).
+void check_model_output(const std::filesystem::path& path, const SectionTag& kind);
 
 // `--NAME WORD` bound to an enum through `words`: the help's type lists the words, the default
 // shown is the word of `value`'s current setting, and a word not in the list is refused with the

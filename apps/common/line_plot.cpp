@@ -8,7 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "facetrack/core/error.hpp"
-#include "facetrack/core/model_file.hpp"
+#include "facetrack/core/output_file.hpp"
 
 namespace facetrack::apps {
 

@@ -5,7 +5,8 @@
 #include <random>
 
 #include "facetrack/core/error.hpp"
-#include "facetrack/core/model_file.hpp"
+#include "facetrack/core/interrupt_cleanup.hpp"
+#include "facetrack/core/output_file.hpp"
 
 namespace fs = std::filesystem;
 

@@ -4,7 +4,7 @@
 #include <cmath>
 #include <map>
 
-#include "facetrack/core/model_file.hpp"
+#include "facetrack/core/output_file.hpp"
 #include "facetrack/core/results_csv.hpp"
 
 namespace fs = std::filesystem;

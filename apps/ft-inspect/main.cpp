@@ -7,6 +7,7 @@
 #include "app_common.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/model_file.hpp"
+#include "facetrack/core/output_file.hpp"
 #include "facetrack/models/model_figures.hpp"
 #include "facetrack/models/shape_model.hpp"
 #include "facetrack/models/texture_model.hpp"
@@ -39,7 +40,7 @@ int main(int argc, char** argv) {
     std::printf("%s: facetrack model, format version %u\n", model_path.string().c_str(), ModelFile::kFormatVersion);
     for (const auto& s : file.sections())
       std::printf("  section %s v%u, %zu bytes\n", tag_string(s.tag).c_str(), s.version, s.payload.size());
-    if (file.has(make_tag("ANIM")) && !file.has(make_tag("SHAP"))) {
+    if (file.has(AnimationPrior::kSectionTag) && !file.has(ShapeModel::kSectionTag)) {
       const AnimationPrior prior = AnimationPrior::read(file);
       std::printf("animation prior: %d components, h = %d, %zu blendshapes\n%s\n", prior.num_components(),
                   prior.history(), prior.names().size(), prior.description().c_str());
@@ -49,7 +50,7 @@ int main(int argc, char** argv) {
     const ShapeModel shape = ShapeModel::read(file);
     std::printf("shape model: %d points, %d modes, %.1f%% of variance, %d training shapes\n", shape.num_points(),
                 shape.num_modes(), 100 * shape.variance_fraction(), shape.training_shapes());
-    if (file.has(make_tag("TXRG"))) {
+    if (file.has(TextureRegressor::kSectionTag)) {
       const TextureRegressor regressor = TextureRegressor::read(file);
       const TextureModel& frame = regressor.texture();
       std::printf("texture regressor: %d x %d frame, %d pixels, %d features (%s), %d landmarks, %d training fits\n",
@@ -57,7 +58,7 @@ int main(int argc, char** argv) {
                   regressor.num_features(), to_string(regressor.feature_options()).c_str(), regressor.num_points(),
                   regressor.training_fits());
     }
-    if (file.has(make_tag("TEXR"))) {
+    if (file.has(TextureModel::kSectionTag)) {
       const TextureModel texture = TextureModel::read(file);
       std::printf("texture model: %d x %d frame, %zu triangles, %d pixels, %d modes, %.1f%% of variance, %d images\n",
                   texture.warp().frame_size().width, texture.warp().frame_size().height,

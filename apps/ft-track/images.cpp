@@ -11,7 +11,7 @@
 #include "app_common.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/image.hpp"
-#include "facetrack/core/model_file.hpp"
+#include "facetrack/core/output_file.hpp"
 #include "facetrack/core/results_csv.hpp"
 #include "facetrack/track/drawing.hpp"
 #include "facetrack/track/face_model.hpp"

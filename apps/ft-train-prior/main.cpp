@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
     inputs.push_back({"--avatar-landmarks", landmark_file});
     for (const auto& file : csv_files) inputs.push_back({"--csv", file});
     apps::check_outputs(inputs, {{"--out", out}});
-    apps::check_model_output(out, "ANIM");
+    apps::check_model_output(out, AnimationPrior::kSectionTag);
     const Avatar avatar = load_avatar(avatar_path, landmark_file);
     std::vector<std::string> names;
     std::vector<int> columns;

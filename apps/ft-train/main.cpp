@@ -11,7 +11,6 @@
 #include "app_common.hpp"
 #include "facetrack/core/dataset.hpp"
 #include "facetrack/core/error.hpp"
-#include "facetrack/core/model_file.hpp"
 #include "facetrack/fit/texture_regressor_training.hpp"
 #include "facetrack/models/shape_model_training.hpp"
 #include "facetrack/models/texture_model_training.hpp"
@@ -176,7 +175,7 @@ int main(int argc, char** argv) {
                          {"--landmarks-3d", landmarks_3d},
                          {"--cascade", detector_options.frontal_cascade}},
                         {{"--out", out}});
-    apps::check_model_output(out, "SHAP");
+    apps::check_model_output(out, ShapeModel::kSectionTag);
     std::error_code ec;
     if (landmarks_3d_option->count() > 0 && !std::filesystem::is_regular_file(landmarks_3d, ec))
       throw Error(landmarks_3d.string() + ": --landmarks-3d: no such file");

@@ -1,7 +1,8 @@
 #pragma once
 // Everything facetrack offers, for programs that would rather not pick headers one by one. The
 // modules, in their dependency order (docs/architecture.md):
-//   core      geometry, landmarks, images, datasets, the model-file container, evaluation, CSVs
+//   core      geometry, landmarks, images, datasets, the model-file container, evaluation, CSVs,
+//             and safe file input and output
 //   models    the shape model, the piecewise-affine warp, the texture model and its regressor
 //   patches   the reference frames and the patch experts
 //   fit       the CLM / CLM+AAM fitter
@@ -15,7 +16,6 @@
 #include "facetrack/core/geometry.hpp"
 #include "facetrack/core/image.hpp"
 #include "facetrack/core/landmarks.hpp"
-#include "facetrack/core/model_file.hpp"
 #include "facetrack/core/results_csv.hpp"
 #include "facetrack/core/tracking_csv.hpp"
 

@@ -1,4 +1,5 @@
 facetrack_add_library(NAME facetrack_core
-  SOURCES check.cpp geometry.cpp landmarks.cpp image.cpp dataset.cpp model_file.cpp results_csv.cpp evaluation.cpp tracking_csv.cpp
+  SOURCES check.cpp error.cpp file_error.cpp input_file.cpp output_file.cpp interrupt_cleanup.cpp byte_io.cpp model_file.cpp
+          geometry.cpp landmarks.cpp image.cpp dataset.cpp evaluation.cpp csv.cpp results_csv.cpp tracking_csv.cpp
   PUBLIC_DEPS Eigen3::Eigen opencv_core
   PRIVATE_DEPS opencv_imgproc opencv_imgcodecs ZLIB::ZLIB)

@@ -2,12 +2,11 @@
 
 #include <algorithm>
 #include <array>
-#include <fstream>
 
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/image.hpp"
+#include "facetrack/core/input_file.hpp"
 #include "facetrack/core/landmarks.hpp"
-#include "facetrack/core/model_file.hpp"
 
 namespace fs = std::filesystem;
 
@@ -19,12 +18,9 @@ void DatasetOptions::validate() const {
 }
 
 std::vector<std::string> read_name_list(const fs::path& list_file) {
-  require_regular_file(list_file, "list file");
-  std::ifstream in(list_file);
-  if (!in) throw Error(list_file.string() + ": cannot open list file");
+  TextLines lines(list_file, "list file");
   std::vector<std::string> names;
-  std::string line;
-  while (std::getline(in, line)) {
+  for (std::string line; lines.next(line);) {
     const auto begin = line.find_first_not_of(" \t\r");
     if (begin == std::string::npos || line[begin] == '#') continue;
     const auto end = line.find_last_not_of(" \t\r");

@@ -8,7 +8,9 @@
 
 #include "facetrack/core/check.hpp"
 #include "facetrack/core/error.hpp"
-#include "facetrack/core/model_file.hpp"
+#include "facetrack/core/file_error.hpp"
+#include "facetrack/core/input_file.hpp"
+#include "facetrack/core/output_file.hpp"
 
 namespace facetrack {
 

@@ -1,15 +1,12 @@
 #include "facetrack/core/tracking_csv.hpp"
 
-#include <charconv>
+#include <array>
 #include <cmath>
-#include <fstream>
 #include <limits>
 #include <map>
-#include <random>
-#include <sstream>
 
 #include "facetrack/core/error.hpp"
-#include "facetrack/core/model_file.hpp"
+#include "facetrack/core/file_error.hpp"
 
 namespace fs = std::filesystem;
 
@@ -18,149 +15,220 @@ namespace facetrack {
 namespace {
 
 constexpr int kPoints = 68;
+constexpr int kPoseValues = 6;
 // No camera has a million pixels on a side: beyond that a landmark is a broken file.
 constexpr double kMaxPixelCoordinate = 1e6;
-const char* const kPoseColumns[6] = {"pose_Rx", "pose_Ry", "pose_Rz", "pose_scale", "pose_Tx", "pose_Ty"};
+const char* const kPoseColumns[kPoseValues] = {"pose_Rx", "pose_Ry", "pose_Rz", "pose_scale", "pose_Tx", "pose_Ty"};
 
-std::string trim(const std::string& text) {
-  const auto first = text.find_first_not_of(" \t\r");
-  if (first == std::string::npos) return {};
-  const auto last = text.find_last_not_of(" \t\r");
-  return text.substr(first, last - first + 1);
+std::string coordinate_column(int axis, int point) {
+  return std::string(1, axis == 0 ? 'x' : 'y') + "_" + std::to_string(point);
 }
 
-std::vector<std::string> split(const std::string& line) {
-  std::vector<std::string> fields;
-  std::size_t start = 0;
-  for (;;) {
-    const auto comma = line.find(',', start);
-    fields.push_back(trim(line.substr(start, comma == std::string::npos ? std::string::npos : comma - start)));
-    if (comma == std::string::npos) break;
-    start = comma + 1;
+// An optional number: empty when it is not finite (the reader takes an empty field as absent).
+void append_optional(std::string& row, double value, bool fixed, int precision) {
+  row += ",";
+  if (!std::isfinite(value)) return;
+  if (fixed)
+    append_fixed(row, value, precision);
+  else
+    append_general(row, value, precision);
+}
+
+// The landmarks, pose and coefficients of a successful frame, each after a comma.
+void append_success_fields(std::string& row, const FrameResult& frame) {
+  for (int axis = 0; axis < 2; ++axis) {
+    for (int i = 0; i < kPoints; ++i) {
+      row += ",";
+      append_fixed(row, frame.shape(i, axis), 3);
+    }
   }
-  return fields;
+  for (int k = 0; k < 3; ++k) append_optional(row, frame.rotation(k), true, 6);
+  append_optional(row, frame.scale, false, 8);
+  for (int k = 0; k < 2; ++k) append_optional(row, frame.translation(k), true, 3);
+  for (double c : frame.coefficients) append_optional(row, c, true, 6);
 }
 
-bool parse_number(const std::string& text, double& value) {
-  if (text.empty()) return false;
-  const char* begin = text.data();
-  if (*begin == '+') ++begin;
-  const auto [end, ec] = std::from_chars(begin, text.data() + text.size(), value);
-  return ec == std::errc() && end == text.data() + text.size() && std::isfinite(value);
+// Where a file's columns are: the 136 coordinates, the optional known columns (-1 when absent)
+// and the coefficient columns (every other one).
+struct Columns {
+  std::vector<std::string> names;
+  std::array<std::size_t, 2 * kPoints> xy{};
+  long frame = -1, timestamp = -1, success = -1, confidence = -1;
+  std::array<long, kPoseValues> pose{};
+  std::vector<std::size_t> coefficients;
+};
+
+Columns find_columns(std::vector<std::string> header, const CsvReader& at) {
+  Columns columns;
+  columns.names = std::move(header);
+  std::map<std::string, std::size_t> index;
+  for (std::size_t c = 0; c < columns.names.size(); ++c) {
+    if (columns.names[c].empty()) at.fail("empty column name in the header (column " + std::to_string(c + 1) + ")");
+    if (!index.emplace(columns.names[c], c).second) at.fail("column " + in_quotes(columns.names[c]) + " appears twice");
+  }
+  std::vector<bool> known(columns.names.size(), false);
+  const auto find = [&](const std::string& name) -> long {
+    const auto it = index.find(name);
+    if (it == index.end()) return -1;
+    known[it->second] = true;
+    return static_cast<long>(it->second);
+  };
+  for (int axis = 0; axis < 2; ++axis) {
+    for (int i = 0; i < kPoints; ++i) {
+      const long c = find(coordinate_column(axis, i));
+      if (c < 0)
+        at.fail("not a tracking CSV: no column " + coordinate_column(axis, i) + " (68 landmarks x_0..x_67, y_0..y_67)");
+      columns.xy[axis * kPoints + i] = static_cast<std::size_t>(c);
+    }
+  }
+  columns.frame = find("frame");
+  columns.timestamp = find("timestamp");
+  columns.success = find("success");
+  columns.confidence = find("confidence");
+  for (int k = 0; k < kPoseValues; ++k) columns.pose[k] = find(kPoseColumns[k]);
+  find("face_id");  // OpenFace-style CSVs carry one; it is not a coefficient
+  for (std::size_t c = 0; c < columns.names.size(); ++c)
+    if (!known[c]) columns.coefficients.push_back(c);
+  return columns;
 }
 
-// "%.*f" without the locale dependence of printf: from_chars/to_chars are locale-independent.
-void append_fixed(std::string& out, double value, int precision) {
-  char buffer[64];
-  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::fixed, precision);
-  out.append(buffer, result.ptr);
-}
-void append_general(std::string& out, double value, int precision) {
-  char buffer[64];
-  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::general, precision);
-  out.append(buffer, result.ptr);
+// The fields of one row, read by column.
+class RowReader {
+ public:
+  RowReader(const std::vector<std::string>& fields, const Columns& columns, const CsvReader& at)
+      : fields_(fields), columns_(columns), at_(at) {}
+
+  // False for an empty field (or an absent column); throws for a field that is not a number.
+  bool number(long column, double& value) const {
+    if (column < 0 || field(column).empty()) return false;
+    if (!parse_number(field(column), value)) fail(column, in_quotes(field(column)) + " is not a number");
+    return true;
+  }
+  const std::string& field(long column) const { return fields_[static_cast<std::size_t>(column)]; }
+  [[noreturn]] void fail(long column, const std::string& what) const {
+    at_.fail("column " + printable(columns_.names[static_cast<std::size_t>(column)], 40) + ": " + what);
+  }
+
+ private:
+  const std::vector<std::string>& fields_;
+  const Columns& columns_;
+  const CsvReader& at_;
+};
+
+void read_frame_fields(const RowReader& row, const Columns& columns, FrameResult& frame) {
+  double value = 0.0;
+  if (row.number(columns.frame, value)) {
+    if (value != std::floor(value) || value < 0 || value > std::numeric_limits<int>::max())
+      row.fail(columns.frame, in_quotes(row.field(columns.frame)) + " is not a frame index");
+    frame.frame = static_cast<int>(value);
+  }
+  if (row.number(columns.timestamp, frame.timestamp) && frame.timestamp < 0)
+    row.fail(columns.timestamp, in_quotes(row.field(columns.timestamp)) + " is negative");
+  frame.confidence = 1.0;
+  if (columns.confidence >= 0) {
+    frame.confidence = 0.0;
+    row.number(columns.confidence, frame.confidence);
+  }
+  if (columns.success >= 0) {
+    const std::string& success = row.field(columns.success);
+    if (success != "0" && success != "1") row.fail(columns.success, in_quotes(success) + " is not 0 or 1");
+    frame.success = success == "1";
+  } else {
+    frame.success = !row.field(static_cast<long>(columns.xy[0])).empty();
+  }
 }
 
-void check_name(const std::string& name) {
-  if (trim(name).empty()) throw Error("tracking CSV: empty coefficient column name");
-  if (name.find_first_of(",\"\r\n") != std::string::npos)
-    throw Error("tracking CSV: coefficient column name '" + name + "' contains a comma, quote or line break");
+void read_landmarks_and_pose(const RowReader& row, const Columns& columns, FrameResult& frame) {
+  frame.shape.resize(kPoints, 2);
+  for (int axis = 0; axis < 2; ++axis) {
+    for (int i = 0; i < kPoints; ++i) {
+      const long c = static_cast<long>(columns.xy[axis * kPoints + i]);
+      if (!row.number(c, frame.shape(i, axis))) row.fail(c, "empty on a success row");
+      if (!(std::abs(frame.shape(i, axis)) < kMaxPixelCoordinate))
+        row.fail(c, in_quotes(row.field(c)) + " is not a pixel coordinate");
+    }
+  }
+  double pose[kPoseValues] = {0, 0, 0, 0, 0, 0};
+  for (int k = 0; k < kPoseValues; ++k) row.number(columns.pose[k], pose[k]);
+  frame.rotation = Eigen::Vector3d(pose[0], pose[1], pose[2]);
+  frame.scale = pose[3];
+  frame.translation = Eigen::Vector2d(pose[4], pose[5]);
+}
+
+FrameResult read_frame(const std::vector<std::string>& fields, const Columns& columns, int row_index,
+                       const CsvReader& at) {
+  if (fields.size() != columns.names.size())
+    at.fail(std::to_string(fields.size()) + " fields, the header has " + std::to_string(columns.names.size()));
+  const RowReader row(fields, columns, at);
+  FrameResult frame;
+  frame.frame = row_index;
+  read_frame_fields(row, columns, frame);
+  if (frame.success) read_landmarks_and_pose(row, columns, frame);
+  frame.coefficients.resize(columns.coefficients.size(), std::numeric_limits<double>::quiet_NaN());
+  for (std::size_t k = 0; k < columns.coefficients.size(); ++k)
+    row.number(static_cast<long>(columns.coefficients[k]), frame.coefficients[k]);
+  return frame;
 }
 
 }  // namespace
 
 std::string tracking_csv_header(const std::vector<std::string>& coefficient_names) {
   std::string header = "frame,timestamp,success,confidence";
-  for (const char axis : {'x', 'y'})
-    for (int i = 0; i < kPoints; ++i) header += std::string(",") + axis + "_" + std::to_string(i);
+  for (int axis = 0; axis < 2; ++axis)
+    for (int i = 0; i < kPoints; ++i) header += "," + coordinate_column(axis, i);
   for (const char* name : kPoseColumns) header += std::string(",") + name;
-  for (const auto& name : coefficient_names) header += "," + name;
+  for (const auto& name : coefficient_names) header += "," + csv_field(name);
   return header;
 }
 
 // -------------------------------------------------------------------------------------------
 // Writer
 
-TrackingCsvWriter::TrackingCsvWriter(fs::path path, std::vector<std::string> coefficient_names)
-    : path_(std::move(path)), num_coefficients_(coefficient_names.size()) {
-  for (const auto& name : coefficient_names) check_name(name);
-  target_ = output_file(path_);
-  std::random_device entropy;
-  temporary_ = target_;
-  temporary_ += ".tmp-" + std::to_string(entropy());
-  file_ = std::fopen(temporary_.c_str(), "wb");
-  if (!file_) throw Error(path_.string() + ": cannot write (permission denied or read-only folder)");
-  register_temporary_file(temporary_);
-  const std::string header = tracking_csv_header(coefficient_names) + "\n";
-  std::fwrite(header.data(), 1, header.size(), file_);
+namespace {
+
+void check_coefficient_name(const std::string& name) {
+  if (name.find_first_not_of(" \t") == std::string::npos) throw Error("tracking CSV: empty coefficient column name");
+  if (name.find_first_of("\r\n") != std::string::npos)
+    throw Error("tracking CSV: coefficient column name " + in_quotes(name) + " contains a line break");
 }
 
-TrackingCsvWriter::~TrackingCsvWriter() {
-  if (file_) {
-    std::fclose(file_);
-    std::error_code ec;
-    fs::remove(temporary_, ec);
-  }
-  unregister_temporary_file(temporary_);
+// Checks the names before the output is created: a bad name leaves no file behind.
+fs::path checked(fs::path path, const std::vector<std::string>& coefficient_names) {
+  for (const auto& name : coefficient_names) check_coefficient_name(name);
+  return path;
+}
+
+}  // namespace
+
+TrackingCsvWriter::TrackingCsvWriter(fs::path path, std::vector<std::string> coefficient_names)
+    : writer_(checked(std::move(path), coefficient_names)), num_coefficients_(coefficient_names.size()) {
+  writer_.write_line(tracking_csv_header(coefficient_names));
 }
 
 void TrackingCsvWriter::write(const FrameResult& frame) {
-  if (!file_) throw Error(path_.string() + ": write after close");
+  const std::string where = path().string() + ": frame " + std::to_string(frame.frame) + ": ";
+  if (!(std::isfinite(frame.timestamp) && frame.timestamp >= 0))
+    throw Error(where + "the timestamp must be finite and >= 0");
   std::string row = std::to_string(frame.frame) + ",";
   append_fixed(row, frame.timestamp, 6);
-  row += frame.success ? ",1," : ",0,";
-  append_general(row, frame.confidence, 6);
+  row += frame.success ? ",1" : ",0";
+  append_optional(row, frame.confidence, false, 6);
   if (frame.success) {
-    if (frame.shape.rows() != kPoints || !frame.shape.allFinite())
-      throw Error(path_.string() + ": frame " + std::to_string(frame.frame) +
-                  ": a successful frame needs 68 finite landmarks");
+    if (frame.shape.rows() != kPoints || frame.shape.cols() != 2 || !frame.shape.allFinite())
+      throw Error(where + "a successful frame needs 68 finite landmarks");
     if (frame.coefficients.size() != num_coefficients_)
-      throw Error(path_.string() + ": frame " + std::to_string(frame.frame) + ": " +
-                  std::to_string(frame.coefficients.size()) + " coefficients for " + std::to_string(num_coefficients_) +
-                  " coefficient columns");
-    for (int axis = 0; axis < 2; ++axis) {
-      for (int i = 0; i < kPoints; ++i) {
-        row += ",";
-        append_fixed(row, frame.shape(i, axis), 3);
-      }
-    }
-    for (int k = 0; k < 3; ++k) {
-      row += ",";
-      append_fixed(row, frame.rotation(k), 6);
-    }
-    row += ",";
-    append_general(row, frame.scale, 8);
-    for (int k = 0; k < 2; ++k) {
-      row += ",";
-      append_fixed(row, frame.translation(k), 3);
-    }
-    for (double c : frame.coefficients) {
-      row += ",";
-      if (std::isfinite(c)) append_fixed(row, c, 6);
-    }
+      throw Error(where + std::to_string(frame.coefficients.size()) + " coefficients for " +
+                  std::to_string(num_coefficients_) + " coefficient columns");
+    append_success_fields(row, frame);
   } else {
     // A failed frame has no landmarks, pose or coefficients: empty fields keep the columns.
-    row.append(2 * kPoints + 6 + num_coefficients_, ',');
+    row.append(2 * kPoints + kPoseValues + num_coefficients_, ',');
   }
-  row += "\n";
-  std::fwrite(row.data(), 1, row.size(), file_);
+  writer_.write_line(row);
 }
 
 void TrackingCsvWriter::close() {
-  if (!file_) return;
-  const bool ok = std::fflush(file_) == 0 && !std::ferror(file_);
-  const bool closed = std::fclose(file_) == 0;
-  file_ = nullptr;
-  std::error_code ec;
-  if (!ok || !closed) {
-    fs::remove(temporary_, ec);
-    throw Error(path_.string() + ": write failed (disk full?)");
-  }
-  fs::rename(temporary_, target_, ec);
-  if (ec) {
-    fs::remove(temporary_, ec);
-    throw Error(path_.string() + ": cannot replace file: " + ec.message());
-  }
+  writer_.close();
 }
 
 void write_tracking_csv(const fs::path& path, const TrackingCsv& csv) {
@@ -173,133 +241,15 @@ void write_tracking_csv(const fs::path& path, const TrackingCsv& csv) {
 // Reader
 
 TrackingCsv read_tracking_csv(const fs::path& path) {
-  require_regular_file(path, "tracking CSV");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw_file_error(path, 0, "cannot open tracking CSV");
-
-  std::string line;
-  std::size_t line_number = 0;
-  std::vector<std::string> header;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (!trim(line).empty()) {
-      header = split(line);
-      break;
-    }
-  }
-  if (header.empty()) throw_file_error(path, 0, "empty file (no header line)");
-  const std::size_t header_line = line_number;
-
-  std::map<std::string, std::size_t> column;
-  for (std::size_t c = 0; c < header.size(); ++c) {
-    if (header[c].empty())
-      throw_file_error(path, header_line, "empty column name in the header (column " + std::to_string(c + 1) + ")");
-    if (!column.emplace(header[c], c).second)
-      throw_file_error(path, header_line, "column '" + header[c] + "' appears twice");
-  }
-  auto find = [&](const std::string& name) -> long {
-    const auto it = column.find(name);
-    return it == column.end() ? -1 : static_cast<long>(it->second);
-  };
-  std::vector<std::size_t> xy(2 * kPoints);
-  std::vector<bool> known(header.size(), false);
-  for (int axis = 0; axis < 2; ++axis) {
-    for (int i = 0; i < kPoints; ++i) {
-      const std::string name = std::string(1, axis == 0 ? 'x' : 'y') + "_" + std::to_string(i);
-      const long c = find(name);
-      if (c < 0)
-        throw_file_error(path, header_line,
-                         "not a tracking CSV: no column " + name + " (68 landmarks x_0..x_67, y_0..y_67)");
-      xy[axis * kPoints + i] = static_cast<std::size_t>(c);
-      known[static_cast<std::size_t>(c)] = true;
-    }
-  }
-  const long frame_col = find("frame"), time_col = find("timestamp"), success_col = find("success"),
-             confidence_col = find("confidence");
-  long pose_col[6];
-  for (int k = 0; k < 6; ++k) pose_col[k] = find(kPoseColumns[k]);
-  for (long c : {frame_col, time_col, success_col, confidence_col}) {
-    if (c >= 0) known[static_cast<std::size_t>(c)] = true;
-  }
-  for (long c : pose_col) {
-    if (c >= 0) known[static_cast<std::size_t>(c)] = true;
-  }
-  // OpenFace-style CSVs also carry a face_id; it is not a coefficient.
-  if (find("face_id") >= 0) known[static_cast<std::size_t>(find("face_id"))] = true;
+  CsvReader reader(path, "tracking CSV");
+  std::vector<std::string> fields;
+  if (!reader.next(fields)) throw_file_error(path, 0, "empty file (no header line)");
+  const Columns columns = find_columns(std::move(fields), reader);
 
   TrackingCsv csv;
-  std::vector<std::size_t> coefficient_cols;
-  for (std::size_t c = 0; c < header.size(); ++c) {
-    if (!known[c]) {
-      csv.coefficient_names.push_back(header[c]);
-      coefficient_cols.push_back(c);
-    }
-  }
-
-  int row_index = 0;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (trim(line).empty()) continue;
-    const std::vector<std::string> fields = split(line);
-    if (fields.size() != header.size())
-      throw_file_error(path, line_number,
-                       std::to_string(fields.size()) + " fields, the header has " + std::to_string(header.size()));
-    auto number = [&](std::size_t c, double& value) {
-      if (fields[c].empty()) return false;
-      if (!parse_number(fields[c], value))
-        throw_file_error(path, line_number, "column " + header[c] + ": '" + fields[c] + "' is not a number");
-      return true;
-    };
-    FrameResult frame;
-    double value = 0.0;
-    frame.frame = row_index;
-    if (frame_col >= 0 && number(static_cast<std::size_t>(frame_col), value)) {
-      if (value != std::floor(value) || value < 0 || value > std::numeric_limits<int>::max())
-        throw_file_error(path, line_number,
-                         "column frame: '" + fields[static_cast<std::size_t>(frame_col)] + "' is not a frame index");
-      frame.frame = static_cast<int>(value);
-    }
-    if (time_col >= 0 && number(static_cast<std::size_t>(time_col), frame.timestamp) && frame.timestamp < 0)
-      throw_file_error(path, line_number,
-                       "column timestamp: '" + fields[static_cast<std::size_t>(time_col)] + "' is negative");
-    if (confidence_col >= 0)
-      number(static_cast<std::size_t>(confidence_col), frame.confidence);
-    else
-      frame.confidence = 1.0;
-
-    const bool has_landmarks = !fields[xy[0]].empty();
-    if (success_col >= 0) {
-      const std::string& s = fields[static_cast<std::size_t>(success_col)];
-      if (s != "0" && s != "1") throw_file_error(path, line_number, "column success: '" + s + "' is not 0 or 1");
-      frame.success = s == "1";
-    } else {
-      frame.success = has_landmarks;
-    }
-    if (frame.success) {
-      frame.shape.resize(kPoints, 2);
-      for (int axis = 0; axis < 2; ++axis) {
-        for (int i = 0; i < kPoints; ++i) {
-          const std::size_t c = xy[axis * kPoints + i];
-          if (!number(c, frame.shape(i, axis)))
-            throw_file_error(path, line_number, "column " + header[c] + ": empty on a success row");
-          if (!(std::abs(frame.shape(i, axis)) < kMaxPixelCoordinate))
-            throw_file_error(path, line_number,
-                             "column " + header[c] + ": '" + fields[c] + "' is not a pixel coordinate");
-        }
-      }
-      double pose[6] = {0, 0, 0, 0, 0, 0};
-      for (int k = 0; k < 6; ++k) {
-        if (pose_col[k] >= 0) number(static_cast<std::size_t>(pose_col[k]), pose[k]);
-      }
-      frame.rotation = Eigen::Vector3d(pose[0], pose[1], pose[2]);
-      frame.scale = pose[3];
-      frame.translation = Eigen::Vector2d(pose[4], pose[5]);
-    }
-    frame.coefficients.resize(coefficient_cols.size(), std::numeric_limits<double>::quiet_NaN());
-    for (std::size_t k = 0; k < coefficient_cols.size(); ++k) number(coefficient_cols[k], frame.coefficients[k]);
-    csv.frames.push_back(std::move(frame));
-    ++row_index;
-  }
+  for (const std::size_t c : columns.coefficients) csv.coefficient_names.push_back(columns.names[c]);
+  for (int row_index = 0; reader.next(fields); ++row_index)
+    csv.frames.push_back(read_frame(fields, columns, row_index, reader));
   return csv;
 }
 

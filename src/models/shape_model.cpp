@@ -10,9 +10,7 @@
 
 namespace facetrack {
 
-namespace {
-const SectionTag kShapeTag = make_tag("SHAP");
-}
+namespace {}
 
 ShapeModel::ShapeModel(Eigen::VectorXd mean, Eigen::MatrixXd basis, Eigen::VectorXd eigenvalues,
                        double variance_fraction, int training_shapes)
@@ -81,11 +79,11 @@ void ShapeModel::write(ModelFile& file) const {
   out.matrix_f64(eigenvalues_);
   out.f64(variance_fraction_);
   out.i32(training_shapes_);
-  file.add(kShapeTag, kSectionVersion, out);
+  file.add(kSectionTag, kSectionVersion, out);
 }
 
 ShapeModel ShapeModel::read(const ModelFile& file) {
-  ByteReader in = file.reader(kShapeTag, kSectionVersion);
+  ByteReader in = file.reader(kSectionTag, kSectionVersion);
   Eigen::MatrixXd mean = in.matrix_f64();
   Eigen::MatrixXd basis = in.matrix_f64();
   Eigen::MatrixXd eigenvalues = in.matrix_f64();

@@ -70,7 +70,7 @@ cv::Mat TextureModel::mask_image() const {
   return mask;
 }
 
-void TextureModel::write(ModelFile& file, const char (&tag)[5]) const {
+void TextureModel::write(ModelFile& file, const SectionTag& tag) const {
   ByteWriter out;
   out.i32(warp_.frame_size().width);
   out.i32(warp_.frame_size().height);
@@ -84,11 +84,11 @@ void TextureModel::write(ModelFile& file, const char (&tag)[5]) const {
   out.matrix_f32(eigenvalues_);
   out.f64(variance_fraction_);
   out.i32(training_images_);
-  file.add(make_tag(tag), kSectionVersion, out);
+  file.add(tag, kSectionVersion, out);
 }
 
-TextureModel TextureModel::read(const ModelFile& file, const char (&tag)[5]) {
-  ByteReader in = file.reader(make_tag(tag), kSectionVersion);
+TextureModel TextureModel::read(const ModelFile& file, const SectionTag& tag) {
+  ByteReader in = file.reader(tag, kSectionVersion);
   const int width = in.i32();
   const int height = in.i32();
   const Eigen::MatrixXd reference = in.matrix_f64();

@@ -11,7 +11,6 @@
 namespace facetrack {
 
 namespace {
-const SectionTag kTextureRegressorTag = make_tag("TXRG");
 // Far beyond any texture frame or markup, so that a corrupt size is refused before allocating.
 constexpr Eigen::Index kMaxPixels = 1'000'000;
 constexpr Eigen::Index kMaxPoints = 1000;
@@ -94,7 +93,7 @@ Shape2D TextureRegressor::predict(const Eigen::VectorXd& residual) const {
 }
 
 void TextureRegressor::write(ModelFile& file) const {
-  texture_.write(file, "TXRF");
+  texture_.write(file, kTextureFrameTag);
   ByteWriter out;
   out.i32(training_fits_);
   out.i32(features_.gradient_histograms ? 1 : 0);
@@ -103,17 +102,17 @@ void TextureRegressor::write(ModelFile& file) const {
   out.f64(features_.histogram_weight);
   out.matrix_f32(weights_);
   out.matrix_f32(residual_variance_);
-  file.add(kTextureRegressorTag, kSectionVersion, out);
+  file.add(kSectionTag, kSectionVersion, out);
 }
 
 TextureRegressor TextureRegressor::read(const ModelFile& file) {
-  TextureModel texture = TextureModel::read(file, "TXRF");
-  ByteReader in = file.reader(kTextureRegressorTag, kSectionVersion);
+  TextureModel texture = TextureModel::read(file, kTextureFrameTag);
+  ByteReader in = file.reader(kSectionTag, kSectionVersion);
   const int training_fits = in.i32();
   if (training_fits < 0) in.fail("corrupt (negative training count)");
   TextureFeatureOptions features;
   features.gradient_histograms = false;  // version 1: the intensities only
-  if (file.section(kTextureRegressorTag).version >= 2) {
+  if (file.section(kSectionTag).version >= 2) {
     const int histograms = in.i32();
     if (histograms != 0 && histograms != 1) in.fail("corrupt (bad feature choice)");
     features.gradient_histograms = histograms == 1;

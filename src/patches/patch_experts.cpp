@@ -72,8 +72,7 @@ ResponseMap PatchExperts::response(const std::vector<cv::Mat>& channels, int s, 
   return map;
 }
 
-void PatchExperts::write(ModelFile& file, const char (&tag)[5]) const {
-  const SectionTag section = make_tag(tag);
+void PatchExperts::write(ModelFile& file, const SectionTag& section) const {
   ByteWriter out;
   out.i32(patch_size_);
   out.i32(num_channels_);
@@ -101,10 +100,9 @@ void PatchExperts::write(ModelFile& file, const char (&tag)[5]) const {
   file.add(section, kSectionVersion, out);
 }
 
-PatchExperts PatchExperts::read(const ModelFile& file, const char (&tag)[5]) {
-  const SectionTag section = make_tag(tag);
+PatchExperts PatchExperts::read(const ModelFile& file, const SectionTag& section) {
   if (file.section(section).version < kSectionVersion)
-    throw Error(file.source() + ", section " + std::string(tag) + ": version " +
+    throw Error(file.source() + ", section " + tag_string(section) + ": version " +
                 std::to_string(file.section(section).version) +
                 " is from a development build of facetrack; retrain the model with ft-train");
   ByteReader in = file.reader(section, kSectionVersion);

@@ -12,7 +12,6 @@
 namespace facetrack {
 
 namespace {
-const SectionTag kPriorTag = make_tag("ANIM");
 constexpr double kLog2Pi = 1.8378770664093453;
 }  // namespace
 
@@ -155,11 +154,11 @@ void AnimationPrior::write(ModelFile& file) const {
     out.matrix_f64(covariances_[k]);
   }
   out.string(description_);
-  file.add(kPriorTag, kSectionVersion, out);
+  file.add(kSectionTag, kSectionVersion, out);
 }
 
 AnimationPrior AnimationPrior::read(const ModelFile& file) {
-  ByteReader in = file.reader(kPriorTag, kSectionVersion);
+  ByteReader in = file.reader(kSectionTag, kSectionVersion);
   const std::uint32_t count = in.u32();
   if (count == 0 || count > 10000) in.fail("corrupt (bad blendshape count)");
   std::vector<std::string> names;

@@ -6,7 +6,8 @@
 #include <sstream>
 
 #include "facetrack/core/error.hpp"
-#include "facetrack/core/model_file.hpp"
+#include "facetrack/core/file_error.hpp"
+#include "facetrack/core/input_file.hpp"
 
 namespace fs = std::filesystem;
 

@@ -7,7 +7,7 @@
 #include <sstream>
 
 #include "facetrack/core/error.hpp"
-#include "facetrack/core/model_file.hpp"
+#include "facetrack/core/output_file.hpp"
 #include "retarget/gltf_io.hpp"
 
 namespace fs = std::filesystem;

@@ -9,8 +9,8 @@
 #include <sstream>
 
 #include "facetrack/core/error.hpp"
+#include "facetrack/core/input_file.hpp"
 #include "facetrack/core/landmarks.hpp"
-#include "facetrack/core/model_file.hpp"
 
 namespace fs = std::filesystem;
 

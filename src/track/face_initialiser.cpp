@@ -11,8 +11,6 @@
 namespace facetrack {
 
 namespace {
-const SectionTag kInitTag = make_tag("INIT");
-
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
   std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
@@ -132,11 +130,11 @@ void FaceInitialiser::write(ModelFile& file) const {
     out.i32(p->samples);
   }
   out.f64(detection_rate_);
-  file.add(kInitTag, kSectionVersion, out);
+  file.add(kSectionTag, kSectionVersion, out);
 }
 
 FaceInitialiser FaceInitialiser::read(const ModelFile& file) {
-  ByteReader in = file.reader(kInitTag, kSectionVersion);
+  ByteReader in = file.reader(kSectionTag, kSectionVersion);
   BoxPlacement placements[2];
   for (auto& p : placements) {
     p.scale_per_width = in.f64();

@@ -19,23 +19,23 @@ FaceModel FaceModel::load(const fs::path& path) {
   model.shape = ShapeModel::read(file);
   model.patches = PatchExperts::read(file);
   model.initialiser = FaceInitialiser::read(file);
-  if (file.has(make_tag("TEXR"))) model.texture = TextureModel::read(file);
-  if (file.has(make_tag("PTVP")) != file.has(make_tag("PTVN")))
+  if (file.has(TextureModel::kSectionTag)) model.texture = TextureModel::read(file);
+  if (file.has(ProfileViews::kPositiveYawTag) != file.has(ProfileViews::kNegativeYawTag))
     throw Error(path.string() + ": corrupt model (only one of the two profile views)");
-  if (file.has(make_tag("PTVP"))) {
-    model.profiles.positive_yaw = PatchExperts::read(file, "PTVP");
-    model.profiles.negative_yaw = PatchExperts::read(file, "PTVN");
+  if (file.has(ProfileViews::kPositiveYawTag)) {
+    model.profiles.positive_yaw = PatchExperts::read(file, ProfileViews::kPositiveYawTag);
+    model.profiles.negative_yaw = PatchExperts::read(file, ProfileViews::kNegativeYawTag);
     for (const PatchExperts* view : {&model.profiles.positive_yaw, &model.profiles.negative_yaw})
       if (view->num_landmarks() != model.shape.num_points())
         throw Error(path.string() + ": corrupt model (a profile view and the shape model disagree on the landmarks)");
   }
-  if (file.has(make_tag("SREG"))) {
+  if (file.has(StartRegressor::kSectionTag)) {
     model.start_regressor = StartRegressor::read(file);
     if (model.start_regressor.num_points() != model.shape.num_points() ||
         model.start_regressor.shape_modes() > model.shape.num_modes())
       throw Error(path.string() + ": corrupt model (start regressor and shape model disagree)");
   }
-  if (file.has(make_tag("TXRG"))) {
+  if (file.has(TextureRegressor::kSectionTag)) {
     model.texture_regressor = TextureRegressor::read(file);
     if (model.texture_regressor.num_points() != model.shape.num_points())
       throw Error(path.string() + ": corrupt model (texture regressor and shape model disagree on the landmarks)");
@@ -54,8 +54,8 @@ void FaceModel::save(const fs::path& path) const {
   if (!texture_regressor.empty()) texture_regressor.write(file);
   patches.write(file);
   if (!profiles.empty()) {
-    profiles.positive_yaw.write(file, "PTVP");
-    profiles.negative_yaw.write(file, "PTVN");
+    profiles.positive_yaw.write(file, ProfileViews::kPositiveYawTag);
+    profiles.negative_yaw.write(file, ProfileViews::kNegativeYawTag);
   }
   initialiser.write(file);
   if (!start_regressor.empty()) start_regressor.write(file);

@@ -7,8 +7,8 @@
 #include <sstream>
 
 #include "facetrack/core/error.hpp"
+#include "facetrack/core/input_file.hpp"
 #include "facetrack/core/landmarks.hpp"
-#include "facetrack/core/model_file.hpp"
 
 namespace facetrack {
 

@@ -17,7 +17,6 @@
 namespace facetrack {
 
 namespace {
-const SectionTag kStartRegressorTag = make_tag("SREG");
 constexpr int kPoseOutputs = 4;  // a - 1, b, tx, ty of the correction similarity
 constexpr double kPi = 3.14159265358979323846;
 
@@ -347,11 +346,11 @@ void StartRegressor::write(ModelFile& file) const {
     out.f64(stage.model_to_crop.ty);
     out.matrix_f32(stage.weights);
   }
-  file.add(kStartRegressorTag, kSectionVersion, out);
+  file.add(kSectionTag, kSectionVersion, out);
 }
 
 StartRegressor StartRegressor::read(const ModelFile& file) {
-  ByteReader in = file.reader(kStartRegressorTag, kSectionVersion);
+  ByteReader in = file.reader(kSectionTag, kSectionVersion);
   const int num_points = in.i32();
   if (num_points < 2 || num_points > 1000) in.fail("corrupt (bad landmark count)");
   const int shape_modes = in.i32();

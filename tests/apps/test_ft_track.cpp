@@ -6,6 +6,7 @@
 #include "facetrack/core/model_file.hpp"
 #include "facetrack/core/results_csv.hpp"
 #include "facetrack/models/shape_model.hpp"
+#include "facetrack/track/profile_views.hpp"
 #include "run_tool.hpp"
 #include "test_data.hpp"
 
@@ -31,8 +32,8 @@ const std::filesystem::path* small_model() {
     if (landmarks) {
       CHECK_THAT(r.output, Catch::Contains("profile views: yaw beyond"));
       const ModelFile file = ModelFile::load(dir / "m.ftm");
-      CHECK(file.has(make_tag("PTVP")));
-      CHECK(file.has(make_tag("PTVN")));
+      CHECK(file.has(ProfileViews::kPositiveYawTag));
+      CHECK(file.has(ProfileViews::kNegativeYawTag));
     }
     return true;
   }();

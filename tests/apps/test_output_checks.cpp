@@ -9,6 +9,8 @@
 #include "app_common.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/model_file.hpp"
+#include "facetrack/models/shape_model.hpp"
+#include "facetrack/retarget/animation_prior.hpp"
 #include "test_data.hpp"
 
 using namespace facetrack;
@@ -40,16 +42,17 @@ TEST_CASE("check_outputs: an output may not be an input or another output, by an
 
 TEST_CASE("check_model_output: only a model of the same kind, or a new file, may be written") {
   TempDir dir;
-  CHECK_NOTHROW(apps::check_model_output(dir / "new.ftm", "SHAP"));
+  CHECK_NOTHROW(apps::check_model_output(dir / "new.ftm", ShapeModel::kSectionTag));
   std::ofstream(dir / "notes.txt") << "mine";
-  CHECK_THROWS_WITH(apps::check_model_output(dir / "notes.txt", "SHAP"), Catch::Contains("not a facetrack model"));
+  CHECK_THROWS_WITH(apps::check_model_output(dir / "notes.txt", ShapeModel::kSectionTag),
+                    Catch::Contains("not a facetrack model"));
   ModelFile prior;
   ByteWriter payload;
   payload.i32(1);
-  prior.add(make_tag("ANIM"), 1, payload);
+  prior.add(AnimationPrior::kSectionTag, 1, payload);
   prior.save(dir / "prior.ftm");
-  CHECK_NOTHROW(apps::check_model_output(dir / "prior.ftm", "ANIM"));
-  CHECK_THROWS_WITH(apps::check_model_output(dir / "prior.ftm", "SHAP"),
+  CHECK_NOTHROW(apps::check_model_output(dir / "prior.ftm", AnimationPrior::kSectionTag));
+  CHECK_THROWS_WITH(apps::check_model_output(dir / "prior.ftm", ShapeModel::kSectionTag),
                     Catch::Contains("another kind of facetrack model (no SHAP section)"));
 }
 

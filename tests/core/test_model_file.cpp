@@ -3,7 +3,9 @@
 #include <iterator>
 
 #include "facetrack/core/error.hpp"
+#include "facetrack/core/input_file.hpp"
 #include "facetrack/core/model_file.hpp"
+#include "facetrack/core/output_file.hpp"
 #include "test_data.hpp"
 
 using namespace facetrack;
@@ -127,6 +129,33 @@ TEST_CASE("ByteReader refuses reads past the end and leftovers") {
   ByteReader r4(more, "ctx");
   r4.u32();
   CHECK_THROWS_WITH(r4.expect_end(), Catch::Contains("unexpected bytes"));
+}
+
+// Issue 20: a section tag was printed raw, so a NUL in it cut the message short.
+TEST_CASE("a corrupt section tag is printed escaped, the whole message after it kept") {
+  TempDir dir;
+  std::string bytes(ModelFile::kMagic.begin(), ModelFile::kMagic.end());
+  bytes += std::string("\x01\0\0\0\x01\0\0\0", 8);           // format version 1, one section
+  bytes += std::string("\xb0\v\x12\0", 4);                   // the tag
+  bytes += std::string("\x01\0\0\0\x09\0\0\0\0\0\0\0", 12);  // version 1, 9 bytes claimed
+  bytes += std::string(4, '\0');                             // the CRC
+  std::ofstream(dir / "tag.ftm", std::ios::binary) << bytes;
+  CHECK_THROWS_WITH(
+      ModelFile::load(dir / "tag.ftm"),
+      Catch::EndsWith("tag.ftm: truncated model file (section \\xb0\\x0b\\x12\\x00 claims 9 bytes, 0 remain)"));
+}
+
+// A matrix whose two u32 sizes multiply past 2^64 (in bytes) is truncated, not a huge allocation.
+TEST_CASE("ByteReader refuses a matrix whose size overflows") {
+  ByteWriter w;
+  w.u32(1u << 31);
+  w.u32(1u << 31);
+  w.f64(1.0);
+  const auto bytes = w.bytes();
+  ByteReader f64(bytes, "ctx");
+  CHECK_THROWS_WITH(f64.matrix_f64(), Catch::Contains("ctx: truncated (a matrix exceeds the section)"));
+  ByteReader f32(bytes, "ctx");
+  CHECK_THROWS_WITH(f32.matrix_f32(), Catch::Contains("ctx: truncated (a matrix exceeds the section)"));
 }
 
 TEST_CASE("saving over an existing file replaces it atomically") {

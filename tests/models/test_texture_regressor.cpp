@@ -177,7 +177,7 @@ TEST_CASE("texture regressor: round trip through a model file, and bad data refu
   // A file with the frame (or without) and a TXRG of the given sizes and cell size.
   const auto file_with = [&](bool with_frame, Eigen::Index weight_rows, Eigen::Index variances, int cell_size = 3) {
     ModelFile f;
-    if (with_frame) frame.write(f, "TXRF");
+    if (with_frame) frame.write(f, TextureRegressor::kTextureFrameTag);
     ByteWriter payload;
     payload.i32(1);
     payload.i32(1);
@@ -186,7 +186,7 @@ TEST_CASE("texture regressor: round trip through a model file, and bad data refu
     payload.f64(features.histogram_weight);
     payload.matrix_f32(Eigen::MatrixXf::Zero(weight_rows, 136));
     payload.matrix_f32(Eigen::MatrixXf::Ones(variances, 1));
-    f.add(make_tag("TXRG"), TextureRegressor::kSectionVersion, payload);
+    f.add(TextureRegressor::kSectionTag, TextureRegressor::kSectionVersion, payload);
     return f;
   };
   CHECK_NOTHROW(TextureRegressor::read(file_with(true, rows, 136)));
@@ -196,26 +196,26 @@ TEST_CASE("texture regressor: round trip through a model file, and bad data refu
   CHECK_THROWS_WITH(TextureRegressor::read(file_with(true, rows, 136, 0)), Catch::Contains("cell_size"));
   // Version 1, from before the features were stored, read the intensities only.
   ModelFile version_1;
-  frame.write(version_1, "TXRF");
+  frame.write(version_1, TextureRegressor::kTextureFrameTag);
   ByteWriter old_payload;
   old_payload.i32(7);
   old_payload.matrix_f32(Eigen::MatrixXf::Zero(frame.num_pixels() + 1, 136));
   old_payload.matrix_f32(Eigen::MatrixXf::Ones(136, 1));
-  version_1.add(make_tag("TXRG"), 1, old_payload);
+  version_1.add(TextureRegressor::kSectionTag, 1, old_payload);
   const TextureRegressor old = TextureRegressor::read(version_1);
   CHECK_FALSE(old.feature_options().gradient_histograms);
   CHECK(old.num_features() == frame.num_pixels());
   CHECK(old.training_fits() == 7);
   // A newer section version.
   ModelFile newer;
-  frame.write(newer, "TXRF");
+  frame.write(newer, TextureRegressor::kTextureFrameTag);
   ByteWriter short_payload;
   short_payload.i32(1);
-  newer.add(make_tag("TXRG"), TextureRegressor::kSectionVersion + 1, short_payload);
+  newer.add(TextureRegressor::kSectionTag, TextureRegressor::kSectionVersion + 1, short_payload);
   CHECK_THROWS_WITH(TextureRegressor::read(newer), Catch::Contains("newer"));
   // A truncated section.
   ModelFile truncated;
-  frame.write(truncated, "TXRF");
-  truncated.add(make_tag("TXRG"), TextureRegressor::kSectionVersion, short_payload);
+  frame.write(truncated, TextureRegressor::kTextureFrameTag);
+  truncated.add(TextureRegressor::kSectionTag, TextureRegressor::kSectionVersion, short_payload);
   CHECK_THROWS_AS(TextureRegressor::read(truncated), Error);
 }

@@ -91,10 +91,10 @@ TEST_CASE("animation prior: model file round trip, version check, corrupt sectio
   ModelFile newer;
   ByteWriter payload;
   payload.u32(1);
-  newer.add(make_tag("ANIM"), AnimationPrior::kSectionVersion + 1, payload);
+  newer.add(AnimationPrior::kSectionTag, AnimationPrior::kSectionVersion + 1, payload);
   CHECK_THROWS_WITH(AnimationPrior::read(newer), Catch::Contains("newer facetrack"));
   ModelFile truncated;
-  truncated.add(make_tag("ANIM"), AnimationPrior::kSectionVersion, payload);
+  truncated.add(AnimationPrior::kSectionTag, AnimationPrior::kSectionVersion, payload);
   CHECK_THROWS_WITH(AnimationPrior::read(truncated), Catch::Contains("section ANIM") && Catch::Contains("truncated"));
   CHECK_THROWS_WITH(AnimationPrior::read(ModelFile()), Catch::Contains("no ANIM section"));
 }

@@ -131,14 +131,14 @@ TEST_CASE("start regressor: round trip through a model file, and corrupt section
   ModelFile newer;
   ByteWriter payload;
   payload.i32(68);
-  newer.add(make_tag("SREG"), StartRegressor::kSectionVersion + 1, payload);
+  newer.add(StartRegressor::kSectionTag, StartRegressor::kSectionVersion + 1, payload);
   CHECK_THROWS_WITH(StartRegressor::read(newer), Catch::Contains("newer"));
   // A truncated section.
   ModelFile truncated;
   ByteWriter short_payload;
   short_payload.i32(68);
   short_payload.i32(6);
-  truncated.add(make_tag("SREG"), StartRegressor::kSectionVersion, short_payload);
+  truncated.add(StartRegressor::kSectionTag, StartRegressor::kSectionVersion, short_payload);
   CHECK_THROWS_AS(StartRegressor::read(truncated), Error);
 }
 

@@ -9,7 +9,10 @@ namespace facetrack {
 
 class Error : public std::runtime_error {
  public:
-  explicit Error(const std::string& message) : std::runtime_error(message) {}
+  // The message is kept one printable line: NUL bytes, line breaks, other control characters
+  // and bytes that are not UTF-8 (from a file's content quoted in it) are escaped as \xNN
+  // (printable() in file_error.hpp), so what() shows all of it.
+  explicit Error(const std::string& message);
 };
 
 }  // namespace facetrack

@@ -9,13 +9,15 @@
 // and each row holds one image: its path as given to the tool, 1 or 0, the tool's confidence,
 // then the 68 x and the 68 y coordinates as 0-based pixel centres (the convention of Shape2D).
 // All x before all y, so that a spreadsheet shows one coordinate per column group. A failed
-// image (success 0) has empty coordinate fields: "img.jpg,0,0,,,...". A file name containing a
-// comma or a quote is quoted as in RFC 4180 ("a,b.jpg", "say ""cheese"".jpg").
+// image (success 0) has empty coordinate fields: "img.jpg,0,0,,,...". Quoting, line ends and
+// numbers follow the CSV rule of csv.hpp: a file name containing a comma or a quote is quoted
+// ("a,b.jpg", "say ""cheese"".jpg").
 
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include "facetrack/core/csv.hpp"
 #include "facetrack/core/geometry.hpp"
 
 namespace facetrack {
@@ -35,14 +37,12 @@ std::string image_results_csv_header();
 // name with a line break (which no line-based reader could take back).
 void write_image_results_csv(const std::filesystem::path& path, const std::vector<ImageResult>& results);
 
-// Reads a file written by write_image_results_csv (blank lines are skipped, CRLF line ends are
-// accepted). Throws Error naming "file:line" and the problem: a missing or different header, a
-// wrong column count, a success value other than 0/1, a non-numeric value, an empty coordinate
-// on a success row or a coordinate on a failure row, an unterminated quote.
+// Reads a file written by write_image_results_csv (blank lines are skipped, any line end). Throws Error naming
+// "file:line" and the problem: a missing or different header, a wrong column count, a success value other than 0/1, a
+// non-numeric value, an empty coordinate on a success row or a coordinate on a failure row, an unterminated quote.
 std::vector<ImageResult> read_image_results_csv(const std::filesystem::path& path);
 
-// One CSV field: `text` as is, or quoted (with inner quotes doubled) when it contains a comma
-// or a quote. For other CSV files that name images, e.g. ft-eval's per-image report.
-std::string csv_field(const std::string& text);
+// csv_field() (csv.hpp) quotes a file name for other CSV files that name images, e.g. ft-eval's
+// per-image report.
 
 }  // namespace facetrack

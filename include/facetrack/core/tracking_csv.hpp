@@ -18,17 +18,18 @@
 // - optional trailing columns: coefficients (e.g. blendshape weights), named in the header.
 // A failed frame (success 0) has empty landmark, pose and coefficient fields.
 //
-// The reader is lenient about what it does not need, so that a CSV from another tool works:
+// The file follows the CSV rule of csv.hpp (quoting, line ends, numbers in any locale). The
+// reader is lenient about what it does not need, so that a CSV from another tool works:
 // columns are found by name (spaces around names and values are ignored), only x_0..y_67 are
 // required, missing frame/timestamp/success/confidence/pose columns take defaults, and every
 // other column is read as a coefficient column.
 
 #include <Eigen/Core>
-#include <cstdio>
 #include <filesystem>
 #include <string>
 #include <vector>
 
+#include "facetrack/core/csv.hpp"
 #include "facetrack/core/geometry.hpp"
 
 namespace facetrack {
@@ -56,40 +57,36 @@ struct TrackingCsv {
 std::string tracking_csv_header(const std::vector<std::string>& coefficient_names = {});
 
 // Writes a tracking CSV row by row (a long video need not be held in memory) to a temporary
-// file beside `path`, and renames it to `path` on close(): a crash or an exception never leaves a
-// truncated CSV or clobbers an existing one. Destroying an unclosed writer removes the
-// temporary file.
+// file beside `path`, and renames it to `path` on close() (CsvWriter): a crash or an exception
+// never leaves a truncated CSV or clobbers an existing one. Destroying an unclosed writer
+// removes the temporary file.
 class TrackingCsvWriter {
  public:
   // Throws Error when the folder does not exist or the file cannot be created, or when a
-  // coefficient name is empty or contains a comma, a quote or a line break.
+  // coefficient name is empty or contains a line break (other names are quoted as needed).
   TrackingCsvWriter(std::filesystem::path path, std::vector<std::string> coefficient_names = {});
-  ~TrackingCsvWriter();
-  TrackingCsvWriter(const TrackingCsvWriter&) = delete;
-  TrackingCsvWriter& operator=(const TrackingCsvWriter&) = delete;
 
   // Throws Error for a successful frame whose shape is not 68 x 2 or not finite, or whose
-  // coefficient count differs from the header's (a failed frame's shape and coefficients are
-  // not written).
+  // coefficient count differs from the header's, and for a timestamp that is not finite and
+  // >= 0 (a failed frame's shape and coefficients are not written). A non-finite confidence,
+  // pose value or coefficient is written as an empty field.
   void write(const FrameResult& frame);
   // Flushes and renames onto the final name. Throws Error when writing failed (disk full).
   void close();
-  const std::filesystem::path& path() const { return path_; }
+  const std::filesystem::path& path() const { return writer_.path(); }
 
  private:
-  std::filesystem::path path_;
-  std::filesystem::path target_;  // output_file(path_): what the rename replaces
-  std::filesystem::path temporary_;
+  CsvWriter writer_;
   std::size_t num_coefficients_ = 0;
-  std::FILE* file_ = nullptr;
 };
 
 // Writes all frames at once (through TrackingCsvWriter).
 void write_tracking_csv(const std::filesystem::path& path, const TrackingCsv& csv);
 
-// Reads a tracking CSV (blank lines skipped, CRLF accepted). Throws Error naming "file:line" and
+// Reads a tracking CSV (blank lines skipped, any line end). Throws Error naming "file:line" and
 // the problem: no header or no x_0..y_67 columns, a duplicated column, a wrong field count, a
-// non-numeric value, a success value other than 0/1, missing landmarks on a success row.
+// non-numeric value, a negative timestamp, a success value other than 0/1, missing landmarks on
+// a success row, a landmark beyond a million pixels.
 TrackingCsv read_tracking_csv(const std::filesystem::path& path);
 
 }  // namespace facetrack

@@ -10,6 +10,7 @@
 #include <cstdint>
 
 #include "facetrack/core/geometry.hpp"
+#include "facetrack/core/section_tag.hpp"
 
 namespace facetrack {
 
@@ -48,8 +49,9 @@ class ShapeModel {
 
   bool empty() const { return mean_.size() == 0; }
 
+  static constexpr SectionTag kSectionTag = make_tag("SHAP");
   static constexpr std::uint32_t kSectionVersion = 1;
-  void write(ModelFile& file) const;              // section "SHAP"
+  void write(ModelFile& file) const;              // section kSectionTag
   static ShapeModel read(const ModelFile& file);  // throws Error if missing or malformed
 
  private:

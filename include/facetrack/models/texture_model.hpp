@@ -11,6 +11,7 @@
 #include <opencv2/core.hpp>
 #include <vector>
 
+#include "facetrack/core/section_tag.hpp"
 #include "facetrack/models/piecewise_affine_warp.hpp"
 
 namespace facetrack {
@@ -48,11 +49,13 @@ class TextureModel {
   // 255 on the mask pixels of the frame.
   cv::Mat mask_image() const;
 
+  // The face model's texture; a texture regressor's own frame has the same layout under
+  // TextureRegressor::kTextureFrameTag.
+  static constexpr SectionTag kSectionTag = make_tag("TEXR");
   static constexpr std::uint32_t kSectionVersion = 1;
-  // Section "TEXR" (a texture regressor's own frame is stored as "TXRF").
-  void write(ModelFile& file, const char (&tag)[5] = "TEXR") const;
-  static TextureModel read(const ModelFile& file,
-                           const char (&tag)[5] = "TEXR");  // throws Error if missing or malformed
+  void write(ModelFile& file, const SectionTag& tag = kSectionTag) const;
+  // Throws Error if missing or malformed.
+  static TextureModel read(const ModelFile& file, const SectionTag& tag = kSectionTag);
 
  private:
   PiecewiseAffineWarp warp_;

@@ -32,6 +32,7 @@
 #include <string>
 
 #include "facetrack/core/geometry.hpp"
+#include "facetrack/core/section_tag.hpp"
 #include "facetrack/models/texture_model.hpp"
 
 namespace facetrack {
@@ -98,7 +99,10 @@ class TextureRegressor {
 
   // Version 2 stores the feature options; version 1 (intensities only) is still read.
   static constexpr std::uint32_t kSectionVersion = 2;
-  // Sections "TXRF" (the texture frame, laid out as TEXR) and "TXRG" (the regression).
+  // Two sections: the regression, and the texture frame it reads (laid out as
+  // TextureModel::kSectionTag, version 1).
+  static constexpr SectionTag kSectionTag = make_tag("TXRG");
+  static constexpr SectionTag kTextureFrameTag = make_tag("TXRF");
   void write(ModelFile& file) const;
   static TextureRegressor read(const ModelFile& file);  // throws Error if missing or malformed
 

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "facetrack/core/geometry.hpp"
+#include "facetrack/core/section_tag.hpp"
 #include "facetrack/patches/reference_frame.hpp"
 
 namespace facetrack {
@@ -76,11 +77,12 @@ class PatchExperts {
   // Version 2 added the feature channels; version 1 files (single channel, from before any
   // release) are refused with a request to retrain.
   static constexpr std::uint32_t kSectionVersion = 2;
-  // Section "PTCH" for the frontal experts; profile views use the same layout under their own
-  // tags ("PTVP", "PTVN": profile_views.hpp).
-  void write(ModelFile& file, const char (&tag)[5] = "PTCH") const;
+  // The frontal experts' section; profile views use the same layout under their own tags
+  // (ProfileViews::kPositiveYawTag and kNegativeYawTag, profile_views.hpp).
+  static constexpr SectionTag kSectionTag = make_tag("PTCH");
+  void write(ModelFile& file, const SectionTag& tag = kSectionTag) const;
   // Throws Error if missing or malformed.
-  static PatchExperts read(const ModelFile& file, const char (&tag)[5] = "PTCH");
+  static PatchExperts read(const ModelFile& file, const SectionTag& tag = kSectionTag);
 
  private:
   int patch_size_ = 0;

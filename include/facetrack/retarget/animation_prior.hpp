@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include "facetrack/core/section_tag.hpp"
+
 namespace facetrack {
 
 class ModelFile;
@@ -54,8 +56,9 @@ class AnimationPrior {
   };
   Quadratic majorizer(const Eigen::VectorXd& b0, const std::vector<Eigen::VectorXd>& previous) const;
 
+  static constexpr SectionTag kSectionTag = make_tag("ANIM");
   static constexpr std::uint32_t kSectionVersion = 1;
-  void write(ModelFile& file) const;                  // section "ANIM"
+  void write(ModelFile& file) const;                  // section kSectionTag
   static AnimationPrior read(const ModelFile& file);  // throws Error if missing or malformed
 
  private:

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "facetrack/core/dataset.hpp"
+#include "facetrack/core/section_tag.hpp"
 #include "facetrack/models/shape_model.hpp"
 #include "facetrack/track/face_detector.hpp"
 
@@ -41,8 +42,9 @@ class FaceInitialiser {
   double training_detection_rate() const { return detection_rate_; }
   bool empty() const { return frontal_.samples == 0; }
 
+  static constexpr SectionTag kSectionTag = make_tag("INIT");
   static constexpr std::uint32_t kSectionVersion = 1;
-  void write(ModelFile& file) const;                   // section "INIT"
+  void write(ModelFile& file) const;                   // section kSectionTag
   static FaceInitialiser read(const ModelFile& file);  // throws Error if missing or malformed
 
  private:

@@ -26,6 +26,10 @@ enum class FaceView { Frontal, PositiveYaw, NegativeYaw };
 const char* to_string(FaceView view);
 
 struct ProfileViews {
+  // The model file sections of the two views (laid out as PatchExperts::kSectionTag).
+  static constexpr SectionTag kPositiveYawTag = make_tag("PTVP");
+  static constexpr SectionTag kNegativeYawTag = make_tag("PTVN");
+
   PatchExperts positive_yaw;
   PatchExperts negative_yaw;
   // Faces per view that train_profile_views found (set by training, also when too few to train;

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "facetrack/core/dataset.hpp"
+#include "facetrack/core/section_tag.hpp"
 #include "facetrack/models/shape_model.hpp"
 
 namespace facetrack {
@@ -91,8 +92,9 @@ class StartRegressor {
                                   const ShapeModel& shape_model);
   static int feature_size(StartRegressorStage::Kind kind, int crop_size, int num_points);
 
+  static constexpr SectionTag kSectionTag = make_tag("SREG");
   static constexpr std::uint32_t kSectionVersion = 1;
-  void write(ModelFile& file) const;                  // section "SREG"
+  void write(ModelFile& file) const;                  // section kSectionTag
   static StartRegressor read(const ModelFile& file);  // throws Error if malformed
 
  private:

@@ -1,5 +1,4 @@
-// The tracking CSV (src/core/tracking_csv.cpp): its first reader is the retargeter, so its tests
-// live here.
+// The tracking CSV (src/core/tracking_csv.cpp): what ft-track writes and ft-retarget reads.
 
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -124,6 +123,29 @@ TEST_CASE("tracking CSV: malformed input names file:line") {
   std::ofstream(dir / "empty.csv") << "";
   CHECK_THROWS_WITH(read_tracking_csv(dir / "empty.csv"), Catch::Contains("empty.csv") && Catch::Contains("no header"));
   CHECK_THROWS_WITH(read_tracking_csv(dir / "nope.csv"), Catch::Contains("nope.csv: tracking CSV not found"));
+}
+
+// Issue 20: a field with a NUL byte cut the message short.
+TEST_CASE("tracking CSV: a field with a NUL or other control bytes is quoted escaped") {
+  TempDir dir;
+  std::ofstream(dir / "nul.csv", std::ios::binary)
+      << tracking_csv_header() << "\n0,0,1,1," << std::string("1\0\x1b[2J", 6) << std::string(135 + 6, ',') << "\n";
+  CHECK_THROWS_WITH(read_tracking_csv(dir / "nul.csv"),
+                    Catch::EndsWith("nul.csv:2: column x_0: '1\\x00\\x1b[2J' is not a number"));
+}
+
+TEST_CASE("tracking CSV: coefficient names that need quotes are quoted, and read back") {
+  TempDir dir;
+  TrackingCsv csv;
+  csv.coefficient_names = {"mouth,open", "say \"a\"", " padded"};
+  csv.frames.push_back(sample_frame(0, true));
+  write_tracking_csv(dir / "q.csv", csv);
+  CHECK_THAT(slurp(dir / "q.csv"), Catch::Contains(",pose_Ty,\"mouth,open\",\"say \"\"a\"\"\",\" padded\"\n"));
+  const TrackingCsv back = read_tracking_csv(dir / "q.csv");
+  CHECK(back.coefficient_names == csv.coefficient_names);
+  CHECK(back.frames.at(0).coefficients == csv.frames[0].coefficients);
+  CHECK_THROWS_WITH(TrackingCsvWriter(dir / "r.csv", {"two\nlines"}), Catch::Contains("line break"));
+  CHECK_FALSE(std::filesystem::exists(dir / "r.csv"));
 }
 
 TEST_CASE("tracking CSV: a foreign CSV with spaces, other columns and no pose") {

@@ -57,9 +57,7 @@ const Shape2D* TruthFolder::find(const std::string& stem) {
     std::error_code ec;
     std::optional<Shape2D> shape;
     if (fs::is_regular_file(path, ec)) {
-      shape = read_pts(path);
-      if (!(ibug68::inter_ocular_distance(*shape) > 0.0))
-        throw Error(path.string() + ": the outer eye corners (points 37 and 46) coincide, so the error has no scale");
+      shape = read_pts(path);  // refuses coinciding outer eye corners (the error's scale)
     }
     entry = cache_.emplace(stem, std::move(shape)).first;
   }

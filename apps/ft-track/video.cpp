@@ -147,7 +147,7 @@ int track_video(const VideoModeOptions& options) {
     if (!video.empty()) VideoFileWriter::check_name(video);
   // The input is opened first: a bad video is one line, before the model's.
   cv::VideoCapture capture = open_input(options);
-  const double fps = capture.get(cv::CAP_PROP_FPS) > 0 ? capture.get(cv::CAP_PROP_FPS) : 25.0;
+  const double fps = video_frame_rate(capture, options.camera >= 0 ? "camera" : options.video.string(), "ft-track");
   const int expected = static_cast<int>(capture.get(cv::CAP_PROP_FRAME_COUNT));
   // A neutral frame past the end would only be found missing after the whole video.
   const int last =
@@ -207,6 +207,8 @@ int track_video(const VideoModeOptions& options) {
     progress.update(frame, detail);
   }
   if (frame == 0) throw Error((options.camera >= 0 ? "camera" : options.video.string()) + ": no frames could be read");
+  if (options.camera < 0 && (options.max_frames == 0 || frame < options.max_frames))
+    warn_if_frames_missing(options.video, frame, expected, "ft-track");
   if (animation) animation->finish(csv);
   csv.close();
   if (overlay) overlay->close();

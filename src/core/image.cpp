@@ -8,6 +8,10 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstring>
+#include <fstream>
+#include <optional>
+#include <utility>
 
 namespace facetrack {
 
@@ -45,9 +49,60 @@ cv::Mat to_gray8(const cv::Mat& image) {
   return out;
 }
 
+namespace {
+
+void check_image_size(const std::filesystem::path& path, long width, long height) {
+  if (width > kMaxImageSide || height > kMaxImageSide)
+    throw Error(path.string() + ": the image is " + std::to_string(width) + " x " + std::to_string(height) +
+                " pixels, more than the limit of " + std::to_string(kMaxImageSide) + " on a side (scale it down)");
+}
+
+long big_endian(const unsigned char* p, int bytes) {
+  long value = 0;
+  for (int i = 0; i < bytes; ++i) value = value * 256 + p[i];
+  return value;
+}
+
+// The size a JPEG's frame header (SOFn) states, found by walking the segments from the start.
+std::optional<std::pair<long, long>> jpeg_size(std::istream& in) {
+  unsigned char segment[9];
+  in.seekg(2);  // past the SOI marker
+  for (int segments = 0; segments < 1000 && in.read(reinterpret_cast<char*>(segment), 4); ++segments) {
+    if (segment[0] != 0xff) return std::nullopt;
+    const int marker = segment[1];
+    const bool frame_header = marker >= 0xc0 && marker <= 0xcf && marker != 0xc4 && marker != 0xc8 && marker != 0xcc;
+    if (frame_header) {
+      if (!in.read(reinterpret_cast<char*>(segment + 4), 5)) return std::nullopt;
+      return std::make_pair(big_endian(segment + 7, 2), big_endian(segment + 5, 2));
+    }
+    in.seekg(big_endian(segment + 2, 2) - 2, std::ios::cur);  // the segment's length counts itself
+  }
+  return std::nullopt;
+}
+
+// The size a PNG's or a JPEG's header states, read without decoding the image; nullopt for other
+// formats and headers that do not parse (the decoder then says what is wrong).
+std::optional<std::pair<long, long>> header_size(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  unsigned char start[24] = {};
+  in.read(reinterpret_cast<char*>(start), sizeof start);
+  const std::streamsize got = in.gcount();
+  in.clear();
+  // PNG: the signature, then the IHDR chunk first: width and height big-endian at bytes 16, 20.
+  if (got == sizeof start && std::memcmp(start, "\x89PNG\r\n\x1a\n", 8) == 0 && std::memcmp(start + 12, "IHDR", 4) == 0)
+    return std::make_pair(big_endian(start + 16, 4), big_endian(start + 20, 4));
+  if (got >= 2 && start[0] == 0xff && start[1] == 0xd8) return jpeg_size(in);
+  return std::nullopt;
+}
+
+}  // namespace
+
 cv::Mat read_gray_image(const std::filesystem::path& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) throw Error(path.string() + ": image file not found");
+  // The size from the header first, so that a huge PNG or JPEG is refused before gigabytes are
+  // decoded; other formats are checked once decoded.
+  if (const auto size = header_size(path)) check_image_size(path, size->first, size->second);
   cv::Mat image;
   try {
     image = cv::imread(path.string(), cv::IMREAD_ANYDEPTH | cv::IMREAD_ANYCOLOR);
@@ -55,6 +110,7 @@ cv::Mat read_gray_image(const std::filesystem::path& path) {
     throw Error(path.string() + ": cannot decode image (" + e.msg + ")");
   }
   if (image.empty()) throw Error(path.string() + ": cannot decode image (unknown format or corrupt file)");
+  check_image_size(path, image.cols, image.rows);
   try {
     return to_gray8(image);
   } catch (const Error& e) {

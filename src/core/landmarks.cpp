@@ -1,12 +1,12 @@
 #include "facetrack/core/landmarks.hpp"
 
+#include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <iomanip>
 #include <opencv2/core.hpp>
-#include <sstream>
+#include <vector>
 
 #include "facetrack/core/check.hpp"
+#include "facetrack/core/csv.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/file_error.hpp"
 #include "facetrack/core/input_file.hpp"
@@ -48,93 +48,95 @@ double inter_ocular_distance(const Shape2D& shape) {
 
 namespace {
 
-// A line quoted in a message: at most 40 characters, anything unprintable as '?' (a binary file
-// given as a .pts must not put control characters on the terminal).
-std::string quoted_line(const std::string& line) {
-  std::string out = line.substr(0, 40);
-  for (char& c : out)
-    if (static_cast<unsigned char>(c) < 0x20 || static_cast<unsigned char>(c) >= 0x7f) c = '?';
-  return "'" + out + (line.size() > 40 ? "...'" : "'");
+// Tokens separated by spaces and tabs.
+std::vector<std::string> tokens_of(const std::string& line) {
+  std::vector<std::string> tokens;
+  std::size_t pos = 0;
+  while (pos < line.size()) {
+    const std::size_t start = line.find_first_not_of(" \t", pos);
+    if (start == std::string::npos) break;
+    pos = std::min(line.find_first_of(" \t", start), line.size());
+    tokens.push_back(line.substr(start, pos - start));
+  }
+  return tokens;
 }
 
-bool parse_double(const std::string& token, double& value) {
-  if (token.find_first_of("xX") != std::string::npos) return false;  // std::stod would read hex
-  try {
-    std::size_t used = 0;
-    value = std::stod(token, &used);
-    return used == token.size() && std::isfinite(value);
-  } catch (const std::exception&) {
-    return false;
+// The state of a .pts file being read: its header and the points so far.
+struct PtsReading {
+  std::vector<Eigen::Vector2d> points;
+  int declared_points = -1;
+  bool in_braces = false;
+  bool saw_close = false;
+};
+
+// One non-blank line of a .pts file.
+void read_pts_line(const std::vector<std::string>& tokens, const std::string& line, const TextLines& at,
+                   PtsReading& pts) {
+  const std::string& first = tokens[0];
+  if (pts.saw_close) at.fail("unexpected text after the closing '}'");
+  if (first == "version:") return;
+  if (first == "n_points:") {
+    double value = 0;
+    if (tokens.size() < 2 || !parse_number(tokens[1], value) || value < 0 || value > 1e6 || value != std::floor(value))
+      at.fail("n_points is not a whole number");
+    pts.declared_points = static_cast<int>(value);
+    return;
   }
+  if (first == "{" && tokens.size() == 1) {
+    pts.in_braces = true;
+    return;
+  }
+  if (first == "}" && tokens.size() == 1) {
+    if (!pts.in_braces) at.fail("'}' without '{'");
+    pts.saw_close = true;
+    return;
+  }
+  double x = 0, y = 0;
+  if (tokens.size() != 2) at.fail("expected two coordinates 'x y', got " + in_quotes(line));
+  if (!parse_number(tokens[0], x) || !parse_number(tokens[1], y))
+    at.fail("non-numeric coordinate in " + in_quotes(line));
+  pts.points.emplace_back(x - 1.0, y - 1.0);  // iBUG is 1-based
 }
 
 }  // namespace
 
 Shape2D read_pts(const std::filesystem::path& path, int expected_points) {
-  require_regular_file(path, "landmark file");
-  std::ifstream in(path);
-  if (!in) throw_file_error(path, 0, "cannot open landmark file");
-
-  std::vector<Eigen::Vector2d> points;
-  int declared_points = -1;
-  bool in_braces = false;
-  bool saw_close = false;
-  std::string line;
-  int line_number = 0;
-  while (std::getline(in, line)) {
-    ++line_number;
-    if (!line.empty() && line.back() == '\r') line.pop_back();
-    std::istringstream tokens(line);
-    std::string first;
-    if (!(tokens >> first)) continue;  // blank line
-    if (saw_close) throw_file_error(path, line_number, "unexpected text after the closing '}'");
-    if (first == "version:") continue;
-    if (first == "n_points:") {
-      std::string count;
-      double value = 0;
-      if (!(tokens >> count) || !parse_double(count, value) || value < 0 || value != int(value))
-        throw_file_error(path, line_number, "n_points is not a whole number");
-      declared_points = int(value);
-      continue;
-    }
-    if (first == "{") {
-      in_braces = true;
-      continue;
-    }
-    if (first == "}") {
-      if (!in_braces) throw_file_error(path, line_number, "'}' without '{'");
-      saw_close = true;
-      continue;
-    }
-    std::string second, extra;
-    double x = 0, y = 0;
-    if (!(tokens >> second) || (tokens >> extra))
-      throw_file_error(path, line_number, "expected two coordinates 'x y', got " + quoted_line(line));
-    if (!parse_double(first, x) || !parse_double(second, y))
-      throw_file_error(path, line_number, "non-numeric coordinate in " + quoted_line(line));
-    points.emplace_back(x - 1.0, y - 1.0);  // iBUG is 1-based
+  TextLines lines(path, "landmark file");
+  PtsReading pts;
+  for (std::string line; lines.next(line);) {
+    const std::vector<std::string> tokens = tokens_of(line);
+    if (!tokens.empty()) read_pts_line(tokens, line, lines, pts);
   }
-  if (in_braces && !saw_close) throw_file_error(path, line_number, "missing closing '}'");
-  if (declared_points >= 0 && declared_points != int(points.size()))
+  if (pts.in_braces && !pts.saw_close) lines.fail("missing closing '}'");
+  const std::size_t count = pts.points.size();
+  if (pts.declared_points >= 0 && static_cast<std::size_t>(pts.declared_points) != count)
     throw_file_error(path, 0,
-                     "header says n_points " + std::to_string(declared_points) + " but the file has " +
-                         std::to_string(points.size()) + " points");
-  if (expected_points > 0 && int(points.size()) != expected_points)
+                     "header says n_points " + std::to_string(pts.declared_points) + " but the file has " +
+                         std::to_string(count) + " points");
+  if (expected_points > 0 && count != static_cast<std::size_t>(expected_points))
     throw_file_error(path, 0,
-                     "expected " + std::to_string(expected_points) + " points, found " + std::to_string(points.size()));
-  if (points.empty()) throw_file_error(path, 0, "no points");
+                     "expected " + std::to_string(expected_points) + " points, found " + std::to_string(count));
+  if (count == 0) throw_file_error(path, 0, "no points");
 
-  Shape2D shape(points.size(), 2);
-  for (std::size_t i = 0; i < points.size(); ++i) shape.row(i) = points[i].transpose();
+  Shape2D shape(count, 2);
+  for (std::size_t i = 0; i < count; ++i) shape.row(i) = pts.points[i].transpose();
+  // Every error measure divides by the distance between the outer eye corners: a markup where
+  // they coincide is broken, and refused here for ft-train as it is for ft-eval.
+  if (expected_points == ibug68::kNumPoints && !(ibug68::inter_ocular_distance(shape) > 0.0))
+    throw_file_error(path, 0, "the outer eye corners (points 37 and 46) coincide");
   return shape;
 }
 
 void write_pts(const std::filesystem::path& path, const Shape2D& shape) {
-  std::ostringstream out;
-  out << "version: 1\nn_points: " << shape.rows() << "\n{\n" << std::setprecision(10);
-  for (int i = 0; i < shape.rows(); ++i) out << shape(i, 0) + 1.0 << " " << shape(i, 1) + 1.0 << "\n";
-  out << "}\n";
-  write_file_atomically(path, out.str());
+  std::string text = "version: 1\nn_points: " + std::to_string(shape.rows()) + "\n{\n";
+  for (int i = 0; i < shape.rows(); ++i) {
+    append_general(text, shape(i, 0) + 1.0, 10);
+    text += " ";
+    append_general(text, shape(i, 1) + 1.0, 10);
+    text += "\n";
+  }
+  text += "}\n";
+  write_file_atomically(path, text);
 }
 
 Shape2D mirror_shape(const Shape2D& shape, int image_width) {

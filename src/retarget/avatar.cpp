@@ -2,8 +2,7 @@
 
 #include <algorithm>
 #include <charconv>
-#include <fstream>
-#include <sstream>
+#include <cmath>
 
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/file_error.hpp"
@@ -37,58 +36,61 @@ struct ObjMesh {
   std::vector<MeshTriangle> triangles;
 };
 
-// Vertices ("v x y z") and faces ("f a b c ...", a/b/c forms and negative indices accepted,
-// polygons fanned); everything else (normals, UVs, groups, materials) is ignored.
-ObjMesh read_obj(const fs::path& path) {
-  require_regular_file(path, "OBJ file");
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw_file_error(path, 0, "cannot open OBJ file");
-  std::vector<double> coordinates;
-  std::vector<std::array<long, 2>> face_lines;  // (line number, first index into `corners`)
+// A face of an OBJ file: its line, and its corners (0-based vertex indices, not yet checked).
+struct ObjFace {
+  std::size_t line;
   std::vector<long> corners;
-  std::vector<std::size_t> face_sizes;
-  std::string line;
-  std::size_t number = 0;
-  while (std::getline(in, line)) {
-    ++number;
+};
+
+void read_vertex(std::string_view text, std::size_t& pos, const TextLines& at, std::vector<double>& coordinates) {
+  for (int k = 0; k < 3; ++k) {
+    double value = 0;
+    if (!parse(next_token(text, pos), value) || !std::isfinite(value)) at.fail("bad vertex (expected 'v x y z')");
+    coordinates.push_back(value);
+  }
+}
+
+ObjFace read_face(std::string_view text, std::size_t& pos, const TextLines& at, long vertices_so_far) {
+  ObjFace face{at.line_number(), {}};
+  for (std::string_view token = next_token(text, pos); !token.empty(); token = next_token(text, pos)) {
+    long index = 0;
+    if (!parse(token.substr(0, token.find('/')), index) || index == 0) at.fail("bad face index " + in_quotes(token));
+    // OBJ is 1-based; a negative index counts back from the last vertex read so far (a positive
+    // one is checked once all vertices are read).
+    if (index < 0 && index < -vertices_so_far)
+      at.fail("face index " + std::to_string(index) + " before the first vertex");
+    face.corners.push_back(index > 0 ? index - 1 : vertices_so_far + index);
+  }
+  if (face.corners.size() < 3) at.fail("a face needs at least 3 vertices");
+  return face;
+}
+
+// Vertices ("v x y z") and faces ("f a b c ...", a/b/c forms and negative indices accepted,
+// polygons of any size fanned); everything else (normals, UVs, groups, materials) is ignored.
+ObjMesh read_obj(const fs::path& path) {
+  TextLines lines(path, "OBJ file");
+  std::vector<double> coordinates;
+  std::vector<ObjFace> faces;
+  for (std::string line; lines.next(line);) {
     std::size_t pos = 0;
     const std::string_view text(line);
     const std::string_view kind = next_token(text, pos);
-    if (kind == "v") {
-      for (int k = 0; k < 3; ++k) {
-        double value = 0;
-        if (!parse(next_token(text, pos), value)) throw_file_error(path, number, "bad vertex (expected 'v x y z')");
-        coordinates.push_back(value);
-      }
-    } else if (kind == "f") {
-      const std::size_t first = corners.size();
-      for (std::string_view token = next_token(text, pos); !token.empty(); token = next_token(text, pos)) {
-        long index = 0;
-        if (!parse(token.substr(0, token.find('/')), index) || index == 0)
-          throw_file_error(path, number, "bad face index '" + std::string(token) + "'");
-        corners.push_back(index);
-      }
-      if (corners.size() - first < 3) throw_file_error(path, number, "a face needs at least 3 vertices");
-      face_lines.push_back({static_cast<long>(number), static_cast<long>(first)});
-      face_sizes.push_back(corners.size() - first);
-    }
+    if (kind == "v") read_vertex(text, pos, lines, coordinates);
+    if (kind == "f") faces.push_back(read_face(text, pos, lines, static_cast<long>(coordinates.size() / 3)));
   }
   ObjMesh mesh;
   const long count = static_cast<long>(coordinates.size() / 3);
   if (count == 0) throw_file_error(path, 0, "no vertices");
+  check_avatar_size(path, count, 0);
   mesh.vertices = Eigen::Map<const Points3D>(coordinates.data(), count, 3);
-  for (std::size_t f = 0; f < face_sizes.size(); ++f) {
-    int index[64];
-    const std::size_t n = std::min<std::size_t>(face_sizes[f], 64);
-    for (std::size_t k = 0; k < n; ++k) {
-      const long raw = corners[static_cast<std::size_t>(face_lines[f][1]) + k];
-      const long i = raw > 0 ? raw - 1 : count + raw;  // OBJ is 1-based; negative counts back
-      if (i < 0 || i >= count)
-        throw_file_error(path, static_cast<std::size_t>(face_lines[f][0]),
-                         "face index " + std::to_string(raw) + " outside the " + std::to_string(count) + " vertices");
-      index[k] = static_cast<int>(i);
-    }
-    for (std::size_t k = 1; k + 1 < n; ++k) mesh.triangles.push_back({index[0], index[k], index[k + 1]});
+  for (const ObjFace& face : faces) {
+    for (const long i : face.corners)
+      if (i >= count)
+        throw_file_error(path, face.line,
+                         "face index " + std::to_string(i + 1) + " outside the " + std::to_string(count) + " vertices");
+    for (std::size_t k = 1; k + 1 < face.corners.size(); ++k)
+      mesh.triangles.push_back({static_cast<int>(face.corners[0]), static_cast<int>(face.corners[k]),
+                                static_cast<int>(face.corners[k + 1])});
   }
   return mesh;
 }
@@ -175,29 +177,35 @@ Points3D Avatar::landmark_delta(int j) const {
 }
 
 std::vector<int> read_landmark_indices(const fs::path& path, int num_vertices) {
-  require_regular_file(path, "landmark vertex file");
-  std::ifstream in(path);
-  if (!in) throw_file_error(path, 0, "cannot open landmark vertex file");
+  TextLines lines(path, "landmark vertex file");
   std::vector<int> indices;
-  std::string line;
-  std::size_t number = 0;
-  while (std::getline(in, line)) {
-    ++number;
+  for (std::string line; lines.next(line);) {
     const std::string_view text = std::string_view(line).substr(0, line.find('#'));
     std::size_t pos = 0;
     for (std::string_view token = next_token(text, pos); !token.empty(); token = next_token(text, pos)) {
       long value = 0;
-      if (!parse(token, value)) throw_file_error(path, number, "'" + std::string(token) + "' is not a vertex index");
+      if (!parse(token, value)) lines.fail(in_quotes(token) + " is not a vertex index");
       if (value < 0 || value >= num_vertices)
-        throw_file_error(path, number,
-                         "vertex index " + std::to_string(value) + " outside the mesh's " +
-                             std::to_string(num_vertices) + " vertices");
+        lines.fail("vertex index " + std::to_string(value) + " outside the mesh's " + std::to_string(num_vertices) +
+                   " vertices");
       indices.push_back(static_cast<int>(value));
+      if (indices.size() > 68) lines.fail("more than 68 landmark vertex indices (iBUG order)");
     }
   }
   if (indices.size() != 68)
     throw_file_error(path, 0, std::to_string(indices.size()) + " landmark vertex indices (68 expected, iBUG order)");
   return indices;
+}
+
+void check_avatar_size(const fs::path& path, long vertices, std::size_t blendshapes) {
+  if (vertices > kMaxAvatarVertices)
+    throw_file_error(
+        path, 0, std::to_string(vertices) + " vertices, more than the limit of " + std::to_string(kMaxAvatarVertices));
+  if (static_cast<double>(vertices) * static_cast<double>(blendshapes) > static_cast<double>(kMaxAvatarDeltaValues))
+    throw_file_error(path, 0,
+                     std::to_string(blendshapes) + " blendshapes of " + std::to_string(vertices) +
+                         " vertices, more than the limit of " + std::to_string(kMaxAvatarDeltaValues) +
+                         " vertex displacements");
 }
 
 Avatar load_obj_avatar(const fs::path& folder, const fs::path& landmark_file) {
@@ -209,12 +217,16 @@ Avatar load_obj_avatar(const fs::path& folder, const fs::path& landmark_file) {
   ObjMesh neutral = read_obj(neutral_path);
   if (neutral.triangles.empty()) throw_file_error(neutral_path, 0, "no faces");
 
+  // Every other .obj is a blendshape; one that is not a regular file (a pipe would block the
+  // read forever) is refused rather than skipped.
   std::vector<fs::path> files;
   for (const auto& entry : fs::directory_iterator(folder)) {
-    if (entry.is_regular_file() && entry.path().extension() == ".obj" && entry.path().filename() != "neutral.obj")
-      files.push_back(entry.path());
+    if (entry.path().extension() != ".obj" || entry.path().filename() == "neutral.obj") continue;
+    require_regular_file(entry.path(), "blendshape OBJ file");
+    files.push_back(entry.path());
   }
   std::sort(files.begin(), files.end());
+  check_avatar_size(neutral_path, neutral.vertices.rows(), files.size());
   std::vector<Points3D> deltas;
   std::vector<std::string> names;
   for (const auto& file : files) {

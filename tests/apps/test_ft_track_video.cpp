@@ -1,8 +1,11 @@
 // ft-track on videos, end to end, with the shipped model: short clips cut from the demo video
 // (and doctored: blank frames for a face that leaves and returns), and bad input.
 
+#include <sys/stat.h>
+
 #include <catch2/catch.hpp>
 #include <fstream>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
 
@@ -198,10 +201,11 @@ TEST_CASE("ft-track: a video without a face gives failed rows; an unwritable CSV
   CHECK(files == 2);  // grey.mp4 and g.csv
 }
 
-TEST_CASE("ft-track: stopped by SIGINT or SIGTERM, it leaves no temporary files and keeps the old outputs",
+// SIGHUP (issue 20) is what a closed terminal sends.
+TEST_CASE("ft-track: stopped by SIGINT, SIGTERM or SIGHUP, it leaves no temporary files and keeps the old outputs",
           "[shared]") {
   FACETRACK_REQUIRE_SHARED(demo, "video/talking-face.mp4");
-  for (const char* signal : {"INT", "TERM"}) {
+  for (const char* signal : {"INT", "TERM", "HUP"}) {
     TempDir out;
     std::ofstream(out / "v.csv") << "previous\n";
     // The whole demo video takes some 10 s with an overlay, so the signal comes in the middle.
@@ -217,4 +221,92 @@ TEST_CASE("ft-track: stopped by SIGINT or SIGTERM, it leaves no temporary files 
     CHECK(left == std::vector<std::string>{"v.csv"});
     CHECK(slurp(out / "v.csv") == "previous\n");
   }
+}
+
+// Issue 20: a folder, /dev/zero or a FIFO as --video gave "no such video file".
+TEST_CASE("ft-track: a folder, a device or a pipe as --video is named for what it is") {
+  TempDir out;
+  std::filesystem::create_directory(out / "folder.mp4");
+  REQUIRE(::mkfifo((out / "fifo.mp4").c_str(), 0600) == 0);
+  for (const auto& [video, message] :
+       {std::pair<std::string, std::string>{(out / "folder.mp4").string(), "folder.mp4: is a folder, not a video file"},
+        {"/dev/zero", "/dev/zero: not a regular file"},
+        {(out / "fifo.mp4").string(), "fifo.mp4: not a regular file"}}) {
+    const ToolRun r = run_tool("ft-track --video " + video + " --csv " + (out / "t.csv").string());
+    INFO(r.output);
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Catch::StartsWith("ft-track: error: ") && Catch::Contains(message));
+    CHECK(std::count(r.output.begin(), r.output.end(), '\n') == 1);
+  }
+  CHECK_FALSE(std::filesystem::exists(out / "t.csv"));
+}
+
+namespace {
+
+// Frames 0..count-1 of a `size` x `size` grey image sequence "<dir>/NN.png".
+void write_sequence(const std::filesystem::path& dir, int count, int size) {
+  std::filesystem::create_directories(dir);
+  for (int k = 0; k < count; ++k) {
+    char name[16];
+    std::snprintf(name, sizeof name, "%02d.png", k);
+    cv::imwrite((dir / name).string(), cv::Mat(size, size, CV_8UC3, cv::Scalar(40 + k, 90, 140)));
+  }
+}
+
+}  // namespace
+
+// Issue 20: an image sequence with a missing frame stopped there without a word.
+TEST_CASE("ft-track: an image sequence with a gap, or a pattern printf cannot take, is refused before any work") {
+  TempDir out;
+  write_sequence(out / "frames", 6, 32);
+  std::filesystem::remove(out / "frames" / "03.png");
+  const std::string csv = " --csv " + (out / "t.csv").string();
+  ToolRun r = run_tool("ft-track --video " + (out / "frames" / "%02d.png").string() + csv);
+  INFO(r.output);
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Catch::Contains("%02d.png: ") &&
+                           Catch::Contains("03.png is missing, but the sequence goes on") && Catch::Contains("04.png"));
+  for (const char* pattern : {"%s.png", "%02d%02d.png", "%x.png"}) {
+    r = run_tool("ft-track --video '" + (out / "frames" / pattern).string() + "'" + csv);
+    INFO(pattern << ": " << r.output);
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.output, Catch::Contains("an image sequence names its frames with one %d or %0Nd"));
+  }
+  r = run_tool("ft-track --video " + (out / "frames" / "x%03d.png").string() + csv);
+  CHECK_THAT(r.output, Catch::Contains("no first frame"));
+  CHECK_FALSE(std::filesystem::exists(out / "t.csv"));
+}
+
+// Issue 20: a 1x1 video with --overlay blamed "no mp4v encoder for this name".
+TEST_CASE("ft-track: an overlay of frames too small for mp4v says so, and leaves no output") {
+  TempDir out;
+  write_sequence(out / "tiny", 3, 1);
+  const ToolRun r = run_tool("ft-track --video " + (out / "tiny" / "%02d.png").string() + " --csv " +
+                             (out / "t.csv").string() + " --overlay " + (out / "o.mp4").string());
+  INFO(r.output);
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Catch::Contains("o.mp4: cannot write a video of 1 x 1 pixels (an mp4v video has 2 to 8191"));
+  std::vector<std::string> left;
+  for (const auto& entry : std::filesystem::directory_iterator(out.path())) left.push_back(entry.path().filename());
+  CHECK(left == std::vector<std::string>{"tiny"});
+}
+
+// Issue 20: an mp4 whose time scale is 0 gave 1 of its frames with no warning.
+TEST_CASE("ft-track: an mp4 that delivers fewer frames than it declares, or an absurd frame rate, is warned about",
+          "[shared]") {
+  FACETRACK_REQUIRE_SHARED(demo, "video/talking-face.mp4");
+  TempDir out;
+  cut_clip(demo, out / "clip.mp4", 0, 24);
+  std::string bytes = slurp(out / "clip.mp4");
+  const std::size_t mdhd = bytes.find("mdhd");
+  REQUIRE(mdhd != std::string::npos);
+  REQUIRE(bytes[mdhd + 4] == 0);  // version 0: flags (3), created (4), modified (4), then the time scale
+  bytes.replace(mdhd + 16, 4, std::string(4, '\0'));  // time scale 0 (FFmpeg reads it as 1)
+  std::ofstream(out / "ts0.mp4", std::ios::binary) << bytes;
+  const ToolRun r = run_tool(track_video(out / "ts0.mp4", out / "t.csv"));
+  INFO(r.output);
+  CHECK(r.exit_code == 0);
+  CHECK_THAT(r.output, Catch::Contains("ft-track: warning: " + (out / "ts0.mp4").string() +
+                                       ": a frame rate of 0.00195312 fps is not plausible; 25 fps is used"));
+  CHECK_THAT(r.output, Catch::Contains("ts0.mp4: read 1 of the 24 frames its container declares"));
 }

@@ -12,8 +12,15 @@ using facetrack::testing::TempDir;
 
 namespace {
 
+// A 68-point markup with distinct points (read_pts refuses coinciding outer eye corners).
+Shape2D distinct_points() {
+  Shape2D shape(68, 2);
+  for (int i = 0; i < 68; ++i) shape.row(i) << 10.0 + i, 5.0 + 0.5 * i;
+  return shape;
+}
+
 void make_item(const TempDir& dir, const std::string& name, bool with_image = true) {
-  write_pts(dir / (name + ".pts"), Shape2D::Constant(68, 2, 10.0));
+  write_pts(dir / (name + ".pts"), distinct_points());
   if (with_image) cv::imwrite((dir / (name + ".png")).string(), cv::Mat(20, 30, CV_8UC3, cv::Scalar(1, 2, 3)));
 }
 
@@ -52,7 +59,7 @@ TEST_CASE("bad items throw by default and are reported with skip_bad") {
   cv::imwrite((dir / "short.png").string(), cv::Mat::zeros(5, 5, CV_8U));
   std::ofstream(dir / "broken.pts") << "1 x\n";
   std::ofstream(dir / "broken.png") << "not a png";
-  write_pts(dir / "unreadable.pts", Shape2D::Zero(68, 2));
+  write_pts(dir / "unreadable.pts", distinct_points());
   std::ofstream(dir / "unreadable.jpg") << "garbage";
 
   CHECK_THROWS_AS(load_dataset({dir.path()}), Error);

@@ -73,6 +73,47 @@ TEST_CASE("bad pts files name the file and the line") {
   }
 }
 
+// Issue 20: a UTF-8 byte order mark was refused and CR-only line ends gave "found 0 points".
+TEST_CASE("pts files from any editor: a byte order mark, CR LF or CR-only line ends") {
+  TempDir dir;
+  std::string lf = "version: 1\nn_points: 68\n{\n" + numbered_points(68) + "}\n";
+  std::string crlf, cr;
+  for (char c : lf) {
+    crlf += c == '\n' ? std::string("\r\n") : std::string(1, c);
+    cr += c == '\n' ? '\r' : c;
+  }
+  write_text(dir / "lf.pts", lf);
+  write_text(dir / "bom.pts", "\xef\xbb\xbf" + lf);
+  write_text(dir / "crlf.pts", crlf);
+  write_text(dir / "cr.pts", cr);
+  const Shape2D expected = read_pts(dir / "lf.pts");
+  for (const char* name : {"bom.pts", "crlf.pts", "cr.pts"}) {
+    INFO(name);
+    CHECK(read_pts(dir / name) == expected);
+  }
+}
+
+// Issue 20: ft-train accepted a markup whose outer eye corners coincide, which ft-eval refuses.
+TEST_CASE("a 68-point markup whose outer eye corners coincide is refused when read") {
+  TempDir dir;
+  std::string points;
+  for (int i = 0; i < 68; ++i)
+    points +=
+        (i == 45 ? std::string("37 73.5") : std::to_string(i + 1) + " " + std::to_string(2 * i + 1) + ".5") + "\n";
+  write_text(dir / "eyes.pts", points);
+  CHECK_THROWS_WITH(read_pts(dir / "eyes.pts"),
+                    Catch::Contains("eyes.pts: the outer eye corners (points 37 and 46) coincide"));
+  CHECK(read_pts(dir / "eyes.pts", 0).rows() == 68);  // any markup: no iBUG eye corners to check
+}
+
+// Issue 20: a binary file given as a .pts quotes its line printably.
+TEST_CASE("a binary .pts is refused with its bytes escaped") {
+  TempDir dir;
+  write_text(dir / "bin.pts", std::string("\x01\x02 \xff\x00z\n", 7));
+  CHECK_THROWS_WITH(read_pts(dir / "bin.pts"),
+                    Catch::Contains("bin.pts:1: non-numeric coordinate in '\\x01\\x02 \\xff\\x00z'"));
+}
+
 TEST_CASE("write_pts refuses an unwritable path and leaves no file") {
   TempDir dir;
   CHECK_THROWS_AS(write_pts(dir / "no-such-folder" / "a.pts", Shape2D::Zero(68, 2)), Error);

@@ -1,5 +1,5 @@
 facetrack_add_test(NAME test_retarget
-  SOURCES test_avatar.cpp test_key_shapes.cpp test_cost_functions.cpp test_retargeter.cpp
+  SOURCES test_avatar.cpp test_avatar_files.cpp test_key_shapes.cpp test_cost_functions.cpp test_retargeter.cpp
           test_animation_prior.cpp test_gltf_render.cpp test_sequence_retargeter.cpp
   LIBS Ceres::ceres opencv_imgproc
   LABELS retarget)

@@ -12,8 +12,13 @@ namespace facetrack {
 // Throws Error for an empty image or an unsupported depth.
 cv::Mat to_gray8(const cv::Mat& image);
 
+// The largest image the library reads: 16,384 pixels on a side (a 30,000 x 30,000 photo would
+// take 2.7 GB to decode, and the face search over it would be as slow).
+constexpr int kMaxImageSide = 16384;
+
 // Reads an image file as 8-bit grey (any bit depth). Throws Error naming the file if it is
-// missing or cannot be decoded.
+// missing, cannot be decoded, or is more than kMaxImageSide pixels on a side (JPEG, PNG, BMP and
+// PNM are measured from their header, before they are decoded).
 cv::Mat read_gray_image(const std::filesystem::path& path);
 
 }  // namespace facetrack

@@ -4,7 +4,7 @@
 //
 // A device such as /dev/zero or a named pipe (FIFO) would be read forever, and a folder is not
 // a file, so every reader checks require_regular_file() before it opens anything. The limits
-// (docs/model-format.md, "Limits") turn an absurd input into an Error instead of an exhausted
+// (docs/architecture.md, "Bad input and limits") turn an absurd input into an Error instead of an exhausted
 // memory.
 
 #include <cstddef>

@@ -39,11 +39,15 @@ double inter_ocular_distance(const Shape2D& shape);
 }  // namespace ibug68
 
 // Reads an iBUG .pts file (with or without the "version / n_points / { }" header) and converts
-// its 1-based coordinates to 0-based pixel centres. Throws Error naming the file and the line
-// for anything malformed, and when expected_points > 0 and the count differs.
+// its 1-based coordinates to 0-based pixel centres. Any line end (LF, CR LF, CR) and a UTF-8
+// byte order mark are accepted, and numbers are read in any locale. Throws Error naming the file
+// and the line for anything malformed, when expected_points > 0 and the count differs, and for a
+// 68-point markup (expected_points 68) whose outer eye corners coincide (no error measure could
+// be normalised by it).
 Shape2D read_pts(const std::filesystem::path& path, int expected_points = ibug68::kNumPoints);
 
-// Writes a .pts file with the standard header, converting back to 1-based coordinates.
+// Writes a .pts file with the standard header, converting back to 1-based coordinates (10
+// significant digits, in any locale).
 // Written to a temporary name and renamed, so a failure never leaves a truncated file.
 void write_pts(const std::filesystem::path& path, const Shape2D& shape);
 

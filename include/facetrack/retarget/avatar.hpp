@@ -58,6 +58,15 @@ class Avatar {
   std::string source_ = "<memory>";
 };
 
+// The largest avatar the loaders take (docs/architecture.md, "Bad input and limits"): beyond them a file is
+// refused with an Error naming it, before the memory for it is asked for. (The ICT face has
+// 9,409 vertices and 51 blendshapes: 479,859 displacements.)
+constexpr long kMaxAvatarVertices = 1L << 21;     // 2,097,152
+constexpr long kMaxAvatarDeltaValues = 1L << 24;  // vertices x blendshapes: 16,777,216 (400 MB as doubles)
+
+// Throws Error naming `path` when `vertices` or vertices x blendshapes is past those limits.
+void check_avatar_size(const std::filesystem::path& path, long vertices, std::size_t blendshapes);
+
 // Loads an avatar from a glTF 2.0 file (.glb or .gltf) or from an OBJ folder (see below), with
 // the landmark vertex indices from `landmark_file` (default: landmarks_ibug68.txt beside the
 // glTF file, or in the OBJ folder or

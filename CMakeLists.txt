@@ -21,6 +21,7 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/lib)
 
 include(GNUInstallDirs)
+include(cmake/FacetrackSanitizers.cmake)
 include(cmake/FacetrackDependencies.cmake)
 include(cmake/FacetrackHelpers.cmake)
 
@@ -34,6 +35,9 @@ if(FACETRACK_BUILD_TESTS)
 endif()
 if(FACETRACK_BUILD_BENCHMARKS)
   add_subdirectory(benchmarks)
+endif()
+if(FACETRACK_BUILD_FUZZERS)
+  add_subdirectory(fuzz)
 endif()
 
 include(cmake/FacetrackPackaging.cmake)

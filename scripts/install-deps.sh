@@ -9,7 +9,7 @@ packages=(
   libceres-dev liblinear-dev libtinygltf-dev libstb-dev nlohmann-json3-dev
   catch2 libcli11-dev libbenchmark-dev zlib1g-dev
   libdlib-dev libdlib-data ffmpeg
-  locales
+  clang libclang-rt-dev libomp-dev locales
 )
 
 # A comma-decimal locale for the locale test (tests/core/test_locale.cpp), generated once.

@@ -11,3 +11,8 @@ get_property(facetrack_libraries GLOBAL PROPERTY FACETRACK_LIBRARIES)
 add_library(facetrack INTERFACE)
 add_library(facetrack::facetrack ALIAS facetrack)
 target_link_libraries(facetrack INTERFACE ${facetrack_libraries})
+# An instrumented build's libraries need the sanitizer runtimes in every program that links them,
+# also outside this tree (the installed package's consumers).
+if(FACETRACK_SANITIZE)
+  target_link_options(facetrack INTERFACE ${FACETRACK_SANITIZER_LINK_FLAGS})
+endif()

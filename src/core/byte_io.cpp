@@ -64,6 +64,7 @@ void ByteReader::fail(const std::string& what) const {
 }
 
 void ByteReader::raw(void* data, std::size_t size) {
+  if (size == 0) return;  // an empty matrix has no data() to copy to (memcpy's null is undefined)
   if (size > bytes_.size() - offset_) fail("truncated (a value runs past the end of the section)");
   std::memcpy(data, bytes_.data() + offset_, size);
   offset_ += size;
@@ -104,8 +105,10 @@ std::string ByteReader::string() {
   return v;
 }
 // Whether a rows x cols matrix of `element_size` bytes fits in the bytes left (without the
-// product overflowing: two u32 sizes times 8 can pass 2^64).
+// product overflowing: two u32 sizes times 8 can pass 2^64), and neither side is past
+// kMaxMatrixSide (an empty 0 x 4e9 matrix takes no bytes, but its loops would run for minutes).
 bool ByteReader::fits(std::uint64_t rows, std::uint64_t cols, std::size_t element_size) const {
+  if (rows > kMaxMatrixSide || cols > kMaxMatrixSide) return false;
   const std::uint64_t elements_left = (bytes_.size() - offset_) / element_size;
   return rows == 0 || cols <= elements_left / rows;
 }

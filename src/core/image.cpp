@@ -5,6 +5,7 @@
 
 #include "facetrack/core/dataset.hpp"
 #include "facetrack/core/error.hpp"
+#include "facetrack/core/input_file.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -98,8 +99,7 @@ std::optional<std::pair<long, long>> header_size(const std::filesystem::path& pa
 }  // namespace
 
 cv::Mat read_gray_image(const std::filesystem::path& path) {
-  std::error_code ec;
-  if (!std::filesystem::is_regular_file(path, ec)) throw Error(path.string() + ": image file not found");
+  require_regular_file(path, "image file");  // a pipe would block the decoder
   // The size from the header first, so that a huge PNG or JPEG is refused before gigabytes are
   // decoded; other formats are checked once decoded.
   if (const auto size = header_size(path)) check_image_size(path, size->first, size->second);

@@ -76,10 +76,16 @@ PiecewiseAffineWarp::PiecewiseAffineWarp(Shape2D reference, std::vector<Triangle
     const auto& tri = triangles_[t];
     for ([[maybe_unused]] int v : tri) FACETRACK_CHECK(v >= 0 && v < reference_.rows());
     const Eigen::Vector2d a = point(reference_, tri[0]), b = point(reference_, tri[1]), c = point(reference_, tri[2]);
-    const int x0 = std::max(0, static_cast<int>(std::floor(std::min({a.x(), b.x(), c.x()}))));
-    const int x1 = std::min(frame_size_.width - 1, static_cast<int>(std::ceil(std::max({a.x(), b.x(), c.x()}))));
-    const int y0 = std::max(0, static_cast<int>(std::floor(std::min({a.y(), b.y(), c.y()}))));
-    const int y1 = std::min(frame_size_.height - 1, static_cast<int>(std::ceil(std::max({a.y(), b.y(), c.y()}))));
+    // The triangle's box in whole pixels, clipped to the frame before the conversion to int (a
+    // corner far outside it, even past int's range, lands on its edge).
+    const auto clip = [](double v, int size) {
+      return static_cast<int>(std::clamp(v, -1.0, static_cast<double>(size)));
+    };
+    const int x0 = std::max(0, clip(std::floor(std::min({a.x(), b.x(), c.x()})), frame_size_.width));
+    const int x1 = std::min(frame_size_.width - 1, clip(std::ceil(std::max({a.x(), b.x(), c.x()})), frame_size_.width));
+    const int y0 = std::max(0, clip(std::floor(std::min({a.y(), b.y(), c.y()})), frame_size_.height));
+    const int y1 =
+        std::min(frame_size_.height - 1, clip(std::ceil(std::max({a.y(), b.y(), c.y()})), frame_size_.height));
     for (int y = y0; y <= y1; ++y) {
       for (int x = x0; x <= x1; ++x) {
         if (taken.at<std::uint8_t>(y, x)) continue;

@@ -1,5 +1,6 @@
 #include "facetrack/models/texture_model.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "facetrack/core/check.hpp"
@@ -103,6 +104,8 @@ TextureModel TextureModel::read(const ModelFile& file, const SectionTag& tag) {
 
   if (width <= 0 || height <= 0 || width > 4096 || height > 4096) in.fail("corrupt (bad frame size)");
   if (reference.cols() != 2 || reference.rows() < 3) in.fail("corrupt (bad reference shape)");
+  const double side = std::max(width, height);
+  if ((reference.array().abs() > 2 * side).any()) in.fail("corrupt (reference shape far outside its frame)");
   if (flat.size() % 3 != 0 || flat.empty()) in.fail("corrupt (bad triangle list)");
   std::vector<Triangle> triangles;
   for (std::size_t i = 0; i < flat.size(); i += 3) {

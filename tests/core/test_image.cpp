@@ -1,3 +1,5 @@
+#include <sys/stat.h>
+
 #include <catch2/catch.hpp>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -28,6 +30,8 @@ TEST_CASE("read_gray_image reads 16-bit PNGs and names bad files") {
   CHECK_THROWS_WITH(read_gray_image(dir / "none.jpg"), Catch::Contains("none.jpg") && Catch::Contains("not found"));
   std::ofstream(dir / "empty.png");
   CHECK_THROWS_AS(read_gray_image(dir / "empty.png"), Error);
+  REQUIRE(::mkfifo((dir / "pipe.png").c_str(), 0600) == 0);
+  CHECK_THROWS_WITH(read_gray_image(dir / "pipe.png"), Catch::Contains("pipe.png: image file is not a regular file"));
 }
 
 namespace {

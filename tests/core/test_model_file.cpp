@@ -145,6 +145,24 @@ TEST_CASE("a corrupt section tag is printed escaped, the whole message after it 
       Catch::EndsWith("tag.ftm: truncated model file (section \\xb0\\x0b\\x12\\x00 claims 9 bytes, 0 remain)"));
 }
 
+// Found by fuzz_face_model on the shipped model (TXRF's texture frame has no modes): reading an
+// empty matrix passed a null pointer to memcpy, which the sanitizer build (test.sh --sanitize)
+// stops on.
+TEST_CASE("ByteReader reads empty matrices and vectors back") {
+  ByteWriter w;
+  w.matrix_f64(Eigen::MatrixXd(0, 3));
+  w.matrix_f32(Eigen::MatrixXf(0, 0));
+  w.vector_i32({});
+  w.string("");
+  const auto bytes = w.bytes();
+  ByteReader r(bytes, "ctx");
+  CHECK(r.matrix_f64().cols() == 3);
+  CHECK(r.matrix_f32().size() == 0);
+  CHECK(r.vector_i32().empty());
+  CHECK(r.string().empty());
+  r.expect_end();
+}
+
 // A matrix whose two u32 sizes multiply past 2^64 (in bytes) is truncated, not a huge allocation.
 TEST_CASE("ByteReader refuses a matrix whose size overflows") {
   ByteWriter w;
@@ -156,6 +174,13 @@ TEST_CASE("ByteReader refuses a matrix whose size overflows") {
   CHECK_THROWS_WITH(f64.matrix_f64(), Catch::Contains("ctx: truncated (a matrix exceeds the section)"));
   ByteReader f32(bytes, "ctx");
   CHECK_THROWS_WITH(f32.matrix_f32(), Catch::Contains("ctx: truncated (a matrix exceeds the section)"));
+  // Found by fuzz_animation_prior: a 0 x 4e9 matrix has no elements, but checking it took minutes.
+  ByteWriter empty;
+  empty.u32(0);
+  empty.u32(0xffffffffu);
+  const auto empty_bytes = empty.bytes();
+  ByteReader wide(empty_bytes, "ctx");
+  CHECK_THROWS_WITH(wide.matrix_f64(), Catch::Contains("ctx: truncated (a matrix exceeds the section)"));
 }
 
 TEST_CASE("saving over an existing file replaces it atomically") {

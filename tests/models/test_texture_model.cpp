@@ -141,3 +141,24 @@ TEST_CASE("a texture model trained on real faces explains held-out faces", "[sha
   INFO("modes " << model.num_modes() << ", held-out variance explained " << explained / 20);
   CHECK(explained / 20 > 0.5);
 }
+
+// Found by fuzz_face_model: a TEXR whose reference shape has a coordinate of -7.8e232 reached
+// the warp, whose conversion of it to int is undefined behaviour.
+TEST_CASE("a texture section whose reference shape is far outside its frame is refused as corrupt") {
+  ByteWriter payload;
+  payload.i32(10);  // frame width and height
+  payload.i32(10);
+  Eigen::MatrixXd reference(3, 2);
+  reference << 1, 1, 8, 1, -7.8e232, 8;
+  payload.matrix_f64(reference);
+  payload.vector_i32({0, 1, 2});
+  payload.vector_i32({});
+  payload.matrix_f32(Eigen::MatrixXf(0, 1));
+  payload.matrix_f32(Eigen::MatrixXf(0, 0));
+  payload.matrix_f32(Eigen::MatrixXf(0, 1));
+  payload.f64(0.9);
+  payload.i32(1);
+  ModelFile file;
+  file.add(TextureModel::kSectionTag, TextureModel::kSectionVersion, payload);
+  CHECK_THROWS_WITH(TextureModel::read(file), Catch::Contains("section TEXR: corrupt (reference shape far outside"));
+}

@@ -103,3 +103,17 @@ TEST_CASE("sample() reads the same values as warp() at the chosen pixels") {
     CHECK(values(static_cast<Eigen::Index>(i)) == frame.at<float>(px.y, px.x));
   }
 }
+
+// A reference corner far outside the frame clips to its edge before it is made an int (the
+// conversion of -7.8e232 was undefined behaviour, found by fuzz_face_model).
+TEST_CASE("a warp whose triangle reaches far outside the frame covers only the frame") {
+  Shape2D reference(3, 2);
+  reference << 1, 1, 8, 1, -7.8e232, 8;
+  const PiecewiseAffineWarp warp(reference, {{0, 1, 2}}, cv::Size(10, 10));
+  for (const auto& pixel : warp.pixels()) {
+    CHECK(pixel.x >= 0);
+    CHECK(pixel.x < 10);
+    CHECK(pixel.y >= 0);
+    CHECK(pixel.y < 10);
+  }
+}

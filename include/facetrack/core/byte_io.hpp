@@ -33,6 +33,10 @@ class ByteWriter {
   std::vector<std::uint8_t> bytes_;
 };
 
+// The longest side a stored matrix may have (the shipped models' longest is 2,141): a corrupt
+// size past it is refused as truncated, even for a matrix with no elements.
+constexpr std::uint64_t kMaxMatrixSide = std::uint64_t{1} << 24;
+
 // Reads little-endian values from a byte buffer, checking every read against its end. Errors
 // name `context` (the file and section), e.g. "model.ftm, section SHAP: truncated".
 class ByteReader {

@@ -62,17 +62,20 @@ std::string container(const std::vector<const ModelSection*>& sections) {
   return bytes;
 }
 
-// Patch experts of the first scale only, and of its first channel: a third to a sixth of the
-// bytes, the same layout.
+// Patch experts of the first scale only, of its first channel, and the middle 5 x 5 of each
+// template: the same layout in a thirtieth of the bytes.
 PatchExperts first_scale(const PatchExperts& experts) {
+  constexpr int kSide = 5;
+  const int margin = (experts.patch_size() - kSide) / 2;
   PatchScale scale = experts.scale(0);
-  for (PatchExpert& expert : scale.experts) expert.weights.resize(1);
-  return PatchExperts(experts.patch_size(), 1, {scale});
+  for (PatchExpert& expert : scale.experts) expert.weights = {expert.weights[0](cv::Rect(margin, margin, kSide, kSide)).clone()};
+  return PatchExperts(kSide, 1, {scale});
 }
 
 // The shipped face model cut down to small sections (a few modes, one patch scale, a texture
 // regressor over 40 pixels, one start-regressor stage on a 32-pixel crop), written by our writer:
-// the same layouts in some 100 KB instead of 3.3 MB, so that the fuzzer mutates it quickly.
+// the same layouts in some 80 KB instead of 3.3 MB, so that the fuzzer mutates it quickly (and
+// AddressSanitizer's allocator serves it from its caches, under 128 KB).
 FaceModel small_face_model(const FaceModel& real) {
   constexpr int kModes = 4, kPixels = 40, kCrop = 32;
   FaceModel small;
@@ -216,7 +219,7 @@ void avatar_seeds(const fs::path& shared, const fs::path& out) {
   const fs::path ict_folder = shared / "avatars" / "ict-face";
   spit(out / "fuzz_landmark_indices" / "landmarks_ibug68.txt", slurp(ict_folder / "landmarks_ibug68.txt"));
   const Avatar ict = load_avatar(ict_folder / "ict-face.glb");
-  const Avatar cut = cut_avatar(ict, 120);
+  const Avatar cut = cut_avatar(ict, 40);
 
   // OBJ folder: neutral, two blendshapes and the landmarks, one file after another.
   std::string folder = "#file neutral.obj\n" + obj_text(cut.neutral(), cut.triangles());

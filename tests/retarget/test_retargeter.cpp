@@ -67,7 +67,10 @@ TEST_CASE("retargeter: known coefficients and pose from one noise-free frame, co
   const WeakPerspectivePose pose = some_pose();
   const Shape2D image = pose.project(keys.evaluate(truth));
   RetargetOptions exact;
-  exact.coefficient_weight = 0;  // no ridge: the noise-free solution is then exact
+  // No prior terms (ridge, sparsity, antagonists): the noise-free solution is then exact.
+  exact.coefficient_weight = 0;
+  exact.sparsity_weight = 0;
+  exact.antagonist_weight = 0;
   Retargeter retargeter(keys, exact);
   const RetargetResult r = retargeter.fit(image);
   REQUIRE(r.success);
@@ -113,8 +116,8 @@ TEST_CASE("retargeter: a sequence with noise, bounds and a prior; the stateless 
     const double pose_error = rotation_distance(a.pose.rotation, pose.rotation) * kDegrees;
     worst_pose = std::max(worst_pose, pose_error);
     mean_pose += pose_error / static_cast<double>(truth.rows());
-    // The stateless form with the same history and start gives the same answer.
-    const RetargetResult c = with_prior.fit_frame(image, history, t > 0 ? &last : nullptr);
+    // The stateless form with the same history, start and noise gives the same answer.
+    const RetargetResult c = with_prior.fit_frame(image, history, t > 0 ? &last : nullptr, a.noise);
     CHECK((c.coefficients - a.coefficients).cwiseAbs().maxCoeff() < 1e-9);
     history.insert(history.begin(), with_prior.solved_coefficients(a.coefficients));
     if (history.size() > 2) history.resize(2);

@@ -12,7 +12,7 @@
 #include "facetrack/core/geometry.hpp"
 #include "facetrack/core/tracking_csv.hpp"
 #include "facetrack/retarget/avatar.hpp"
-#include "facetrack/retarget/weak_perspective.hpp"
+#include "facetrack/retarget/pose_fit.hpp"
 
 namespace facetrack {
 
@@ -89,6 +89,7 @@ struct NeutralFrameChoice {
   double score = 0.0;
   LandmarkFit fit;
   int candidates = 0;  // frames considered
+  std::vector<std::size_t> candidate_indices;  // those frames (into the frames given)
   std::string reason;  // how it was chosen, for the log
 };
 

@@ -1,6 +1,7 @@
 #include "cli_options.hpp"
 
 #include <cstdlib>
+#include <filesystem>
 
 namespace facetrack::apps {
 
@@ -91,9 +92,21 @@ void add_fit_options(CLI::App& app, FitOptions& fit, const FitOptionNames& names
 
 CLI::Option* add_config_option(CLI::App& app) {
   app.allow_config_extras(false);  // a misspelt option is an error, not silently ignored
-  return app.set_config("--config", "",
-                        "Read options from this file (TOML or INI: one 'name = value' line per option, named without "
-                        "the dashes, e.g. prior-weight = 1.5; lists as [7, 5]); the command line wins");
+  return app
+      .set_config("--config", "",
+                  "Read options from this file (TOML or INI: one 'name = value' line per option, named without "
+                  "the dashes, e.g. prior-weight = 1.5; lists as [7, 5]); the command line wins")
+      // CLI11 would open a pipe or a device and wait on it forever (issue 20's rule: only regular
+      // files are read); the check runs before the file is opened.
+      ->check(
+          [](const std::string& path) {
+            std::error_code ec;
+            if (!std::filesystem::exists(path, ec)) return path + ": no such file";
+            if (!std::filesystem::is_regular_file(path, ec))
+              return path + (std::filesystem::is_directory(path, ec) ? ": is a folder" : ": is not a regular file");
+            return std::string();
+          },
+          "FILE");
 }
 
 }  // namespace facetrack::apps

@@ -1,3 +1,5 @@
+#include <sys/stat.h>
+
 #include <catch2/catch.hpp>
 #include <fstream>
 #include <opencv2/imgcodecs.hpp>
@@ -205,12 +207,14 @@ TEST_CASE("ft-track reads its options from a --config file, and refuses a bad on
                                 " --method clm+aam --windows 7 5 --prior-weight 2");
   REQUIRE(both.exit_code == 0);
   CHECK(slurp(dir / "both.csv") == slurp(dir / "default.csv"));
-  // A misspelt option, a bad value, a missing file: usage errors in one line.
+  // A misspelt option, a bad value, a missing file, a folder, a pipe: usage errors in one line.
   std::ofstream(dir / "typo.toml") << "prior-wieght = 1\n";
   std::ofstream(dir / "even.toml") << "windows = [8]\n";
+  REQUIRE(::mkfifo((dir / "config.fifo").c_str(), 0600) == 0);  // read, it would block forever
   for (const auto& [file, message] :
        {std::pair{dir / "typo.toml", "prior-wieght"}, std::pair{dir / "even.toml", "window sizes must be odd"},
-        std::pair{dir / "none.toml", "none.toml"}}) {
+        std::pair{dir / "none.toml", "none.toml: no such file"}, std::pair{dir.path(), "is a folder"},
+        std::pair{dir / "config.fifo", "config.fifo: is not a regular file"}}) {
     const ToolRun bad = run_tool(base + (dir / "bad.csv").string() + " --config " + file.string());
     INFO(bad.output);
     CHECK(bad.exit_code == 2);

@@ -1,5 +1,5 @@
 // libFuzzer harness: every section reader of the face model (SHAP, TEXR, TXRF + TXRG, PTCH, PTVP,
-// PTVN, INIT, SREG) on a model file with its checksum repaired, then FaceModel::load, which also
+// PTVN, INIT, SREG, HEAD) on a model file with its checksum repaired, then FaceModel::load, which also
 // checks the sections against each other.
 
 #include "facetrack/core/model_file.hpp"
@@ -9,6 +9,7 @@
 #include "facetrack/patches/patch_experts.hpp"
 #include "facetrack/track/face_initialiser.hpp"
 #include "facetrack/track/face_model.hpp"
+#include "facetrack/track/head_pose.hpp"
 #include "facetrack/track/profile_views.hpp"
 #include "facetrack/track/start_regressor.hpp"
 #include "fuzz_model_input.hpp"
@@ -42,6 +43,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   read_if_present(ProfileViews::kNegativeYawTag, [&] { PatchExperts::read(file, ProfileViews::kNegativeYawTag); });
   read_if_present(FaceInitialiser::kSectionTag, [&] { FaceInitialiser::read(file); });
   read_if_present(StartRegressor::kSectionTag, [&] { StartRegressor::read(file); });
+  read_if_present(HeadPoseEstimator::kSectionTag, [&] { HeadPoseEstimator::read(file); });
   if (all_read) fuzz::expect_error_or_success([&] { FaceModel::load(path); });
   return 0;
 }

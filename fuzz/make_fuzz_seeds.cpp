@@ -68,7 +68,8 @@ PatchExperts first_scale(const PatchExperts& experts) {
   constexpr int kSide = 5;
   const int margin = (experts.patch_size() - kSide) / 2;
   PatchScale scale = experts.scale(0);
-  for (PatchExpert& expert : scale.experts) expert.weights = {expert.weights[0](cv::Rect(margin, margin, kSide, kSide)).clone()};
+  for (PatchExpert& expert : scale.experts)
+    expert.weights = {expert.weights[0](cv::Rect(margin, margin, kSide, kSide)).clone()};
   return PatchExperts(kSide, 1, {scale});
 }
 
@@ -110,6 +111,7 @@ FaceModel small_face_model(const FaceModel& real) {
   stage.crop_size = kCrop;
   stage.weights = stage_weights;
   small.start_regressor = StartRegressor(shape.num_points(), kModes, {stage});
+  small.head_pose = real.head_pose;
   return small;
 }
 
@@ -218,6 +220,7 @@ std::string obj_text(const Points3D& vertices, const std::vector<MeshTriangle>& 
 void avatar_seeds(const fs::path& shared, const fs::path& out) {
   const fs::path ict_folder = shared / "avatars" / "ict-face";
   spit(out / "fuzz_landmark_indices" / "landmarks_ibug68.txt", slurp(ict_folder / "landmarks_ibug68.txt"));
+  spit(out / "fuzz_landmark_indices" / "ibug68_mean_neutral.txt", slurp(ict_folder / "ibug68_mean_neutral.txt"));
   const Avatar ict = load_avatar(ict_folder / "ict-face.glb");
   const Avatar cut = cut_avatar(ict, 40);
 

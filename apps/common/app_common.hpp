@@ -13,6 +13,7 @@
 #include "cli_options.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/retarget/avatar.hpp"  // beside_avatar, which the tools use with their avatar options
+#include "facetrack/core/section_tag.hpp"
 #include "facetrack/track/image_aligner.hpp"
 
 namespace facetrack::apps {
@@ -63,9 +64,9 @@ std::vector<NamedFile> avatar_inputs(const std::string& option, const std::files
 void check_outputs(const std::vector<NamedFile>& inputs, const std::vector<NamedFile>& outputs);
 
 // Refuses (with Error) to write over an existing file that is not a facetrack model, or that
-// is a model without the section `kind` (a face model where an animation prior would go, or
-// the reverse).
-void check_model_output(const std::filesystem::path& path, const char (&kind)[5]);
+// is a model without the section `kind` (a face model, ShapeModel::kSectionTag, where an
+// animation prior, AnimationPrior::kSectionTag, would go, or the reverse).
+void check_model_output(const std::filesystem::path& path, const SectionTag& kind);
 
 // The still-image profile second pass as ft-track and ft-eval run it: on when `enabled`, the
 // model has profile views and the 3D landmarks file exists (without it the frontal fit stands).

@@ -7,7 +7,8 @@
 #include <string>
 
 #include "facetrack/core/error.hpp"
-#include "facetrack/core/model_file.hpp"
+#include "facetrack/core/interrupt_cleanup.hpp"
+#include "facetrack/core/output_file.hpp"
 
 namespace fs = std::filesystem;
 

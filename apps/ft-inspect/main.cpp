@@ -7,6 +7,7 @@
 #include "app_common.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/model_file.hpp"
+#include "facetrack/core/output_file.hpp"
 #include "facetrack/models/model_figures.hpp"
 #include "facetrack/retarget/animation_prior.hpp"
 #include "facetrack/track/face_model_training.hpp"
@@ -37,7 +38,7 @@ int main(int argc, char** argv) {
     std::printf("%s: facetrack model, format version %u\n", model_path.string().c_str(), ModelFile::kFormatVersion);
     for (const auto& s : file.sections())
       std::printf("  section %s v%u, %zu bytes\n", tag_string(s.tag).c_str(), s.version, s.payload.size());
-    if (file.has(make_tag("ANIM")) && !file.has(make_tag("SHAP"))) {
+    if (file.has(AnimationPrior::kSectionTag) && !file.has(ShapeModel::kSectionTag)) {
       const AnimationPrior prior = AnimationPrior::read(file);
       std::printf("animation prior: %d components, h = %d, %zu blendshapes\n%s\n", prior.num_components(),
                   prior.history(), prior.names().size(), prior.description().c_str());
@@ -46,12 +47,12 @@ int main(int argc, char** argv) {
     }
     // A face model, or its first parts alone (a shape model, with or without the texture).
     FaceModel model;
-    if (file.has(make_tag("PTCH"))) {
+    if (file.has(PatchExperts::kSectionTag)) {
       model = FaceModel::read(file);
     } else {
       model.shape = ShapeModel::read(file);
-      if (file.has(make_tag("TEXR"))) model.texture = TextureModel::read(file);
-      if (file.has(make_tag("TXRG"))) model.texture_regressor = TextureRegressor::read(file);
+      if (file.has(TextureModel::kSectionTag)) model.texture = TextureModel::read(file);
+      if (file.has(TextureRegressor::kSectionTag)) model.texture_regressor = TextureRegressor::read(file);
     }
     std::printf("%s", face_model_report(model).c_str());
     if (!model.texture.empty()) {

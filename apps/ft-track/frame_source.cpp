@@ -30,8 +30,7 @@ class FileSource : public FrameSource {
  public:
   FileSource(const VideoModeOptions& options)
       : capture_(open_video_file(options.video)), max_frames_(options.max_frames) {
-    const double fps = capture_.get(cv::CAP_PROP_FPS);
-    if (fps > 0) fps_ = fps;
+    fps_ = video_frame_rate(capture_, options.video, "ft-track");  // warns when implausible
     expected_ = std::max(0, static_cast<int>(capture_.get(cv::CAP_PROP_FRAME_COUNT)));
     if (options.realtime) pacer_ = std::make_unique<RealtimePacer>(fps_);
   }

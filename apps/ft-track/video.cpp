@@ -197,6 +197,10 @@ int track_video(const VideoModeOptions& options) {
   if (frames == 0)
     throw Error((options.is_camera() ? "camera " + options.camera : options.video.string()) +
                 ": no frames could be read");
+  // (A paced video skips frames on purpose; a stopped or cut run reads fewer.)
+  if (!options.is_camera() && !options.realtime && !stop_requested &&
+      (options.max_frames == 0 || frames < options.max_frames))
+    warn_if_frames_missing(options.video, frames, source->expected_frames(), "ft-track");
   if (animation) animation->finish(csv);
   csv.close();
   if (overlay) overlay->close();

@@ -76,7 +76,7 @@ void check_usage_and_files(const ToolOptions& o) {
   inputs.push_back({"--avatar-landmarks", o.landmark_file});
   for (const auto& file : o.csv_files) inputs.push_back({"--csv", file});
   apps::check_outputs(inputs, {{"--out", o.out}});
-  apps::check_model_output(o.out, "ANIM");
+  apps::check_model_output(o.out, AnimationPrior::kSectionTag);
 }
 
 // The avatar's blendshapes that the prior covers: those whose names start with no excluded prefix.

@@ -106,7 +106,7 @@ int train(const DatasetOptions& dataset, FaceModelTrainingOptions o, const std::
                        {"--landmarks-3d", o.mean_head},
                        {"--cascade", o.detector.frontal_cascade}},
                       {{"--out", out}});
-  apps::check_model_output(out, "SHAP");
+  apps::check_model_output(out, ShapeModel::kSectionTag);
   // The default mean head may be absent (then the model has none); a file given must exist.
   if (std::error_code ec; !mean_head_given && !std::filesystem::is_regular_file(o.mean_head, ec)) {
     std::fprintf(stderr, "ft-train: warning: %s not found\n", o.mean_head.string().c_str());

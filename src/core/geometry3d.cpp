@@ -4,15 +4,15 @@
 #include <algorithm>
 #include <charconv>
 #include <cmath>
-#include <fstream>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include "facetrack/core/check.hpp"
 #include "facetrack/core/error.hpp"
+#include "facetrack/core/file_error.hpp"
+#include "facetrack/core/input_file.hpp"
 #include "facetrack/core/landmarks.hpp"
-#include "facetrack/core/model_file.hpp"
 
 namespace facetrack {
 
@@ -111,14 +111,11 @@ WeakPerspectivePose initial_pose(const Points3D& points, const Shape2D& image, c
 }
 
 Points3D read_landmarks_3d(const std::filesystem::path& path) {
-  require_regular_file(path, "3D landmark file");
-  std::ifstream in(path);
-  if (!in) throw_file_error(path, 0, "cannot open the 3D landmark file");
+  TextLines lines(path, "3D landmark file");
   std::vector<double> coordinates;
   std::string line;
-  std::size_t number = 0;
-  while (std::getline(in, line)) {
-    ++number;
+  while (lines.next(line)) {
+    const std::size_t number = lines.line_number();
     const std::string_view text = std::string_view(line).substr(0, line.find('#'));
     const std::vector<double> values = parse_numbers(text, path, number);
     if (values.empty()) continue;

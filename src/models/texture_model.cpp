@@ -1,5 +1,6 @@
 #include "facetrack/models/texture_model.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include "facetrack/core/check.hpp"
@@ -70,7 +71,7 @@ cv::Mat TextureModel::mask_image() const {
   return mask;
 }
 
-void TextureModel::write(ModelFile& file, const char (&tag)[5]) const {
+void TextureModel::write(ModelFile& file, const SectionTag& tag) const {
   ByteWriter out;
   out.i32(warp_.frame_size().width);
   out.i32(warp_.frame_size().height);
@@ -84,11 +85,11 @@ void TextureModel::write(ModelFile& file, const char (&tag)[5]) const {
   out.matrix_f32(eigenvalues_);
   out.f64(variance_fraction_);
   out.i32(training_images_);
-  file.add(make_tag(tag), kSectionVersion, out);
+  file.add(tag, kSectionVersion, out);
 }
 
-TextureModel TextureModel::read(const ModelFile& file, const char (&tag)[5]) {
-  ByteReader in = file.reader(make_tag(tag), kSectionVersion);
+TextureModel TextureModel::read(const ModelFile& file, const SectionTag& tag) {
+  ByteReader in = file.reader(tag, kSectionVersion);
   const int width = in.i32();
   const int height = in.i32();
   const Eigen::MatrixXd reference = in.matrix_f64();
@@ -103,6 +104,8 @@ TextureModel TextureModel::read(const ModelFile& file, const char (&tag)[5]) {
 
   if (width <= 0 || height <= 0 || width > 4096 || height > 4096) in.fail("corrupt (bad frame size)");
   if (reference.cols() != 2 || reference.rows() < 3) in.fail("corrupt (bad reference shape)");
+  const double side = std::max(width, height);
+  if ((reference.array().abs() > 2 * side).any()) in.fail("corrupt (reference shape far outside its frame)");
   if (flat.size() % 3 != 0 || flat.empty()) in.fail("corrupt (bad triangle list)");
   std::vector<Triangle> triangles;
   for (std::size_t i = 0; i < flat.size(); i += 3) {

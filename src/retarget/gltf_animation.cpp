@@ -14,6 +14,7 @@
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/geometry3d.hpp"
 #include "facetrack/core/model_file.hpp"
+#include "facetrack/core/output_file.hpp"
 #include "retarget/gltf_io.hpp"
 
 namespace fs = std::filesystem;

@@ -2,6 +2,7 @@
 
 #include <Eigen/SVD>
 
+#include "facetrack/core/byte_io.hpp"
 #include "facetrack/core/check.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/landmarks.hpp"
@@ -53,11 +54,11 @@ void HeadPoseEstimator::write(ModelFile& file) const {
   FACETRACK_CHECK(!empty());
   ByteWriter w;
   w.matrix_f64(mean_head_);
-  file.add(make_tag(kSectionTag), kSectionVersion, w);
+  file.add(kSectionTag, kSectionVersion, w);
 }
 
 HeadPoseEstimator HeadPoseEstimator::read(const ModelFile& file) {
-  ByteReader r = file.reader(make_tag(kSectionTag), kSectionVersion);
+  ByteReader r = file.reader(kSectionTag, kSectionVersion);
   const Eigen::MatrixXd points = r.matrix_f64();
   r.expect_end();
   if (points.cols() != 3) r.fail("corrupt (the mean head's points are not 3D)");

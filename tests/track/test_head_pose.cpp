@@ -29,7 +29,7 @@ WeakPerspectivePose turned_pose() {
 // A HEAD section with this payload.
 ModelFile head_file(const ByteWriter& payload, std::uint32_t version = HeadPoseEstimator::kSectionVersion) {
   ModelFile file;
-  file.add(make_tag("HEAD"), version, payload);
+  file.add(HeadPoseEstimator::kSectionTag, version, payload);
   return file;
 }
 
@@ -76,9 +76,9 @@ TEST_CASE("head pose: section HEAD round-trips, and newer or corrupt ones are re
   CHECK(back.mean_head() == estimator.mean_head());
   ModelFile again;
   back.write(again);
-  CHECK(again.section(make_tag("HEAD")).payload == loaded.section(make_tag("HEAD")).payload);
+  CHECK(again.section(HeadPoseEstimator::kSectionTag).payload == loaded.section(HeadPoseEstimator::kSectionTag).payload);
   // Its layout (docs/model-format.md): one matrix_f64, 68 x 3, column-major.
-  const auto& payload = loaded.section(make_tag("HEAD")).payload;
+  const auto& payload = loaded.section(HeadPoseEstimator::kSectionTag).payload;
   REQUIRE(payload.size() == 8 + 8 * 68 * 3);
   double first_y = 0;
   std::memcpy(&first_y, payload.data() + 8 + 8 * 68, 8);

@@ -12,6 +12,7 @@
 
 #include "facetrack/core/geometry.hpp"
 #include "facetrack/core/geometry3d.hpp"
+#include "facetrack/core/section_tag.hpp"
 
 namespace facetrack {
 
@@ -38,7 +39,7 @@ class HeadPoseEstimator {
 
   // Section HEAD (docs/model-format.md). read() throws Error for a missing, newer or corrupt
   // section.
-  static constexpr char kSectionTag[5] = "HEAD";
+  static constexpr SectionTag kSectionTag = make_tag("HEAD");
   static constexpr std::uint32_t kSectionVersion = 1;
   void write(ModelFile& file) const;
   static HeadPoseEstimator read(const ModelFile& file);

@@ -7,8 +7,10 @@
 #include <random>
 
 #include "facetrack/core/check.hpp"
+#include "facetrack/core/csv.hpp"  // append_fixed: numbers in any locale
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/geometry3d.hpp"
+#include "facetrack/core/interrupt_cleanup.hpp"
 #include "facetrack/core/model_file.hpp"
 
 namespace fs = std::filesystem;
@@ -27,13 +29,6 @@ std::string lower(std::string text) {
   std::transform(text.begin(), text.end(), text.begin(),
                  [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
   return text;
-}
-
-// Locale-independent "%.8f".
-void append_fixed(std::string& out, double value, int precision) {
-  char buffer[64];
-  const auto result = std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::fixed, precision);
-  out.append(buffer, result.ptr);
 }
 
 }  // namespace

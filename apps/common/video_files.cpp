@@ -135,6 +135,14 @@ void warn_if_frames_missing(const fs::path& video, int frames_read, double decla
                  tool, video.string().c_str(), frames_read, declared_frames);
 }
 
+void VideoFileWriter::check_frame_size(const fs::path& path, cv::Size frame_size) {
+  if (frame_size.width < kMinVideoSide || frame_size.height < kMinVideoSide || frame_size.width > kMaxVideoSide ||
+      frame_size.height > kMaxVideoSide)
+    throw Error(path.string() + ": cannot write a video of " + std::to_string(frame_size.width) + " x " +
+                std::to_string(frame_size.height) + " pixels (an mp4v video has " + std::to_string(kMinVideoSide) +
+                " to " + std::to_string(kMaxVideoSide) + " pixels on each side)");
+}
+
 VideoFileWriter::VideoFileWriter(fs::path path, cv::Size frame_size, double fps)
     : path_(std::move(path)), target_(output_file(path_)) {
   std::random_device entropy;
@@ -142,11 +150,7 @@ VideoFileWriter::VideoFileWriter(fs::path path, cv::Size frame_size, double fps)
   temporary_ =
       folder / ("." + target_.stem().string() + ".partial-" + std::to_string(entropy()) + target_.extension().string());
   check_name(path_);
-  if (frame_size.width < kMinVideoSide || frame_size.height < kMinVideoSide || frame_size.width > kMaxVideoSide ||
-      frame_size.height > kMaxVideoSide)
-    throw Error(path_.string() + ": cannot write a video of " + std::to_string(frame_size.width) + " x " +
-                std::to_string(frame_size.height) + " pixels (an mp4v video has " + std::to_string(kMinVideoSide) +
-                " to " + std::to_string(kMaxVideoSide) + " pixels on each side)");
+  check_frame_size(path_, frame_size);
   // FFmpeg, as for reading: other backends print their own errors for a name they refuse.
   writer_.open(temporary_.string(), cv::CAP_FFMPEG, cv::VideoWriter::fourcc('m', 'p', '4', 'v'), fps > 0 ? fps : 30.0,
                frame_size);

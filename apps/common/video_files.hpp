@@ -47,6 +47,9 @@ class VideoFileWriter {
   // Throws Error unless the name ends in .mp4, .mov, .avi or .mkv (checked by the constructor
   // too; the tools call it before their long work).
   static void check_name(const std::filesystem::path& path);
+  // Throws Error (naming `path`: the user's name, also for a writer given a staging name) for a
+  // frame size outside kMinVideoSide..kMaxVideoSide.
+  static void check_frame_size(const std::filesystem::path& path, cv::Size frame_size);
 
   void write(const cv::Mat& frame) { writer_.write(frame); }
   void close();  // throws Error when the rename fails

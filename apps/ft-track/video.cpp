@@ -179,8 +179,10 @@ int track_video(const VideoModeOptions& options) {
       if (bgr.channels() == 1) cv::cvtColor(bgr, bgr, cv::COLOR_GRAY2BGR);
       draw_overlay(bgr, tracked, captured.index);
       if (!options.overlay.empty()) {
-        if (!overlay)
+        if (!overlay) {
+          VideoFileWriter::check_frame_size(options.overlay, bgr.size());  // the user's name in the error
           overlay = std::make_unique<VideoFileWriter>(staged.stage(options.overlay), bgr.size(), source->fps());
+        }
         overlay->write(bgr);
       }
       if (window && !handle_window(bgr, animation.get())) break;

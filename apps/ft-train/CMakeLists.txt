@@ -1,1 +1,1 @@
-facetrack_add_app(NAME ft-train SOURCES main.cpp)
+facetrack_add_app(NAME ft-train SOURCES main.cpp training_options.cpp)

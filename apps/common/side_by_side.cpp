@@ -35,17 +35,26 @@ cv::Mat draw_landmarks(const cv::Mat& frame, const FrameResult* result) {
 SideBySideWriter::SideBySideWriter(fs::path path, const Avatar& avatar, cv::Size frame_size, double fps,
                                    int panel_height, RenderOptions render)
     : path_(std::move(path)), avatar_(avatar), render_(std::move(render)) {
-  if (frame_size.width <= 0 || frame_size.height <= 0) throw Error(path_.string() + ": no frame size to render at");
-  // Even sizes: many codecs refuse odd ones.
-  const int height = (panel_height > 0 ? panel_height : frame_size.height) / 2 * 2;
-  const int width =
-      static_cast<int>(std::lround(frame_size.width * static_cast<double>(height) / frame_size.height)) / 2 * 2;
-  render_.size = cv::Size(width, height);
+  check_frame_size(path_, frame_size, panel_height);
+  render_.size = panel_size_for(frame_size, panel_height);
   render_.validate();
   framing_ = framing_pose(avatar_.neutral(), render_.size, {0, 0, 0}, 0.85);
   held_coefficients_ = Eigen::VectorXd::Zero(avatar_.num_blendshapes());
 
-  writer_ = std::make_unique<VideoFileWriter>(path_, cv::Size(2 * width, height), fps);
+  writer_ = std::make_unique<VideoFileWriter>(path_, cv::Size(2 * render_.size.width, render_.size.height), fps);
+}
+
+cv::Size SideBySideWriter::panel_size_for(cv::Size frame_size, int panel_height) {
+  const int height = (panel_height > 0 ? panel_height : frame_size.height) / 2 * 2;
+  const int width =
+      static_cast<int>(std::lround(frame_size.width * static_cast<double>(height) / frame_size.height)) / 2 * 2;
+  return {width, height};
+}
+
+void SideBySideWriter::check_frame_size(const fs::path& path, cv::Size frame_size, int panel_height) {
+  if (frame_size.width <= 0 || frame_size.height <= 0) throw Error(path.string() + ": no frame size to render at");
+  const cv::Size panel = panel_size_for(frame_size, panel_height);
+  VideoFileWriter::check_frame_size(path, cv::Size(2 * panel.width, panel.height));
 }
 
 SideBySideWriter::~SideBySideWriter() = default;

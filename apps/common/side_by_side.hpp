@@ -23,6 +23,9 @@ class SideBySideWriter {
                    int panel_height = 0, RenderOptions render = {});
   ~SideBySideWriter();
   SideBySideWriter(const SideBySideWriter&) = delete;
+  // Throws the constructor's Error for a frame size it cannot write, naming `path`: the user's
+  // name, for a writer that is then given a staging name (StagedOutputs).
+  static void check_frame_size(const std::filesystem::path& path, cv::Size frame_size, int panel_height = 0);
   SideBySideWriter& operator=(const SideBySideWriter&) = delete;
 
   // One frame (BGR or grey) and its result (nullptr or unsuccessful: "no face", and the avatar
@@ -33,6 +36,9 @@ class SideBySideWriter {
   void close();
 
  private:
+  // Each panel's size (even sides: many codecs refuse odd ones); the video is two panels wide.
+  static cv::Size panel_size_for(cv::Size frame_size, int panel_height);
+
   std::filesystem::path path_;
   const Avatar& avatar_;
   RenderOptions render_;

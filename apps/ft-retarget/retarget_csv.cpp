@@ -97,8 +97,9 @@ std::vector<FrameResult> retarget_frames(const RetargetToolOptions& o, const Ava
   return output;
 }
 
-// The side-by-side video: the tracked video's frames, or (without --video) the landmarks on
-// black in a canvas that holds them all, one frame per frame number (`drawn` of them).
+// The side-by-side video, to `path` (o.out_render's staging name): the tracked video's frames, or
+// (without --video) the landmarks on black in a canvas that holds them all, one frame per frame
+// number (`drawn` of them).
 void render_video(const fs::path& path, const RetargetToolOptions& o, const Avatar& avatar,
                   const std::vector<FrameResult>& output, cv::VideoCapture& capture, double frame_rate, int drawn) {
   double video_fps = frame_rate;
@@ -118,6 +119,7 @@ void render_video(const fs::path& path, const RetargetToolOptions& o, const Avat
     size = cv::Size(static_cast<int>(std::ceil(max_x * 1.1)) / 2 * 2, static_cast<int>(std::ceil(max_y * 1.1)) / 2 * 2);
   }
   if (size.width <= 0 || size.height <= 0) throw Error(o.video.string() + ": the video has no frame size");
+  SideBySideWriter::check_frame_size(o.out_render, size, o.panel_height);  // the user's name, not `path`'s
   SideBySideWriter writer(path, avatar, size, video_fps, o.panel_height, o.render);
   std::map<int, const FrameResult*> by_frame;
   for (const auto& f : output) by_frame[f.frame] = &f;

@@ -59,8 +59,10 @@ OnePassAnimation::~OnePassAnimation() = default;
 void OnePassAnimation::push(FrameResult row, const cv::Mat& bgr, double fps,
                             std::chrono::steady_clock::time_point captured, TrackingCsvWriter& csv) {
   if (!options_.render.empty()) {
-    if (!render_)
+    if (!render_) {
+      SideBySideWriter::check_frame_size(options_.render, bgr.size());  // the user's name in the error
       render_ = std::make_unique<SideBySideWriter>(staged_.stage(options_.render), avatar_, bgr.size(), fps);
+    }
     cv::Mat small;
     cv::resize(bgr, small, render_->panel_size(), 0, 0, cv::INTER_AREA);
     pending_frames_[row.frame] = small;

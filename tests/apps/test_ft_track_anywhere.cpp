@@ -8,23 +8,13 @@
 #include "facetrack/track/face_model.hpp"
 #include "run_tool.hpp"
 #include "test_data.hpp"
+#include "video_clips.hpp"
 
 using namespace facetrack;
 using namespace facetrack::testing;
 namespace fs = std::filesystem;
 
 namespace {
-
-// The first `frames` frames of the demo video, in `out`.
-void cut_clip(const fs::path& demo, const fs::path& out, int frames) {
-  cv::VideoCapture in(demo.string());
-  REQUIRE(in.isOpened());
-  cv::Mat bgr;
-  REQUIRE(in.read(bgr));
-  cv::VideoWriter writer(out.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 24.0, bgr.size());
-  REQUIRE(writer.isOpened());
-  for (int k = 0; k < frames && !bgr.empty(); ++k, in.read(bgr)) writer.write(bgr);
-}
 
 // Frames with a head pose (a positive scale and a rotation), of the successful ones.
 int frames_with_pose(const TrackingCsv& csv) {
@@ -41,7 +31,7 @@ TEST_CASE("ft-track from a folder without ../shared writes a real head pose from
   fs::create_directories(dir / "work" / "here");
   const fs::path here = dir / "work" / "here";
   REQUIRE_FALSE(fs::exists(here / ".." / "shared"));
-  cut_clip(demo, dir / "clip.mp4", 24);
+  cut_clip(demo, dir / "clip.mp4", {0, 24});
   const ToolRun r = run_tool_in(here, "ft-track --video " + (dir / "clip.mp4").string() + " --csv t.csv");
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
@@ -70,7 +60,7 @@ TEST_CASE("ft-track with a model from before the mean head: pose 0 and a warning
   REQUIRE_FALSE(old_model.head_pose.empty());
   old_model.head_pose = {};
   old_model.save(dir / "old.ftm");
-  cut_clip(demo, dir / "clip.mp4", 12);
+  cut_clip(demo, dir / "clip.mp4", {0, 12});
   const std::string track = "ft-track --model " + (dir / "old.ftm").string() + " --video " +
                             (dir / "clip.mp4").string() + " --csv " + (dir / "t.csv").string();
   const ToolRun headless = run_tool_in(dir.path(), track);

@@ -17,6 +17,7 @@
 #include "facetrack/core/tracking_csv.hpp"
 #include "run_tool.hpp"
 #include "test_data.hpp"
+#include "video_clips.hpp"
 #include "vmc_receiver.hpp"
 
 using namespace facetrack;
@@ -33,22 +34,6 @@ std::string live_run(const fs::path& video, const fs::path& csv, const std::stri
   const auto landmarks = shared_data("avatars/ict-face/ibug68_mean_neutral.txt");
   return "ft-track --video " + video.string() + " --csv " + csv.string() + " --avatar " + avatar->string() +
          " --landmarks-3d " + landmarks->string() + " " + extra;
-}
-
-// `frames` frames of the demo video from its start with `blank` grey frames after `blank_after`.
-void cut_clip(const fs::path& demo, const fs::path& out, int frames, int blank_after, int blank) {
-  cv::VideoCapture in(demo.string());
-  REQUIRE(in.isOpened());
-  cv::Mat bgr;
-  REQUIRE(in.read(bgr));
-  cv::VideoWriter writer(out.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 24.0, bgr.size());
-  REQUIRE(writer.isOpened());
-  for (int k = 0; k < frames; ++k) {
-    if (k == blank_after)
-      for (int b = 0; b < blank; ++b) writer.write(cv::Mat(bgr.size(), CV_8UC3, cv::Scalar(128, 128, 128)));
-    writer.write(bgr);
-    if (!in.read(bgr)) break;
-  }
 }
 
 // One decoded bundle, checked to be what the protocol (vmc.hpp) lays down; fills the values.
@@ -162,7 +147,7 @@ TEST_CASE("ft-track --vmc: one well-formed bundle per frame, equal to the CSV of
 TEST_CASE("ft-track --vmc: blank frames send OK 0 and ease to neutral, never NaN", "[shared]") {
   FACETRACK_REQUIRE_SHARED(demo, "video/talking-face.mp4");
   TempDir out;
-  cut_clip(demo, out / "blank.mp4", 40, 24, 30);  // 24 frames, 30 blank ones (1.25 s), 16 frames
+  cut_clip(demo, out / "blank.mp4", {0, 40, 24, 30});  // 24 frames, 30 blank ones (1.25 s), 16 frames
   VmcReceiver receiver;
   const ToolRun r = run_tool(live_run(out / "blank.mp4", out / "c.csv", "--vmc " + receiver.endpoint()));
   INFO(r.output);
@@ -220,7 +205,7 @@ TEST_CASE("ft-track --camera: live calibration by default, coefficients from the
   // own thread, only the newest frame kept, timestamps from the capture times).
   FACETRACK_REQUIRE_SHARED(demo, "video/talking-face.mp4");
   TempDir out;
-  cut_clip(demo, out / "clip.mp4", 60, 60, 0);
+  cut_clip(demo, out / "clip.mp4", {0, 60});
   VmcReceiver receiver;
   const auto avatar = shared_data("avatars/ict-face/ict-face.glb");
   const ToolRun r =

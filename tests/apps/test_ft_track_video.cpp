@@ -12,30 +12,13 @@
 #include "facetrack/core/tracking_csv.hpp"
 #include "run_tool.hpp"
 #include "test_data.hpp"
+#include "video_clips.hpp"
 
 using namespace facetrack;
 using namespace facetrack::testing;
 namespace fs = std::filesystem;
 
 namespace {
-
-// Writes `frames` frames of the demo video (from `first`) to `out`, with `blank` grey frames
-// inserted after `blank_after` of them (the face leaves the picture and comes back).
-void cut_clip(const fs::path& demo, const fs::path& out, int first, int frames, int blank_after = -1, int blank = 0) {
-  cv::VideoCapture in(demo.string());
-  REQUIRE(in.isOpened());
-  in.set(cv::CAP_PROP_POS_FRAMES, first);
-  cv::Mat bgr;
-  REQUIRE(in.read(bgr));
-  cv::VideoWriter writer(out.string(), cv::VideoWriter::fourcc('m', 'p', '4', 'v'), 24.0, bgr.size());
-  REQUIRE(writer.isOpened());
-  for (int k = 0; k < frames; ++k) {
-    if (k == blank_after)
-      for (int b = 0; b < blank; ++b) writer.write(cv::Mat(bgr.size(), CV_8UC3, cv::Scalar(128, 128, 128)));
-    writer.write(bgr);
-    if (!in.read(bgr)) break;
-  }
-}
 
 int frame_count(const fs::path& video) {
   cv::VideoCapture in(video.string());
@@ -59,7 +42,7 @@ TEST_CASE("ft-track tracks a video with the shipped model and writes one row per
           "[shared]") {
   FACETRACK_REQUIRE_SHARED(demo, "video/talking-face.mp4");
   TempDir out;
-  cut_clip(demo, out / "clip.mp4", 0, 48);
+  cut_clip(demo, out / "clip.mp4", {0, 48});
   const ToolRun r =
       run_tool(track_video(out / "clip.mp4", out / "t.csv") + " --overlay " + (out / "overlay.mp4").string());
   INFO(r.output);
@@ -81,7 +64,7 @@ TEST_CASE("ft-track finds a face that left the picture within 3 frames of its re
   FACETRACK_REQUIRE_SHARED(demo, "video/talking-face.mp4");
   TempDir out;
   // 30 frames, then 12 blank ones, then 20 more: the face returns at frame 42.
-  cut_clip(demo, out / "gap.mp4", 500, 50, 30, 12);
+  cut_clip(demo, out / "gap.mp4", {500, 50, 30, 12});
   const ToolRun r = run_tool(track_video(out / "gap.mp4", out / "t.csv"));
   INFO(r.output);
   REQUIRE(r.exit_code == 0);
@@ -100,7 +83,7 @@ TEST_CASE("ft-track --avatar retargets in the same pass: coefficient columns and
   FACETRACK_REQUIRE_SHARED(avatar, "avatars/ict-face/ict-face.glb");
   FACETRACK_REQUIRE_SHARED(demo, "video/talking-face.mp4");
   TempDir out;
-  cut_clip(demo, out / "clip.mp4", 100, 30);
+  cut_clip(demo, out / "clip.mp4", {100, 30});
   const ToolRun r = run_tool(track_video(out / "clip.mp4", out / "a.csv") + " --avatar " + avatar.string() +
                              " --render " + (out / "side.mp4").string());
   INFO(r.output);
@@ -291,12 +274,29 @@ TEST_CASE("ft-track: an overlay of frames too small for mp4v says so, and leaves
   CHECK(left == std::vector<std::string>{"tiny"});
 }
 
+// The side-by-side video is written to a staging name, too: its error names the user's file.
+TEST_CASE("ft-track: a --render of frames too small for mp4v names the user's file, and leaves no output", "[shared]") {
+  FACETRACK_REQUIRE_SHARED(avatar, "avatars/ict-face/ict-face.glb");
+  TempDir out;
+  write_sequence(out / "tiny", 3, 1);
+  const ToolRun r = run_tool("ft-track --video " + (out / "tiny" / "%02d.png").string() + " --csv " +
+                             (out / "t.csv").string() + " --avatar " + avatar.string() + " --render " +
+                             (out / "o.mp4").string());
+  INFO(r.output);
+  CHECK(r.exit_code == 1);
+  CHECK_THAT(r.output, Catch::Contains(": cannot write a video of 0 x 0 pixels (an mp4v video has 2 to 8191"));
+  CHECK_THAT(r.output, Catch::Contains((out / "o.mp4").string() + ": cannot write"));
+  std::vector<std::string> left;
+  for (const auto& entry : std::filesystem::directory_iterator(out.path())) left.push_back(entry.path().filename());
+  CHECK(left == std::vector<std::string>{"tiny"});
+}
+
 // Issue 20: an mp4 whose time scale is 0 gave 1 of its frames with no warning.
 TEST_CASE("ft-track: an mp4 that delivers fewer frames than it declares, or an absurd frame rate, is warned about",
           "[shared]") {
   FACETRACK_REQUIRE_SHARED(demo, "video/talking-face.mp4");
   TempDir out;
-  cut_clip(demo, out / "clip.mp4", 0, 24);
+  cut_clip(demo, out / "clip.mp4", {0, 24});
   std::string bytes = slurp(out / "clip.mp4");
   const std::size_t mdhd = bytes.find("mdhd");
   REQUIRE(mdhd != std::string::npos);

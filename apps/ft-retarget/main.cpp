@@ -33,15 +33,7 @@ void add_file_options(CLI::App& app, apps::RetargetToolOptions& o) {
                      std::to_string(SequenceTimelineOptions{}.max_missing_frames) +
                      " frames without a row is refused)");
   app.add_option("--video", o.video, "The tracked video, for --render (without it the landmarks are drawn on black)");
-  app.add_option("--gltf", o.out_gltf,
-                 "Write the avatar with the animation (.glb): a glTF --avatar is kept whole (materials, textures, "
-                 "nodes, skins, extensions) with a morph-weight channel and the head's rotation added");
-  app.add_option("--gltf-head-node", o.gltf_head_node,
-                 "--gltf: the node the head rotation drives (default: the VRM head bone, a joint named Head, else the "
-                 "mesh's node)");
-  app.add_option("--livelink-csv", o.out_livelink,
-                 "Write the animation as the CSV of Epic's Live Link Face app (Unreal's LiveLinkFaceImporter, Blender "
-                 "add-ons; docs/live.md)");
+  apps::add_animation_file_options(app, o.out_gltf, o.gltf_head_node, o.out_livelink);
   app.add_option("--ease-seconds", o.live_face.ease_seconds,
                  "--livelink-csv: rows without a face ease to the neutral pose over this many seconds")
       ->capture_default_str();

@@ -140,16 +140,7 @@ void add_live_group(CLI::App& app, apps::VideoModeOptions& video, SharedOptions&
   group.add_flag("--realtime", video.realtime,
                  "Play a --video at its own frame rate, dropping frames when tracking falls behind, so that a "
                  "recording can drive an application (a camera always runs in real time)");
-  group.add_option(
-      "--livelink-csv", video.livelink_csv,
-      "Write the animation as the CSV of Epic's Live Link Face app (Unreal's LiveLinkFaceImporter, Blender "
-      "add-ons): Timecode, BlendShapeCount, the 52 ARKit shapes, head and eye rotations");
-  group.add_option("--gltf", video.gltf,
-                   "Write the --avatar glTF file with the animation added (morph weights and the head's rotation), "
-                   "keeping its materials, textures, nodes and skins (.glb)");
-  group.add_option("--gltf-head-node", video.gltf_head_node,
-                   "--gltf: the node the head rotation drives (default: the VRM head bone, a joint named Head, else "
-                   "the mesh's node)");
+  apps::add_animation_file_options(group, video.gltf, video.gltf_head_node, video.livelink_csv);
 }
 
 // A camera, --vmc and --realtime drive an application as the frames come: the animation starts

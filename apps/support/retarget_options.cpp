@@ -47,4 +47,17 @@ void add_retarget_options(CLI::App& app, SequenceRetargetOptions& options, const
       "must leave out the same ones: ft-train-prior --exclude, or --no-prior)");
 }
 
+void add_animation_file_options(CLI::App& app, std::filesystem::path& gltf, std::string& gltf_head_node,
+                                std::filesystem::path& livelink_csv) {
+  app.add_option("--gltf", gltf,
+                 "Write the avatar with the animation added (.glb: morph weights and the head's rotation); a glTF "
+                 "--avatar is kept whole (materials, textures, nodes, skins, extensions)");
+  app.add_option("--gltf-head-node", gltf_head_node,
+                 "--gltf: the node the head rotation drives (default: the VRM head bone, a joint named Head, else the "
+                 "mesh's node)");
+  app.add_option("--livelink-csv", livelink_csv,
+                 "Write the animation as the CSV of Epic's Live Link Face app (Unreal's LiveLinkFaceImporter, Blender "
+                 "add-ons; docs/live.md): Timecode, BlendShapeCount, the 52 ARKit shapes, head and eye rotations");
+}
+
 }  // namespace facetrack::apps

@@ -265,7 +265,10 @@ class TreeGrower {
       const auto [begin, end] = range[node];
       std::vector<Split> candidates(o_.test_splits);
       for (Split& c : candidates) c = random_split(pool_, o_.lambda, rng);
-      const auto [best, left_sum] = best_split(candidates, order, begin, end, sum[node]);
+      // Not a structured binding: C++17 lambdas cannot capture one (clang refuses).
+      const std::pair<Split, Eigen::VectorXf> chosen = best_split(candidates, order, begin, end, sum[node]);
+      const Split& best = chosen.first;
+      const Eigen::VectorXf& left_sum = chosen.second;
       level.split_first.push_back(best.first);
       level.split_second.push_back(best.second);
       level.split_threshold.push_back(best.threshold);

@@ -54,11 +54,31 @@ struct Case {
   }
 };
 
+// Per blendshape, over the seeds' frames: where a case's error is (--per-shape).
+struct ShapeFigures {
+  Eigen::ArrayXd abs_error, truth, estimate;  // sums of |b - truth|, truth and b
+  Eigen::ArrayXd bias_when_moving;            // sum of b - truth over the entries whose truth is not 0
+  Eigen::ArrayXi entries, moving_entries;
+
+  void resize(Eigen::Index shapes) {
+    for (Eigen::ArrayXd* a : {&abs_error, &truth, &estimate, &bias_when_moving}) a->setZero(shapes);
+    entries.setZero(shapes);
+    moving_entries.setZero(shapes);
+  }
+};
+
 struct Figures {
   double mae = 0, still = 0, r = 0, ms = 0;
   int failures = 0;
+  ShapeFigures shapes;
   Figures& operator+=(const Figures& o) {
     mae += o.mae, still += o.still, r += o.r, ms += o.ms, failures += o.failures;
+    if (o.shapes.entries.size()) {
+      if (!shapes.entries.size()) shapes.resize(o.shapes.entries.size());
+      shapes.abs_error += o.shapes.abs_error, shapes.truth += o.shapes.truth, shapes.estimate += o.shapes.estimate;
+      shapes.bias_when_moving += o.shapes.bias_when_moving;
+      shapes.entries += o.shapes.entries, shapes.moving_entries += o.shapes.moving_entries;
+    }
     return *this;
   }
 };
@@ -87,6 +107,7 @@ Figures score(const Eigen::MatrixXd& estimate, const Eigen::MatrixXd& truth, con
   double abs_sum = 0, still_sum = 0;
   long entries = 0, still_entries = 0;
   int moving = 0;
+  f.shapes.resize(estimate.cols());
   std::vector<Eigen::Index> rows;
   for (Eigen::Index t = 0; t < estimate.rows(); ++t)
     if (std::isfinite(estimate(t, 0))) rows.push_back(t);
@@ -96,11 +117,17 @@ Figures score(const Eigen::MatrixXd& estimate, const Eigen::MatrixXd& truth, con
     for (std::size_t k = 0; k < rows.size(); ++k) {
       e(static_cast<Eigen::Index>(k)) = estimate(rows[k], j);
       g(static_cast<Eigen::Index>(k)) = truth(rows[k], j);
-      abs_sum += std::abs(e(static_cast<Eigen::Index>(k)) - g(static_cast<Eigen::Index>(k)));
+      const double b = e(static_cast<Eigen::Index>(k)), truth = g(static_cast<Eigen::Index>(k));
+      abs_sum += std::abs(b - truth);
       ++entries;
-      if (g(static_cast<Eigen::Index>(k)) == 0.0) {
-        still_sum += std::abs(e(static_cast<Eigen::Index>(k)));
+      f.shapes.abs_error(j) += std::abs(b - truth), f.shapes.truth(j) += truth, f.shapes.estimate(j) += b;
+      ++f.shapes.entries(j);
+      if (truth == 0.0) {
+        still_sum += std::abs(b);
         ++still_entries;
+      } else {
+        f.shapes.bias_when_moving(j) += b - truth;
+        ++f.shapes.moving_entries(j);
       }
     }
     const double spread = std::sqrt((g.array() - g.mean()).square().mean());
@@ -127,6 +154,7 @@ struct Setup {
   // Key shapes from the true neutral face instead of the automatic calibration: what the solve
   // alone can do.
   bool true_neutral = false;
+  bool per_shape = false;  // print each bar case's error by shape
 };
 
 // The coefficients of every frame from key shapes made on the true neutral face.
@@ -188,6 +216,24 @@ void print(const Case& c, const Figures& f) {
   std::fflush(stdout);
 }
 
+// Each shape's share of the case's error, the largest first: where to look next.
+void print_per_shape(const Setup& setup, const ShapeFigures& s) {
+  const double total = s.abs_error.sum();
+  std::vector<int> order;
+  for (int j = 0; j < static_cast<int>(s.entries.size()); ++j)
+    if (s.entries(j) > 0) order.push_back(j);
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return s.abs_error(a) > s.abs_error(b); });
+  std::printf("    %-20s %6s %6s %7s %7s %7s %8s\n", "shape", "share", "MAE", "truth", "mean b", "moving",
+              "bias(mv)");
+  for (int j : order) {
+    const double n = s.entries(j);
+    std::printf("    %-20s %5.1f%% %6.3f %7.3f %7.3f %6.0f%% %8.3f\n",
+                setup.avatar.names()[static_cast<std::size_t>(j)].c_str(), 100 * s.abs_error(j) / total,
+                s.abs_error(j) / n, s.truth(j) / n, s.estimate(j) / n, 100 * s.moving_entries(j) / n,
+                s.moving_entries(j) ? s.bias_when_moving(j) / s.moving_entries(j) : 0.0);
+  }
+}
+
 // The three synthetic bars of the animation issue, at 70 px between the eyes.
 void run_bars(const Setup& setup) {
   struct Bar {
@@ -202,6 +248,7 @@ void run_bars(const Setup& setup) {
     const Figures f = run_case(setup, bar.c);
     std::printf("  %s   MAE %.4f (bar %.3f: %s)  still %.4f  r %.3f  %.3f ms/frame\n", bar.c.label().c_str(), f.mae,
                 bar.limit, f.mae <= bar.limit ? "met" : "NOT met", f.still, f.r, f.ms);
+    if (setup.per_shape) print_per_shape(setup, f.shapes);
     std::fflush(stdout);
   }
 }
@@ -238,6 +285,7 @@ int main(int argc, char** argv) {
   app.add_flag("--true-neutral", setup.true_neutral,
                "Make the key shapes on the true neutral face instead of calibrating (what the solve alone does)");
   app.add_flag("--quick", quick, "Only the three bar cases at 70 px");
+  app.add_flag("--per-shape", setup.per_shape, "Print each bar case's error by blendshape, the largest share first");
   // The animation options as ft-track and ft-retarget bind them (one binding).
   apps::add_retarget_options(app, setup.options, "Animation");
   CLI11_PARSE(app, argc, argv);

@@ -15,6 +15,8 @@
 //   build/bin/bench_retarget [--data DIR] [--iod 60,80,120] [--noise 0.25,0.5,1] [--seeds 3] ...
 //   (`--help` lists every option; --quick runs only the bar cases)
 
+#include <omp.h>
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <cmath>
@@ -154,7 +156,7 @@ struct Setup {
   // Key shapes from the true neutral face instead of the automatic calibration: what the solve
   // alone can do.
   bool true_neutral = false;
-  bool per_shape = false;  // print each bar case's error by shape
+  bool per_shape = false;  // print each case's error by shape
 };
 
 // The coefficients of every frame from key shapes made on the true neutral face.
@@ -285,10 +287,14 @@ int main(int argc, char** argv) {
   app.add_flag("--true-neutral", setup.true_neutral,
                "Make the key shapes on the true neutral face instead of calibrating (what the solve alone does)");
   app.add_flag("--quick", quick, "Only the three bar cases at 70 px");
-  app.add_flag("--per-shape", setup.per_shape, "Print each bar case's error by blendshape, the largest share first");
+  app.add_flag("--per-shape", setup.per_shape, "Print each case's error by blendshape, the largest share first");
   // The animation options as ft-track and ft-retarget bind them (one binding).
   apps::add_retarget_options(app, setup.options, "Animation");
   CLI11_PARSE(app, argc, argv);
+  // One thread, as the bar says: Eigen's products would otherwise hand work to OpenMP's threads,
+  // whose spin-waiting counts in the processor time (6.3 ms a frame at 2 threads for 1.4 ms of
+  // work on the loaded 2-core machine).
+  omp_set_num_threads(1);
   try {
     const auto ict = root / "avatars" / "ict-face";
     setup.avatar = load_avatar(ict / "ict-face.glb");
@@ -321,6 +327,7 @@ int main(int argc, char** argv) {
             const Figures f = run_case(setup, c);
             std::printf("  ");
             print(c, f);
+            if (setup.per_shape) print_per_shape(setup, f.shapes);
             total += f;
             ++cases;
           }

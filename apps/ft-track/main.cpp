@@ -38,7 +38,7 @@ void add_main_options(CLI::App& app, apps::ImageModeOptions& images, apps::Video
       "--camera", video.camera,
       "Track live from camera N (or a device or stream OpenCV opens: /dev/video2, rtsp://...), always the newest "
       "frame. With --avatar the neutral face is calibrated live: coefficients from the first tracked frame, the "
-      "neutral face refined over the first --neutral-seconds; in the window c recalibrates, Esc stops");
+      "neutral face refined over the first --live-neutral-seconds; in the window c recalibrates, Esc stops");
   camera_option->type_name("N|URL");
   images_option->excludes(video_option)->excludes(camera_option);
   video_option->excludes(camera_option);

@@ -1,6 +1,7 @@
 #include "one_pass_animation.hpp"
 
 #include <cstdio>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "app_common.hpp"
@@ -33,7 +34,6 @@ OnePassAnimation::OnePassAnimation(const VideoModeOptions& options, StagedOutput
       retargeter_(make_retargeter(avatar_, options)),
       live_(static_cast<std::size_t>(avatar_.num_blendshapes()), options.live_face) {
   std::fprintf(stderr, "ft-track: avatar %s, %d blendshapes\n", avatar_.source().c_str(), avatar_.num_blendshapes());
-  const double window = options.retarget.neutral.search_seconds;
   if (options.retarget.neutral_frame >= 0)
     std::fprintf(stderr, "ft-track: the neutral face is frame %d; the frames before it are held back\n",
                  options.retarget.neutral_frame);
@@ -41,10 +41,11 @@ OnePassAnimation::OnePassAnimation(const VideoModeOptions& options, StagedOutput
     std::fprintf(stderr,
                  "ft-track: live calibration: coefficients from the first tracked frame, the neutral face refined "
                  "over its first %g s%s\n",
-                 window,
+                 options.retarget.live_window_seconds,
                  options.is_camera() ? " (look at the camera with a relaxed face; c in the window recalibrates)" : "");
   else
-    std::fprintf(stderr, "ft-track: the neutral face is calibrated on the first %g s, held back until then\n", window);
+    std::fprintf(stderr, "ft-track: the neutral face is calibrated on the first %g s, held back until then\n",
+                 options.retarget.neutral.search_seconds);
   if (options.vmc) {
     vmc_ = std::make_unique<VmcSender>(options.vmc_options, avatar_.names());
     std::fprintf(stderr, "ft-track: sending VMC to %s:%d\n", options.vmc_options.receiver.host.c_str(),
@@ -65,7 +66,9 @@ void OnePassAnimation::push(FrameResult row, const cv::Mat& bgr, double fps,
     }
     cv::Mat small;
     cv::resize(bgr, small, render_->panel_size(), 0, 0, cv::INTER_AREA);
-    pending_frames_[row.frame] = small;
+    // Held as JPEG: the calibration window of a file (30 s) would otherwise hold gigabytes of
+    // HD frames until its K0 is known; the side-by-side video is lossy anyway.
+    cv::imencode(".jpg", small, pending_frames_[row.frame], {cv::IMWRITE_JPEG_QUALITY, 95});
   }
   if (vmc_) captured_[row.frame] = captured;
   write(retargeter_.push(std::move(row)), csv);
@@ -95,7 +98,7 @@ void OnePassAnimation::write(const std::vector<FrameResult>& ready, TrackingCsvW
     }
     if (!render_) continue;
     const auto it = pending_frames_.find(row.frame);
-    render_->write(it->second, &row);
+    render_->write(cv::imdecode(it->second, cv::IMREAD_COLOR), &row);
     pending_frames_.erase(it);
   }
 }

@@ -9,6 +9,7 @@
 #include <map>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <vector>
 
 #include "facetrack/core/tracking_csv.hpp"
 #include "facetrack/live/livelink_csv.hpp"
@@ -48,7 +49,7 @@ class OnePassAnimation {
   Avatar avatar_;
   SequenceRetargeter retargeter_;
   std::unique_ptr<SideBySideWriter> render_;
-  std::map<int, cv::Mat> pending_frames_;
+  std::map<int, std::vector<unsigned char>> pending_frames_;  // --render: the held frames, JPEG
   // Live outputs.
   LiveFaceState live_;
   std::unique_ptr<VmcSender> vmc_;

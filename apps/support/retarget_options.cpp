@@ -10,9 +10,14 @@ void add_retarget_options(CLI::App& app, SequenceRetargetOptions& options, const
   };
   RetargetOptions& solve = options.retarget;
   add("--neutral-frame", options.neutral_frame,
-      "The frame of the user's neutral face (default -1: calibrated on the first --neutral-seconds)");
+      "The frame of the user's neutral face (default -1: calibrated on the first --neutral-seconds, or live on "
+      "--live-neutral-seconds)");
   add("--neutral-seconds", options.neutral.search_seconds,
-      "The neutral face is calibrated on the confident near-frontal frames of the first this many seconds");
+      "Files: the neutral face is calibrated on the confident near-frontal frames of the first this many seconds, "
+      "held back until then");
+  add("--live-neutral-seconds", options.live_window_seconds,
+      "Live calibration: the neutral face is refined over the first this many seconds after the first tracked "
+      "frame (and after each recalibration)");
   add("--neutral-max-rotation", options.neutral.max_rotation_degrees,
       "Calibration frames are turned at most this far (yaw or pitch, degrees)");
   grouped(app.add_flag("!--no-rest-levels", options.calibration.rest_levels,

@@ -142,7 +142,7 @@ void bind_animation_options(py::module_& m) {
       .field("excluded_prefixes", &RetargetOptions::excluded_prefixes,
              "Blendshapes whose names start with these are not solved (written as 0).");
   OptionsClass<NeutralFrameOptions>(m, "NeutralFrameOptions", "Which frames may be the neutral face.")
-      .field("search_seconds", &NeutralFrameOptions::search_seconds, "The calibration window, seconds.")
+      .field("search_seconds", &NeutralFrameOptions::search_seconds, "The calibration window of files (offline), seconds.")
       .field("max_rotation_degrees", &NeutralFrameOptions::max_rotation_degrees,
              "Calibration frames are turned at most this far (yaw or pitch).")
       .field("rotation_penalty", &NeutralFrameOptions::rotation_penalty, "Score per degree of rotation.");
@@ -180,6 +180,8 @@ void bind_animation_options(py::module_& m) {
       .field("neutral_from_image", &SequenceRetargetOptions::neutral_from_image,
              "K0 from the neutral frame's tracked landmarks lifted to 3D (else the model fit).")
       .field("transfer", &SequenceRetargetOptions::transfer, "DeformationTransferOptions.")
+      .field("live_window_seconds", &SequenceRetargetOptions::live_window_seconds,
+             "Live: the calibration window, seconds (offline: neutral.search_seconds).")
       .field("refine_seconds", &SequenceRetargetOptions::refine_seconds, "Live: refine K0 this often, seconds.")
       .field("refine_in_background", &SequenceRetargetOptions::refine_in_background,
              "Live: refine K0 on a background thread (frames never wait); False: at the frame that triggers it "

@@ -196,6 +196,7 @@ class SequenceRetargetOptions:
     landmark_fit: LandmarkFitOptions
     neutral_from_image: bool
     transfer: DeformationTransferOptions
+    live_window_seconds: float
     refine_seconds: float
     refine_in_background: bool
     def __init__(self, **options: Any) -> None: ...

@@ -16,6 +16,7 @@ void SequenceRetargetOptions::validate() const {
   calibration.validate();
   if (neutral_frame < -1) throw Error("sequence retarget options: neutral_frame must be >= 0, or -1 for automatic");
   if (!(refine_seconds > 0)) throw Error("sequence retarget options: refine_seconds must be positive");
+  if (!(live_window_seconds > 0)) throw Error("sequence retarget options: live_window_seconds must be positive");
   transfer.validate();
 }
 
@@ -73,7 +74,10 @@ int SequenceRetargeter::num_solved() const {
 
 bool SequenceRetargeter::window_over(const FrameResult& latest) const {
   if (options_.neutral_frame >= 0 && !retargeter_) return latest.frame >= options_.neutral_frame;
-  return latest.timestamp >= window_start_ + options_.neutral.search_seconds;
+  // Frames are held back only before the first K0 (offline); a live window, or one that
+  // recalibrate() opened, refines a K0 in use.
+  const double seconds = retargeter_ ? options_.live_window_seconds : options_.neutral.search_seconds;
+  return latest.timestamp >= window_start_ + seconds;
 }
 
 void SequenceRetargeter::use_neutral(const Points3D& neutral) {
@@ -130,7 +134,7 @@ void SequenceRetargeter::start_live(const FrameResult& first) {
   use_neutral(options_.neutral_from_image ? lift_to_3d(first.shape, neutral_->fit.shape, neutral_->fit.pose)
                                           : neutral_->fit.shape);
   report_ = "provisional K0 from frame " + std::to_string(first.frame) + ", calibrating over " +
-            seconds_text(options_.neutral.search_seconds);
+            seconds_text(options_.live_window_seconds);
   calibrating_ = true;
   window_start_ = first.timestamp;
   last_refine_ = first.timestamp;

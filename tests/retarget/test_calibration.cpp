@@ -224,7 +224,7 @@ TEST_CASE("sequence retargeter, live: coefficients from the first tracked frame;
   SequenceRetargetOptions options;
   options.mode = CalibrationMode::Live;
   options.refine_in_background = false;  // reproducible
-  options.neutral.search_seconds = 2.0;
+  options.live_window_seconds = 2.0;
   SequenceRetargeter retargeter(avatar, model, AnimationPrior(), options);
   WeakPerspectivePose pose;
   pose.scale = 10;

@@ -72,8 +72,11 @@ Points3D lift_to_3d(const Shape2D& image, const Points3D& model_points, const We
 Eigen::VectorXd landmark_weights(double jaw_weight);
 
 struct NeutralFrameOptions {
-  // Look for the neutral frame among the frames with timestamp < first timestamp + this.
-  double search_seconds = 5.0;
+  // Look for the neutral frame among the frames with timestamp < first timestamp + this: the
+  // calibration window of files (SequenceRetargeter's offline mode, which holds it back). 30 s
+  // rather than the first few: K0 is then estimated from more expressions and head turns, which
+  // is what a face that never rests for long needs (docs/results.md, "Animation on unseen faces").
+  double search_seconds = 30.0;
   // Frames more rotated than this (yaw or pitch of the fitted pose) are not candidates.
   double max_rotation_degrees = 25.0;
   // Score = fit residual (an expression the identity model cannot explain) + mouth opening

@@ -49,6 +49,10 @@ struct SequenceRetargetOptions {
   // on this face then cancels out instead of showing as a constant expression. false: the fit.
   bool neutral_from_image = true;
   DeformationTransferOptions transfer;
+  // Live: the calibration window, seconds from the first tracked frame (offline, it is
+  // neutral.search_seconds). Shorter than the offline one: every refinement recalibrates on all
+  // the window's frames so far, in the background of a live session.
+  double live_window_seconds = 5.0;
   // Live: refine K0 every this many seconds of the window.
   double refine_seconds = 0.5;
   // Live: refine K0 on a background thread (the frames never wait for it). false: in the calling

@@ -35,6 +35,57 @@ TEST_CASE("direct normalised cross-correlation equals OpenCV's TM_CCOEFF_NORMED"
   CHECK(cv::countNonZero(out) == 0);
 }
 
+namespace {
+
+// The normalised cross-correlation by its definition, in double: each window's patch minus its
+// mean, correlated with the (zero-mean) template, over both norms.
+cv::Mat reference_correlation(const cv::Mat& region, const cv::Mat& templ) {
+  const int size = templ.rows, window = region.rows - size + 1;
+  cv::Mat out(window, window, CV_64F);
+  double template_squares = 0.0;
+  for (int i = 0; i < size; ++i)
+    for (int j = 0; j < size; ++j) template_squares += double(templ.at<float>(i, j)) * templ.at<float>(i, j);
+  for (int r = 0; r < window; ++r)
+    for (int c = 0; c < window; ++c) {
+      double mean = 0.0;
+      for (int i = 0; i < size; ++i)
+        for (int j = 0; j < size; ++j) mean += region.at<float>(r + i, c + j);
+      mean /= size * size;
+      double dot = 0.0, squares = 0.0;
+      for (int i = 0; i < size; ++i)
+        for (int j = 0; j < size; ++j) {
+          const double v = region.at<float>(r + i, c + j) - mean;
+          dot += v * templ.at<float>(i, j);
+          squares += v * v;
+        }
+      out.at<double>(r, c) = dot / std::sqrt(template_squares * squares);
+    }
+  return out;
+}
+
+}  // namespace
+
+TEST_CASE("the correlation's every window size (row kernels and flat loop) equals the plain definition") {
+  // Windows up to 8 take the AVX2 row kernels on a CPU that has them, larger ones the flat loop.
+  // The float multiply-adds of the correlation bound the agreement: about 1e-7 relative to
+  // sum |v t| over 121 terms, below 1e-5 of the coefficient for these regions (the offset one
+  // has a mean 30 times its deviation, which the variance's difference in double must survive).
+  cv::RNG rng(7);
+  for (const double offset : {0.0, 200.0})
+    for (int window = 1; window <= 9; ++window) {
+      cv::Mat region(window + 10, window + 10, CV_32F), templ(11, 11, CV_32F);
+      rng.fill(region, cv::RNG::UNIFORM, offset, offset + (offset > 0 ? 25 : 255));
+      rng.fill(templ, cv::RNG::NORMAL, 0, 1);
+      templ -= cv::mean(templ)[0];
+      cv::Mat ours, expected = reference_correlation(region, templ);
+      detail::normalised_cross_correlation(region, templ, ours);
+      ours.convertTo(ours, CV_64F);
+      INFO("window " << window << ", offset " << offset);
+      REQUIRE(ours.size() == expected.size());
+      CHECK(cv::norm(ours, expected, cv::NORM_INF) < 1e-5);
+    }
+}
+
 TEST_CASE("patch normalisation gives zero mean and unit norm") {
   cv::Mat p = (cv::Mat_<float>(2, 2) << 1, 2, 3, 4);
   normalise_patch(p);

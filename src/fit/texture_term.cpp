@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <opencv2/imgproc.hpp>
 
 #include "facetrack/core/error.hpp"
@@ -61,6 +62,7 @@ TextureTerm::TextureTerm(const TextureModel& model, int modes, const TextureRegr
     vertices_.push_back(warp.triangles()[static_cast<std::size_t>(pixel.triangle)]);
     weights_.push_back(pixel.barycentric);
   }
+  index_landmark_pairs();
   mean_ = model.mean().cast<double>();
   const int kept = modes <= 0 ? model.num_modes() : std::min(modes, model.num_modes());
   basis_ = model.basis().leftCols(kept).cast<double>();
@@ -74,6 +76,29 @@ TextureTerm::TextureTerm(const TextureModel& model, int modes, const TextureRegr
     regressor_map_ = regressor_->weights().topRows(features).cast<double>();
     regressor_bias_ = regressor_->weights().row(features).transpose().cast<double>();
     target_weight_ = regressor_->residual_variance().cast<double>().cwiseInverse();
+  }
+}
+
+void TextureTerm::index_landmark_pairs() {
+  constexpr std::array<std::array<int, 2>, 6> kVertexPairs{{{0, 0}, {1, 1}, {2, 2}, {0, 1}, {0, 2}, {1, 2}}};
+  std::map<std::array<int, 2>, int> index;
+  pixel_pairs_.reserve(vertices_.size());
+  pixel_pair_weights_.reserve(vertices_.size());
+  for (std::size_t j = 0; j < vertices_.size(); ++j) {
+    std::array<int, 6> pairs{};
+    std::array<double, 6> products{};
+    for (std::size_t p = 0; p < kVertexPairs.size(); ++p) {
+      const int k = kVertexPairs[p][0], l = kVertexPairs[p][1];
+      const int a = vertices_[j][k], b = vertices_[j][l];
+      const std::array<int, 2> pair{std::min(a, b), std::max(a, b)};
+      const auto [at, added] = index.emplace(pair, static_cast<int>(landmark_pairs_.size()));
+      if (added) landmark_pairs_.push_back(pair);
+      pairs[p] = at->second;
+      // A repeated vertex (k != l, a == b) meets its diagonal block from both orders.
+      products[p] = (k != l && a == b ? 2.0 : 1.0) * weights_[j][k] * weights_[j][l];
+    }
+    pixel_pairs_.push_back(pairs);
+    pixel_pair_weights_.push_back(products);
   }
 }
 
@@ -192,12 +217,55 @@ Eigen::MatrixXd steepest_descent_in_basis(
   return sd_in_basis;
 }
 
-// S S^T for a wide S, through the symmetric rank update (half the multiply-adds of the product).
-template <typename Rows>
-Eigen::MatrixXd gram(const Rows& s) {
-  Eigen::MatrixXd lower = Eigen::MatrixXd::Zero(s.rows(), s.rows());
-  lower.selfadjointView<Eigen::Lower>().rankUpdate(s);
-  return lower.selfadjointView<Eigen::Lower>();
+// The pixel sums of the Hessian and the gradient through M (2L x N, pixel j's column its
+// barycentric weights times its image derivative): M M^T's 2 x 2 blocks at the landmark pairs
+// (each block is w_a w_b g g^T summed, symmetric: its xx, xy and yy), and M 1, M t and M r.
+struct PixelSums {
+  Eigen::Matrix<double, 3, Eigen::Dynamic> pair_blocks;
+  Eigen::VectorXd ones, texture, residual;  // M 1, M t, M r
+};
+PixelSums pixel_sums(const std::vector<std::array<int, 3>>& vertices, const std::vector<std::array<double, 3>>& weights,
+                     const std::vector<std::array<int, 6>>& pixel_pairs,
+                     const std::vector<std::array<double, 6>>& pixel_pair_weights, std::size_t num_pairs,
+                     const Eigen::MatrixX2d& gradients, const Eigen::VectorXd& t, const Eigen::VectorXd& r,
+                     Eigen::Index coordinates) {
+  PixelSums out{Eigen::Matrix<double, 3, Eigen::Dynamic>::Zero(3, static_cast<Eigen::Index>(num_pairs)),
+                Eigen::VectorXd::Zero(coordinates), Eigen::VectorXd::Zero(coordinates),
+                Eigen::VectorXd::Zero(coordinates)};
+  for (Eigen::Index j = 0; j < gradients.rows(); ++j) {
+    const std::size_t pixel = static_cast<std::size_t>(j);
+    const double gx = gradients(j, 0), gy = gradients(j, 1);
+    for (int k = 0; k < 3; ++k) {
+      const Eigen::Index x = 2 * vertices[pixel][k];
+      const double wx = weights[pixel][k] * gx, wy = weights[pixel][k] * gy;
+      out.ones(x) += wx;
+      out.ones(x + 1) += wy;
+      out.texture(x) += t(j) * wx;
+      out.texture(x + 1) += t(j) * wy;
+      out.residual(x) += r(j) * wx;
+      out.residual(x + 1) += r(j) * wy;
+    }
+    const Eigen::Vector3d outer(gx * gx, gx * gy, gy * gy);
+    for (int p = 0; p < 6; ++p) out.pair_blocks.col(pixel_pairs[pixel][p]) += pixel_pair_weights[pixel][p] * outer;
+  }
+  return out;
+}
+
+// J^T (M M^T) (columns per landmark coordinate, like jt = J^T) from M M^T's pair blocks: block
+// (a, b) adds to columns 2a, 2a + 1 from jt's columns 2b, 2b + 1 and, off the diagonal, back.
+Eigen::MatrixXd jacobian_times_pair_blocks(const Eigen::MatrixXd& jt, const std::vector<std::array<int, 2>>& pairs,
+                                           const Eigen::Matrix<double, 3, Eigen::Dynamic>& blocks) {
+  Eigen::MatrixXd out = Eigen::MatrixXd::Zero(jt.rows(), jt.cols());
+  const auto add = [&](Eigen::Index to, Eigen::Index from, const Eigen::Vector3d& b) {
+    out.col(2 * to) += b(0) * jt.col(2 * from) + b(1) * jt.col(2 * from + 1);
+    out.col(2 * to + 1) += b(1) * jt.col(2 * from) + b(2) * jt.col(2 * from + 1);
+  };
+  for (std::size_t p = 0; p < pairs.size(); ++p) {
+    const Eigen::Vector3d b = blocks.col(static_cast<Eigen::Index>(p));
+    add(pairs[p][0], pairs[p][1], b);
+    if (pairs[p][0] != pairs[p][1]) add(pairs[p][1], pairs[p][0], b);
+  }
+  return out;
 }
 
 }  // namespace
@@ -229,19 +297,36 @@ TextureLinearisation TextureTerm::linearise(const TextureImage& image, const Sha
   Eigen::VectorXd r = t - mean_;
   r.noalias() -= basis_ * (basis_.transpose() * r);
   out.cost = 0.5 * r.squaredNorm();
-  // SD for all the Jacobian's columns (the trace over all of them is wanted); the Hessian and
+  // SD = J^T M P / sigma with P = I - 1 1^T / N - t t^T / N (the normalisation; a projection,
+  // t having zero mean and norm^2 N), so SD SD^T = J^T (M M^T - c c^T / N - d d^T / N) J / sigma^2
+  // with c = M 1 and d = M t: M M^T is sparse (2 x 2 blocks at the landmark pairs), and SD itself
+  // (U x N) is never formed. The trace over all the Jacobian's columns is wanted; the Hessian and
   // the gradient for the first `unknowns` only.
   const Eigen::MatrixXd jt = shape_jacobian.transpose();
-  Eigen::MatrixXd sd = raw_steepest_descent_transposed(vertices_, weights_, gradients, jt);
-  const NormalisationTerms terms = normalisation_terms(sd, t);
+  const Eigen::Index count = t.size();
+  const double n = static_cast<double>(count);
+  const PixelSums sums = pixel_sums(vertices_, weights_, pixel_pairs_, pixel_pair_weights_, landmark_pairs_.size(),
+                                    gradients, t, r, jt.cols());
+  const Eigen::MatrixXd jt_blocks = jacobian_times_pair_blocks(jt, landmark_pairs_, sums.pair_blocks);  // J^T M M^T
+  const NormalisationTerms terms{jt * sums.ones / n, jt * sums.texture / n};  // SD_v's mean, SD_v t / N
   const Eigen::MatrixXd sd_in_basis = steepest_descent_in_basis(vertices_, weights_, gradients, basis_rows_,
                                                                 basis_column_sums_, jt, terms, t, deviation);  // U x m
-  normalise_steepest_descent(sd, terms, t, deviation);
-  // Blocked (vectorised) products; facetrack_fit is built with EIGEN_DONT_PARALLELIZE, so they
-  // never start OpenMP threads of their own (on a busy machine that costs far more than it saves).
-  out.hessian = gram(sd.topRows(unknowns)) - gram(sd_in_basis.topRows(unknowns));
-  out.gradient.noalias() = sd.topRows(unknowns) * r;  // r is already projected, so SD^T P r = SD^T r here
-  out.full_trace = sd.squaredNorm() - sd_in_basis.squaredNorm();
+  const double variance = deviation * deviation;
+  Eigen::MatrixXd lower = Eigen::MatrixXd::Zero(unknowns, unknowns);
+  lower.triangularView<Eigen::Lower>() = jt_blocks.topRows(unknowns) * jt.topRows(unknowns).transpose();
+  lower.selfadjointView<Eigen::Lower>().rankUpdate(terms.mean.head(unknowns), -n);
+  lower.selfadjointView<Eigen::Lower>().rankUpdate(terms.along_t.head(unknowns), -n);
+  lower /= variance;
+  lower.selfadjointView<Eigen::Lower>().rankUpdate(sd_in_basis.topRows(unknowns), -1.0);
+  out.hessian = lower.selfadjointView<Eigen::Lower>();
+  // SD r = J^T M P r / sigma, with M P r = M r - c (1^T r) / N - d (t^T r) / N (r is already
+  // projected off the appearance, so SD^T P_A r = SD^T r here).
+  out.gradient.noalias() =
+      (jt.topRows(unknowns) * sums.residual - terms.mean.head(unknowns) * r.sum() - terms.along_t.head(unknowns) * t.dot(r)) /
+      deviation;
+  out.full_trace = (jt_blocks.cwiseProduct(jt).sum() - n * (terms.mean.squaredNorm() + terms.along_t.squaredNorm())) /
+                       variance -
+                   sd_in_basis.squaredNorm();
   out.valid = true;
   return out;
 }

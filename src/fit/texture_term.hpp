@@ -97,6 +97,8 @@ class TextureTerm {
                                    const Eigen::MatrixXd& shape_jacobian, Eigen::Index unknowns) const;
 
  private:
+  void index_landmark_pairs();  // landmark_pairs_, pixel_pairs_ and pixel_pair_weights_
+
   // Per mask pixel, precomputed once: its triangle's three landmarks and their barycentric
   // weights, so that the warp W(x) = sum_k w_k s_k and its derivative d W / d s_k = w_k.
   std::vector<std::array<int, 3>> vertices_;
@@ -107,6 +109,12 @@ class TextureTerm {
   // the landmark Jacobian's factor rather than from SD itself (texture_term.cpp says why).
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> basis_rows_;
   Eigen::RowVectorXd basis_column_sums_;
+  // The landmark pairs (a <= b) that share a triangle of some mask pixel, and per pixel the
+  // pairs of its triangle's vertices (0-0, 1-1, 2-2, 0-1, 0-2, 1-2) with their weight products:
+  // linearise() forms SD SD^T as J^T (M M^T) J, and M M^T has 2 x 2 blocks at these pairs only.
+  std::vector<std::array<int, 2>> landmark_pairs_;
+  std::vector<std::array<int, 6>> pixel_pairs_;
+  std::vector<std::array<double, 6>> pixel_pair_weights_;
   int num_landmarks_ = 0;
   // The regressor's map, bias and target weights (inverse residual variances), converted once:
   // the fit reads them at every step.

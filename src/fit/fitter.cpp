@@ -169,27 +169,35 @@ Eigen::MatrixXd jacobian(const ShapeModel& model, const LevelState& state, const
 }
 
 // The patch experts' term of eqs. 12 and 17, 1/2 sum |x_i - u_i|^2_{W_i}, linearised for the
-// first `unknowns` parameters.
+// first `unknowns` parameters: H = J^T W J and g = J^T W r with W block diagonal (the targets'
+// 2 x 2 weights), as one product over all landmarks rather than one small product each (whose
+// setup cost more than its multiply-adds).
 NormalEquations landmark_equations(const Eigen::MatrixXd& j, const Shape2D& current, const LandmarkTargets& targets,
                                    Eigen::Index unknowns) {
-  NormalEquations equations{Eigen::MatrixXd::Zero(unknowns, unknowns), Eigen::VectorXd::Zero(unknowns), 0.0};
+  NormalEquations equations{Eigen::MatrixXd(unknowns, unknowns), Eigen::VectorXd(unknowns), 0.0};
+  const auto ju = j.leftCols(unknowns);
+  Eigen::MatrixXd weighted(j.rows(), unknowns);  // W J
+  Eigen::VectorXd weighted_residual(j.rows());   // W r
   for (Eigen::Index i = 0; i < current.rows(); ++i) {
-    const auto ji = j.block(2 * i, 0, 2, unknowns);
     const Eigen::Vector2d r = targets.target[i] - current.row(i).transpose();
-    const Eigen::Matrix<double, Eigen::Dynamic, 2> jt_w = ji.transpose() * targets.weight[i];
-    equations.h.noalias() += jt_w * ji;
-    equations.g.noalias() += jt_w * r;
-    equations.cost += 0.5 * r.dot(targets.weight[i] * r);
+    weighted.middleRows<2>(2 * i).noalias() = targets.weight[i] * ju.middleRows<2>(2 * i);
+    weighted_residual.segment<2>(2 * i).noalias() = targets.weight[i] * r;
+    equations.cost += 0.5 * r.dot(weighted_residual.segment<2>(2 * i));
   }
+  equations.h.noalias() = ju.transpose() * weighted;
+  equations.g.noalias() = ju.transpose() * weighted_residual;
   return equations;
 }
 
-// trace(H_c) over all parameters (pose and shape), for K = trace(H_c) / trace(H_a).
+// trace(H_c) over all parameters (pose and shape), for K = trace(H_c) / trace(H_a): per landmark
+// trace(J_i^T W_i J_i) = w00 |row x|^2 + (w01 + w10) (row x . row y) + w11 |row y|^2.
 double landmark_hessian_trace(const Eigen::MatrixXd& j, const LandmarkTargets& targets) {
   double trace = 0.0;
   for (std::size_t i = 0; i < targets.weight.size(); ++i) {
-    const auto ji = j.block(2 * static_cast<Eigen::Index>(i), 0, 2, j.cols());
-    trace += (ji.transpose() * targets.weight[i] * ji).trace();
+    const Eigen::Index row = 2 * static_cast<Eigen::Index>(i);
+    const Eigen::Matrix2d& w = targets.weight[i];
+    trace += w(0, 0) * j.row(row).squaredNorm() + (w(0, 1) + w(1, 0)) * j.row(row).dot(j.row(row + 1)) +
+             w(1, 1) * j.row(row + 1).squaredNorm();
   }
   return trace;
 }

@@ -200,14 +200,21 @@ Eigen::MatrixXd steepest_descent_in_basis(
   const Eigen::Index modes = basis_rows.cols();
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> weighted_basis =
       Eigen::MatrixXd::Zero(jt.cols(), modes);  // M A
+  // Plain loops over the rows' entries: Eigen's dynamic-size row expressions cost several times
+  // their few multiply-adds here (six rows of `modes` entries per pixel).
   for (Eigen::Index j = 0; j < gradients.rows(); ++j) {
     const auto& v = vertices[static_cast<std::size_t>(j)];
     const auto& w = weights[static_cast<std::size_t>(j)];
     const double gx = gradients(j, 0), gy = gradients(j, 1);
-    const auto a = basis_rows.row(j);
+    const double* a = basis_rows.data() + j * modes;
     for (int k = 0; k < 3; ++k) {
-      weighted_basis.row(2 * v[k]) += (w[k] * gx) * a;
-      weighted_basis.row(2 * v[k] + 1) += (w[k] * gy) * a;
+      double* row_x = weighted_basis.data() + 2 * v[k] * modes;
+      double* row_y = row_x + modes;
+      const double wx = w[k] * gx, wy = w[k] * gy;
+      for (Eigen::Index q = 0; q < modes; ++q) {
+        row_x[q] += wx * a[q];
+        row_y[q] += wy * a[q];
+      }
     }
   }
   Eigen::MatrixXd sd_in_basis = jt * weighted_basis;

@@ -184,7 +184,9 @@ NormalEquations landmark_equations(const Eigen::MatrixXd& j, const Shape2D& curr
     weighted_residual.segment<2>(2 * i).noalias() = targets.weight[i] * r;
     equations.cost += 0.5 * r.dot(weighted_residual.segment<2>(2 * i));
   }
-  equations.h.noalias() = ju.transpose() * weighted;
+  Eigen::MatrixXd lower(unknowns, unknowns);
+  lower.triangularView<Eigen::Lower>() = ju.transpose() * weighted;  // symmetric: half the products
+  equations.h = lower.selfadjointView<Eigen::Lower>();
   equations.g.noalias() = ju.transpose() * weighted_residual;
   return equations;
 }

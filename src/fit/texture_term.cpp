@@ -206,10 +206,10 @@ Eigen::MatrixXd steepest_descent_in_basis(
     const auto& v = vertices[static_cast<std::size_t>(j)];
     const auto& w = weights[static_cast<std::size_t>(j)];
     const double gx = gradients(j, 0), gy = gradients(j, 1);
-    const double* a = basis_rows.data() + j * modes;
+    const double* __restrict a = basis_rows.data() + j * modes;
     for (int k = 0; k < 3; ++k) {
-      double* row_x = weighted_basis.data() + 2 * v[k] * modes;
-      double* row_y = row_x + modes;
+      double* __restrict row_x = weighted_basis.data() + 2 * v[k] * modes;
+      double* __restrict row_y = row_x + modes;
       const double wx = w[k] * gx, wy = w[k] * gy;
       for (Eigen::Index q = 0; q < modes; ++q) {
         row_x[q] += wx * a[q];
@@ -263,9 +263,18 @@ PixelSums pixel_sums(const std::vector<std::array<int, 3>>& vertices, const std:
 Eigen::MatrixXd jacobian_times_pair_blocks(const Eigen::MatrixXd& jt, const std::vector<std::array<int, 2>>& pairs,
                                            const Eigen::Matrix<double, 3, Eigen::Dynamic>& blocks) {
   Eigen::MatrixXd out = Eigen::MatrixXd::Zero(jt.rows(), jt.cols());
+  const Eigen::Index rows = jt.rows();
+  // Plain loops over the columns' entries (a few dozen each): Eigen's dynamic-size column
+  // expressions cost several times their multiply-adds here.
   const auto add = [&](Eigen::Index to, Eigen::Index from, const Eigen::Vector3d& b) {
-    out.col(2 * to) += b(0) * jt.col(2 * from) + b(1) * jt.col(2 * from + 1);
-    out.col(2 * to + 1) += b(1) * jt.col(2 * from) + b(2) * jt.col(2 * from + 1);
+    double* __restrict to_x = out.data() + 2 * to * rows;
+    double* __restrict to_y = to_x + rows;
+    const double* __restrict from_x = jt.data() + 2 * from * rows;
+    const double* __restrict from_y = from_x + rows;
+    for (Eigen::Index i = 0; i < rows; ++i) {
+      to_x[i] += b(0) * from_x[i] + b(1) * from_y[i];
+      to_y[i] += b(1) * from_x[i] + b(2) * from_y[i];
+    }
   };
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     const Eigen::Vector3d b = blocks.col(static_cast<Eigen::Index>(p));

@@ -17,6 +17,24 @@ namespace {
 // trajectory amplifies any rounding change), but inlined and vectorisable over each row, and
 // into a reused buffer. A region that reaches the image border goes to OpenCV, which replicates
 // the border.
+// The bilinear rows of extract_region: region(r, c) from image's pixels at (ix + c, iy + r) and
+// their right and lower neighbours, weights by the fractions a (x) and b (y). GCC builds it
+// for AVX2 too (eight lanes rather than SSE2's four) and picks one at load time by the CPU;
+// that build has no FMA, so its products and sums round exactly as the baseline's.
+#if defined(__GNUC__) && !defined(__clang__) && defined(__x86_64__)
+__attribute__((target_clones("avx2", "default")))
+#endif
+void interpolate_rows(const cv::Mat& image, int ix, int iy, float a, float b, cv::Mat& region) {
+  const float a11 = (1.f - a) * (1.f - b), a12 = a * (1.f - b), a21 = (1.f - a) * b, a22 = a * b;
+  const int side = region.cols;
+  for (int r = 0; r < region.rows; ++r) {
+    const float* __restrict top = image.ptr<float>(iy + r) + ix;
+    const float* __restrict bottom = image.ptr<float>(iy + r + 1) + ix;
+    float* __restrict out = region.ptr<float>(r);
+    for (int c = 0; c < side; ++c) out[c] = top[c] * a11 + top[c + 1] * a12 + bottom[c] * a21 + bottom[c + 1] * a22;
+  }
+}
+
 void extract_region(const cv::Mat& image, int side, cv::Point2f centre, cv::Mat& region) {
   FACETRACK_CHECK(image.type() == CV_32F);
   const float x = centre.x - (side - 1) * 0.5f, y = centre.y - (side - 1) * 0.5f;
@@ -26,14 +44,8 @@ void extract_region(const cv::Mat& image, int side, cv::Point2f centre, cv::Mat&
     return;
   }
   const float a = x - static_cast<float>(ix), b = y - static_cast<float>(iy);
-  const float a11 = (1.f - a) * (1.f - b), a12 = a * (1.f - b), a21 = (1.f - a) * b, a22 = a * b;
   region.create(side, side, CV_32F);
-  for (int r = 0; r < side; ++r) {
-    const float* top = image.ptr<float>(iy + r) + ix;
-    const float* bottom = image.ptr<float>(iy + r + 1) + ix;
-    float* out = region.ptr<float>(r);
-    for (int c = 0; c < side; ++c) out[c] = top[c] * a11 + top[c + 1] * a12 + bottom[c] * a21 + bottom[c + 1] * a22;
-  }
+  interpolate_rows(image, ix, iy, a, b, region);
 }
 
 }  // namespace

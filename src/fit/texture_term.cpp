@@ -187,6 +187,26 @@ Eigen::MatrixXd steepest_descent_transposed(const std::vector<std::array<int, 3>
   return sd;
 }
 
+// x += wx a and y += wy a over n entries; the arrays do not overlap (restrict parameters, so
+// that the compiler vectorises the loop rather than checking for overlap at every pixel).
+void add_scaled_pair(double* __restrict x, double* __restrict y, const double* __restrict a, double wx, double wy,
+                     Eigen::Index n) {
+  for (Eigen::Index q = 0; q < n; ++q) {
+    x[q] += wx * a[q];
+    y[q] += wy * a[q];
+  }
+}
+
+// (x y) += (from_x from_y) [b0 b1; b1 b2] over n entries, for non-overlapping arrays.
+void add_block_product(double* __restrict x, double* __restrict y, const double* __restrict from_x,
+                       const double* __restrict from_y, const Eigen::Vector3d& b, Eigen::Index n) {
+  const double b0 = b(0), b1 = b(1), b2 = b(2);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    x[i] += b0 * from_x[i] + b1 * from_y[i];
+    y[i] += b1 * from_x[i] + b2 * from_y[i];
+  }
+}
+
 // SD A (U x m) for the normalised SD, without forming SD A from SD (U N m multiply-adds, most of
 // a tracking fit's texture time with the shipped model's 189 modes): SD_v A = J^T (M A), where M
 // A (2L x m) costs 6 N m and J^T (M A) costs U 2L m; the normalisation then adds two rank-one
@@ -206,15 +226,10 @@ Eigen::MatrixXd steepest_descent_in_basis(
     const auto& v = vertices[static_cast<std::size_t>(j)];
     const auto& w = weights[static_cast<std::size_t>(j)];
     const double gx = gradients(j, 0), gy = gradients(j, 1);
-    const double* __restrict a = basis_rows.data() + j * modes;
+    const double* a = basis_rows.data() + j * modes;
     for (int k = 0; k < 3; ++k) {
-      double* __restrict row_x = weighted_basis.data() + 2 * v[k] * modes;
-      double* __restrict row_y = row_x + modes;
-      const double wx = w[k] * gx, wy = w[k] * gy;
-      for (Eigen::Index q = 0; q < modes; ++q) {
-        row_x[q] += wx * a[q];
-        row_y[q] += wy * a[q];
-      }
+      double* row_x = weighted_basis.data() + 2 * v[k] * modes;
+      add_scaled_pair(row_x, row_x + modes, a, w[k] * gx, w[k] * gy, modes);
     }
   }
   Eigen::MatrixXd sd_in_basis = jt * weighted_basis;
@@ -267,14 +282,9 @@ Eigen::MatrixXd jacobian_times_pair_blocks(const Eigen::MatrixXd& jt, const std:
   // Plain loops over the columns' entries (a few dozen each): Eigen's dynamic-size column
   // expressions cost several times their multiply-adds here.
   const auto add = [&](Eigen::Index to, Eigen::Index from, const Eigen::Vector3d& b) {
-    double* __restrict to_x = out.data() + 2 * to * rows;
-    double* __restrict to_y = to_x + rows;
-    const double* __restrict from_x = jt.data() + 2 * from * rows;
-    const double* __restrict from_y = from_x + rows;
-    for (Eigen::Index i = 0; i < rows; ++i) {
-      to_x[i] += b(0) * from_x[i] + b(1) * from_y[i];
-      to_y[i] += b(1) * from_x[i] + b(2) * from_y[i];
-    }
+    double* to_x = out.data() + 2 * to * rows;
+    const double* from_x = jt.data() + 2 * from * rows;
+    add_block_product(to_x, to_x + rows, from_x, from_x + rows, b, rows);
   };
   for (std::size_t p = 0; p < pairs.size(); ++p) {
     const Eigen::Vector3d b = blocks.col(static_cast<Eigen::Index>(p));

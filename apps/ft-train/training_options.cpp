@@ -16,13 +16,24 @@ void bind_model_options(const Bind& bind, FaceModelTrainingOptions& o) {
   bind("--texture-margin", o.texture.region_margin, "Texture regions grown by this fraction of the IOD");
   bind("--patch-scales", o.patches.scales, "Patch expert reference scales, coarse to fine, as IODs in pixels");
   bind("--patch-size", o.patches.patch_size, "Patch expert size in pixels (odd)");
-  bind("--patch-channels", o.patches.channels, "Patch expert features: 1 = grey levels, 2 = grey + gradient magnitude");
+  bind("--patch-channels", o.patches.channels,
+       "Patch expert features: 1 = grey levels, 2 = grey + gradient magnitude, 4-6 = those + 2-4 gradient orientation "
+       "bins");
   bind("--scale-jitter", o.patches.scale_jitter, "Patch expert training faces rescaled by up to this fraction");
   bind("--rotation-jitter", o.patches.rotation_jitter, "Patch expert training faces rotated by up to this (radians)");
   bind("--svm-cost", o.patches.svm_cost, "Linear SVM cost C of the patch experts");
   bind("--close-negatives", o.patches.close_negatives, "Negatives 1.5-4 reference px from each landmark, per image");
   bind("--near-negatives", o.patches.near_negatives, "Negatives 4-10 px from each landmark, per image");
   bind("--far-negatives", o.patches.far_negatives, "Negatives 10-20 px from each landmark, per image");
+  PatchAugmentationOptions& augment = o.patches.augmentation;
+  bind("--augment-copies", augment.copies,
+       "Patch experts: warped copies of each training face and mirror, each with its own pose and appearance change");
+  bind("--augment-shading", augment.max_shading, "Patch experts: side lighting, a linear ramp of up to 1 +- this");
+  bind("--augment-gamma", augment.max_gamma, "Patch experts: gamma drawn in [1/this, this] (1: none)");
+  bind("--augment-blur", augment.max_blur, "Patch experts: Gaussian blur of sigma up to this (frame px)");
+  bind("--augment-noise", augment.max_noise, "Patch experts: Gaussian noise of sd up to this (grey levels)");
+  bind("--augment-jpeg", augment.min_jpeg_quality,
+       "Patch experts: JPEG re-compression at quality [this, 95] (0: none)");
   bind("--profile-yaw", o.profile_views.min_yaw_degrees,
        "Profile views: train them on the faces turned beyond this yaw (degrees), either way");
   bind("--profile-min-faces", o.profile_views.min_faces,

@@ -3,7 +3,9 @@
 #include <algorithm>
 #include <atomic>
 #include <cmath>
+#include <cstdint>
 #include <numeric>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <random>
 
@@ -16,7 +18,7 @@ namespace facetrack {
 void PatchTrainingOptions::validate() const {
   if (patch_size < 3 || patch_size > kMaxPatchSize || patch_size % 2 == 0)
     throw Error("patch experts: patch_size must be odd and in [3, " + std::to_string(kMaxPatchSize) + "]");
-  if (channels < 1 || channels > kMaxPatchChannels) throw Error("patch experts: channels must be 1 or 2");
+  if (!valid_patch_channels(channels)) throw Error("patch experts: channels must be 1, 2, 4, 5 or 6");
   if (scales.empty()) throw Error("patch experts: at least one scale is needed");
   for (double s : scales)
     if (!(s >= 10.0 && s <= 200.0)) throw Error("patch experts: scales are inter-ocular pixels in [10, 200]");
@@ -32,6 +34,22 @@ void PatchTrainingOptions::validate() const {
     throw Error("patch experts: rotation_jitter must be in [0, 1) radians");
   if (!(calibration_fraction > 0.0 && calibration_fraction < 0.5))
     throw Error("patch experts: calibration_fraction must be in (0, 0.5)");
+  augmentation.validate();
+}
+
+bool PatchAugmentationOptions::changes_appearance() const {
+  return max_shading > 0.0 || max_gamma > 1.0 || max_blur > 0.0 || max_noise > 0.0 || min_jpeg_quality > 0;
+}
+
+void PatchAugmentationOptions::validate() const {
+  // Each copy adds the warped frames of every face to memory and the SVMs' training rows.
+  if (copies < 1 || copies > 8) throw Error("patch experts: augmentation copies must be in [1, 8]");
+  if (!(max_shading >= 0.0 && max_shading < 1.0)) throw Error("patch experts: max_shading must be in [0, 1)");
+  if (!(max_gamma >= 1.0 && max_gamma <= 4.0)) throw Error("patch experts: max_gamma must be in [1, 4]");
+  if (!(max_blur >= 0.0 && max_blur <= 5.0)) throw Error("patch experts: max_blur must be in [0, 5] frame pixels");
+  if (!(max_noise >= 0.0 && max_noise <= 64.0)) throw Error("patch experts: max_noise must be in [0, 64] grey levels");
+  if (min_jpeg_quality != 0 && (min_jpeg_quality < 5 || min_jpeg_quality > 95))
+    throw Error("patch experts: min_jpeg_quality must be 0 (none) or in [5, 95]");
 }
 
 namespace {
@@ -61,33 +79,99 @@ Eigen::Vector2d random_shift(std::mt19937& rng, double lo, double hi) {
   return {l * std::cos(a), l * std::sin(a)};
 }
 
+// How one warped copy of a training face differs from the photo: its frame pose (relative
+// scale and rotation) and its appearance (PatchAugmentationOptions).
+struct FrameChange {
+  double scale = 1.0, angle = 0.0;
+  double shading = 0.0, shading_direction = 0.0, gamma = 1.0, blur = 0.0, noise = 0.0;
+  int jpeg_quality = 0;  // 0: no re-compression
+  std::uint64_t noise_seed = 0;
+};
+
+// The changes of every copy, drawn up front in one sequence so that they do not depend on the
+// threads' schedule (without appearance changes, the draws are those of the pose alone).
+std::vector<FrameChange> draw_changes(std::size_t count, const PatchTrainingOptions& options, unsigned seed) {
+  const PatchAugmentationOptions& a = options.augmentation;
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> unit(-1.0, 1.0), fraction(0.0, 1.0);
+  std::vector<FrameChange> changes(count);
+  for (FrameChange& c : changes) {
+    c.scale = 1.0 + options.scale_jitter * unit(rng);
+    c.angle = options.rotation_jitter * unit(rng);
+    if (!a.changes_appearance()) continue;
+    c.shading = a.max_shading * fraction(rng);
+    c.shading_direction = M_PI * unit(rng);
+    c.gamma = std::exp(std::log(a.max_gamma) * unit(rng));
+    c.blur = a.max_blur * fraction(rng);
+    c.noise = a.max_noise * fraction(rng);
+    if (a.min_jpeg_quality > 0) c.jpeg_quality = std::uniform_int_distribution<int>(a.min_jpeg_quality, 95)(rng);
+    c.noise_seed = rng();
+  }
+  return changes;
+}
+
+// The frame (8-bit grey) with the appearance change applied, in a camera's order.
+cv::Mat change_appearance(const cv::Mat& frame_image, const FrameChange& c) {
+  cv::Mat f;
+  frame_image.convertTo(f, CV_32F, 1.0 / 255.0);
+  if (c.shading > 0.0) {
+    const double dx = std::cos(c.shading_direction), dy = std::sin(c.shading_direction);
+    const double half_extent = 0.5 * (std::abs(dx) * f.cols + std::abs(dy) * f.rows);
+    for (int r = 0; r < f.rows; ++r) {
+      float* row = f.ptr<float>(r);
+      for (int col = 0; col < f.cols; ++col) {
+        const double along = (dx * (col - 0.5 * f.cols) + dy * (r - 0.5 * f.rows)) / half_extent;  // -1..1
+        row[col] = static_cast<float>(std::min(1.0, row[col] * (1.0 + c.shading * along)));
+      }
+    }
+  }
+  if (c.gamma != 1.0) cv::pow(f, c.gamma, f);
+  if (c.blur > 0.05) cv::GaussianBlur(f, f, cv::Size(), c.blur, c.blur, cv::BORDER_REPLICATE);
+  if (c.noise > 0.0) {
+    cv::Mat noise(f.size(), CV_32F);
+    cv::RNG(c.noise_seed).fill(noise, cv::RNG::NORMAL, 0.0, c.noise / 255.0);
+    f += noise;
+  }
+  cv::Mat out;
+  f.convertTo(out, CV_8U, 255.0);  // saturates
+  if (c.jpeg_quality > 0) {
+    std::vector<uchar> bytes;
+    cv::imencode(".jpg", out, bytes, {cv::IMWRITE_JPEG_QUALITY, c.jpeg_quality});
+    out = cv::imdecode(bytes, cv::IMREAD_GRAYSCALE);
+  }
+  return out;
+}
+
+// Every training face (and its mirror) warped into the frame `options.augmentation.copies`
+// times; sample (i * mirrors + m) * copies + k is copy k of image i (m = 1: its mirror).
 std::vector<FrameSample> warp_samples(const std::vector<LabelledImage>& images, const ShapeModel& shape_model,
                                       const ReferenceFrame& frame, const PatchTrainingOptions& options, unsigned seed) {
   const Shape2D mean = shape_model.mean_shape();
-  const bool add_mirrored = options.add_mirrored;
+  const int mirrors = options.add_mirrored ? 2 : 1;
+  const int copies = options.augmentation.copies;
   const int channels = options.channels;
-  // The jitter of each sample's frame pose is drawn up front so that it does not depend on
-  // the threads' schedule.
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<double> unit(-1.0, 1.0);
-  std::vector<std::pair<double, double>> jitter(images.size() * 2);
-  for (auto& j : jitter) j = {1.0 + options.scale_jitter * unit(rng), options.rotation_jitter * unit(rng)};
-  const int copies = add_mirrored ? 2 : 1;
-  std::vector<FrameSample> samples(images.size() * copies);
+  const bool appearance = options.augmentation.changes_appearance();
+  // Two mirror slots per image whether or not mirrors are added, as before augmentation.
+  const std::vector<FrameChange> changes = draw_changes(images.size() * 2 * copies, options, seed);
+  std::vector<FrameSample> samples(images.size() * mirrors * copies);
 #pragma omp parallel for schedule(dynamic)
   for (int i = 0; i < static_cast<int>(images.size()); ++i) {
-    for (int copy = 0; copy < copies; ++copy) {
+    for (int m = 0; m < mirrors; ++m) {
       cv::Mat image = images[i].image;
       Shape2D shape = images[i].shape;
-      if (copy == 1) std::tie(image, shape) = mirror(image, shape);
-      // The fitter sees faces whose pose it has not found exactly yet, so the experts learn
-      // from faces slightly off in scale and in-plane rotation too (about the face's centre).
-      SimilarityTransform pose = align_similarity(mean, shape);
-      const auto [scale, angle] = jitter[static_cast<std::size_t>(i * 2 + copy)];
-      pose = pose * SimilarityTransform::from_scale_rotation(scale, angle, 0.0, 0.0);
-      const SimilarityTransform to_frame = frame.image_to_frame(pose);
-      samples[static_cast<std::size_t>(i * copies + copy)] = {patch_channels(frame.warp(image, to_frame), channels),
-                                                              to_frame.apply(shape)};
+      if (m == 1) std::tie(image, shape) = mirror(image, shape);
+      const SimilarityTransform pose = align_similarity(mean, shape);
+      for (int k = 0; k < copies; ++k) {
+        // The fitter sees faces whose pose it has not found exactly yet, so the experts learn
+        // from faces slightly off in scale and in-plane rotation too (about the face's centre).
+        const FrameChange& c = changes[static_cast<std::size_t>((i * 2 + m) * copies + k)];
+        const SimilarityTransform to_frame =
+            frame.image_to_frame(pose * SimilarityTransform::from_scale_rotation(c.scale, c.angle, 0.0, 0.0));
+        cv::Mat warped = frame.warp(image, to_frame);
+        if (appearance) warped = change_appearance(warped, c);
+        samples[static_cast<std::size_t>((i * mirrors + m) * copies + k)] = {patch_channels(warped, channels),
+                                                                             to_frame.apply(shape)};
+      }
     }
   }
   return samples;
@@ -179,7 +263,7 @@ PatchExperts train_patch_experts(const std::vector<LabelledImage>& images, const
   std::vector<LabelledImage> shuffled = images;
   std::mt19937 rng(options.seed);
   std::shuffle(shuffled.begin(), shuffled.end(), rng);
-  const int copies = options.add_mirrored ? 2 : 1;
+  const int copies = (options.add_mirrored ? 2 : 1) * options.augmentation.copies;
   const auto held_out =
       static_cast<std::size_t>(std::max(2.0, std::round(images.size() * options.calibration_fraction)));
   const std::size_t calibration_start = (shuffled.size() - held_out) * copies;

@@ -48,8 +48,36 @@ void normalise_patch(cv::Mat& patch) {
     patch.setTo(0);
 }
 
+bool valid_patch_channels(int num_channels) {
+  return num_channels >= 1 && num_channels <= kMaxPatchChannels && num_channels != 3;
+}
+
+namespace {
+
+// The gradient magnitude shared between `bins` orientation bins over 180 degrees (bin b centred
+// on b * 180 / bins degrees), linearly between the two nearest.
+void split_by_orientation(const cv::Mat& dx, const cv::Mat& dy, const cv::Mat& magnitude, int bins,
+                          std::vector<cv::Mat>& channels) {
+  const int first = static_cast<int>(PatchChannel::FirstOrientation);
+  for (int b = 0; b < bins; ++b) channels[first + b] = cv::Mat::zeros(magnitude.size(), CV_32F);
+  const float bins_per_degree = static_cast<float>(bins) / 180.0f;
+  for (int r = 0; r < magnitude.rows; ++r) {
+    const float *gx = dx.ptr<float>(r), *gy = dy.ptr<float>(r), *m = magnitude.ptr<float>(r);
+    for (int c = 0; c < magnitude.cols; ++c) {
+      const float degrees = cv::fastAtan2(gy[c], gx[c]);  // 0..360
+      const float position = std::fmod(degrees, 180.0f) * bins_per_degree;
+      const int low = static_cast<int>(position) % bins, high = (low + 1) % bins;
+      const float w = position - std::floor(position);
+      channels[first + low].ptr<float>(r)[c] += (1.0f - w) * m[c];
+      channels[first + high].ptr<float>(r)[c] += w * m[c];
+    }
+  }
+}
+
+}  // namespace
+
 std::vector<cv::Mat> patch_channels(const cv::Mat& frame_image, int num_channels) {
-  FACETRACK_CHECK(num_channels >= 1 && num_channels <= kMaxPatchChannels);
+  FACETRACK_CHECK(valid_patch_channels(num_channels));
   std::vector<cv::Mat> channels(static_cast<std::size_t>(num_channels));
   frame_image.convertTo(channels[0], CV_32F);
   if (num_channels > 1) {
@@ -57,6 +85,7 @@ std::vector<cv::Mat> patch_channels(const cv::Mat& frame_image, int num_channels
     cv::Sobel(channels[0], dx, CV_32F, 1, 0, 3);
     cv::Sobel(channels[0], dy, CV_32F, 0, 1, 3);
     cv::magnitude(dx, dy, channels[1]);
+    if (num_channels > 2) split_by_orientation(dx, dy, channels[1], num_channels - 2, channels);
   }
   return channels;
 }
@@ -64,7 +93,7 @@ std::vector<cv::Mat> patch_channels(const cv::Mat& frame_image, int num_channels
 PatchExperts::PatchExperts(int patch_size, int num_channels, std::vector<PatchScale> scales)
     : patch_size_(patch_size), num_channels_(num_channels), scales_(std::move(scales)) {
   FACETRACK_CHECK(patch_size_ % 2 == 1);
-  FACETRACK_CHECK(num_channels_ >= 1 && num_channels_ <= kMaxPatchChannels);
+  FACETRACK_CHECK(valid_patch_channels(num_channels_));
   for (const PatchScale& scale : scales_) {
     FACETRACK_CHECK(scale.experts.size() == scales_.front().experts.size());
     for (const PatchExpert& expert : scale.experts) {
@@ -154,7 +183,7 @@ void PatchExperts::write(ModelFile& file, const SectionTag& section) const {
 }
 
 PatchExperts PatchExperts::read(const ModelFile& file, const SectionTag& section) {
-  if (file.section(section).version < kSectionVersion)
+  if (file.section(section).version < kOldestSectionVersion)
     throw Error(file.source() + ", section " + tag_string(section) + ": version " +
                 std::to_string(file.section(section).version) +
                 " is from a development build of facetrack; retrain the model with ft-train");
@@ -162,7 +191,7 @@ PatchExperts PatchExperts::read(const ModelFile& file, const SectionTag& section
   const int patch_size = in.i32();
   if (patch_size < 3 || patch_size > kMaxPatchSize || patch_size % 2 == 0) in.fail("corrupt (bad patch size)");
   const int num_channels = in.i32();
-  if (num_channels < 1 || num_channels > kMaxPatchChannels) in.fail("corrupt (bad number of feature channels)");
+  if (!valid_patch_channels(num_channels)) in.fail("corrupt (bad number of feature channels)");
   const std::uint32_t count = in.u32();
   if (count == 0 || count > 16) in.fail("corrupt (bad number of scales)");
   std::vector<PatchScale> scales(count);

@@ -1,4 +1,5 @@
 #include <catch2/catch.hpp>
+#include <functional>
 #include <opencv2/imgproc.hpp>
 
 #include "cross_correlation.hpp"
@@ -128,6 +129,126 @@ TEST_CASE("patch experts trained on synthetic faces peak at the landmarks; file 
   CHECK_THROWS_WITH(PatchExperts::read(ModelFile()), Catch::Contains("no PTCH section"));
 }
 
+TEST_CASE("the orientation channels split the gradient magnitude by the edges' direction") {
+  // A vertical edge (horizontal gradient) and a horizontal edge, each 40 grey levels high.
+  cv::Mat vertical = cv::Mat::zeros(21, 21, CV_8U), horizontal = cv::Mat::zeros(21, 21, CV_8U);
+  vertical.colRange(10, 21).setTo(40);
+  horizontal.rowRange(10, 21).setTo(40);
+  for (int bins = 2; bins <= 4; ++bins) {
+    const std::vector<cv::Mat> v = patch_channels(vertical, 2 + bins), h = patch_channels(horizontal, 2 + bins);
+    REQUIRE(v.size() == static_cast<std::size_t>(2 + bins));
+    cv::Mat sum = cv::Mat::zeros(v[1].size(), CV_32F);
+    for (int b = 0; b < bins; ++b) sum += v[2 + b];
+    CHECK(cv::norm(sum, v[1], cv::NORM_INF) < 1e-3);   // the bins share out the magnitude
+    CHECK(cv::norm(v[2], v[1], cv::NORM_INF) < 1e-3);  // all of it in bin 0 (0 degrees)
+    // The horizontal edge's gradient points at 90 degrees: bin bins / 2 (for 3 bins, between 1 and 2).
+    const double at_90 =
+        bins % 2 == 0 ? h[2 + bins / 2].at<float>(10, 10) : h[3].at<float>(10, 10) + h[4].at<float>(10, 10);
+    CHECK(h[1].at<float>(10, 10) > 100.0f);
+    CHECK(at_90 == Approx(h[1].at<float>(10, 10)).epsilon(1e-3));
+    CHECK(h[2].at<float>(10, 10) == Approx(0.0).margin(1e-2));
+  }
+  CHECK_FALSE(valid_patch_channels(3));
+  CHECK_FALSE(valid_patch_channels(7));
+  CHECK(valid_patch_channels(6));
+}
+
+TEST_CASE("patch experts with orientation channels peak at the landmarks; file round trip at version 3") {
+  const ShapeModel model = train_shape_model(synthetic_training_shapes(200, 21));
+  const auto faces = synthetic_blob_faces(model, 40, 22);
+  PatchTrainingOptions options;
+  options.scales = {30.0};
+  options.channels = 6;
+  const PatchExperts experts = train_patch_experts(faces, model, options);
+  REQUIRE(experts.num_channels() == 6);
+
+  const auto test_faces = synthetic_blob_faces(model, 3, 23);
+  const ReferenceFrame& frame = experts.scale(0).frame;
+  int close = 0;
+  for (const auto& face : test_faces) {
+    const SimilarityTransform to_frame = frame.image_to_frame(align_similarity(model.mean_shape(), face.shape));
+    const std::vector<cv::Mat> warped = patch_channels(frame.warp(face.image, to_frame), 6);
+    const Shape2D truth = to_frame.apply(face.shape);
+    for (int i = 0; i < 68; ++i) {
+      const Eigen::Vector2d t = truth.row(i).transpose();
+      const ResponseMap map = experts.response(warped, 0, i, t + Eigen::Vector2d(1.0, -1.0), 7);
+      cv::Point peak;
+      cv::minMaxLoc(map.probability, nullptr, nullptr, nullptr, &peak);
+      close += (map.origin + Eigen::Vector2d(peak.x, peak.y) - t).norm() <= 1.0;
+    }
+  }
+  CHECK(close >= 0.9 * 3 * 68);
+
+  TempDir dir;
+  ModelFile file;
+  experts.write(file);
+  file.save(dir / "p6.ftm");
+  const ModelFile loaded = ModelFile::load(dir / "p6.ftm");
+  CHECK(loaded.section(PatchExperts::kSectionTag).version == 3);
+  const PatchExperts back = PatchExperts::read(loaded);
+  REQUIRE(back.num_channels() == 6);
+  for (int c = 0; c < 6; ++c)
+    CHECK(cv::norm(back.scale(0).experts[30].weights[c], experts.scale(0).experts[30].weights[c], cv::NORM_INF) == 0);
+  CHECK(back.scale(0).experts[30].beta == experts.scale(0).experts[30].beta);
+}
+
+TEST_CASE("patch experts trained on augmented copies still peak at the landmarks, repeatably") {
+  const ShapeModel model = train_shape_model(synthetic_training_shapes(200, 21));
+  const auto faces = synthetic_blob_faces(model, 40, 22);
+  PatchTrainingOptions options;
+  options.scales = {30.0};
+  const PatchExperts plain = train_patch_experts(faces, model, options);
+  PatchAugmentationOptions& a = options.augmentation;
+  a.copies = 2;
+  a.max_shading = 0.3;
+  a.max_gamma = 1.5;
+  a.max_blur = 1.0;
+  a.max_noise = 6.0;
+  a.min_jpeg_quality = 40;
+  const PatchExperts augmented = train_patch_experts(faces, model, options);
+
+  // Tested on faces that are themselves darkened by a gamma and noisy.
+  const auto test_faces = synthetic_blob_faces(model, 3, 23);
+  const ReferenceFrame& frame = augmented.scale(0).frame;
+  int close = 0;
+  cv::RNG rng(5);
+  for (const auto& face : test_faces) {
+    cv::Mat changed;
+    face.image.convertTo(changed, CV_32F, 1.0 / 255.0);
+    cv::pow(changed, 1.4, changed);
+    cv::Mat noise(changed.size(), CV_32F);
+    rng.fill(noise, cv::RNG::NORMAL, 0.0, 4.0 / 255.0);
+    changed += noise;
+    changed.convertTo(changed, CV_8U, 255.0);
+    const SimilarityTransform to_frame = frame.image_to_frame(align_similarity(model.mean_shape(), face.shape));
+    const std::vector<cv::Mat> warped = patch_channels(frame.warp(changed, to_frame), augmented.num_channels());
+    const Shape2D truth = to_frame.apply(face.shape);
+    for (int i = 0; i < 68; ++i) {
+      const Eigen::Vector2d t = truth.row(i).transpose();
+      const ResponseMap map = augmented.response(warped, 0, i, t + Eigen::Vector2d(1.0, -1.0), 7);
+      cv::Point peak;
+      cv::minMaxLoc(map.probability, nullptr, nullptr, nullptr, &peak);
+      close += (map.origin + Eigen::Vector2d(peak.x, peak.y) - t).norm() <= 1.0;
+    }
+  }
+  CHECK(close >= 0.9 * 3 * 68);
+
+  // The changes are drawn up front (noise included), so training again gives the same bits;
+  // and they change what is learned.
+  const PatchExperts again = train_patch_experts(faces, model, options);
+  int identical = 0, same_as_plain = 0;
+  for (int i = 0; i < 68; ++i) {
+    const auto& e = augmented.scale(0).experts[static_cast<std::size_t>(i)];
+    identical +=
+        e.alpha == again.scale(0).experts[static_cast<std::size_t>(i)].alpha &&
+        cv::norm(e.weights[0], again.scale(0).experts[static_cast<std::size_t>(i)].weights[0], cv::NORM_INF) == 0;
+    same_as_plain +=
+        cv::norm(e.weights[0], plain.scale(0).experts[static_cast<std::size_t>(i)].weights[0], cv::NORM_INF) == 0;
+  }
+  CHECK(identical == 68);
+  CHECK(same_as_plain == 0);
+}
+
 TEST_CASE("patch training options are validated") {
   PatchTrainingOptions options;
   options.patch_size = 10;
@@ -138,6 +259,19 @@ TEST_CASE("patch training options are validated") {
   options = {};
   options.svm_cost = 0;
   CHECK_THROWS_AS(options.validate(), Error);
+  for (const auto& bad : std::vector<std::function<void(PatchAugmentationOptions&)>>{
+           [](auto& a) { a.copies = 0; }, [](auto& a) { a.max_shading = -0.1; }, [](auto& a) { a.max_gamma = 0.5; },
+           [](auto& a) { a.max_blur = 6.0; }, [](auto& a) { a.max_noise = -1.0; },
+           [](auto& a) { a.min_jpeg_quality = 99; }}) {
+    options = {};
+    bad(options.augmentation);
+    CHECK_THROWS_WITH(options.validate(), Catch::Contains("patch experts:"));
+  }
+  options = {};
+  CHECK_FALSE(options.augmentation.changes_appearance());
+  options.augmentation.max_gamma = 1.2;
+  CHECK(options.augmentation.changes_appearance());
+  CHECK_NOTHROW(options.validate());
 }
 
 TEST_CASE("the reference-frame warp does not depend on how much photo lies around the face") {

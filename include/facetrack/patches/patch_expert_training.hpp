@@ -14,9 +14,36 @@
 
 namespace facetrack {
 
+// Changes to the training faces' appearance, drawn afresh for every warped copy of a face: the
+// experts then learn what a landmark looks like under lighting, focus, sensor noise and
+// compression that the training photos do not show. Each strength is drawn uniformly between
+// none and its maximum, so some copies stay close to the photo. Applied in the reference frame
+// (grey levels 0-255), in the order a camera would: shading, gamma, blur, noise, JPEG.
+struct PatchAugmentationOptions {
+  // Warped copies of each training face and of its mirror, each with its own pose jitter and
+  // appearance change (1: the face once).
+  int copies = 1;
+  // Side lighting: the frame multiplied by a linear ramp in a random direction, from 1 - s to
+  // 1 + s across the frame, s up to this.
+  double max_shading = 0.0;
+  // Gamma drawn log-uniformly in [1 / max_gamma, max_gamma] (1: none).
+  double max_gamma = 1.0;
+  // Gaussian blur of sigma up to this many frame pixels.
+  double max_blur = 0.0;
+  // Gaussian noise of standard deviation up to this many grey levels.
+  double max_noise = 0.0;
+  // JPEG re-compression at a quality drawn in [min_jpeg_quality, 95] (0: none).
+  int min_jpeg_quality = 0;
+
+  // True when a copy can differ in appearance from the photo.
+  bool changes_appearance() const;
+  void validate() const;  // throws Error
+};
+
 struct PatchTrainingOptions {
   int patch_size = 11;
-  // Feature channels: 1 = grey levels only, 2 = grey levels and gradient magnitude.
+  // Feature channels (PatchChannel): 1 = grey levels only, 2 = grey levels and gradient
+  // magnitude, 4-6 = those and the magnitude in 2-4 orientation bins.
   int channels = 2;
   // Reference scales, coarse to fine, as inter-ocular distances in frame pixels.
   std::vector<double> scales{25.0, 35.0, 50.0};
@@ -38,6 +65,7 @@ struct PatchTrainingOptions {
   double svm_cost = 0.1;
   // Fraction of the images held out to calibrate the logistic (not used to train the SVMs).
   double calibration_fraction = 0.1;
+  PatchAugmentationOptions augmentation;
   bool add_mirrored = true;
   unsigned seed = 1;
 

@@ -26,15 +26,22 @@ namespace facetrack {
 
 class ModelFile;
 
-// The feature channels an expert can use, in this order.
-enum class PatchChannel { Intensity = 0, GradientMagnitude = 1 };
-constexpr int kMaxPatchChannels = 2;
+// The feature channels an expert can use, in this order: the grey levels, the gradient
+// magnitude, then (with more than 2 channels) the gradient magnitude split into num_channels - 2
+// orientation bins over 180 degrees, the first centred on vertical edges (a horizontal gradient),
+// each pixel shared linearly between its two nearest bins. Unlike the first two, which a linear
+// expert could almost read from the grey levels, the bins say which way the edges run whatever
+// their contrast.
+enum class PatchChannel { Intensity = 0, GradientMagnitude = 1, FirstOrientation = 2 };
+constexpr int kMaxPatchChannels = 6;
 // The largest patch side a model file may hold (odd, in reference-frame pixels).
 constexpr int kMaxPatchSize = 63;
 
 // The feature images of a reference-frame image (CV_32F each): channel 0 the grey levels,
-// channel 1 (if num_channels > 1) the Sobel gradient magnitude.
+// channel 1 (if num_channels > 1) the Sobel gradient magnitude, channels 2.. its orientation
+// bins (PatchChannel). num_channels is 1, 2, 4, 5 or 6 (3 would be one bin, the magnitude again).
 std::vector<cv::Mat> patch_channels(const cv::Mat& frame_image, int num_channels);
+bool valid_patch_channels(int num_channels);
 
 struct PatchExpert {
   std::vector<cv::Mat> weights;  // one CV_32F patch_size x patch_size zero-mean template per channel
@@ -74,9 +81,11 @@ class PatchExperts {
   ResponseMap response(const std::vector<cv::Mat>& channels, int s, int landmark, const Eigen::Vector2d& centre,
                        int window, double temperature = 1.0) const;
 
-  // Version 2 added the feature channels; version 1 files (single channel, from before any
-  // release) are refused with a request to retrain.
-  static constexpr std::uint32_t kSectionVersion = 2;
+  // Version 2 added the feature channels; version 3 the orientation channels (4-6 channels, the
+  // same layout: version 2 sections, of 1 or 2 channels, read as before). Version 1 files
+  // (single channel, from before any release) are refused with a request to retrain.
+  static constexpr std::uint32_t kSectionVersion = 3;
+  static constexpr std::uint32_t kOldestSectionVersion = 2;
   // The frontal experts' section; profile views use the same layout under their own tags
   // (ProfileViews::kPositiveYawTag and kNegativeYawTag, profile_views.hpp).
   static constexpr SectionTag kSectionTag = make_tag("PTCH");

@@ -17,6 +17,7 @@ void NeutralCalibrationOptions::validate() const {
   if (!(neutral_share > 0 && neutral_share <= 1)) throw Error("neutral calibration: neutral_share must be in (0, 1]");
   if (!(prior_frames > 0)) throw Error("neutral calibration: prior_frames must be positive");
   if (!(robust_threshold > 0)) throw Error("neutral calibration: robust_threshold must be positive");
+  if (max_frames < 1) throw Error("neutral calibration: max_frames must be at least 1");
 }
 
 namespace {
@@ -111,6 +112,16 @@ std::vector<CalibrationFrame> least_expressive(const std::vector<CalibrationFram
   return out;
 }
 
+// At most `count` of the frames, evenly spread over them, in their order.
+std::vector<FrameResult> evenly_thinned(const std::vector<FrameResult>& frames, int count) {
+  if (frames.size() <= static_cast<std::size_t>(count)) return frames;
+  std::vector<FrameResult> out;
+  out.reserve(static_cast<std::size_t>(count));
+  for (int k = 0; k < count; ++k)
+    out.push_back(frames[static_cast<std::size_t>(k) * frames.size() / static_cast<std::size_t>(count)]);
+  return out;
+}
+
 }  // namespace
 
 NeutralCalibration update_neutral(const std::vector<CalibrationFrame>& frames, const KeyShapes& keys,
@@ -131,12 +142,13 @@ NeutralCalibration update_neutral(const std::vector<CalibrationFrame>& frames, c
   return result;
 }
 
-NeutralCalibration calibrate_neutral(const std::vector<FrameResult>& candidates, const Avatar& landmark_avatar,
+NeutralCalibration calibrate_neutral(const std::vector<FrameResult>& all_candidates, const Avatar& landmark_avatar,
                                      const Points3D& start, const RetargetOptions& retarget_options,
                                      const DeformationTransferOptions& transfer_options,
                                      const NeutralCalibrationOptions& options) {
   options.validate();
-  if (candidates.empty()) throw Error("neutral calibration: no candidate frame");
+  if (all_candidates.empty()) throw Error("neutral calibration: no candidate frame");
+  const std::vector<FrameResult> candidates = evenly_thinned(all_candidates, options.max_frames);
   NeutralCalibration result;
   result.neutral = start;
   result.candidates = static_cast<int>(candidates.size());

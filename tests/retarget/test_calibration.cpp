@@ -118,6 +118,9 @@ TEST_CASE("neutral calibration: the residual step recovers a 3D neutral seen fro
   CHECK_THROWS_AS(update_neutral({}, keys, options), Error);
   options.neutral_share = 0;
   CHECK_THROWS_AS(options.validate(), Error);
+  options.neutral_share = 0.5;
+  options.max_frames = 0;
+  CHECK_THROWS_AS(options.validate(), Error);
 }
 
 namespace {
@@ -127,7 +130,7 @@ namespace {
 std::pair<double, double> calibration_errors(const IctScene& scene, SyntheticSequenceOptions o) {
   double single = 0, calibrated = 0;
   for (unsigned seed : {11u, 12u, 13u}) {
-    o.frames = 150;  // the first 5 s, the default calibration window
+    o.frames = 150;  // the first 5 s (the live calibration window)
     o.seed = seed;
     const SyntheticSequence s = make_synthetic_sequence(scene.avatar, scene.model, o);
     const NeutralFrameChoice choice = choose_neutral_frame(s.frames, scene.model);
@@ -137,6 +140,10 @@ std::pair<double, double> calibration_errors(const IctScene& scene, SyntheticSeq
     const NeutralCalibration c =
         calibrate_neutral(candidates, scene.avatar, start, RetargetOptions{}, DeformationTransferOptions{});
     CHECK(c.rounds == NeutralCalibrationOptions{}.rounds);
+    NeutralCalibrationOptions thinned;
+    thinned.max_frames = 6;  // of some 30 candidates
+    CHECK(calibrate_neutral(candidates, scene.avatar, start, RetargetOptions{}, DeformationTransferOptions{}, thinned)
+              .candidates <= 6);
     single += neutral_error(start, s.user_neutral) / 3;
     calibrated += neutral_error(c.neutral, s.user_neutral) / 3;
   }

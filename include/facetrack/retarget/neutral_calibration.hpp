@@ -42,6 +42,11 @@ struct NeutralCalibrationOptions {
   // Residual beyond which a frame's landmark counts less (Huber), as a fraction of the
   // inter-ocular distance.
   double robust_threshold = 0.02;
+  // At most this many candidates are used, evenly spread over the window (each round retargets
+  // every one, so this bounds the calibration's time): 30 s of a 30 fps file give some 180;
+  // thinned to 60, the synthetic bar cases lose 0.0015 of MAE and 0.4 ms a frame of
+  // bench_retarget's 900 (docs/results.md).
+  int max_frames = 180;
 
   void validate() const;  // throws Error
 };
@@ -54,10 +59,10 @@ struct NeutralCalibration {
   int rounds = 0;           // done
 };
 
-// `candidates`: confident, near-frontal tracked frames (their `shape`s are used); `start`: the
-// first K0 (e.g. choose_neutral_frame's frame lifted to 3D, lift_to_3d). `landmark_avatar` is the
-// avatar reduced to its 68 landmark vertices (or the whole avatar). Throws Error when there is
-// no candidate.
+// `candidates`: confident, near-frontal tracked frames (their `shape`s are used; thinned to
+// options.max_frames); `start`: the first K0 (e.g. choose_neutral_frame's frame lifted to 3D,
+// lift_to_3d). `landmark_avatar` is the avatar reduced to its 68 landmark vertices (or the whole
+// avatar). Throws Error when there is no candidate.
 NeutralCalibration calibrate_neutral(const std::vector<FrameResult>& candidates, const Avatar& landmark_avatar,
                                      const Points3D& start, const RetargetOptions& retarget_options,
                                      const DeformationTransferOptions& transfer_options,

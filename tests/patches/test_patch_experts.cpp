@@ -64,6 +64,28 @@ cv::Mat reference_correlation(const cv::Mat& region, const cv::Mat& templ) {
   return out;
 }
 
+// How many landmarks of the faces (each image passed through `change` first, if given) have a
+// response map, searched from a pixel off the truth, that peaks within a pixel of the truth.
+int peaks_within_a_pixel(const PatchExperts& experts, const ShapeModel& model, const std::vector<LabelledImage>& faces,
+                         const std::function<cv::Mat(const cv::Mat&)>& change = {}) {
+  const ReferenceFrame& frame = experts.scale(0).frame;
+  int close = 0;
+  for (const auto& face : faces) {
+    const cv::Mat image = change ? change(face.image) : face.image;
+    const SimilarityTransform to_frame = frame.image_to_frame(align_similarity(model.mean_shape(), face.shape));
+    const std::vector<cv::Mat> warped = patch_channels(frame.warp(image, to_frame), experts.num_channels());
+    const Shape2D truth = to_frame.apply(face.shape);
+    for (int i = 0; i < 68; ++i) {
+      const Eigen::Vector2d t = truth.row(i).transpose();
+      const ResponseMap map = experts.response(warped, 0, i, t + Eigen::Vector2d(1.0, -1.0), 7);
+      cv::Point peak;
+      cv::minMaxLoc(map.probability, nullptr, nullptr, nullptr, &peak);
+      close += (map.origin + Eigen::Vector2d(peak.x, peak.y) - t).norm() <= 1.0;
+    }
+  }
+  return close;
+}
+
 }  // namespace
 
 TEST_CASE("the correlation's every window size (row kernels and flat loop) equals the plain definition") {
@@ -134,22 +156,7 @@ TEST_CASE("patch experts trained on synthetic faces peak at the landmarks; file 
   REQUIRE(experts.num_landmarks() == 68);
 
   // On a new face, each landmark's response map peaks within a pixel of the truth.
-  const auto test_faces = synthetic_blob_faces(model, 3, 23);
-  const ReferenceFrame& frame = experts.scale(0).frame;
-  int close = 0;
-  for (const auto& face : test_faces) {
-    const SimilarityTransform to_frame = frame.image_to_frame(align_similarity(model.mean_shape(), face.shape));
-    const std::vector<cv::Mat> warped = patch_channels(frame.warp(face.image, to_frame), experts.num_channels());
-    const Shape2D truth = to_frame.apply(face.shape);
-    for (int i = 0; i < 68; ++i) {
-      const Eigen::Vector2d t = truth.row(i).transpose();
-      const ResponseMap map = experts.response(warped, 0, i, t + Eigen::Vector2d(1.0, -1.0), 7);
-      cv::Point peak;
-      cv::minMaxLoc(map.probability, nullptr, nullptr, nullptr, &peak);
-      close += (map.origin + Eigen::Vector2d(peak.x, peak.y) - t).norm() <= 1.0;
-    }
-  }
-  CHECK(close >= 0.9 * 3 * 68);
+  CHECK(peaks_within_a_pixel(experts, model, synthetic_blob_faces(model, 3, 23)) >= 0.9 * 3 * 68);
 
   // Trained again, the experts are the same to the bit, however the landmarks were shared out
   // among the threads (liblinear's global rand() is seeded per expert).
@@ -176,7 +183,7 @@ TEST_CASE("patch experts trained on synthetic faces peak at the landmarks; file 
   for (int c = 0; c < experts.num_channels(); ++c)
     CHECK(cv::norm(back.scale(0).experts[7].weights[c], experts.scale(0).experts[7].weights[c], cv::NORM_INF) == 0);
   CHECK(back.scale(0).experts[7].alpha == experts.scale(0).experts[7].alpha);
-  CHECK(back.scale(0).frame.size == frame.size);
+  CHECK(back.scale(0).frame.size == experts.scale(0).frame.size);
   CHECK_THROWS_WITH(PatchExperts::read(ModelFile()), Catch::Contains("no PTCH section"));
 }
 
@@ -214,21 +221,7 @@ TEST_CASE("patch experts with orientation channels peak at the landmarks; file r
   REQUIRE(experts.num_channels() == 6);
 
   const auto test_faces = synthetic_blob_faces(model, 3, 23);
-  const ReferenceFrame& frame = experts.scale(0).frame;
-  int close = 0;
-  for (const auto& face : test_faces) {
-    const SimilarityTransform to_frame = frame.image_to_frame(align_similarity(model.mean_shape(), face.shape));
-    const std::vector<cv::Mat> warped = patch_channels(frame.warp(face.image, to_frame), 6);
-    const Shape2D truth = to_frame.apply(face.shape);
-    for (int i = 0; i < 68; ++i) {
-      const Eigen::Vector2d t = truth.row(i).transpose();
-      const ResponseMap map = experts.response(warped, 0, i, t + Eigen::Vector2d(1.0, -1.0), 7);
-      cv::Point peak;
-      cv::minMaxLoc(map.probability, nullptr, nullptr, nullptr, &peak);
-      close += (map.origin + Eigen::Vector2d(peak.x, peak.y) - t).norm() <= 1.0;
-    }
-  }
-  CHECK(close >= 0.9 * 3 * 68);
+  CHECK(peaks_within_a_pixel(experts, model, test_faces) >= 0.9 * 3 * 68);
 
   TempDir dir;
   ModelFile file;
@@ -259,30 +252,19 @@ TEST_CASE("patch experts trained on augmented copies still peak at the landmarks
   const PatchExperts augmented = train_patch_experts(faces, model, options);
 
   // Tested on faces that are themselves darkened by a gamma and noisy.
-  const auto test_faces = synthetic_blob_faces(model, 3, 23);
-  const ReferenceFrame& frame = augmented.scale(0).frame;
-  int close = 0;
   cv::RNG rng(5);
-  for (const auto& face : test_faces) {
+  const auto darkened_and_noisy = [&](const cv::Mat& image) {
     cv::Mat changed;
-    face.image.convertTo(changed, CV_32F, 1.0 / 255.0);
+    image.convertTo(changed, CV_32F, 1.0 / 255.0);
     cv::pow(changed, 1.4, changed);
     cv::Mat noise(changed.size(), CV_32F);
     rng.fill(noise, cv::RNG::NORMAL, 0.0, 4.0 / 255.0);
     changed += noise;
     changed.convertTo(changed, CV_8U, 255.0);
-    const SimilarityTransform to_frame = frame.image_to_frame(align_similarity(model.mean_shape(), face.shape));
-    const std::vector<cv::Mat> warped = patch_channels(frame.warp(changed, to_frame), augmented.num_channels());
-    const Shape2D truth = to_frame.apply(face.shape);
-    for (int i = 0; i < 68; ++i) {
-      const Eigen::Vector2d t = truth.row(i).transpose();
-      const ResponseMap map = augmented.response(warped, 0, i, t + Eigen::Vector2d(1.0, -1.0), 7);
-      cv::Point peak;
-      cv::minMaxLoc(map.probability, nullptr, nullptr, nullptr, &peak);
-      close += (map.origin + Eigen::Vector2d(peak.x, peak.y) - t).norm() <= 1.0;
-    }
-  }
-  CHECK(close >= 0.9 * 3 * 68);
+    return changed;
+  };
+  CHECK(peaks_within_a_pixel(augmented, model, synthetic_blob_faces(model, 3, 23), darkened_and_noisy) >=
+        0.9 * 3 * 68);
 
   // The changes are drawn up front (noise included), so training again gives the same bits;
   // and they change what is learned.

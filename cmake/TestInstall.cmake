@@ -1,7 +1,8 @@
 # ctest script: installs the build into a temporary prefix, then configures, builds and runs
 # examples/consumer against it with find_package(facetrack); the installed ft-track and (with
 # -DPYTHON) the installed Python package find the installed model.
-# Called with -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK_DIR=... [-DPYTHON=... -DPYTHON_INSTALL_DIR=...]
+# Called with -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK_DIR=... [-DPYTHON=... -DPYTHON_INSTALL_DIR=...
+# -DPYTHON_PRELOAD=<the sanitizer build's AddressSanitizer runtime, tests/CMakeLists.txt>]
 file(REMOVE_RECURSE ${WORK_DIR})
 execute_process(COMMAND ${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${WORK_DIR}/prefix
                 RESULT_VARIABLE rc OUTPUT_QUIET)
@@ -44,6 +45,10 @@ endif()
 # and finds the prefix's shipped model, from a folder outside the source tree.
 if(PYTHON AND EXISTS ${SOURCE_DIR}/models/face68.ftm)
   set(site_packages ${WORK_DIR}/prefix/${PYTHON_INSTALL_DIR})
+  set(python_preload "")
+  if(PYTHON_PRELOAD)
+    set(python_preload LD_PRELOAD=${PYTHON_PRELOAD} ASAN_OPTIONS=detect_leaks=0)
+  endif()
   string(CONCAT check "import facetrack, numpy, pathlib\n"
             "assert pathlib.Path(facetrack.__file__).parent == pathlib.Path('${site_packages}/facetrack'), facetrack.__file__\n"
             "print('model', facetrack.FaceModel.default_path())\n"
@@ -52,7 +57,7 @@ if(PYTHON AND EXISTS ${SOURCE_DIR}/models/face68.ftm)
             "print('python ok')\n")
   file(WRITE ${WORK_DIR}/check_python.py "${check}")
   execute_process(COMMAND ${CMAKE_COMMAND} -E env --unset=FACETRACK_MODEL --unset=FACETRACK_PRIOR
-                          PYTHONPATH=${site_packages} ${PYTHON} ${WORK_DIR}/check_python.py
+                          PYTHONPATH=${site_packages} ${python_preload} ${PYTHON} ${WORK_DIR}/check_python.py
                   WORKING_DIRECTORY ${WORK_DIR} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err)
   message(STATUS "${out}")
   if(NOT rc EQUAL 0 OR NOT out MATCHES "python ok")

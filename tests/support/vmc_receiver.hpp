@@ -7,6 +7,8 @@
 
 #include <atomic>
 #include <chrono>
+#include <cstdint>
+#include <cstring>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -86,19 +88,27 @@ class VmcReceiver {
     r->bundles_.push_back(std::move(r->current_));
     return 0;
   }
+  // liblo's arguments point into the packet, 4-byte aligned, while union lo_arg holds doubles:
+  // reading a member through the union pointer is a misaligned access (UBSan), so copy bytes.
+  template <typename T>
+  static T read_argument(const lo_arg* arg) {
+    T value;
+    std::memcpy(&value, arg, sizeof value);
+    return value;
+  }
   static int message(const char* path, const char* types, lo_arg** argv, int argc, lo_message, void* self) {
     auto* r = static_cast<VmcReceiver*>(self);
     OscMessage m{path, types ? types : "", {}};
     for (int i = 0; i < argc; ++i) {
       switch (types[i]) {
         case 's':
-          m.args.emplace_back(std::string(&argv[i]->s));
+          m.args.emplace_back(std::string(reinterpret_cast<const char*>(argv[i])));
           break;
         case 'f':
-          m.args.emplace_back(argv[i]->f);
+          m.args.emplace_back(read_argument<float>(argv[i]));
           break;
         case 'i':
-          m.args.emplace_back(argv[i]->i);
+          m.args.emplace_back(read_argument<std::int32_t>(argv[i]));
           break;
         default:
           m.args.emplace_back(std::string("?"));

@@ -93,6 +93,8 @@ void add_tracking_group(CLI::App& app, apps::ImageModeOptions& images, apps::Vid
       .add_option("--redetect-interval", video.tracker.redetect_interval,
                   "Videos: while lost, run the detector every N frames")
       ->capture_default_str();
+  group.add_flag("!--no-local-redetection", video.tracker.local_redetection,
+                 "Videos: search a lost face in the whole image at once, not near where it was last seen first");
   shared.landmarks_3d =
       group.add_option("--landmarks-3d", video.landmarks_3d,
                        "3D landmarks of a mean head (ICT format, e.g. ibug68_mean_neutral.txt) instead of the model's "

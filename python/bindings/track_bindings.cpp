@@ -62,6 +62,8 @@ void bind_track_options(py::module_& m) {
       .field("detector", &TrackerOptions::detector, "The face detector (FaceDetectorOptions).")
       .field("min_confidence", &TrackerOptions::min_confidence, "A fit below this confidence is a lost face.")
       .field("redetect_interval", &TrackerOptions::redetect_interval, "While lost, detect every this many frames.")
+      .field("local_redetection", &TrackerOptions::local_redetection,
+             "Search a lost face near where it was last seen first, then the whole image.")
       .field("motion_prediction", &TrackerOptions::motion_prediction,
              "Start each frame from the previous fit moved by the last frame's motion.")
       .field("profile_views", &TrackerOptions::profile_views, "Use the profile views for a turned head.")
@@ -223,6 +225,8 @@ void bind_tracker(py::module_& m) {
       .def_readonly("frames", &TrackerStatistics::frames, "Frames tracked so far (with a face or not).")
       .def_readonly("tracked", &TrackerStatistics::tracked, "Frames with a face.")
       .def_readonly("redetections", &TrackerStatistics::redetections, "Detector successes after the first.")
+      .def_readonly("local_redetections", &TrackerStatistics::local_redetections,
+                    "Re-detections found near the lost face (TrackerOptions.local_redetection).")
       .def_readonly("profile_frames", &TrackerStatistics::profile_frames, "Frames fitted with a profile view.")
       .def_readonly("detector_runs", &TrackerStatistics::detector_runs, "Frames on which the face detector ran.");
 

@@ -130,6 +130,7 @@ class TrackerOptions:
     detector: FaceDetectorOptions
     min_confidence: float
     redetect_interval: int
+    local_redetection: bool
     motion_prediction: bool
     profile_views: bool
     profile_enter_degrees: float
@@ -303,6 +304,8 @@ class TrackerStatistics:
     def tracked(self) -> int: ...
     @property
     def redetections(self) -> int: ...
+    @property
+    def local_redetections(self) -> int: ...
     @property
     def profile_frames(self) -> int: ...
     @property

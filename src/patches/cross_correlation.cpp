@@ -143,83 +143,78 @@ void normalise_flat(const float* values, int side, int size, int window, double 
 }
 
 #if FACETRACK_HAS_ROW_CORRELATION
-// Sums of values and of squares in double over `size` floats from each of 8 lanes' starts
-// (p, p + 1, ..., p + 7), as two registers of 4 lanes each (`wide`: the upper 4 lanes too).
+// normalise_flat for windows up to kRowLanes, with the window positions of a row in the 8 lanes
+// of one float register: each region row's sums over `size` columns for the 8 lane starts, then
+// a running sum of those down the rows. In float, which halves the work of double's 4 lanes:
+// the values are first shifted by the region's mean, so that the sums of squares stay
+// near size^2 times the patch's variance and their difference with the squared sum keeps about
+// 6 of float's 7 digits (a patch's mean 30 times its deviation still gives the coefficient to
+// 1e-5, tests/patches). `values` and `correlation` need kRowLanes - window readable floats past
+// their ends.
 struct LaneSums {
-  __m256d sum_low, sum_high, squares_low, squares_high;
+  __m256 sum, squares;
 };
-__attribute__((target("avx2,fma"))) inline LaneSums row_sums(const float* p, int size, bool wide) {
-  LaneSums out{_mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd()};
+__attribute__((target("avx2,fma"))) inline LaneSums row_sums(const float* p, int size, __m256 shift) {
+  LaneSums out{_mm256_setzero_ps(), _mm256_setzero_ps()};
   for (int j = 0; j < size; ++j) {
-    const __m256d low = _mm256_cvtps_pd(_mm_loadu_ps(p + j));
-    out.sum_low = _mm256_add_pd(out.sum_low, low);
-    out.squares_low = _mm256_fmadd_pd(low, low, out.squares_low);
-    if (wide) {
-      const __m256d high = _mm256_cvtps_pd(_mm_loadu_ps(p + j + 4));
-      out.sum_high = _mm256_add_pd(out.sum_high, high);
-      out.squares_high = _mm256_fmadd_pd(high, high, out.squares_high);
-    }
+    const __m256 v = _mm256_sub_ps(_mm256_loadu_ps(p + j), shift);
+    out.sum = _mm256_add_ps(out.sum, v);
+    out.squares = _mm256_fmadd_ps(v, v, out.squares);
   }
   return out;
 }
 
-__attribute__((target("avx2,fma"))) inline LaneSums add_sums(const LaneSums& a, const LaneSums& b) {
-  return {_mm256_add_pd(a.sum_low, b.sum_low), _mm256_add_pd(a.sum_high, b.sum_high),
-          _mm256_add_pd(a.squares_low, b.squares_low), _mm256_add_pd(a.squares_high, b.squares_high)};
-}
-__attribute__((target("avx2,fma"))) inline LaneSums subtract_sums(const LaneSums& a, const LaneSums& b) {
-  return {_mm256_sub_pd(a.sum_low, b.sum_low), _mm256_sub_pd(a.sum_high, b.sum_high),
-          _mm256_sub_pd(a.squares_low, b.squares_low), _mm256_sub_pd(a.squares_high, b.squares_high)};
-}
-
-// 4 lanes of out = correlation / (|t| sqrt(variance)), 0 where that is below 1e-6 n.
-__attribute__((target("avx2,fma"))) inline __m128 normalised_lanes(__m256d sum, __m256d squares, const float* corr,
-                                                                    double n, double template_norm) {
-  const __m256d variance = _mm256_sub_pd(squares, _mm256_div_pd(_mm256_mul_pd(sum, sum), _mm256_set1_pd(n)));
-  const __m256d deviation = _mm256_sqrt_pd(_mm256_max_pd(variance, _mm256_setzero_pd()));
-  const __m256d denominator = _mm256_mul_pd(_mm256_set1_pd(template_norm), deviation);
-  const __m256d ratio = _mm256_div_pd(_mm256_cvtps_pd(_mm_loadu_ps(corr)), denominator);
-  const __m256d usable = _mm256_cmp_pd(denominator, _mm256_set1_pd(1e-6 * n), _CMP_GT_OQ);
-  return _mm256_cvtpd_ps(_mm256_and_pd(ratio, usable));
+// The mean of the side x side values (the shift above; its own rounding does not matter).
+__attribute__((target("avx2,fma"))) inline float region_mean(const float* values, int side) {
+  const int count = side * side;
+  __m256 lanes = _mm256_setzero_ps();
+  int k = 0;
+  for (; k + kRowLanes <= count; k += kRowLanes) lanes = _mm256_add_ps(lanes, _mm256_loadu_ps(values + k));
+  alignas(32) float partial[kRowLanes];
+  _mm256_store_ps(partial, lanes);
+  float sum = 0.0f;
+  for (float p : partial) sum += p;
+  for (; k < count; ++k) sum += values[k];
+  return sum / static_cast<float>(count);
 }
 
-// LaneSums kept in memory (a std::vector of __m256d would need 32-byte aligned allocation):
-// 16 doubles, the four registers in order.
-constexpr int kStoredLaneSums = 16;
-__attribute__((target("avx2,fma"))) inline void store_sums(const LaneSums& sums, double* to) {
-  _mm256_storeu_pd(to, sums.sum_low);
-  _mm256_storeu_pd(to + 4, sums.sum_high);
-  _mm256_storeu_pd(to + 8, sums.squares_low);
-  _mm256_storeu_pd(to + 12, sums.squares_high);
-}
-__attribute__((target("avx2,fma"))) inline LaneSums load_sums(const double* from) {
-  return {_mm256_loadu_pd(from), _mm256_loadu_pd(from + 4), _mm256_loadu_pd(from + 8), _mm256_loadu_pd(from + 12)};
-}
-
-// normalise_flat for windows up to kRowLanes, the window positions of a row in the lanes: each
-// region row's sums over `size` columns for the 8 lane starts, then a running sum of those down
-// the rows (the same sums as normalise_flat's in another order, so equal to rounding).
-// `values` and `correlation` need kRowLanes - window readable floats past their ends.
 __attribute__((target("avx2,fma"))) void normalise_rows(const float* values, int side, int size, int window,
                                                         double template_norm, const float* correlation, cv::Mat& out) {
-  const bool wide = window > 4;
-  thread_local std::vector<double> rows;
-  rows.resize(static_cast<std::size_t>(side) * kStoredLaneSums);
-  const auto row = [](int y) { return rows.data() + static_cast<std::size_t>(y) * kStoredLaneSums; };
-  for (int y = 0; y < side; ++y) store_sums(row_sums(values + y * side, size, wide), row(y));
-  LaneSums window_sums{_mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd(), _mm256_setzero_pd()};
-  for (int i = 0; i < size; ++i) window_sums = add_sums(window_sums, load_sums(row(i)));
-  const double n = static_cast<double>(size) * size;
+  // Each row's two sums, 8 lanes each, kept as plain floats (a std::vector of __m256 would need
+  // 32-byte aligned allocation).
+  thread_local std::vector<float> rows;
+  rows.resize(static_cast<std::size_t>(side) * 2 * kRowLanes);
+  const auto sums_of_row = [](int y) { return rows.data() + static_cast<std::size_t>(y) * 2 * kRowLanes; };
+  const __m256 shift = _mm256_set1_ps(region_mean(values, side));
+  for (int y = 0; y < side; ++y) {
+    const LaneSums sums = row_sums(values + y * side, size, shift);
+    _mm256_storeu_ps(sums_of_row(y), sums.sum);
+    _mm256_storeu_ps(sums_of_row(y) + kRowLanes, sums.squares);
+  }
+  LaneSums window_sums{_mm256_setzero_ps(), _mm256_setzero_ps()};
+  for (int i = 0; i < size; ++i) {
+    window_sums.sum = _mm256_add_ps(window_sums.sum, _mm256_loadu_ps(sums_of_row(i)));
+    window_sums.squares = _mm256_add_ps(window_sums.squares, _mm256_loadu_ps(sums_of_row(i) + kRowLanes));
+  }
+  const float n = static_cast<float>(size * size);
+  const __m256 inverse_n = _mm256_set1_ps(1.0f / n), norm = _mm256_set1_ps(static_cast<float>(template_norm));
+  const __m256 smallest = _mm256_set1_ps(1e-6f * n), zero = _mm256_setzero_ps();
   for (int r = 0; r < window; ++r) {
     if (r > 0) {
-      window_sums = add_sums(window_sums, load_sums(row(r + size - 1)));
-      window_sums = subtract_sums(window_sums, load_sums(row(r - 1)));
+      const float* in = sums_of_row(r + size - 1);
+      const float* gone = sums_of_row(r - 1);
+      window_sums.sum = _mm256_sub_ps(_mm256_add_ps(window_sums.sum, _mm256_loadu_ps(in)), _mm256_loadu_ps(gone));
+      window_sums.squares = _mm256_sub_ps(_mm256_add_ps(window_sums.squares, _mm256_loadu_ps(in + kRowLanes)),
+                                          _mm256_loadu_ps(gone + kRowLanes));
     }
-    const float* corr = correlation + r * side;
+    // out = correlation / (|t| sqrt(variance)), 0 where that denominator is below 1e-6 n.
+    const __m256 variance = _mm256_fnmadd_ps(_mm256_mul_ps(window_sums.sum, window_sums.sum), inverse_n,
+                                             window_sums.squares);
+    const __m256 denominator = _mm256_mul_ps(norm, _mm256_sqrt_ps(_mm256_max_ps(variance, zero)));
+    const __m256 ratio = _mm256_div_ps(_mm256_loadu_ps(correlation + r * side), denominator);
+    const __m256 usable = _mm256_cmp_ps(denominator, smallest, _CMP_GT_OQ);
     alignas(32) float lanes[kRowLanes];
-    _mm_store_ps(lanes, normalised_lanes(window_sums.sum_low, window_sums.squares_low, corr, n, template_norm));
-    if (wide)
-      _mm_store_ps(lanes + 4, normalised_lanes(window_sums.sum_high, window_sums.squares_high, corr + 4, n, template_norm));
+    _mm256_store_ps(lanes, _mm256_and_ps(ratio, usable));
     std::copy(lanes, lanes + window, out.ptr<float>(r));
   }
 }

@@ -56,6 +56,70 @@ FaceDetector::~FaceDetector() = default;
 FaceDetector::FaceDetector(FaceDetector&&) noexcept = default;
 FaceDetector& FaceDetector::operator=(FaceDetector&&) noexcept = default;
 
+namespace {
+
+// One cascade over `image` (already equalised), its boxes mapped back to the original image by
+// x / shrink + offset; `mirrored`: the image was flipped left to right before the search.
+void run_cascade(cv::CascadeClassifier& cascade, const cv::Mat& image, const FaceDetectorOptions& options,
+                 cv::Size min_size, cv::Size max_size, FaceDetection::View view, bool mirrored, double shrink,
+                 cv::Point2d offset, std::vector<FaceDetection>& found) {
+  std::vector<cv::Rect> boxes;
+  std::vector<int> neighbours;
+  cascade.detectMultiScale(image, boxes, neighbours, options.scale_factor, options.min_neighbours, 0, min_size,
+                           max_size);
+  for (std::size_t k = 0; k < boxes.size(); ++k) {
+    cv::Rect2d box = boxes[k];
+    if (mirrored) box.x = image.cols - box.x - box.width;
+    found.push_back({cv::Rect2d(box.x / shrink + offset.x, box.y / shrink + offset.y, box.width / shrink,
+                                box.height / shrink),
+                     view, neighbours[k]});
+  }
+}
+
+void sort_largest_first(std::vector<FaceDetection>& found) {
+  std::sort(found.begin(), found.end(),
+            [](const FaceDetection& a, const FaceDetection& b) { return a.box.area() > b.box.area(); });
+}
+
+}  // namespace
+
+std::vector<FaceDetection> FaceDetector::detect_near(const cv::Mat& gray, const cv::Rect2d& face) {
+  if (gray.empty() || gray.type() != CV_8U) throw Error("face detector: the image must be 8-bit grey");
+  const double side = std::max(face.width, face.height);
+  if (!(side >= 1.0) || !std::isfinite(face.x) || !std::isfinite(face.y)) return {};
+  const cv::Rect2d grown(face.x - side, face.y - side, face.width + 2.0 * side, face.height + 2.0 * side);
+  const cv::Rect crop = cv::Rect(cvFloor(grown.x), cvFloor(grown.y), cvCeil(grown.width), cvCeil(grown.height)) &
+                        cv::Rect(0, 0, gray.cols, gray.rows);
+  // The cascades' smallest window is 20-24 px: the face searched for at 50-200 px after shrinking.
+  constexpr double kSearchedSide = 100.0;
+  const double shrink = std::min(1.0, kSearchedSide / side);
+  const int min_side = std::max(24, static_cast<int>(0.5 * side * shrink));
+  const int max_side = static_cast<int>(std::ceil(2.0 * side * shrink));
+  if (crop.width < min_side / shrink || crop.height < min_side / shrink) return {};
+  cv::Mat small;
+  if (shrink < 1.0)
+    cv::resize(gray(crop), small, cv::Size(), shrink, shrink, cv::INTER_AREA);
+  else
+    small = gray(crop);
+  cv::Mat equalised;
+  cv::equalizeHist(small, equalised);
+  const cv::Size min_size(min_side, min_side), max_size(max_side, max_side);
+  const cv::Point2d offset(crop.x, crop.y);
+  std::vector<FaceDetection> found;
+  run_cascade(cascades_->frontal, equalised, options_, min_size, max_size, FaceDetection::View::Frontal, false, shrink,
+              offset, found);
+  if (found.empty() && !cascades_->profile.empty()) {
+    run_cascade(cascades_->profile, equalised, options_, min_size, max_size, FaceDetection::View::LeftProfile, false,
+                shrink, offset, found);
+    cv::Mat flipped;
+    cv::flip(equalised, flipped, 1);
+    run_cascade(cascades_->profile, flipped, options_, min_size, max_size, FaceDetection::View::RightProfile, true,
+                shrink, offset, found);
+  }
+  sort_largest_first(found);
+  return found;
+}
+
 std::vector<FaceDetection> FaceDetector::detect(const cv::Mat& gray) {
   if (gray.empty() || gray.type() != CV_8U) throw Error("face detector: the image must be 8-bit grey");
   const double shrink = std::min(1.0, options_.max_image_side / static_cast<double>(std::max(gray.cols, gray.rows)));
@@ -71,15 +135,7 @@ std::vector<FaceDetection> FaceDetector::detect(const cv::Mat& gray) {
 
   std::vector<FaceDetection> found;
   auto run = [&](cv::CascadeClassifier& cascade, const cv::Mat& image, FaceDetection::View view, bool mirrored) {
-    std::vector<cv::Rect> boxes;
-    std::vector<int> neighbours;
-    cascade.detectMultiScale(image, boxes, neighbours, options_.scale_factor, options_.min_neighbours, 0, min_size);
-    for (std::size_t k = 0; k < boxes.size(); ++k) {
-      cv::Rect2d box = boxes[k];
-      if (mirrored) box.x = image.cols - box.x - box.width;
-      found.push_back(
-          {cv::Rect2d(box.x / shrink, box.y / shrink, box.width / shrink, box.height / shrink), view, neighbours[k]});
-    }
+    run_cascade(cascade, image, options_, min_size, cv::Size(), view, mirrored, shrink, cv::Point2d(0, 0), found);
   };
   run(cascades_->frontal, equalised, FaceDetection::View::Frontal, false);
   if (found.empty() && !cascades_->profile.empty()) {
@@ -122,8 +178,7 @@ std::vector<FaceDetection> FaceDetector::detect(const cv::Mat& gray) {
       }
     }
   }
-  std::sort(found.begin(), found.end(),
-            [](const FaceDetection& a, const FaceDetection& b) { return a.box.area() > b.box.area(); });
+  sort_largest_first(found);
   return found;
 }
 

@@ -78,6 +78,7 @@ Tracker::Tracker(Tracker&&) noexcept = default;
 
 void Tracker::reset() {
   has_face_ = false;
+  last_face_.reset();
   view_ = FaceView::Frontal;
   has_velocity_ = false;
   frames_since_detection_attempt_ = 0;
@@ -100,6 +101,8 @@ TrackedFrame Tracker::accept(const cv::Mat& gray, const FitResult& fit, TrackSta
   has_velocity_ = has_face_ && status == TrackStatus::Tracked;
   previous_ = fit.params;
   has_face_ = true;
+  const Eigen::Vector2d low = frame.shape.colwise().minCoeff(), high = frame.shape.colwise().maxCoeff();
+  last_face_ = cv::Rect2d(low.x(), low.y(), high.x() - low.x(), high.y() - low.y());
   ++statistics_.tracked;
   return frame;
 }
@@ -138,17 +141,36 @@ TrackedFrame Tracker::track(const cv::Mat& gray) {
 
   if (++frames_since_detection_attempt_ < options_.redetect_interval) return lose("lost: waiting to re-detect");
   frames_since_detection_attempt_ = 0;
+  return redetect(gray, why_lost);
+}
+
+TrackedFrame Tracker::redetect(const cv::Mat& gray, const std::string& why_lost) {
   ++statistics_.detector_runs;
+  if (options_.local_redetection && last_face_) {
+    const auto fit = fit_detection(gray, detector_->detect_near(gray, *last_face_));
+    if (fit && fit->confidence >= options_.min_confidence) {
+      ++statistics_.redetections;
+      ++statistics_.local_redetections;
+      return accept(gray, *fit, TrackStatus::Redetected, FaceView::Frontal);
+    }
+  }
   const auto detections = detector_->detect(gray);
   if (detections.empty()) return lose(why_lost.empty() ? "no face detected" : why_lost + ", no face detected");
-  const FitResult fit = detection_fitter_->fit(gray, initial_estimate(*model_, gray, detections.front()));
-  if (fit.confidence < options_.min_confidence) {
+  const auto fit = fit_detection(gray, detections);
+  if (fit->confidence < options_.min_confidence) {
     char text[80];
-    std::snprintf(text, sizeof text, "detected, but the fit's confidence %.3f is too low", fit.confidence);
+    std::snprintf(text, sizeof text, "detected, but the fit's confidence %.3f is too low", fit->confidence);
     return lose(text);
   }
   if (statistics_.tracked > 0) ++statistics_.redetections;
-  return accept(gray, fit, TrackStatus::Redetected, FaceView::Frontal);
+  return accept(gray, *fit, TrackStatus::Redetected, FaceView::Frontal);
+}
+
+// The detection fit from the largest detection; none without a detection.
+std::optional<FitResult> Tracker::fit_detection(const cv::Mat& gray,
+                                                const std::vector<FaceDetection>& detections) const {
+  if (detections.empty()) return std::nullopt;
+  return detection_fitter_->fit(gray, initial_estimate(*model_, gray, detections.front()));
 }
 
 }  // namespace facetrack

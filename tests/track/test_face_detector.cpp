@@ -107,3 +107,35 @@ TEST_CASE("face initialiser: a placement of (nearly) zero scale in a model file 
   FaceInitialiser(good, {}, 0.9).write(file);  // an unused profile placement is fine
   CHECK(FaceInitialiser::read(file).frontal().scale_per_width == 0.01);
 }
+
+TEST_CASE("face detector: the search near a face seen a moment ago finds it there, and nothing elsewhere",
+          "[shared]") {
+  FACETRACK_REQUIRE_SHARED(image_path, "data/300w-train/lfpw_trainset_image_0012.jpg");
+  FACETRACK_REQUIRE_SHARED(pts_path, "data/300w-train/lfpw_trainset_image_0012.pts");
+  const cv::Mat gray = read_gray_image(image_path);
+  const Shape2D truth = read_pts(pts_path);
+  // The landmarks' box, as the tracker keeps it, moved a little as a face between frames moves.
+  const Eigen::Vector2d low = truth.colwise().minCoeff(), high = truth.colwise().maxCoeff();
+  const cv::Rect2d landmarks_box(low.x() + 0.1 * (high.x() - low.x()), low.y(), high.x() - low.x(),
+                                 high.y() - low.y());
+  const Eigen::Vector2d centre = truth.colwise().mean().transpose();
+
+  FaceDetector detector;
+  const auto near = detector.detect_near(gray, landmarks_box);
+  REQUIRE_FALSE(near.empty());
+  const FaceDetection& d = near.front();
+  const Eigen::Vector2d box_centre(d.box.x + 0.5 * d.box.width, d.box.y + 0.5 * d.box.height);
+  CHECK((box_centre - centre).norm() < 0.25 * d.box.width);
+  // The same face as the whole-image search's, in the image's coordinates (not the crop's).
+  const auto whole = detector.detect(gray);
+  REQUIRE_FALSE(whole.empty());
+  CHECK((d.box & whole.front().box).area() > 0.5 * whole.front().box.area());
+
+  // A box far from the face (a corner of the image, the face's size), and degenerate boxes.
+  const double side = std::max(landmarks_box.width, landmarks_box.height);
+  const cv::Mat blank(gray.size(), CV_8U, cv::Scalar(128));
+  CHECK(detector.detect_near(blank, landmarks_box).empty());
+  CHECK(detector.detect_near(gray, cv::Rect2d(-10.0 * side, -10.0 * side, side, side)).empty());
+  CHECK(detector.detect_near(gray, cv::Rect2d(10, 10, 0, 0)).empty());
+  CHECK(detector.detect_near(gray, cv::Rect2d(std::nan(""), 10, 50, 50)).empty());
+}

@@ -54,6 +54,7 @@ TEST_CASE("tracker: detects the face, follows it as it moves, loses it on a blan
   CHECK(stats.frames == 8);
   CHECK(stats.tracked == 7);
   CHECK(stats.redetections == 1);  // the first detection is not a re-detection
+  CHECK(stats.local_redetections == 1);  // found where it was lost, without a whole-image search
   // The first frame, the blank one (once the tracking fit lost the face) and the face's return.
   CHECK(stats.detector_runs == 3);
   // reset() forgets the face: the next frame is a detection again.

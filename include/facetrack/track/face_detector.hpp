@@ -54,6 +54,12 @@ class FaceDetector {
   // All faces found in an 8-bit grey image, the largest first. (Not const: OpenCV's cascade
   // keeps scratch buffers; use one detector per thread.)
   std::vector<FaceDetection> detect(const cv::Mat& gray);
+  // The faces near `face` (the box of a face seen a moment ago, e.g. the bounding box of a lost
+  // face's landmarks): the frontal and profile cascades over that box grown by its own size on
+  // each side, for faces from half to twice its size, with the crop shrunk so that such a face
+  // is about 100 px across. A tenth of detect()'s work or less on a tracker's re-detection, and
+  // no rotated search; empty when nothing is there (then detect() the whole image). Largest first.
+  std::vector<FaceDetection> detect_near(const cv::Mat& gray, const cv::Rect2d& face);
 
   const FaceDetectorOptions& options() const { return options_; }
 

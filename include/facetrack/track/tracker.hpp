@@ -51,6 +51,12 @@ struct TrackerOptions {
   double min_confidence = 0.015;
   // While lost, run the detector every this many frames (1: every frame).
   int redetect_interval = 1;
+  // A lost face is searched for near where it was last seen first (FaceDetector::detect_near:
+  // its landmarks' box grown by its size on each side, faces of half to twice its size), and
+  // only when that finds no face the fit accepts, in the whole image. A whole-image search is
+  // about 40 ms of a core at 360 x 288; most losses in a video are a face still there (a
+  // blink, a fast turn, a hand), found again in the crop for a tenth of that.
+  bool local_redetection = true;
   // Start each frame from the previous fit moved by the last frame's motion (constant velocity).
   bool motion_prediction = true;
   // Profile views (when the model has them and there is a mean 3D head for the head pose): the
@@ -95,6 +101,7 @@ struct TrackerStatistics {
   int frames = 0;
   int tracked = 0;         // frames with a face (Tracked or Redetected)
   int redetections = 0;    // detector successes after the first
+  int local_redetections = 0;  // of those, found near the lost face (TrackerOptions::local_redetection)
   int profile_frames = 0;  // frames fitted with a profile view
   int detector_runs = 0;
 };
@@ -120,6 +127,8 @@ class Tracker {
   TrackedFrame accept(const cv::Mat& gray, const FitResult& fit, TrackStatus status, FaceView view);
   const Fitter& tracking_fitter(FaceView view) const;
   TrackedFrame lose(std::string reason);
+  TrackedFrame redetect(const cv::Mat& gray, const std::string& why_lost);
+  std::optional<FitResult> fit_detection(const cv::Mat& gray, const std::vector<FaceDetection>& detections) const;
 
   const FaceModel* model_;
   TrackerOptions options_;
@@ -134,6 +143,7 @@ class Tracker {
   ShapeParameters previous_, before_previous_;
   bool has_velocity_ = false;
   int frames_since_detection_attempt_ = 0;
+  std::optional<cv::Rect2d> last_face_;  // the landmarks' box of the last frame with a face
   TrackerStatistics statistics_;
 };
 

@@ -4,6 +4,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "cross_correlation.hpp"
+#include "logistic.hpp"
 #include "facetrack/core/check.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/model_file.hpp"
@@ -152,15 +153,12 @@ ResponseMap PatchExperts::response(const std::vector<cv::Mat>& channels, int s, 
       }
     }
   }
-  // Calibrated probability, eq. 3. (Plain loops: cv::Mat::forEach or matrix expressions would
-  // hand these few hundred values to OpenCV's thread pool or allocate, which costs more than
-  // the work.)
-  const float alpha = static_cast<float>(expert.alpha / temperature);
-  const float beta = static_cast<float>(expert.beta / temperature);
-  for (int r = 0; r < map.probability.rows; ++r) {
-    float* row = map.probability.ptr<float>(r);
-    for (int c = 0; c < map.probability.cols; ++c) row[c] = 1.0f / (1.0f + std::exp(-(alpha * row[c] + beta)));
-  }
+  // Calibrated probability, eq. 3, over the map's values in one run (the map is continuous).
+  // (Not cv::Mat::forEach or matrix expressions: they would hand these few hundred values to
+  // OpenCV's thread pool or allocate, which costs more than the work.)
+  FACETRACK_CHECK(map.probability.isContinuous());
+  detail::logistic_in_place(map.probability.ptr<float>(0), map.probability.rows * map.probability.cols,
+                            static_cast<float>(expert.alpha / temperature), static_cast<float>(expert.beta / temperature));
   const double half = (window - 1) / 2.0;
   map.origin = centre - Eigen::Vector2d(half, half);
   return map;

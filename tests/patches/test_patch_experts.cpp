@@ -9,6 +9,7 @@
 #include "facetrack/patches/patch_expert_training.hpp"
 #include "facetrack/patches/reference_frame.hpp"
 #include "linear_svm.hpp"
+#include "logistic.hpp"
 #include "model_fixtures.hpp"
 #include "synthetic_faces.hpp"
 #include "test_data.hpp"
@@ -107,6 +108,27 @@ TEST_CASE("the correlation's every window size (row kernels and flat loop) equal
       REQUIRE(ours.size() == expected.size());
       CHECK(cv::norm(ours, expected, cv::NORM_INF) < 1e-5);
     }
+}
+
+TEST_CASE("the calibration's logistic equals 1 / (1 + exp(-(alpha v + beta))) to 1e-6, also far out") {
+  // Every remainder length after the 8-lane blocks, and arguments from -200 to 200 (beyond
+  // float's exp range both ways).
+  for (int count : {1, 7, 8, 9, 49, 50}) {
+    std::vector<float> values(static_cast<std::size_t>(count));
+    for (int k = 0; k < count; ++k) values[k] = -1.0f + 2.0f * static_cast<float>(k) / std::max(1, count - 1);
+    for (const float alpha : {0.5f, 30.0f, 200.0f}) {
+      std::vector<float> ours = values;
+      const float beta = -0.3f;
+      detail::logistic_in_place(ours.data(), count, alpha, beta);
+      for (int k = 0; k < count; ++k) {
+        const double expected = 1.0 / (1.0 + std::exp(-(double(alpha) * values[k] + beta)));
+        INFO("count " << count << ", alpha " << alpha << ", value " << values[k]);
+        CHECK(std::abs(ours[k] - expected) < 1e-6);
+        CHECK(ours[k] >= 0.0f);
+        CHECK(ours[k] <= 1.0f);
+      }
+    }
+  }
 }
 
 TEST_CASE("patch normalisation gives zero mean and unit norm") {

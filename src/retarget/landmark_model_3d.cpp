@@ -118,17 +118,21 @@ LandmarkFit LandmarkModel3D::fit(const Shape2D& shape, const LandmarkFitOptions&
   fit.pose = initial_pose(fit.shape, shape, w);
   for (int it = 0; it < options.iterations; ++it) {
     fit.pose = fit_pose(fit.shape, shape, w, fit.pose, 10).pose;
-    // Identity with the pose fixed: min sum_i w_i |J_i a + r0_i|^2 + ridge |a|^2.
+    // Identity with the pose fixed: min sum_i w_i |J_i a + r0_i|^2 + ridge |a|^2, with the
+    // points' J_i (2 x modes) stacked and weighted by sqrt(w_i), so that the normal equations
+    // are one matrix product rather than 68 small ones.
     const Eigen::Matrix<double, 2, 3> rows = fit.pose.scale * fit.pose.model_rotation().topRows<2>();
-    Eigen::MatrixXd jtj = ridge * Eigen::MatrixXd::Identity(modes, modes);
-    Eigen::VectorXd jtr = Eigen::VectorXd::Zero(modes);
+    Eigen::MatrixXd j(2 * kPoints, modes);
+    Eigen::VectorXd r0(2 * kPoints);
     for (int i = 0; i < kPoints; ++i) {
-      const Eigen::MatrixXd j = rows * basis_.block(3 * i, 0, 3, modes);
-      const Eigen::Vector2d r0 = rows * mean_.row(i).transpose() + fit.pose.translation - shape.row(i).transpose();
-      jtj.noalias() += w(i) * j.transpose() * j;
-      jtr.noalias() += w(i) * j.transpose() * r0;
+      const double root = std::sqrt(w(i));
+      j.middleRows<2>(2 * i).noalias() = root * rows * basis_.block(3 * i, 0, 3, modes);
+      r0.segment<2>(2 * i) =
+          root * (rows * mean_.row(i).transpose() + fit.pose.translation - shape.row(i).transpose());
     }
-    fit.identity = jtj.ldlt().solve(-jtr);
+    Eigen::MatrixXd jtj = ridge * Eigen::MatrixXd::Identity(modes, modes);
+    jtj.selfadjointView<Eigen::Lower>().rankUpdate(j.transpose());
+    fit.identity = jtj.selfadjointView<Eigen::Lower>().ldlt().solve(-(j.transpose() * r0));
     fit.shape = instance(fit.identity);
   }
   fit.pose = fit_pose(fit.shape, shape, w, fit.pose, 10).pose;

@@ -157,19 +157,24 @@ NeutralCalibration calibrate_neutral(const std::vector<FrameResult>& all_candida
   // The rest levels need coefficients free of the animation's biases towards 0.
   fit_options.sparsity_weight = 0.0;
   fit_options.antagonist_weight = 0.0;
-  // Each frame's fit of the previous round starts the next (K0 moves little between rounds).
+  // Each frame's fit of the previous round starts the next (K0 moves little between rounds). In
+  // the first round each frame starts from the pose of the candidate before it (a fraction of a
+  // second earlier: the head has moved little), which saves the cold start's extra iterations
+  // (Retargeter::fit_frame) on all but the first.
   std::vector<std::optional<RetargetResult>> previous(candidates.size());
   for (int round = 0; round < options.rounds; ++round) {
     const Retargeter retargeter(make_key_shapes(landmark_avatar, result.neutral, transfer_options), fit_options);
     std::vector<CalibrationFrame> retargeted;
+    std::optional<WeakPerspectivePose> last_pose;
     for (std::size_t i = 0; i < candidates.size(); ++i) {
       const auto& before = previous[i];
       const RetargetResult r =
           before ? retargeter.fit_frame(candidates[i].shape, {retargeter.solved_coefficients(before->coefficients)},
                                         &before->pose)
-                 : retargeter.fit_frame(candidates[i].shape, {}, nullptr);
+                 : retargeter.fit_frame(candidates[i].shape, {}, last_pose ? &*last_pose : nullptr);
       previous[i].reset();
       if (!r.success) continue;
+      last_pose = r.pose;
       retargeted.push_back({candidates[i].frame, candidates[i].shape, r.pose, r.coefficients});
       previous[i] = r;
     }

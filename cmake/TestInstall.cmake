@@ -2,7 +2,7 @@
 # examples/consumer against it with find_package(facetrack); the installed ft-track and (with
 # -DPYTHON) the installed Python package find the installed model.
 # Called with -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK_DIR=... [-DPYTHON=... -DPYTHON_INSTALL_DIR=...
-# -DPYTHON_PRELOAD=<the sanitizer build's AddressSanitizer runtime, tests/CMakeLists.txt>]
+# -DPYTHON_PRELOAD=<the sanitizer build's runtimes to preload, AddressSanitizer's first: tests/CMakeLists.txt>]
 file(REMOVE_RECURSE ${WORK_DIR})
 execute_process(COMMAND ${CMAKE_COMMAND} --install ${BUILD_DIR} --prefix ${WORK_DIR}/prefix
                 RESULT_VARIABLE rc OUTPUT_QUIET)

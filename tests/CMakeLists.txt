@@ -13,15 +13,20 @@ if(FACETRACK_BUILD_APPS)
   add_subdirectory(apps)
 endif()
 # In the sanitizer build the Python module is instrumented but the interpreter is not:
-# AddressSanitizer's runtime has to be loaded first, so python runs with it preloaded. Leak
+# AddressSanitizer's runtime has to be loaded first, so python runs with it preloaded, and with
+# the C++ runtime right after it (else ASan's __cxa_throw interceptor finds no __cxa_throw to
+# call, python not being linked with libstdc++, and the first C++ exception aborts). Leak
 # checking is off there: the interpreter does not free its own heap at exit, and the library code
 # the Python tests reach is leak-checked by the C++ tests.
 set(python_sanitizer_environment "")
-set(asan_runtime "")
+set(sanitizer_preload "")
 if(FACETRACK_SANITIZE)
   execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so
                   OUTPUT_VARIABLE asan_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
-  set(python_sanitizer_environment LD_PRELOAD=${asan_runtime} ASAN_OPTIONS=detect_leaks=0)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libstdc++.so
+                  OUTPUT_VARIABLE cxx_runtime OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set(sanitizer_preload "${asan_runtime}:${cxx_runtime}")
+  set(python_sanitizer_environment LD_PRELOAD=${sanitizer_preload} ASAN_OPTIONS=detect_leaks=0)
 endif()
 if(FACETRACK_BUILD_PYTHON)
   add_subdirectory(python)
@@ -32,7 +37,7 @@ endif()
 set(install_python_check "")
 if(FACETRACK_BUILD_PYTHON AND NOT IS_ABSOLUTE "${FACETRACK_PYTHON_INSTALL_DIR}")
   set(install_python_check -DPYTHON=${Python3_EXECUTABLE} -DPYTHON_INSTALL_DIR=${FACETRACK_PYTHON_INSTALL_DIR}
-      -DPYTHON_PRELOAD=${asan_runtime})
+      -DPYTHON_PRELOAD=${sanitizer_preload})
 endif()
 add_test(NAME install_consumer
   COMMAND ${CMAKE_COMMAND} -DBUILD_DIR=${PROJECT_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}

@@ -146,7 +146,7 @@ void normalise_flat(const float* values, int side, int size, int window, double 
 // normalise_flat for windows up to kRowLanes, with the window positions of a row in the 8 lanes
 // of one float register: each region row's sums over `size` columns for the 8 lane starts, then
 // a running sum of those down the rows. In float, which halves the work of double's 4 lanes:
-// the values are first shifted by the region's mean, so that the sums of squares stay
+// the values are first shifted by about their mean, so that the sums of squares stay
 // near size^2 times the patch's variance and their difference with the squared sum keeps about
 // 6 of float's 7 digits (a patch's mean 30 times its deviation still gives the coefficient to
 // 1e-5, tests/patches). `values` and `correlation` need kRowLanes - window readable floats past
@@ -164,18 +164,13 @@ __attribute__((target("avx2,fma"))) inline LaneSums row_sums(const float* p, int
   return out;
 }
 
-// The mean of the side x side values (the shift above; its own rounding does not matter).
-__attribute__((target("avx2,fma"))) inline float region_mean(const float* values, int side) {
-  const int count = side * side;
-  __m256 lanes = _mm256_setzero_ps();
-  int k = 0;
-  for (; k + kRowLanes <= count; k += kRowLanes) lanes = _mm256_add_ps(lanes, _mm256_loadu_ps(values + k));
-  alignas(32) float partial[kRowLanes];
-  _mm256_store_ps(partial, lanes);
+// The shift above: the mean of the region's middle row, which every window position's patch
+// crosses, so that it is near each patch's own mean (only that matters, not its rounding).
+inline float middle_row_mean(const float* values, int side) {
+  const float* row = values + (side / 2) * side;
   float sum = 0.0f;
-  for (float p : partial) sum += p;
-  for (; k < count; ++k) sum += values[k];
-  return sum / static_cast<float>(count);
+  for (int k = 0; k < side; ++k) sum += row[k];
+  return sum / static_cast<float>(side);
 }
 
 __attribute__((target("avx2,fma"))) void normalise_rows(const float* values, int side, int size, int window,
@@ -185,7 +180,7 @@ __attribute__((target("avx2,fma"))) void normalise_rows(const float* values, int
   thread_local std::vector<float> rows;
   rows.resize(static_cast<std::size_t>(side) * 2 * kRowLanes);
   const auto sums_of_row = [](int y) { return rows.data() + static_cast<std::size_t>(y) * 2 * kRowLanes; };
-  const __m256 shift = _mm256_set1_ps(region_mean(values, side));
+  const __m256 shift = _mm256_set1_ps(middle_row_mean(values, side));
   for (int y = 0; y < side; ++y) {
     const LaneSums sums = row_sums(values + y * side, size, shift);
     _mm256_storeu_ps(sums_of_row(y), sums.sum);
@@ -199,6 +194,8 @@ __attribute__((target("avx2,fma"))) void normalise_rows(const float* values, int
   const float n = static_cast<float>(size * size);
   const __m256 inverse_n = _mm256_set1_ps(1.0f / n), norm = _mm256_set1_ps(static_cast<float>(template_norm));
   const __m256 smallest = _mm256_set1_ps(1e-6f * n), zero = _mm256_setzero_ps();
+  // The lanes of the window's positions (an output row holds `window` floats, not 8).
+  const __m256i store_mask = _mm256_cmpgt_epi32(_mm256_set1_epi32(window), _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7));
   for (int r = 0; r < window; ++r) {
     if (r > 0) {
       const float* in = sums_of_row(r + size - 1);
@@ -213,10 +210,43 @@ __attribute__((target("avx2,fma"))) void normalise_rows(const float* values, int
     const __m256 denominator = _mm256_mul_ps(norm, _mm256_sqrt_ps(_mm256_max_ps(variance, zero)));
     const __m256 ratio = _mm256_div_ps(_mm256_loadu_ps(correlation + r * side), denominator);
     const __m256 usable = _mm256_cmp_ps(denominator, smallest, _CMP_GT_OQ);
-    alignas(32) float lanes[kRowLanes];
-    _mm256_store_ps(lanes, _mm256_and_ps(ratio, usable));
-    std::copy(lanes, lanes + window, out.ptr<float>(r));
+    _mm256_maskstore_ps(out.ptr<float>(r), store_mask, _mm256_and_ps(ratio, usable));
   }
+}
+
+// The one-position case (window 1: the fit's confidence): t . v / (|t| |v - mean v|) over the
+// size^2 values, 8 at a time, in two passes (the mean, then the centred sums), no copy.
+__attribute__((target("avx2,fma"))) inline float horizontal_sum(__m256 v) {
+  alignas(32) float lanes[kRowLanes];
+  _mm256_store_ps(lanes, v);
+  float sum = 0.0f;
+  for (float lane : lanes) sum += lane;
+  return sum;
+}
+
+__attribute__((target("avx2,fma"))) float normalised_dot(const float* values, const float* templ, int count,
+                                                         double template_norm) {
+  const int blocks = count / kRowLanes * kRowLanes;
+  __m256 sum_lanes = _mm256_setzero_ps();
+  for (int k = 0; k < blocks; k += kRowLanes) sum_lanes = _mm256_add_ps(sum_lanes, _mm256_loadu_ps(values + k));
+  float sum = horizontal_sum(sum_lanes);
+  for (int k = blocks; k < count; ++k) sum += values[k];
+  const float mean = sum / static_cast<float>(count);
+  const __m256 mean_lanes = _mm256_set1_ps(mean);
+  __m256 dot_lanes = _mm256_setzero_ps(), square_lanes = _mm256_setzero_ps();
+  for (int k = 0; k < blocks; k += kRowLanes) {
+    const __m256 v = _mm256_sub_ps(_mm256_loadu_ps(values + k), mean_lanes);
+    dot_lanes = _mm256_fmadd_ps(_mm256_loadu_ps(templ + k), v, dot_lanes);
+    square_lanes = _mm256_fmadd_ps(v, v, square_lanes);
+  }
+  float dot = horizontal_sum(dot_lanes), squares = horizontal_sum(square_lanes);
+  for (int k = blocks; k < count; ++k) {
+    const float v = values[k] - mean;
+    dot += templ[k] * v;
+    squares += v * v;
+  }
+  const double denominator = template_norm * std::sqrt(static_cast<double>(squares));
+  return denominator > 1e-6 * count ? static_cast<float>(dot / denominator) : 0.0f;
 }
 #endif
 
@@ -248,6 +278,10 @@ void normalised_cross_correlation(const cv::Mat& region, const cv::Mat& templ, d
   thread_local std::vector<float> correlation;
   correlation.resize(static_cast<std::size_t>(count) + kRowLanes);
 #if FACETRACK_HAS_ROW_CORRELATION
+  if (window == 1 && cpu_has_row_correlation()) {
+    out.at<float>(0, 0) = normalised_dot(region.ptr<float>(0), templ.ptr<float>(0), size * size, template_norm);
+    return;
+  }
   if (window <= kRowLanes && cpu_has_row_correlation()) {
     // A copy with the lanes' padding after it (a few hundred floats: cheap next to the sums).
     thread_local std::vector<float> padded;

@@ -19,8 +19,18 @@ double parabola_vertex(double a, double b, double c) {
 
 GaussianTarget gaussian_target(const ResponseMap& map, bool subpixel) {
   const cv::Mat& p = map.probability;
-  cv::Point peak;
-  cv::minMaxLoc(p, nullptr, nullptr, nullptr, &peak);
+  // The first largest value in row-major order, as cv::minMaxLoc finds it (without its
+  // dispatch, which costs more than a 7 x 7 map).
+  cv::Point peak(0, 0);
+  float largest = p.at<float>(0, 0);
+  for (int r = 0; r < p.rows; ++r) {
+    const float* row = p.ptr<float>(r);
+    for (int c = 0; c < p.cols; ++c)
+      if (row[c] > largest) {
+        largest = row[c];
+        peak = cv::Point(c, r);
+      }
+  }
   Eigen::Vector2d offset(peak.x, peak.y);
   if (subpixel) {
     if (peak.x > 0 && peak.x < p.cols - 1)
@@ -30,16 +40,20 @@ GaussianTarget gaussian_target(const ResponseMap& map, bool subpixel) {
       offset.y() += parabola_vertex(p.at<float>(peak.y - 1, peak.x), p.at<float>(peak.y, peak.x),
                                     p.at<float>(peak.y + 1, peak.x));
   }
-  Eigen::Matrix2d covariance = Eigen::Matrix2d::Zero();
-  double total = 0.0;
+  double xx = 0.0, xy = 0.0, yy = 0.0, total = 0.0;
   for (int r = 0; r < p.rows; ++r) {
+    const float* row = p.ptr<float>(r);
+    const double dy = r - offset.y();
     for (int c = 0; c < p.cols; ++c) {
-      const double w = p.at<float>(r, c);
-      const Eigen::Vector2d d(c - offset.x(), r - offset.y());
-      covariance += w * d * d.transpose();
+      const double w = row[c], dx = c - offset.x();
+      xx += w * dx * dx;
+      xy += w * dx * dy;
+      yy += w * dy * dy;
       total += w;
     }
   }
+  Eigen::Matrix2d covariance;
+  covariance << xx, xy, xy, yy;
   if (total > 0.0) covariance /= total;
   return {map.origin + offset, covariance};
 }

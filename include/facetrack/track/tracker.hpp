@@ -32,13 +32,18 @@ struct TrackerOptions {
     return o;
   }();
   // The fit from the previous frame: the face is close, so the finest scale with a small window.
+  // No pose-only step: the start is the previous fit moved by the last frame's motion, and the
+  // two full steps correct the pose with the shape. With a pose-only step first, on the demo
+  // video and its four harder versions the jitter was higher (median 0.242% against 0.237% on
+  // the demo, up to 0.252% against 0.244%), as many frames were tracked and the whole tracking
+  // took a third more time (docs/results.md, "Speed", third pass).
   FitOptions tracking_fit = [] {
     FitOptions o;
     o.method = FitMethod::ClmAam;
     o.texture_descent = TextureDescent::ProjectOut;
     o.texture_weight = 0.6;
     o.windows = {7};
-    o.rigid_iterations = 1;
+    o.rigid_iterations = 0;
     o.iterations = 2;
     // The paper's prior weight, not the stronger still-image default, which damps the eyelids
     // of a video (docs/results.md, "Video tracking").

@@ -1,0 +1,107 @@
+#!/usr/bin/env python3
+"""Moving-photo videos: the tracker on clips whose truth is known, made from labelled photos.
+
+Each photo becomes a clip of --frames frames in which the image moves smoothly (translation of
+5-15 px, roll of 3-10 degrees and a scale change of 3-10%, each a sinusoid with a random phase
+per photo, seeded by its index), as a head moves in front of a still camera. Every clip is
+tracked by a fresh Tracker; each frame's landmarks are compared with the photo's .pts moved the
+same way (mean point error over the outer-eye-corner distance, NME). A frame without a face
+counts as a failure. This is the kind of held-out video issue 18's bar names (>= 95% of frames
+within 8%); here on our dev split, or on any list of labelled photos.
+
+    PYTHONPATH=build/python python3 benchmarks/python/bench_moving_photos.py \\
+        [--data ../shared] [--list data/300w-train-dev.txt] [--count 60] [--frames 60] \\
+        [--model models/face68.ftm] [--tracking-rigid-iterations N]
+
+Prints one line: clips, frames, frames without a face, the share within 8%, the mean and median
+NME of the tracked frames.
+"""
+
+import argparse
+import math
+import os
+import pathlib
+import sys
+
+import cv2
+import numpy as np
+
+import facetrack
+
+WITHIN = 0.08
+
+
+def read_pts(path):
+    """The 68 points of an iBUG .pts file."""
+    lines = pathlib.Path(path).read_text().splitlines()
+    start = next(k for k, line in enumerate(lines) if line.strip() == "{")
+    return np.array([[float(v) for v in line.split()] for line in lines[start + 1:start + 69]])
+
+
+def photo_path(root, name):
+    for candidate in sorted(root.glob(name + ".*")):
+        if candidate.suffix.lower() in (".jpg", ".jpeg", ".png"):
+            return candidate
+    raise SystemExit(f"bench_moving_photos: {root / name}: no .jpg or .png beside the .pts")
+
+
+def moving_clip(image, truth, frames, seed):
+    """(frame, moved truth) for each frame of the photo's clip."""
+    rng = np.random.default_rng(seed)
+    height, width = image.shape[:2]
+    centre = truth.mean(axis=0)
+    shift = rng.uniform(5.0, 15.0, 2)
+    roll = rng.uniform(3.0, 10.0)
+    scale = rng.uniform(0.03, 0.1)
+    phase = rng.uniform(0.0, 2.0 * math.pi, 4)
+    for t in range(frames):
+        a = 2.0 * math.pi * t / frames
+        m = cv2.getRotationMatrix2D((float(centre[0]), float(centre[1])), roll * math.sin(a + phase[2]),
+                                    1.0 + scale * math.sin(a + phase[3]))
+        m[:, 2] += (shift[0] * math.sin(a + phase[0]), shift[1] * math.sin(2.0 * a + phase[1]))
+        yield cv2.warpAffine(image, m, (width, height), borderMode=cv2.BORDER_REPLICATE), truth @ m[:, :2].T + m[:, 2]
+
+
+def nme(shape, truth):
+    return np.linalg.norm(shape - truth, axis=1).mean() / np.linalg.norm(truth[36] - truth[45])
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--data", default=os.environ.get("FACETRACK_DATA", "../shared"), help="the shared data root")
+    parser.add_argument("--list", default="data/300w-train-dev.txt", help="photo names, relative to --data")
+    parser.add_argument("--images", default="data/300w-train", help="the photos' folder, relative to --data")
+    parser.add_argument("--count", type=int, default=60, help="clips (the list's first photos)")
+    parser.add_argument("--frames", type=int, default=60, help="frames per clip")
+    parser.add_argument("--model", default=None, help="model file (default: the shipped one)")
+    parser.add_argument("--tracking-rigid-iterations", type=int, default=None,
+                        help="pose-only steps of the tracking fit (default: the tracker's)")
+    args = parser.parse_args()
+
+    data = pathlib.Path(args.data)
+    root = data / args.images
+    names = [line.strip() for line in (data / args.list).read_text().splitlines() if line.strip()][:args.count]
+    model = facetrack.FaceModel.load(args.model) if args.model else facetrack.FaceModel.load()
+    options = facetrack.TrackerOptions()
+    if args.tracking_rigid_iterations is not None:
+        fit = options.tracking_fit
+        fit.rigid_iterations = args.tracking_rigid_iterations
+        options.tracking_fit = fit
+
+    errors = []
+    for index, name in enumerate(names):
+        image = cv2.imread(str(photo_path(root, name)), cv2.IMREAD_GRAYSCALE)
+        truth = read_pts(root / (name + ".pts"))
+        tracker = facetrack.Tracker(model, options)
+        for frame, moved in moving_clip(image, truth, args.frames, seed=index):
+            tracked = tracker.track(frame)
+            errors.append(nme(np.asarray(tracked.landmarks), moved) if tracked.success else math.inf)
+    errors = np.array(errors)
+    found = np.isfinite(errors)
+    print(f"bench_moving_photos: {len(names)} clips, {len(errors)} frames, {np.count_nonzero(~found)} without a face, "
+          f"{100.0 * np.mean(errors <= WITHIN):.2f}% within {100 * WITHIN:.0f}%, tracked NME mean "
+          f"{100.0 * errors[found].mean():.3f}% median {100.0 * np.median(errors[found]):.3f}%")
+
+
+if __name__ == "__main__":
+    sys.exit(main())

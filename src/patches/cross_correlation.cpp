@@ -7,6 +7,7 @@
 #include <immintrin.h>
 #endif
 
+#include "cpu_features.hpp"
 #include "facetrack/core/check.hpp"
 
 namespace facetrack::detail {
@@ -85,10 +86,6 @@ void correlate_rows(const float* region, int side, const float* templ, int size,
   }
 }
 
-bool cpu_has_row_correlation() {
-  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  return has;
-}
 #else
 #define FACETRACK_HAS_ROW_CORRELATION 0
 #endif
@@ -271,6 +268,12 @@ void normalised_cross_correlation(const cv::Mat& region, const cv::Mat& templ, d
   FACETRACK_CHECK(region.rows == region.cols && window > 0);
   const int side = region.cols;
   out.create(window, window, CV_32F);
+#if FACETRACK_HAS_ROW_CORRELATION
+  if (window == 1 && cpu_has_avx2_fma()) {
+    out.at<float>(0, 0) = normalised_dot(region.ptr<float>(0), templ.ptr<float>(0), size * size, template_norm);
+    return;
+  }
+#endif
   // Flat positions k = r * side + c of the window's top-left corners; the last row needs only
   // its window columns, so that no patch reads past the region (the row kernels' lanes read up
   // to kRowLanes - window floats further, hence the padding).
@@ -278,11 +281,7 @@ void normalised_cross_correlation(const cv::Mat& region, const cv::Mat& templ, d
   thread_local std::vector<float> correlation;
   correlation.resize(static_cast<std::size_t>(count) + kRowLanes);
 #if FACETRACK_HAS_ROW_CORRELATION
-  if (window == 1 && cpu_has_row_correlation()) {
-    out.at<float>(0, 0) = normalised_dot(region.ptr<float>(0), templ.ptr<float>(0), size * size, template_norm);
-    return;
-  }
-  if (window <= kRowLanes && cpu_has_row_correlation()) {
+  if (window <= kRowLanes && cpu_has_avx2_fma()) {
     // A copy with the lanes' padding after it (a few hundred floats: cheap next to the sums).
     thread_local std::vector<float> padded;
     padded.resize(static_cast<std::size_t>(side) * side + kRowLanes);

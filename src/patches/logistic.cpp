@@ -1,7 +1,9 @@
 #include "logistic.hpp"
 
 #include <cmath>
-#if defined(__GNUC__) && defined(__x86_64__)
+
+#include "cpu_features.hpp"
+#if FACETRACK_HAS_AVX2_KERNELS
 #include <immintrin.h>
 #endif
 
@@ -13,8 +15,7 @@ void logistic_scalar(float* values, int count, float alpha, float beta) {
   for (int k = 0; k < count; ++k) values[k] = 1.0f / (1.0f + std::exp(-(alpha * values[k] + beta)));
 }
 
-#if defined(__GNUC__) && defined(__x86_64__)
-#define FACETRACK_HAS_VECTOR_LOGISTIC 1
+#if FACETRACK_HAS_AVX2_KERNELS
 // exp(x) for 8 floats: x = n ln 2 + r with |r| <= ln 2 / 2 (ln 2 split in two for the
 // subtraction to be exact), exp(r) by its degree-7 Taylor-like minimax polynomial (the Cephes
 // library's expf coefficients), and 2^n made in the exponent bits. x is clamped to
@@ -45,18 +46,13 @@ __attribute__((target("avx2,fma"))) void logistic_avx2(float* values, int count,
   }
   logistic_scalar(values + k, count - k, alpha, beta);
 }
-
-bool cpu_has_vector_logistic() {
-  static const bool has = __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma");
-  return has;
-}
 #endif
 
 }  // namespace
 
 void logistic_in_place(float* values, int count, float alpha, float beta) {
-#if FACETRACK_HAS_VECTOR_LOGISTIC
-  if (cpu_has_vector_logistic()) return logistic_avx2(values, count, alpha, beta);
+#if FACETRACK_HAS_AVX2_KERNELS
+  if (cpu_has_avx2_fma()) return logistic_avx2(values, count, alpha, beta);
 #endif
   logistic_scalar(values, count, alpha, beta);
 }

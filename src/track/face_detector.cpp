@@ -58,22 +58,56 @@ FaceDetector& FaceDetector::operator=(FaceDetector&&) noexcept = default;
 
 namespace {
 
-// One cascade over `image` (already equalised), its boxes mapped back to the original image by
-// x / shrink + offset; `mirrored`: the image was flipped left to right before the search.
-void run_cascade(cv::CascadeClassifier& cascade, const cv::Mat& image, const FaceDetectorOptions& options,
-                 cv::Size min_size, cv::Size max_size, FaceDetection::View view, bool mirrored, double shrink,
-                 cv::Point2d offset, std::vector<FaceDetection>& found) {
+// Where a search runs: an equalised image (the whole frame or a crop of it, shrunk), the face
+// sizes searched for in it, and how its boxes map back to the original image (x / shrink + offset).
+struct Search {
+  cv::Mat equalised;
+  cv::Size min_size, max_size;  // max_size empty: no limit
+  double shrink = 1.0;
+  cv::Point2d offset;
+};
+
+// `gray`'s pixels in `region`, shrunk by `shrink` (< 1: INTER_AREA) and histogram-equalised.
+cv::Mat shrunk_and_equalised(const cv::Mat& gray, const cv::Rect& region, double shrink) {
+  cv::Mat small;
+  if (shrink < 1.0)
+    cv::resize(gray(region), small, cv::Size(), shrink, shrink, cv::INTER_AREA);
+  else
+    small = gray(region);
+  cv::Mat equalised;
+  cv::equalizeHist(small, equalised);
+  return equalised;
+}
+
+// One cascade over `image` (the search's image, or its mirror when `mirrored`), its boxes mapped
+// back to the original image.
+void run_cascade(cv::CascadeClassifier& cascade, const cv::Mat& image, const Search& search,
+                 const FaceDetectorOptions& options, FaceDetection::View view, bool mirrored,
+                 std::vector<FaceDetection>& found) {
   std::vector<cv::Rect> boxes;
   std::vector<int> neighbours;
-  cascade.detectMultiScale(image, boxes, neighbours, options.scale_factor, options.min_neighbours, 0, min_size,
-                           max_size);
+  cascade.detectMultiScale(image, boxes, neighbours, options.scale_factor, options.min_neighbours, 0,
+                           search.min_size, search.max_size);
   for (std::size_t k = 0; k < boxes.size(); ++k) {
     cv::Rect2d box = boxes[k];
     if (mirrored) box.x = image.cols - box.x - box.width;
-    found.push_back({cv::Rect2d(box.x / shrink + offset.x, box.y / shrink + offset.y, box.width / shrink,
-                                box.height / shrink),
+    found.push_back({cv::Rect2d(box.x / search.shrink + search.offset.x, box.y / search.shrink + search.offset.y,
+                                box.width / search.shrink, box.height / search.shrink),
                      view, neighbours[k]});
   }
+}
+
+// The upright search: the frontal cascade, and where it finds nothing the profile cascade on the
+// image and on its mirror (OpenCV's profile cascade finds faces turned to the image's left; the
+// mirror gives the others).
+void search_upright(cv::CascadeClassifier& frontal, cv::CascadeClassifier& profile, const Search& search,
+                    const FaceDetectorOptions& options, std::vector<FaceDetection>& found) {
+  run_cascade(frontal, search.equalised, search, options, FaceDetection::View::Frontal, false, found);
+  if (!found.empty() || profile.empty()) return;
+  run_cascade(profile, search.equalised, search, options, FaceDetection::View::LeftProfile, false, found);
+  cv::Mat flipped;
+  cv::flip(search.equalised, flipped, 1);
+  run_cascade(profile, flipped, search, options, FaceDetection::View::RightProfile, true, found);
 }
 
 void sort_largest_first(std::vector<FaceDetection>& found) {
@@ -96,26 +130,10 @@ std::vector<FaceDetection> FaceDetector::detect_near(const cv::Mat& gray, const 
   const int min_side = std::max(24, static_cast<int>(0.5 * side * shrink));
   const int max_side = static_cast<int>(std::ceil(2.0 * side * shrink));
   if (crop.width < min_side / shrink || crop.height < min_side / shrink) return {};
-  cv::Mat small;
-  if (shrink < 1.0)
-    cv::resize(gray(crop), small, cv::Size(), shrink, shrink, cv::INTER_AREA);
-  else
-    small = gray(crop);
-  cv::Mat equalised;
-  cv::equalizeHist(small, equalised);
-  const cv::Size min_size(min_side, min_side), max_size(max_side, max_side);
-  const cv::Point2d offset(crop.x, crop.y);
+  const Search search{shrunk_and_equalised(gray, crop, shrink), cv::Size(min_side, min_side),
+                      cv::Size(max_side, max_side), shrink, cv::Point2d(crop.x, crop.y)};
   std::vector<FaceDetection> found;
-  run_cascade(cascades_->frontal, equalised, options_, min_size, max_size, FaceDetection::View::Frontal, false, shrink,
-              offset, found);
-  if (found.empty() && !cascades_->profile.empty()) {
-    run_cascade(cascades_->profile, equalised, options_, min_size, max_size, FaceDetection::View::LeftProfile, false,
-                shrink, offset, found);
-    cv::Mat flipped;
-    cv::flip(equalised, flipped, 1);
-    run_cascade(cascades_->profile, flipped, options_, min_size, max_size, FaceDetection::View::RightProfile, true,
-                shrink, offset, found);
-  }
+  search_upright(cascades_->frontal, cascades_->profile, search, options_, found);
   sort_largest_first(found);
   return found;
 }
@@ -123,28 +141,14 @@ std::vector<FaceDetection> FaceDetector::detect_near(const cv::Mat& gray, const 
 std::vector<FaceDetection> FaceDetector::detect(const cv::Mat& gray) {
   if (gray.empty() || gray.type() != CV_8U) throw Error("face detector: the image must be 8-bit grey");
   const double shrink = std::min(1.0, options_.max_image_side / static_cast<double>(std::max(gray.cols, gray.rows)));
-  cv::Mat small;
-  if (shrink < 1.0)
-    cv::resize(gray, small, cv::Size(), shrink, shrink, cv::INTER_AREA);
-  else
-    small = gray;
-  cv::Mat equalised;
-  cv::equalizeHist(small, equalised);
-  const int min_side = std::max(24, static_cast<int>(options_.min_face_fraction * std::min(small.cols, small.rows)));
+  const cv::Mat equalised = shrunk_and_equalised(gray, cv::Rect(0, 0, gray.cols, gray.rows), shrink);
+  const int min_side =
+      std::max(24, static_cast<int>(options_.min_face_fraction * std::min(equalised.cols, equalised.rows)));
   const cv::Size min_size(min_side, min_side);
 
   std::vector<FaceDetection> found;
-  auto run = [&](cv::CascadeClassifier& cascade, const cv::Mat& image, FaceDetection::View view, bool mirrored) {
-    run_cascade(cascade, image, options_, min_size, cv::Size(), view, mirrored, shrink, cv::Point2d(0, 0), found);
-  };
-  run(cascades_->frontal, equalised, FaceDetection::View::Frontal, false);
-  if (found.empty() && !cascades_->profile.empty()) {
-    // OpenCV's profile cascade finds faces turned to the image's left; the mirror gives the others.
-    run(cascades_->profile, equalised, FaceDetection::View::LeftProfile, false);
-    cv::Mat flipped;
-    cv::flip(equalised, flipped, 1);
-    run(cascades_->profile, flipped, FaceDetection::View::RightProfile, true);
-  }
+  search_upright(cascades_->frontal, cascades_->profile, Search{equalised, min_size, cv::Size(), shrink, {}}, options_,
+                 found);
   if (found.empty() && options_.rotated_search_degrees > 0.0) {
     for (double degrees : {options_.rotated_search_degrees, -options_.rotated_search_degrees}) {
       // The image turned about its centre onto a canvas that holds all of it.

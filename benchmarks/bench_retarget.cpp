@@ -34,6 +34,7 @@
 #include "facetrack/retarget/avatar.hpp"
 #include "facetrack/retarget/key_shapes.hpp"
 #include "facetrack/retarget/retargeter.hpp"
+#include "facetrack/retarget/landmark_smoothing.hpp"
 #include "facetrack/retarget/sequence_retargeter.hpp"
 #include "facetrack/retarget/synthetic_sequence.hpp"
 #include "retarget_options.hpp"
@@ -159,18 +160,24 @@ struct Setup {
   bool per_shape = false;  // print each case's error by shape
 };
 
-// The coefficients of every frame from key shapes made on the true neutral face.
+// The coefficients of every frame from key shapes made on the true neutral face (the landmarks
+// smoothed as SequenceRetargeter would).
 Eigen::MatrixXd retarget_with_true_neutral(const Setup& setup, const SyntheticSequence& sequence) {
   Retargeter retargeter(make_key_shapes(setup.avatar, sequence.user_neutral, setup.options.transfer),
                         setup.options.retarget, setup.prior);
   Eigen::MatrixXd out(static_cast<Eigen::Index>(sequence.frames.size()), setup.avatar.num_blendshapes());
-  for (const auto& frame : sequence.frames) {
-    const RetargetResult r = retargeter.fit(frame.shape);
-    if (r.success)
-      out.row(frame.frame) = r.coefficients.transpose();
-    else
-      out.row(frame.frame).setConstant(NAN);
-  }
+  auto solve = [&](const std::vector<SmoothedFrame>& ready) {
+    for (const auto& f : ready) {
+      const RetargetResult r = retargeter.fit(f.smoothed);
+      if (r.success)
+        out.row(f.frame.frame) = r.coefficients.transpose();
+      else
+        out.row(f.frame.frame).setConstant(NAN);
+    }
+  };
+  LandmarkSmoother smoother(setup.options.smoothing);
+  for (const auto& frame : sequence.frames) solve(smoother.push(frame));
+  solve(smoother.finish());
   return out;
 }
 

@@ -31,6 +31,13 @@ void add_retarget_options(CLI::App& app, SequenceRetargetOptions& options, const
       prefix + "Coefficients from the first tracked frame, the neutral face refined while the calibration window "
                "lasts (the default for ft-track --camera, --vmc and --realtime); default for files: hold the window "
                "back and calibrate first"));
+  add("--smoothing-radius", options.smoothing.radius,
+      "Files: the landmarks may be averaged over this many frames on each side before the solve (Gaussian "
+      "weights, as wide as their measured noise needs; 0: none); each frame waits for as many later ones");
+  add("--smoothing-target-noise", options.smoothing.target_noise,
+      "The white landmark noise the smoothing leaves (pixels of a face 100 px between the eyes)");
+  add("--live-smoothing-radius", options.live_smoothing_radius,
+      "Live calibration: the same look-ahead, frames (each adds a frame's time to the latency)");
   add("--prior-weight,--animation-prior-weight", solve.prior_weight,
       "W1 of eq. 21: the weight of the animation prior -ln N(b, b_-1, b_-2)");
   add("--coefficient-weight", solve.coefficient_weight, "The ridge |b|^2 on the blendshape coefficients");

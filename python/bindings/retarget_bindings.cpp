@@ -52,6 +52,10 @@ struct LoadedAvatar {
 
 // What the Animator needs of SequenceRetargetOptions: push() hands back each frame as it comes.
 void check_per_frame(const SequenceRetargetOptions& options) {
+  const int look_ahead = options.mode == CalibrationMode::Live ? options.live_smoothing_radius : options.smoothing.radius;
+  if (look_ahead > 0)
+    throw Error("Animator: the landmark smoothing's look-ahead must be 0 (live_smoothing_radius, or smoothing.radius "
+                "outside CalibrationMode.Live): push() returns each frame's coefficients at once");
   if (options.neutral_frame == 0) return;  // frame 0 is the neutral face: nothing is held back
   if (options.neutral_frame > 0)
     throw Error(
@@ -164,6 +168,12 @@ void bind_animation_options(py::module_& m) {
       .field("jaw_weight", &LandmarkFitOptions::jaw_weight, "Weight of the jaw landmarks 0-16.");
   OptionsClass<DeformationTransferOptions>(m, "DeformationTransferOptions", "The key shapes' deformation transfer.")
       .field("anchor_weight", &DeformationTransferOptions::anchor_weight, "Weight of the anchor term.");
+  OptionsClass<LandmarkSmoothingOptions>(m, "LandmarkSmoothingOptions",
+                                         "Smoothing the landmarks over time, as far as their measured noise needs.")
+      .field("radius", &LandmarkSmoothingOptions::radius, "Frames on each side at most; the look-ahead (0: none).")
+      .field("target_noise", &LandmarkSmoothingOptions::target_noise,
+             "The white landmark noise left, pixels of a face 100 px between the eyes.")
+      .field("noise_frames", &LandmarkSmoothingOptions::noise_frames, "The noise estimate's averaging, frames.");
   py::enum_<CalibrationMode>(m, "CalibrationMode", "How the neutral face is calibrated on a sequence.")
       .value("Offline", CalibrationMode::Offline, "Hold the window back, calibrate, then retarget (ft-retarget).")
       .value("Live", CalibrationMode::Live, "Coefficients from the first tracked frame; K0 refined in the window.");
@@ -180,6 +190,10 @@ void bind_animation_options(py::module_& m) {
       .field("neutral_from_image", &SequenceRetargetOptions::neutral_from_image,
              "K0 from the neutral frame's tracked landmarks lifted to 3D (else the model fit).")
       .field("transfer", &SequenceRetargetOptions::transfer, "DeformationTransferOptions.")
+      .field("smoothing", &SequenceRetargetOptions::smoothing,
+             "LandmarkSmoothingOptions (outside CalibrationMode.Live; the Animator needs radius 0 there).")
+      .field("live_smoothing_radius", &SequenceRetargetOptions::live_smoothing_radius,
+             "CalibrationMode.Live: the smoothing's look-ahead, frames (the Animator needs 0, the default).")
       .field("live_window_seconds", &SequenceRetargetOptions::live_window_seconds,
              "Live: the calibration window, seconds (offline: neutral.search_seconds).")
       .field("refine_seconds", &SequenceRetargetOptions::refine_seconds, "Live: refine K0 this often, seconds.")

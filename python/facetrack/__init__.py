@@ -35,6 +35,7 @@ from ._facetrack import (  # noqa: F401  (the public API)
     ImageAligner,
     ImageAlignment,
     LandmarkFitOptions,
+    LandmarkSmoothingOptions,
     NeutralCalibrationOptions,
     NeutralFrameOptions,
     ProfileRefitOptions,

@@ -188,6 +188,13 @@ class DeformationTransferOptions:
     def __init__(self, **options: Any) -> None: ...
     def validate(self) -> None: ...
 
+class LandmarkSmoothingOptions:
+    radius: int
+    target_noise: float
+    noise_frames: int
+    def __init__(self, **options: Any) -> None: ...
+    def validate(self) -> None: ...
+
 class SequenceRetargetOptions:
     retarget: RetargetOptions
     mode: CalibrationMode
@@ -197,6 +204,8 @@ class SequenceRetargetOptions:
     landmark_fit: LandmarkFitOptions
     neutral_from_image: bool
     transfer: DeformationTransferOptions
+    smoothing: LandmarkSmoothingOptions
+    live_smoothing_radius: int
     live_window_seconds: float
     refine_seconds: float
     refine_in_background: bool

@@ -18,6 +18,10 @@ void SequenceRetargetOptions::validate() const {
   if (!(refine_seconds > 0)) throw Error("sequence retarget options: refine_seconds must be positive");
   if (!(live_window_seconds > 0)) throw Error("sequence retarget options: live_window_seconds must be positive");
   transfer.validate();
+  smoothing.validate();
+  LandmarkSmoothingOptions live = smoothing;
+  live.radius = live_smoothing_radius;
+  live.validate();
 }
 
 namespace {
@@ -51,6 +55,26 @@ std::string calibration_text(const NeutralCalibration& c) {
   return text;
 }
 
+// The frame as the solve sees it: its landmarks smoothed.
+FrameResult solved_view(const SmoothedFrame& f) {
+  FrameResult out = f.frame;
+  if (out.success) out.shape = f.smoothed;
+  return out;
+}
+
+std::vector<FrameResult> solved_views(const std::vector<SmoothedFrame>& frames) {
+  std::vector<FrameResult> out;
+  out.reserve(frames.size());
+  for (const auto& f : frames) out.push_back(solved_view(f));
+  return out;
+}
+
+LandmarkSmoothingOptions smoothing_for_mode(const SequenceRetargetOptions& options) {
+  LandmarkSmoothingOptions smoothing = options.smoothing;
+  if (options.mode == CalibrationMode::Live) smoothing.radius = options.live_smoothing_radius;
+  return smoothing;
+}
+
 }  // namespace
 
 SequenceRetargeter::SequenceRetargeter(const Avatar& avatar, LandmarkModel3D landmark_model, AnimationPrior prior,
@@ -62,6 +86,7 @@ SequenceRetargeter::SequenceRetargeter(const Avatar& avatar, LandmarkModel3D lan
       options_(std::move(options)) {
   if (prior_.empty()) options_.retarget.prior_weight = 0.0;
   options_.validate();
+  smoother_ = LandmarkSmoother(smoothing_for_mode(options_));
 }
 
 SequenceRetargeter::~SequenceRetargeter() {
@@ -93,27 +118,27 @@ void SequenceRetargeter::use_neutral(const Points3D& neutral) {
 void SequenceRetargeter::start_offline() {
   if (options_.neutral_frame >= 0) {
     const auto it = std::find_if(held_.begin(), held_.end(),
-                                 [&](const FrameResult& f) { return f.frame == options_.neutral_frame; });
+                                 [&](const SmoothedFrame& f) { return f.frame.frame == options_.neutral_frame; });
     if (it == held_.end()) throw Error("no frame " + std::to_string(options_.neutral_frame) + " (the neutral frame)");
-    if (!it->success)
+    if (!it->frame.success)
       throw Error("frame " + std::to_string(options_.neutral_frame) + " (the neutral frame) was not tracked");
     NeutralFrameChoice choice;
     choice.index = static_cast<std::size_t>(it - held_.begin());
-    choice.frame = it->frame;
-    choice.fit = landmark_model_.fit(it->shape, options_.landmark_fit);
+    choice.frame = it->frame.frame;
+    choice.fit = landmark_model_.fit(it->smoothed, options_.landmark_fit);
     choice.candidates = 1;
     choice.reason = "given";
     neutral_ = std::move(choice);
   } else {
-    neutral_ = choose_neutral_frame(held_, landmark_model_, options_.neutral, options_.landmark_fit);
+    neutral_ = choose_neutral_frame(solved_views(held_), landmark_model_, options_.neutral, options_.landmark_fit);
   }
-  const FrameResult& frame = held_[neutral_->index];
-  Points3D neutral = options_.neutral_from_image ? lift_to_3d(frame.shape, neutral_->fit.shape, neutral_->fit.pose)
+  const Shape2D& shape = held_[neutral_->index].smoothed;
+  Points3D neutral = options_.neutral_from_image ? lift_to_3d(shape, neutral_->fit.shape, neutral_->fit.pose)
                                                  : neutral_->fit.shape;
   report_ = "neutral frame " + std::to_string(neutral_->frame) + " (" + neutral_->reason + ")";
   if (options_.neutral_frame < 0 && options_.calibration.rounds > 0 && !neutral_->candidate_indices.empty()) {
     std::vector<FrameResult> candidates;
-    for (std::size_t i : neutral_->candidate_indices) candidates.push_back(held_[i]);
+    for (std::size_t i : neutral_->candidate_indices) candidates.push_back(solved_view(held_[i]));
     const NeutralCalibration calibration = calibrate_neutral(candidates, landmark_avatar_, neutral, options_.retarget,
                                                              options_.transfer, options_.calibration);
     neutral = calibration.neutral;
@@ -124,20 +149,20 @@ void SequenceRetargeter::start_offline() {
 }
 
 // Live: a provisional K0 from the first tracked frame alone; the window opens there.
-void SequenceRetargeter::start_live(const FrameResult& first) {
+void SequenceRetargeter::start_live(const SmoothedFrame& first) {
   NeutralFrameChoice choice;
-  choice.frame = first.frame;
-  choice.fit = landmark_model_.fit(first.shape, options_.landmark_fit);
+  choice.frame = first.frame.frame;
+  choice.fit = landmark_model_.fit(first.smoothed, options_.landmark_fit);
   choice.candidates = 1;
   choice.reason = "the first tracked frame, provisional";
   neutral_ = std::move(choice);
-  use_neutral(options_.neutral_from_image ? lift_to_3d(first.shape, neutral_->fit.shape, neutral_->fit.pose)
+  use_neutral(options_.neutral_from_image ? lift_to_3d(first.smoothed, neutral_->fit.shape, neutral_->fit.pose)
                                           : neutral_->fit.shape);
-  report_ = "provisional K0 from frame " + std::to_string(first.frame) + ", calibrating over " +
+  report_ = "provisional K0 from frame " + std::to_string(first.frame.frame) + ", calibrating over " +
             seconds_text(options_.live_window_seconds);
   calibrating_ = true;
-  window_start_ = first.timestamp;
-  last_refine_ = first.timestamp;
+  window_start_ = first.frame.timestamp;
+  last_refine_ = first.frame.timestamp;
 }
 
 void SequenceRetargeter::recalibrate() {
@@ -149,12 +174,12 @@ void SequenceRetargeter::recalibrate() {
   candidate_confidences_.clear();
 }
 
-void SequenceRetargeter::collect_candidate(const FrameResult& frame, const RetargetResult& result) {
-  if (std::isnan(window_start_)) window_start_ = last_refine_ = frame.timestamp;
+void SequenceRetargeter::collect_candidate(const SmoothedFrame& frame, const RetargetResult& result) {
+  if (std::isnan(window_start_)) window_start_ = last_refine_ = frame.frame.timestamp;
   const double yaw = std::abs(result.pose.rotation.y()) * kDegrees, pitch = std::abs(result.pose.rotation.x()) * kDegrees;
   if (std::max(yaw, pitch) > options_.neutral.max_rotation_degrees) return;
-  candidates_.push_back(frame);
-  candidate_confidences_.push_back(frame.confidence);
+  candidates_.push_back(solved_view(frame));
+  candidate_confidences_.push_back(frame.frame.confidence);
 }
 
 // Refines K0 from the window's confident candidates so far (the confidence at least their
@@ -200,15 +225,16 @@ void SequenceRetargeter::take_finished_refinement() {
   apply_refinement(refinement_.get(), refinement_is_final_);
 }
 
-FrameResult SequenceRetargeter::retarget(FrameResult frame) {
+FrameResult SequenceRetargeter::retarget(SmoothedFrame smoothed) {
+  FrameResult& frame = smoothed.frame;
   frame.coefficients.clear();
   if (!frame.success) {
     retargeter_->reset();  // the next face starts without history
     return frame;
   }
-  const RetargetResult r = retargeter_->fit(frame.shape);
+  const RetargetResult r = retargeter_->fit(smoothed.smoothed);
   if (r.success) {
-    if (calibrating_) collect_candidate(frame, r);
+    if (calibrating_) collect_candidate(smoothed, r);
     frame.coefficients.assign(r.coefficients.data(), r.coefficients.data() + r.coefficients.size());
     frame.rotation = r.pose.rotation;
     frame.scale = r.pose.scale;
@@ -241,18 +267,26 @@ std::vector<FrameResult> SequenceRetargeter::release_held() {
 
 std::vector<FrameResult> SequenceRetargeter::push(FrameResult frame) {
   ++statistics_.frames;
+  std::vector<FrameResult> out;
+  for (SmoothedFrame& ready : smoother_.push(std::move(frame)))
+    for (FrameResult& done : process(std::move(ready))) out.push_back(std::move(done));
+  return out;
+}
+
+// A frame whose smoothing is complete: held back for the calibration, or retargeted.
+std::vector<FrameResult> SequenceRetargeter::process(SmoothedFrame frame) {
   take_finished_refinement();
   if (retargeter_) return {retarget(std::move(frame))};
   const bool live = options_.mode == CalibrationMode::Live && options_.neutral_frame < 0;
   if (live) {
-    if (!frame.success) return {std::move(frame)};
+    if (!frame.frame.success) return {std::move(frame.frame)};
     start_live(frame);
     return {retarget(std::move(frame))};
   }
-  if (held_.empty()) window_start_ = frame.timestamp;
-  held_tracked_ = held_tracked_ || frame.success;
+  if (held_.empty()) window_start_ = frame.frame.timestamp;
+  held_tracked_ = held_tracked_ || frame.frame.success;
   held_.push_back(std::move(frame));
-  if (!window_over(held_.back())) return {};
+  if (!window_over(held_.back().frame)) return {};
   // Automatic choice needs a tracked frame; keep waiting (choose_neutral_frame widens to the
   // whole sequence at finish()) while none has come.
   if (options_.neutral_frame < 0 && !held_tracked_) return {};
@@ -261,14 +295,18 @@ std::vector<FrameResult> SequenceRetargeter::push(FrameResult frame) {
 }
 
 std::vector<FrameResult> SequenceRetargeter::finish() {
+  std::vector<FrameResult> out;
+  for (SmoothedFrame& ready : smoother_.finish())
+    for (FrameResult& done : process(std::move(ready))) out.push_back(std::move(done));
   if (refinement_.valid()) apply_refinement(refinement_.get(), refinement_is_final_);
-  if (held_.empty()) return {};
+  if (held_.empty()) return out;
   if (!retargeter_) {
     if (options_.neutral_frame < 0 && !held_tracked_)
       throw Error("no frame was tracked, so there is no neutral face to retarget from");
     start_offline();
   }
-  return release_held();
+  for (FrameResult& done : release_held()) out.push_back(std::move(done));
+  return out;
 }
 
 }  // namespace facetrack

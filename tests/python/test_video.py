@@ -42,7 +42,8 @@ class VideoMatchesFtTrack(unittest.TestCase):
         clip_args = ["--video", video, "--max-frames", len(cls.clip)]
         support.run_ft_track(*clip_args, "--csv", out / "track.csv")
         cls.expected = support.read_tracking_csv(out / "track.csv")
-        support.run_ft_track(*clip_args, "--avatar", cls.avatar_path, "--neutral-frame", 0, "--csv", out / "first.csv")
+        support.run_ft_track(*clip_args, "--avatar", cls.avatar_path, "--neutral-frame", 0, "--smoothing-radius", 0,
+                             "--csv", out / "first.csv")
         cls.expected_first_neutral = support.read_tracking_csv(out / "first.csv")
         support.run_ft_track(*clip_args, "--avatar", cls.avatar_path, "--live-calibration", "--csv", out / "live.csv")
         cls.expected_live = support.read_tracking_csv(out / "live.csv")

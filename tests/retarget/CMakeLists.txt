@@ -1,7 +1,7 @@
 facetrack_add_test(NAME test_retarget
   SOURCES test_avatar.cpp test_avatar_files.cpp test_key_shapes.cpp test_cost_functions.cpp test_retargeter.cpp
           test_animation_prior.cpp test_gltf_render.cpp test_sequence_retargeter.cpp test_sequence_timeline.cpp
-          test_calibration.cpp test_box_qp.cpp
+          test_calibration.cpp test_box_qp.cpp test_landmark_smoothing.cpp
   LIBS Ceres::ceres opencv_imgproc
   LABELS retarget)
 # The cost functions are private (src/retarget/cost_functions.hpp).

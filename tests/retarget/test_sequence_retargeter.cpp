@@ -55,6 +55,7 @@ TEST_CASE("sequence retargeter: holds frames until the neutral window has passed
   const Scene scene = make_scene();
   SequenceRetargetOptions options;
   options.neutral.search_seconds = 2.0;
+  options.smoothing.radius = 0;  // no look-ahead: the next test case has it
   SequenceRetargeter retargeter(scene.avatar, scene.landmark_model, {}, options);
   std::vector<FrameResult> out;
   for (int t = 0; t < 20; ++t) {
@@ -80,11 +81,41 @@ TEST_CASE("sequence retargeter: holds frames until the neutral window has passed
   CHECK(retargeter.statistics().retargeted == 22);
 }
 
+TEST_CASE("sequence retargeter: frames wait for the smoothing's look-ahead and keep their tracked landmarks") {
+  const Scene scene = make_scene();
+  SequenceRetargetOptions options;
+  options.neutral_frame = 0;
+  options.smoothing.radius = 3;
+  SequenceRetargeter retargeter(scene.avatar, scene.landmark_model, {}, options);
+  std::vector<FrameResult> pushed, out;
+  for (int t = 0; t < 10; ++t) {
+    pushed.push_back(synthetic_frame(scene.avatar, t));
+    const auto ready = retargeter.push(pushed.back());
+    REQUIRE(ready.size() == (t < 3 ? 0u : 1u));
+    for (const auto& f : ready) out.push_back(f);
+  }
+  for (const auto& f : retargeter.finish()) out.push_back(f);
+  REQUIRE(out.size() == 10);
+  for (std::size_t t = 0; t < out.size(); ++t) {
+    CHECK(out[t].frame == static_cast<int>(t));
+    CHECK(out[t].coefficients.size() == 4);
+    CHECK(out[t].shape == pushed[t].shape);  // the tracker's landmarks are written, not the smoothed ones
+  }
+
+  // Live, the look-ahead is live_smoothing_radius (0 by default): every frame at once.
+  options.neutral_frame = -1;
+  options.mode = CalibrationMode::Live;
+  options.refine_in_background = false;
+  SequenceRetargeter live(scene.avatar, scene.landmark_model, {}, options);
+  for (int t = 0; t < 5; ++t) CHECK(live.push(synthetic_frame(scene.avatar, t)).size() == 1);
+}
+
 TEST_CASE("sequence retargeter: with the user = the avatar, recovers the coefficients; short sequences finish") {
   const Scene scene = make_scene();
   SequenceRetargetOptions options;
   options.neutral_frame = 0;                // the truth's neutral frame
   options.retarget.coefficient_weight = 0;  // no ridge: noise-free frames are then fitted exactly
+  options.smoothing.radius = 0;             // nor averaged with their neighbours
   SequenceRetargeter retargeter(scene.avatar, scene.landmark_model, {}, options);
   std::vector<Eigen::VectorXd> truth(60);
   std::vector<FrameResult> out;

@@ -10,8 +10,10 @@
 //   K0 is refined from the frames seen so far (in the background, without holding frames back),
 //   and the refined key shapes take over as they are ready. recalibrate() starts a new window
 //   (the user asks for it, e.g. after someone else sat down).
-// A program that tracks and animates in one pass pushes each tracked frame and writes out
-// whatever comes back.
+// Either way the landmarks are first smoothed over time as far as their measured noise needs
+// (landmark_smoothing.hpp; offline with a look-ahead of smoothing.radius frames, live with
+// live_smoothing_radius, none by default). A program that tracks and animates in one pass pushes
+// each tracked frame and writes out whatever comes back.
 
 #include <future>
 #include <memory>
@@ -24,6 +26,7 @@
 #include "facetrack/retarget/avatar.hpp"
 #include "facetrack/retarget/key_shapes.hpp"
 #include "facetrack/retarget/landmark_model_3d.hpp"
+#include "facetrack/retarget/landmark_smoothing.hpp"
 #include "facetrack/retarget/neutral_calibration.hpp"
 #include "facetrack/retarget/retargeter.hpp"
 
@@ -49,6 +52,12 @@ struct SequenceRetargetOptions {
   // on this face then cancels out instead of showing as a constant expression. false: the fit.
   bool neutral_from_image = true;
   DeformationTransferOptions transfer;
+  // The landmarks are smoothed over time before they are retargeted (landmark_smoothing.hpp);
+  // offline, with smoothing.radius frames of look-ahead.
+  LandmarkSmoothingOptions smoothing;
+  // CalibrationMode::Live (with a given neutral frame too): the look-ahead instead, frames (0:
+  // none, each frame's coefficients as it is tracked; each frame adds its duration to the latency).
+  int live_smoothing_radius = 0;
   // Live: the calibration window, seconds from the first tracked frame (offline, it is
   // neutral.search_seconds). Shorter than the offline one: every refinement recalibrates on all
   // the window's frames so far, in the background of a live session.
@@ -80,7 +89,9 @@ class SequenceRetargeter {
   SequenceRetargeter(SequenceRetargeter&&) noexcept = default;
   SequenceRetargeter& operator=(SequenceRetargeter&&) noexcept = default;
 
-  // Adds the next frame (frame numbers increasing). Returns the frames now ready, in order,
+  // Adds the next frame (frame numbers increasing). Returns the frames now ready, in order
+  // (offline, the calibration window is held back, and each frame waits for the smoothing's
+  // look-ahead),
   // with one coefficient per avatar blendshape (NaN when the solve failed; none for a frame
   // that was not tracked) and the pose replaced by the retargeter's.
   std::vector<FrameResult> push(FrameResult frame);
@@ -104,14 +115,15 @@ class SequenceRetargeter {
 
  private:
   bool window_over(const FrameResult& latest) const;
+  std::vector<FrameResult> process(SmoothedFrame frame);
   void start_offline();
-  void start_live(const FrameResult& first);
-  void collect_candidate(const FrameResult& frame, const RetargetResult& result);
+  void start_live(const SmoothedFrame& first);
+  void collect_candidate(const SmoothedFrame& frame, const RetargetResult& result);
   void refine_live(bool final_refinement);
   void apply_refinement(NeutralCalibration calibration, bool final_refinement);
   void take_finished_refinement();
   void use_neutral(const Points3D& neutral);
-  FrameResult retarget(FrameResult frame);
+  FrameResult retarget(SmoothedFrame frame);
   std::vector<FrameResult> release_held();
 
   std::vector<std::string> names_;
@@ -119,7 +131,8 @@ class SequenceRetargeter {
   LandmarkModel3D landmark_model_;
   AnimationPrior prior_;
   SequenceRetargetOptions options_;
-  std::vector<FrameResult> held_;
+  LandmarkSmoother smoother_;
+  std::vector<SmoothedFrame> held_;
   bool held_tracked_ = false;  // some held frame has a face
   std::optional<NeutralFrameChoice> neutral_;
   std::unique_ptr<Retargeter> retargeter_;

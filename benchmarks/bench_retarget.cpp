@@ -163,7 +163,8 @@ struct Setup {
 // The coefficients of every frame from key shapes made on the true neutral face (the landmarks
 // smoothed as SequenceRetargeter would).
 Eigen::MatrixXd retarget_with_true_neutral(const Setup& setup, const SyntheticSequence& sequence) {
-  Retargeter retargeter(make_key_shapes(setup.avatar, sequence.user_neutral, setup.options.transfer),
+  Retargeter retargeter(make_key_shapes(setup.avatar, sequence.user_neutral,
+                                        key_shape_options_for(setup.options, setup.avatar, setup.landmark_model)),
                         setup.options.retarget, setup.prior);
   Eigen::MatrixXd out(static_cast<Eigen::Index>(sequence.frames.size()), setup.avatar.num_blendshapes());
   auto solve = [&](const std::vector<SmoothedFrame>& ready) {

@@ -1,5 +1,7 @@
 #include "retarget_options.hpp"
 
+#include "cli_options.hpp"
+
 namespace facetrack::apps {
 
 void add_retarget_options(CLI::App& app, SequenceRetargetOptions& options, const std::string& group,
@@ -31,6 +33,17 @@ void add_retarget_options(CLI::App& app, SequenceRetargetOptions& options, const
       prefix + "Coefficients from the first tracked frame, the neutral face refined while the calibration window "
                "lasts (the default for ft-track --camera, --vmc and --realtime); default for files: hold the window "
                "back and calibrate first"));
+  grouped(app.add_option_function<std::string>(
+                  "--expression-transfer",
+                  [&options](const std::string& given) {
+                    options.key_shapes.expressions = parse_enum<ExpressionTransfer>(given);
+                    options.choose_expression_transfer = false;
+                  },
+                  prefix + "How the avatar's blendshapes become the user's key shapes: its own displacements, or "
+                           "deformation transfer onto the user's neutral face (the paper's); default: chosen for the "
+                           "avatar, displacements for a face of the 3D landmark model's family (the ICT avatar)")
+              ->check(&detail::refuse_unknown_word<ExpressionTransfer>, "")
+              ->type_name("TEXT:{" + enum_word_list<ExpressionTransfer>(",") + "}"));
   add("--smoothing-radius", options.smoothing.radius,
       "Files: the landmarks may be averaged over this many frames on each side before the solve (Gaussian "
       "weights, as wide as their measured noise needs; 0: none); each frame waits for as many later ones");

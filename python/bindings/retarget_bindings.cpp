@@ -168,6 +168,12 @@ void bind_animation_options(py::module_& m) {
       .field("jaw_weight", &LandmarkFitOptions::jaw_weight, "Weight of the jaw landmarks 0-16.");
   OptionsClass<DeformationTransferOptions>(m, "DeformationTransferOptions", "The key shapes' deformation transfer.")
       .field("anchor_weight", &DeformationTransferOptions::anchor_weight, "Weight of the anchor term.");
+  py::enum_<ExpressionTransfer>(m, "ExpressionTransfer", "How the avatar's expressions reach the user's face.")
+      .value("Displacement", ExpressionTransfer::Displacement, "The avatar's landmark displacements, unchanged.")
+      .value("Deformation", ExpressionTransfer::Deformation, "Deformation transfer onto the user's neutral face.");
+  OptionsClass<KeyShapeOptions>(m, "KeyShapeOptions", "How the avatar's blendshapes become the user's key shapes.")
+      .field("expressions", &KeyShapeOptions::expressions, "ExpressionTransfer.")
+      .field("deformation", &KeyShapeOptions::deformation, "DeformationTransferOptions.");
   OptionsClass<LandmarkSmoothingOptions>(m, "LandmarkSmoothingOptions",
                                          "Smoothing the landmarks over time, as far as their measured noise needs.")
       .field("radius", &LandmarkSmoothingOptions::radius, "Frames on each side at most; the look-ahead (0: none).")
@@ -189,7 +195,12 @@ void bind_animation_options(py::module_& m) {
       .field("landmark_fit", &SequenceRetargetOptions::landmark_fit, "LandmarkFitOptions.")
       .field("neutral_from_image", &SequenceRetargetOptions::neutral_from_image,
              "K0 from the neutral frame's tracked landmarks lifted to 3D (else the model fit).")
-      .field("transfer", &SequenceRetargetOptions::transfer, "DeformationTransferOptions.")
+      .field("key_shapes", &SequenceRetargetOptions::key_shapes, "KeyShapeOptions.")
+      .field("choose_expression_transfer", &SequenceRetargetOptions::choose_expression_transfer,
+             "Choose key_shapes.expressions for the avatar (Displacement for a face of the 3D landmark model).")
+      .field("max_model_distance", &SequenceRetargetOptions::max_model_distance,
+             "The avatar's largest distance from the model's faces (fraction of the inter-ocular distance) for "
+             "Displacement.")
       .field("smoothing", &SequenceRetargetOptions::smoothing,
              "LandmarkSmoothingOptions (outside CalibrationMode.Live; the Animator needs radius 0 there).")
       .field("live_smoothing_radius", &SequenceRetargetOptions::live_smoothing_radius,

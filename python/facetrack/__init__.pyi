@@ -76,6 +76,10 @@ class CalibrationMode(enum.Enum):
     Offline = 0
     Live = 1
 
+class ExpressionTransfer(enum.Enum):
+    Displacement = 0
+    Deformation = 1
+
 # --- options (each mirrors the C++ struct of the same name) ---------------------------------
 
 class FitOptions:
@@ -188,6 +192,12 @@ class DeformationTransferOptions:
     def __init__(self, **options: Any) -> None: ...
     def validate(self) -> None: ...
 
+class KeyShapeOptions:
+    expressions: ExpressionTransfer
+    deformation: DeformationTransferOptions
+    def __init__(self, **options: Any) -> None: ...
+    def validate(self) -> None: ...
+
 class LandmarkSmoothingOptions:
     radius: int
     target_noise: float
@@ -203,7 +213,9 @@ class SequenceRetargetOptions:
     calibration: NeutralCalibrationOptions
     landmark_fit: LandmarkFitOptions
     neutral_from_image: bool
-    transfer: DeformationTransferOptions
+    key_shapes: KeyShapeOptions
+    choose_expression_transfer: bool
+    max_model_distance: float
     smoothing: LandmarkSmoothingOptions
     live_smoothing_radius: int
     live_window_seconds: float

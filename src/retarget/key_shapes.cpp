@@ -116,18 +116,24 @@ std::vector<Points3D> deformation_transfer(const Points3D& source_neutral, const
   return result;
 }
 
-KeyShapes make_key_shapes(const Avatar& avatar, const Points3D& user_neutral,
-                          const DeformationTransferOptions& options) {
+void KeyShapeOptions::validate() const { deformation.validate(); }
+
+KeyShapes make_key_shapes(const Avatar& avatar, const Points3D& user_neutral, const KeyShapeOptions& options) {
+  options.validate();
   if (user_neutral.rows() != 68)
     throw Error("key shapes: the user's neutral shape has " + std::to_string(user_neutral.rows()) + " points");
+  KeyShapes keys;
+  keys.neutral = user_neutral;
+  keys.names = avatar.names();
+  if (options.expressions == ExpressionTransfer::Displacement) {
+    for (int j = 0; j < avatar.num_blendshapes(); ++j) keys.deltas.push_back(avatar.landmark_delta(j));
+    return keys;
+  }
   const Points3D source = avatar.landmark_neutral();
   std::vector<Points3D> deformed;
   for (int j = 0; j < avatar.num_blendshapes(); ++j) deformed.push_back(source + avatar.landmark_delta(j));
   const std::vector<Points3D> transferred =
-      deformation_transfer(source, deformed, user_neutral, landmark_triangulation(source), options);
-  KeyShapes keys;
-  keys.neutral = user_neutral;
-  keys.names = avatar.names();
+      deformation_transfer(source, deformed, user_neutral, landmark_triangulation(source), options.deformation);
   for (const auto& t : transferred) keys.deltas.push_back(t - user_neutral);
   return keys;
 }

@@ -1,6 +1,7 @@
 #include "facetrack/retarget/landmark_model_3d.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -139,6 +140,29 @@ LandmarkFit LandmarkModel3D::fit(const Shape2D& shape, const LandmarkFitOptions&
   const Shape2D projected = fit.pose.project(fit.shape);
   fit.residual = std::sqrt((w.asDiagonal() * (projected - shape).rowwise().squaredNorm()).sum() / w.sum()) / iod;
   return fit;
+}
+
+ModelDistance distance_from_model(const LandmarkModel3D& model, const Points3D& shape, double landmark_noise) {
+  if (shape.rows() != kPoints || model.mean().rows() != kPoints)
+    throw Error("distance from the 3D landmark model: the shape has " + std::to_string(shape.rows()) + " points");
+  const Eigen::Matrix4d to_model = Eigen::umeyama(shape.transpose(), model.mean().transpose(), true);
+  const Points3D aligned =
+      ((to_model.topLeftCorner<3, 3>() * shape.transpose()).colwise() + to_model.topRightCorner<3, 1>()).transpose();
+  const Points3D offset = aligned - model.mean();
+  const double iod = (model.mean().row(36) - model.mean().row(45)).norm();  // the outer eye corners
+  const Eigen::MatrixXd& basis = model.basis();
+  Eigen::VectorXd identity = Eigen::VectorXd::Zero(basis.cols());
+  if (basis.cols() > 0) {
+    Eigen::MatrixXd normal = std::pow(landmark_noise * iod, 2) * Eigen::MatrixXd::Identity(basis.cols(), basis.cols());
+    normal.selfadjointView<Eigen::Lower>().rankUpdate(basis.transpose());
+    identity = normal.selfadjointView<Eigen::Lower>().ldlt().solve(
+        basis.transpose() * Eigen::Map<const Eigen::VectorXd>(offset.data(), offset.size()));
+  }
+  const Points3D unexplained = aligned - model.instance(identity);
+  ModelDistance out;
+  out.residual = std::sqrt(unexplained.rowwise().squaredNorm().mean()) / iod;
+  out.scale = std::cbrt(to_model.topLeftCorner<3, 3>().determinant());
+  return out;
 }
 
 Points3D lift_to_3d(const Shape2D& image, const Points3D& model_points, const WeakPerspectivePose& pose) {

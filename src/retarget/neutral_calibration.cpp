@@ -144,7 +144,7 @@ NeutralCalibration update_neutral(const std::vector<CalibrationFrame>& frames, c
 
 NeutralCalibration calibrate_neutral(const std::vector<FrameResult>& all_candidates, const Avatar& landmark_avatar,
                                      const Points3D& start, const RetargetOptions& retarget_options,
-                                     const DeformationTransferOptions& transfer_options,
+                                     const KeyShapeOptions& key_shape_options,
                                      const NeutralCalibrationOptions& options) {
   options.validate();
   if (all_candidates.empty()) throw Error("neutral calibration: no candidate frame");
@@ -163,7 +163,7 @@ NeutralCalibration calibrate_neutral(const std::vector<FrameResult>& all_candida
   // (Retargeter::fit_frame) on all but the first.
   std::vector<std::optional<RetargetResult>> previous(candidates.size());
   for (int round = 0; round < options.rounds; ++round) {
-    const Retargeter retargeter(make_key_shapes(landmark_avatar, result.neutral, transfer_options), fit_options);
+    const Retargeter retargeter(make_key_shapes(landmark_avatar, result.neutral, key_shape_options), fit_options);
     std::vector<CalibrationFrame> retargeted;
     std::optional<WeakPerspectivePose> last_pose;
     for (std::size_t i = 0; i < candidates.size(); ++i) {

@@ -17,7 +17,8 @@ void SequenceRetargetOptions::validate() const {
   if (neutral_frame < -1) throw Error("sequence retarget options: neutral_frame must be >= 0, or -1 for automatic");
   if (!(refine_seconds > 0)) throw Error("sequence retarget options: refine_seconds must be positive");
   if (!(live_window_seconds > 0)) throw Error("sequence retarget options: live_window_seconds must be positive");
-  transfer.validate();
+  key_shapes.validate();
+  if (!(max_model_distance >= 0)) throw Error("sequence retarget options: max_model_distance must be >= 0");
   smoothing.validate();
   LandmarkSmoothingOptions live = smoothing;
   live.radius = live_smoothing_radius;
@@ -77,6 +78,17 @@ LandmarkSmoothingOptions smoothing_for_mode(const SequenceRetargetOptions& optio
 
 }  // namespace
 
+KeyShapeOptions key_shape_options_for(const SequenceRetargetOptions& options, const Avatar& avatar,
+                                      const LandmarkModel3D& landmark_model, ModelDistance* distance) {
+  KeyShapeOptions out = options.key_shapes;
+  if (!options.choose_expression_transfer) return out;
+  const ModelDistance d = distance_from_model(landmark_model, avatar.landmark_neutral());
+  const bool family = d.residual <= options.max_model_distance && std::abs(std::log(d.scale)) <= std::log(1.1);
+  out.expressions = family ? ExpressionTransfer::Displacement : ExpressionTransfer::Deformation;
+  if (distance) *distance = d;
+  return out;
+}
+
 SequenceRetargeter::SequenceRetargeter(const Avatar& avatar, LandmarkModel3D landmark_model, AnimationPrior prior,
                                        SequenceRetargetOptions options)
     : names_(avatar.names()),
@@ -87,6 +99,18 @@ SequenceRetargeter::SequenceRetargeter(const Avatar& avatar, LandmarkModel3D lan
   if (prior_.empty()) options_.retarget.prior_weight = 0.0;
   options_.validate();
   smoother_ = LandmarkSmoother(smoothing_for_mode(options_));
+  if (options_.choose_expression_transfer) {
+    ModelDistance distance;
+    options_.key_shapes = key_shape_options_for(options_, landmark_avatar_, landmark_model_, &distance);
+    const bool family = options_.key_shapes.expressions == ExpressionTransfer::Displacement;
+    char text[200];
+    std::snprintf(text, sizeof text,
+                  "; key shapes by %s (the avatar's landmarks are %.1f%% of their inter-ocular distance from the 3D "
+                  "landmark model's faces, at %.2f times its size)",
+                  family ? "the avatar's displacements" : "deformation transfer", 100 * distance.residual,
+                  1 / distance.scale);
+    transfer_report_ = text;
+  }
 }
 
 SequenceRetargeter::~SequenceRetargeter() {
@@ -106,7 +130,7 @@ bool SequenceRetargeter::window_over(const FrameResult& latest) const {
 }
 
 void SequenceRetargeter::use_neutral(const Points3D& neutral) {
-  KeyShapes keys = make_key_shapes(landmark_avatar_, neutral, options_.transfer);
+  KeyShapes keys = make_key_shapes(landmark_avatar_, neutral, options_.key_shapes);
   if (retargeter_)
     retargeter_->set_key_shapes(std::move(keys));
   else
@@ -140,7 +164,7 @@ void SequenceRetargeter::start_offline() {
     std::vector<FrameResult> candidates;
     for (std::size_t i : neutral_->candidate_indices) candidates.push_back(solved_view(held_[i]));
     const NeutralCalibration calibration = calibrate_neutral(candidates, landmark_avatar_, neutral, options_.retarget,
-                                                             options_.transfer, options_.calibration);
+                                                             options_.key_shapes, options_.calibration);
     neutral = calibration.neutral;
     report_ = calibration_text(calibration) + " of the first " + seconds_text(options_.neutral.search_seconds) +
               ", starting from frame " + std::to_string(neutral_->frame);
@@ -198,8 +222,8 @@ void SequenceRetargeter::refine_live(bool final_refinement) {
     if (candidate_confidences_[i] >= median) confident.push_back(candidates_[i]);
   auto work = [confident = std::move(confident), avatar = landmark_avatar_,
                start = retargeter_->key_shapes().neutral, retarget = options_.retarget,
-               transfer = options_.transfer, calibration = options_.calibration] {
-    return calibrate_neutral(confident, avatar, start, retarget, transfer, calibration);
+               key_shapes = options_.key_shapes, calibration = options_.calibration] {
+    return calibrate_neutral(confident, avatar, start, retarget, key_shapes, calibration);
   };
   refinement_is_final_ = final_refinement;
   if (options_.refine_in_background) {

@@ -56,7 +56,8 @@ Points3D user_neutral_of(const Avatar& avatar, const LandmarkModel3D& model, con
 
 std::vector<Points3D> expression_displacements(const Avatar& avatar, const Points3D& user_neutral,
                                                const SyntheticSequenceOptions& options) {
-  if (options.transfer == ExpressionTransfer::Deformation) return make_key_shapes(avatar, user_neutral).deltas;
+  if (options.transfer == ExpressionTransfer::Deformation)
+    return make_key_shapes(avatar, user_neutral, {ExpressionTransfer::Deformation, {}}).deltas;
   std::vector<Points3D> deltas;
   for (int j = 0; j < avatar.num_blendshapes(); ++j) deltas.push_back(avatar.landmark_delta(j));
   return deltas;

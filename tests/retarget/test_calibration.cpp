@@ -3,7 +3,9 @@
 // the live calibration of SequenceRetargeter.
 
 #include <catch2/catch.hpp>
+#include <Eigen/Geometry>
 #include <numeric>
+#include <random>
 
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/geometry.hpp"
@@ -138,11 +140,11 @@ std::pair<double, double> calibration_errors(const IctScene& scene, SyntheticSeq
     std::vector<FrameResult> candidates;
     for (std::size_t i : choice.candidate_indices) candidates.push_back(s.frames[i]);
     const NeutralCalibration c =
-        calibrate_neutral(candidates, scene.avatar, start, RetargetOptions{}, DeformationTransferOptions{});
+        calibrate_neutral(candidates, scene.avatar, start, RetargetOptions{}, KeyShapeOptions{});
     CHECK(c.rounds == NeutralCalibrationOptions{}.rounds);
     NeutralCalibrationOptions thinned;
     thinned.max_frames = 6;  // of some 30 candidates
-    CHECK(calibrate_neutral(candidates, scene.avatar, start, RetargetOptions{}, DeformationTransferOptions{}, thinned)
+    CHECK(calibrate_neutral(candidates, scene.avatar, start, RetargetOptions{}, KeyShapeOptions{}, thinned)
               .candidates <= 6);
     single += neutral_error(start, s.user_neutral) / 3;
     calibrated += neutral_error(c.neutral, s.user_neutral) / 3;
@@ -265,4 +267,63 @@ TEST_CASE("sequence retargeter, live: coefficients from the first tracked frame;
   for (int t = 50; t < 80; ++t) retargeter.push(frame(t, true));
   CHECK(retargeter.statistics().calibrations > refined);
   CHECK(retargeter.finish().empty());
+}
+
+TEST_CASE("distance from the 3D landmark model: the model's faces are near it, a stylised face is not; the "
+          "sequence retargeter chooses the key shapes by it",
+          "[shared]") {
+  const auto scene = ict_scene();
+  if (!scene) return;
+  const LandmarkModel3D& model = scene->model;
+  CHECK(distance_from_model(model, model.mean()).residual < 1e-6);
+  CHECK(distance_from_model(model, model.mean()).scale == Approx(1.0));
+  // A similarity of a face is the same face, at another size.
+  const Eigen::Matrix3d turn = Eigen::AngleAxisd(0.4, Eigen::Vector3d(0.2, 1.0, 0.1).normalized()).toRotationMatrix();
+  const Points3D moved = ((2.5 * turn * model.mean().transpose()).colwise() + Eigen::Vector3d(3, -1, 7)).transpose();
+  CHECK(distance_from_model(model, moved).residual < 1e-6);
+  CHECK(distance_from_model(model, moved).scale == Approx(1 / 2.5));
+  // Other people: unit-variance identity coefficients.
+  std::mt19937 rng(5);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  double largest = 0;
+  for (int i = 0; i < 20; ++i) {
+    Eigen::VectorXd identity(model.num_modes());
+    for (Eigen::Index k = 0; k < identity.size(); ++k) identity(k) = unit(rng);
+    largest = std::max(largest, distance_from_model(model, model.instance(identity)).residual);
+  }
+  // A cartoon: eyes twice as large about their centres, the mouth half as wide.
+  Points3D cartoon = model.mean();
+  auto scale_about_centre = [&](int first, int last, double sx, double sy) {
+    const Eigen::RowVector3d centre = cartoon.middleRows(first, last - first + 1).colwise().mean();
+    for (int i = first; i <= last; ++i) {
+      cartoon(i, 0) = centre(0) + sx * (cartoon(i, 0) - centre(0));
+      cartoon(i, 1) = centre(1) + sy * (cartoon(i, 1) - centre(1));
+    }
+  };
+  scale_about_centre(36, 41, 2.0, 2.0);
+  scale_about_centre(42, 47, 2.0, 2.0);
+  scale_about_centre(48, 67, 0.5, 1.0);
+  const double cartoon_distance = distance_from_model(model, cartoon).residual;
+  CAPTURE(largest, cartoon_distance);
+  const SequenceRetargetOptions defaults;
+  CHECK(largest < defaults.max_model_distance);
+  CHECK(cartoon_distance > defaults.max_model_distance);
+
+  // The ICT avatar with its own model: displacements; the same avatar's landmarks in other units,
+  // or a cartoon, deformation transfer; and as given when the choice is off.
+  CHECK(key_shape_options_for(defaults, scene->avatar, model).expressions == ExpressionTransfer::Displacement);
+  auto avatar_with_neutral = [&](const Points3D& neutral) {
+    std::vector<Points3D> deltas;
+    for (int j = 0; j < scene->avatar.num_blendshapes(); ++j) deltas.push_back(scene->avatar.landmark_delta(j));
+    std::vector<int> landmarks(68);
+    std::iota(landmarks.begin(), landmarks.end(), 0);
+    return Avatar(neutral, deltas, scene->avatar.names(), {}, landmarks, "test");
+  };
+  CHECK(key_shape_options_for(defaults, avatar_with_neutral(scene->avatar.landmark_neutral() * 100.0), model)
+            .expressions == ExpressionTransfer::Deformation);
+  CHECK(key_shape_options_for(defaults, avatar_with_neutral(cartoon), model).expressions ==
+        ExpressionTransfer::Deformation);
+  SequenceRetargetOptions fixed;
+  fixed.choose_expression_transfer = false;  // as given: the paper's deformation transfer by default
+  CHECK(key_shape_options_for(fixed, scene->avatar, model).expressions == ExpressionTransfer::Deformation);
 }

@@ -1,11 +1,14 @@
 #pragma once
 // User-specific 3D key shapes (paper section 3): the avatar's blendshapes, moved from the
-// avatar's 68 landmark vertices onto the user's 68 3D landmarks by deformation transfer
-// (Sumner and Popovic 2004), over one triangulation shared by both landmark meshes.
+// avatar's 68 landmark vertices onto the user's 68 3D landmarks, either by deformation transfer
+// (Sumner and Popovic 2004, the paper's way), over one triangulation shared by both landmark
+// meshes, or as the avatar's own displacements: the way a linear face model such as ICT's gives
+// every identity the same expression displacements.
 
 #include <string>
 #include <vector>
 
+#include "facetrack/core/enum_words.hpp"
 #include "facetrack/retarget/avatar.hpp"
 
 namespace facetrack {
@@ -26,6 +29,19 @@ struct KeyShapes {
 // while the mouth is closed, and their deformation gradients would be ill-conditioned).
 std::vector<MeshTriangle> landmark_triangulation(const Points3D& landmarks);
 
+// How the avatar's expressions reach another face.
+enum class ExpressionTransfer {
+  Displacement,  // K_j = the avatar's landmark displacements, unchanged
+  Deformation,   // K_j = the avatar's blendshapes moved onto K0 by deformation transfer
+};
+
+template <>
+struct EnumWords<ExpressionTransfer> {
+  static constexpr const char* kind = "expression transfer";
+  static constexpr std::array<EnumWord<ExpressionTransfer>, 2> words{
+      {{ExpressionTransfer::Displacement, "displacement"}, {ExpressionTransfer::Deformation, "deformation"}}};
+};
+
 struct DeformationTransferOptions {
   // Weight of the term that ties each target vertex to the source displacement (scaled by the
   // size ratio of the two meshes), relative to the per-triangle deformation terms. It fixes the
@@ -43,9 +59,15 @@ std::vector<Points3D> deformation_transfer(const Points3D& source_neutral, const
                                            const Points3D& target_neutral, const std::vector<MeshTriangle>& triangles,
                                            const DeformationTransferOptions& options = {});
 
+struct KeyShapeOptions {
+  ExpressionTransfer expressions = ExpressionTransfer::Deformation;
+  DeformationTransferOptions deformation;  // for ExpressionTransfer::Deformation
+
+  void validate() const;  // throws Error
+};
+
 // The user's key shapes: K0 = user_neutral (68 x 3, in the avatar's axes and units), K_j the
 // transferred displacement of each avatar blendshape.
-KeyShapes make_key_shapes(const Avatar& avatar, const Points3D& user_neutral,
-                          const DeformationTransferOptions& options = {});
+KeyShapes make_key_shapes(const Avatar& avatar, const Points3D& user_neutral, const KeyShapeOptions& options = {});
 
 }  // namespace facetrack

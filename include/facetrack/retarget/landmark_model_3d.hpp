@@ -68,6 +68,21 @@ class LandmarkModel3D {
 // every frame). Throws Error for mismatched sizes.
 Points3D lift_to_3d(const Shape2D& image, const Points3D& model_points, const WeakPerspectivePose& pose);
 
+// How far a 3D landmark shape (68 x 3, e.g. an avatar's landmark neutral) is from the faces the
+// model describes.
+struct ModelDistance {
+  // The RMS distance, as a fraction of the inter-ocular distance, between the shape (aligned to
+  // the model's mean by a similarity, Umeyama) and its MAP identity fit (the ridge as
+  // LandmarkFitOptions::landmark_noise). 0 for the mean; up to about 0.02 for the model's own
+  // random faces (unit-variance identity coefficients, which the ridge shrinks); a stylised face
+  // (large eyes, a small mouth) is farther.
+  double residual = 0.0;
+  // The similarity's scale from the shape to the model: 1 when both are in the same units.
+  double scale = 1.0;
+};
+// Throws Error for a shape without 68 points.
+ModelDistance distance_from_model(const LandmarkModel3D& model, const Points3D& shape, double landmark_noise = 0.03);
+
 // Per-landmark weights of the squared residuals: 1, and jaw_weight for points 0-16.
 Eigen::VectorXd landmark_weights(double jaw_weight);
 

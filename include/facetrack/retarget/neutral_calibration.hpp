@@ -65,7 +65,7 @@ struct NeutralCalibration {
 // avatar). Throws Error when there is no candidate.
 NeutralCalibration calibrate_neutral(const std::vector<FrameResult>& candidates, const Avatar& landmark_avatar,
                                      const Points3D& start, const RetargetOptions& retarget_options,
-                                     const DeformationTransferOptions& transfer_options,
+                                     const KeyShapeOptions& key_shape_options,
                                      const NeutralCalibrationOptions& options = {});
 
 // One frame's contribution to a calibration: its landmarks, and the pose and coefficients a

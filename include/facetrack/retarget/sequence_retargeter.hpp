@@ -51,7 +51,17 @@ struct SequenceRetargetOptions {
   // (lift_to_3d), rather than the model fit itself: the tracker's own way of placing the points
   // on this face then cancels out instead of showing as a constant expression. false: the fit.
   bool neutral_from_image = true;
-  DeformationTransferOptions transfer;
+  // How the avatar's blendshapes become the user's key shapes (key_shapes.hpp).
+  KeyShapeOptions key_shapes;
+  // true: key_shapes.expressions is chosen for the avatar: Displacement when the avatar's landmark
+  // neutral is a face of the 3D landmark model's family in the model's units (distance_from_model:
+  // residual at most max_model_distance, scale within 10% of 1; the ICT avatar with its ICT model
+  // is at 0), so that, as in that linear model, every identity makes the same expression
+  // displacements; deformation transfer, the paper's way, for any other avatar (a stylised
+  // face's displacements are not a person's, nor in the person's units). The report says which
+  // (calibration_report()).
+  bool choose_expression_transfer = true;
+  double max_model_distance = 0.025;
   // The landmarks are smoothed over time before they are retargeted (landmark_smoothing.hpp);
   // offline, with smoothing.radius frames of look-ahead.
   LandmarkSmoothingOptions smoothing;
@@ -79,6 +89,12 @@ struct SequenceRetargetStatistics {
   double rms_error = 0.0;  // mean reprojection RMS over the retargeted frames, pixels
 };
 
+// options.key_shapes with its expressions chosen for the avatar when
+// options.choose_expression_transfer (above); `distance`, when given, receives the avatar's
+// distance_from_model (when measured).
+KeyShapeOptions key_shape_options_for(const SequenceRetargetOptions& options, const Avatar& avatar,
+                                      const LandmarkModel3D& landmark_model, ModelDistance* distance = nullptr);
+
 class SequenceRetargeter {
  public:
   // Only the avatar's 68 landmark vertices and its blendshapes there are kept (the avatar need
@@ -104,7 +120,7 @@ class SequenceRetargeter {
   void recalibrate();
 
   // How K0 was made, for the log; empty until it is.
-  const std::string& calibration_report() const { return report_; }
+  std::string calibration_report() const { return report_.empty() ? report_ : report_ + transfer_report_; }
   // The frame the first K0 came from (the given neutral frame, or the first candidate); set once
   // the key shapes are made.
   const std::optional<NeutralFrameChoice>& neutral() const { return neutral_; }
@@ -138,6 +154,7 @@ class SequenceRetargeter {
   std::unique_ptr<Retargeter> retargeter_;
   SequenceRetargetStatistics statistics_;
   std::string report_;
+  std::string transfer_report_;  // how the key shapes are made, when chosen for the avatar
   // The calibration window (Live, or after recalibrate()).
   bool calibrating_ = false;
   double window_start_ = 0.0;

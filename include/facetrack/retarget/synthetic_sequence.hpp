@@ -19,6 +19,7 @@
 #include "facetrack/core/tracking_csv.hpp"
 #include "facetrack/retarget/animation_prior_training.hpp"
 #include "facetrack/retarget/avatar.hpp"
+#include "facetrack/retarget/key_shapes.hpp"
 #include "facetrack/retarget/landmark_model_3d.hpp"
 
 namespace facetrack {
@@ -27,12 +28,6 @@ namespace facetrack {
 enum class SyntheticIdentity {
   Avatar,  // the avatar's own landmark neutral and blendshapes
   Random,  // the 3D landmark model's mean plus unit-variance random identity coefficients
-};
-
-// How the avatar's expressions reach another identity's face.
-enum class ExpressionTransfer {
-  Displacement,  // D_j = the avatar's landmark displacements, unchanged
-  Deformation,   // D_j = the avatar's blendshapes moved onto N_u by deformation transfer (key_shapes.hpp)
 };
 
 struct SyntheticSequenceOptions {
@@ -51,6 +46,7 @@ struct SyntheticSequenceOptions {
   // Standard deviation of the per-person offset, per landmark coordinate, pixels.
   double person_offset = 0.0;
   SyntheticIdentity identity = SyntheticIdentity::Avatar;
+  // How the avatar's expressions reach another identity's face (the truth's D_j).
   ExpressionTransfer transfer = ExpressionTransfer::Displacement;
   // The expressions: synthesize_animation's generator (its seed is ignored: `seed` drives all).
   SyntheticAnimationOptions animation;

@@ -7,9 +7,9 @@ target_link_libraries(bench_shape_model PRIVATE ft_tool_support facetrack::facet
 add_executable(bench_fit bench_fit.cpp)
 target_link_libraries(bench_fit PRIVATE ft_tool_support facetrack::facetrack)
 
-# The peers facetrack is compared with. dlib: Debian's libdlib-dev, and libdlib-data for its
-# 68-point model (/usr/share/dlib/shape_predictor_68_face_landmarks.dat).
-find_package(dlib REQUIRED)
+# The peers facetrack is compared with. dlib: Debian's libdlib-dev (found with the libraries'
+# dependencies: facetrack_track runs its HOG detector), and libdlib-data for its 68-point model
+# (/usr/share/dlib/shape_predictor_68_face_landmarks.dat).
 add_library(dlib_peer STATIC dlib_peer.cpp)
 target_link_libraries(dlib_peer PUBLIC facetrack::facetrack dlib::dlib)
 add_executable(peer_dlib peer_dlib.cpp)
@@ -17,6 +17,12 @@ target_link_libraries(peer_dlib PRIVATE dlib_peer CLI11::CLI11 opencv_imgcodecs)
 target_compile_options(peer_dlib PRIVATE -Wall -Wextra -Wpedantic)
 add_executable(bench_retarget bench_retarget.cpp)
 target_link_libraries(bench_retarget PRIVATE ft_tool_support facetrack::facetrack)
+
+# The face detector's stages on a list of labelled images: faces found, time per image, and the
+# HOG fallback's box against the frontal cascade's. It reads the private HOG detector's header.
+add_executable(bench_detector bench_detector.cpp)
+target_include_directories(bench_detector PRIVATE ${PROJECT_SOURCE_DIR}/src/track)
+target_link_libraries(bench_detector PRIVATE ft_tool_support facetrack::facetrack dlib::dlib)
 
 add_executable(bench_video bench_video.cpp)
 find_package(Threads REQUIRED)

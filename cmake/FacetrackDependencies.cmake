@@ -3,6 +3,9 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs objdetect videoio highgui)
 find_package(OpenMP REQUIRED COMPONENTS CXX)
 find_package(ZLIB REQUIRED)
+# facetrack_track: dlib's HOG face detector, the FaceDetector's fallback (Debian's libdlib-dev);
+# the benchmarks also run its 68-point predictor as the peer.
+find_package(dlib REQUIRED)
 # std::thread: ft-track's camera reader and benchmarks.
 find_package(Threads REQUIRED)
 if(FACETRACK_BUILD_APPS OR FACETRACK_BUILD_BENCHMARKS)

@@ -33,8 +33,8 @@ py::object landmarks_or_none(bool found, const Shape2D& shape) {
 
 void bind_track_options(py::module_& m) {
   OptionsClass<FaceDetectorOptions>(m, "FaceDetectorOptions",
-                                    "The face detector (OpenCV's Viola-Jones cascades from Debian's opencv-data; C++ "
-                                    "facetrack::FaceDetectorOptions).")
+                                    "The face detector (OpenCV's Viola-Jones cascades from Debian's opencv-data, and "
+                                    "dlib's HOG detector as their fallback; C++ facetrack::FaceDetectorOptions).")
       .field("frontal_cascade", &FaceDetectorOptions::frontal_cascade, "The frontal cascade file.")
       .field("profile_cascade", &FaceDetectorOptions::profile_cascade,
              "The profile cascade file (empty: no profile pass).")
@@ -47,7 +47,12 @@ void bind_track_options(py::module_& m) {
       .field("rotated_search_degrees", &FaceDetectorOptions::rotated_search_degrees,
              "Where the cascades find nothing, search the image turned this far either way (0: off).")
       .field("rotated_min_confidence", &FaceDetectorOptions::rotated_min_confidence,
-             "A still-image fit from a box of the rotated search counts only from this confidence.");
+             "A still-image fit from a box of the rotated search counts only from this confidence.")
+      .field("hog_fallback", &FaceDetectorOptions::hog_fallback,
+             "Where the upright cascades find nothing, also run dlib's HOG frontal face detector.")
+      .field("hog_upsample_max_side", &FaceDetectorOptions::hog_upsample_max_side,
+             "The HOG detector searches images with at most this longer side (after the shrink) enlarged twice "
+             "over (0: never).");
   OptionsClass<ProfileRefitOptions>(m, "ProfileRefitOptions",
                                     "The still-image second pass for a turned head with the profile view's patch "
                                     "experts (C++ facetrack::ProfileRefitOptions).")
@@ -145,12 +150,16 @@ void bind_image_aligner(py::module_& m) {
       .value("Frontal", FaceView::Frontal)
       .value("PositiveYaw", FaceView::PositiveYaw, "A head turned to positive yaw (the subject's right).")
       .value("NegativeYaw", FaceView::NegativeYaw, "A head turned to negative yaw.");
+  py::enum_<FaceDetection::Source>(m, "DetectionSource", "Which detector found a face.")
+      .value("Cascade", FaceDetection::Source::Cascade, "One of OpenCV's cascades.")
+      .value("Hog", FaceDetection::Source::Hog, "dlib's HOG detector, the cascades' fallback.");
   py::class_<FaceDetection>(m, "FaceDetection", "A detected face's box.")
       .def_property_readonly(
           "box", [](const FaceDetection& d) { return py::make_tuple(d.box.x, d.box.y, d.box.width, d.box.height); },
           "(x, y, width, height) in pixels; turned by `rotation` about its centre.")
       .def_readonly("rotation", &FaceDetection::rotation, "Radians; non-zero from the rotated search.")
-      .def_readonly("neighbours", &FaceDetection::neighbours, "The cascade's support for the box.");
+      .def_readonly("neighbours", &FaceDetection::neighbours, "The cascade's support for the box.")
+      .def_readonly("source", &FaceDetection::source, "Which detector found it (DetectionSource).");
   py::class_<ImageAlignment>(m, "ImageAlignment", "The landmarks of the largest face of an image (ImageAligner.align).")
       .def_readonly("found", &ImageAlignment::found, "Whether a face was found (and fitted).")
       .def_property_readonly(

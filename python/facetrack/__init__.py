@@ -23,6 +23,7 @@ from ._facetrack import (  # noqa: F401  (the public API)
     Avatar,
     CalibrationMode,
     DeformationTransferOptions,
+    DetectionSource,
     Error,
     FaceDetection,
     FaceDetectorOptions,

@@ -62,6 +62,10 @@ class FitStatus(enum.Enum):
     @property
     def word(self) -> str: ...
 
+class DetectionSource(enum.Enum):
+    Cascade = 0
+    Hog = 1
+
 class FaceView(enum.Enum):
     Frontal = 0
     PositiveYaw = 1
@@ -114,6 +118,8 @@ class FaceDetectorOptions:
     max_image_side: int
     rotated_search_degrees: float
     rotated_min_confidence: float
+    hog_fallback: bool
+    hog_upsample_max_side: int
     def __init__(self, **options: Any) -> None: ...
     def validate(self) -> None: ...
 
@@ -252,6 +258,8 @@ class FaceDetection:
     def rotation(self) -> float: ...
     @property
     def neighbours(self) -> int: ...
+    @property
+    def source(self) -> DetectionSource: ...
 
 class ImageAlignment:
     @property

@@ -6,6 +6,7 @@
 #include <opencv2/objdetect.hpp>
 
 #include "facetrack/core/error.hpp"
+#include "hog_face_detector.hpp"
 
 namespace facetrack {
 
@@ -20,11 +21,20 @@ void FaceDetectorOptions::validate() const {
     throw Error("face detector: rotated_search_degrees must be in [0, 90]");
   if (!(rotated_min_confidence >= 0.0 && rotated_min_confidence <= 1.0))
     throw Error("face detector: rotated_min_confidence must be in [0, 1]");
+  if (hog_upsample_max_side < 0) throw Error("face detector: hog_upsample_max_side must be >= 0");
 }
 
 struct FaceDetector::Cascades {
   cv::CascadeClassifier frontal;
   cv::CascadeClassifier profile;
+  std::unique_ptr<HogFaceDetector> hog;
+
+  // Made on first use: most images never need it, and unpacking dlib's detector takes 0.26 s of
+  // processor time.
+  HogFaceDetector& hog_detector() {
+    if (!hog) hog = std::make_unique<HogFaceDetector>();
+    return *hog;
+  }
 };
 
 namespace {
@@ -67,15 +77,18 @@ struct Search {
   cv::Point2d offset;
 };
 
-// `gray`'s pixels in `region`, shrunk by `shrink` (< 1: INTER_AREA) and histogram-equalised.
-cv::Mat shrunk_and_equalised(const cv::Mat& gray, const cv::Rect& region, double shrink) {
+// `gray`'s pixels in `region`, shrunk by `shrink` (< 1: INTER_AREA).
+cv::Mat shrunk(const cv::Mat& gray, const cv::Rect& region, double shrink) {
+  if (!(shrink < 1.0)) return gray(region);
   cv::Mat small;
-  if (shrink < 1.0)
-    cv::resize(gray(region), small, cv::Size(), shrink, shrink, cv::INTER_AREA);
-  else
-    small = gray(region);
+  cv::resize(gray(region), small, cv::Size(), shrink, shrink, cv::INTER_AREA);
+  return small;
+}
+
+// `gray`'s pixels in `region`, shrunk by `shrink` and histogram-equalised (the cascades' input).
+cv::Mat shrunk_and_equalised(const cv::Mat& gray, const cv::Rect& region, double shrink) {
   cv::Mat equalised;
-  cv::equalizeHist(small, equalised);
+  cv::equalizeHist(shrunk(gray, region, shrink), equalised);
   return equalised;
 }
 
@@ -110,6 +123,69 @@ void search_upright(cv::CascadeClassifier& frontal, cv::CascadeClassifier& profi
   run_cascade(profile, flipped, search, options, FaceDetection::View::RightProfile, true, found);
 }
 
+// The frontal cascade on the search's image turned by `degrees` about its centre (onto a canvas
+// that holds all of it); each box's centre is mapped back and its size kept, its sides turned.
+void search_rotated(cv::CascadeClassifier& frontal, const Search& search, double degrees,
+                    const FaceDetectorOptions& options, std::vector<FaceDetection>& found) {
+  const cv::Mat& image = search.equalised;
+  const cv::Point2f centre(0.5f * static_cast<float>(image.cols - 1), 0.5f * static_cast<float>(image.rows - 1));
+  const cv::Rect2f bounds =
+      cv::RotatedRect(centre, cv::Size2f(image.size()), static_cast<float>(degrees)).boundingRect2f();
+  cv::Mat turn = cv::getRotationMatrix2D(centre, degrees, 1.0);
+  turn.at<double>(0, 2) += 0.5 * bounds.width - centre.x;
+  turn.at<double>(1, 2) += 0.5 * bounds.height - centre.y;
+  cv::Mat turned;
+  cv::warpAffine(image, turned, turn, cv::Size(cvCeil(bounds.width), cvCeil(bounds.height)), cv::INTER_LINEAR,
+                 cv::BORDER_CONSTANT, cv::Scalar(0));
+  cv::Mat back;
+  cv::invertAffineTransform(turn, back);
+  std::vector<cv::Rect> boxes;
+  std::vector<int> neighbours;
+  frontal.detectMultiScale(turned, boxes, neighbours, options.scale_factor, options.min_neighbours, 0,
+                           search.min_size);
+  for (std::size_t k = 0; k < boxes.size(); ++k) {
+    const double cx = boxes[k].x + 0.5 * boxes[k].width, cy = boxes[k].y + 0.5 * boxes[k].height;
+    const double x = back.at<double>(0, 0) * cx + back.at<double>(0, 1) * cy + back.at<double>(0, 2);
+    const double y = back.at<double>(1, 0) * cx + back.at<double>(1, 1) * cy + back.at<double>(1, 2);
+    const double w = boxes[k].width / search.shrink, h = boxes[k].height / search.shrink;
+    FaceDetection d;
+    d.box = cv::Rect2d(x / search.shrink - 0.5 * w, y / search.shrink - 0.5 * h, w, h);
+    d.neighbours = neighbours[k];
+    d.rotation = std::atan2(back.at<double>(1, 0), back.at<double>(0, 0));
+    found.push_back(d);
+  }
+}
+
+// The box the frontal cascade gives for the face that dlib's HOG detector boxes as `hog`: the
+// model's box placements (FaceInitialiser) and its start regressor learned from the cascade's
+// boxes. Measured by `bench_detector --calibrate --list data/300w-train-fit.txt` on the 1,552
+// training faces both find (docs/results.md, "The HOG fallback"): the cascade's box is 1.100
+// times as wide (median 1.097, sd 0.118), its centre 0.082 HOG widths higher (sd 0.048) and
+// 0.000 to the side (sd 0.038). Both boxes are square.
+cv::Rect2d cascade_box_from_hog(const cv::Rect2d& hog) {
+  constexpr double kScale = 1.100, kCentreUp = 0.082;  // per HOG box width
+  const double side = kScale * hog.width;
+  const double cx = hog.x + 0.5 * hog.width, cy = hog.y + 0.5 * hog.height - kCentreUp * hog.width;
+  return {cx - 0.5 * side, cy - 0.5 * side, side, side};
+}
+
+// dlib's HOG frontal detector on the shrunk, unequalised image (it was trained on plain images),
+// enlarged once when that is small (its window is 80 px); its boxes in the frontal cascade's
+// convention, mapped back to the original image.
+void search_hog(HogFaceDetector& hog, const cv::Mat& small, const Search& search, const FaceDetectorOptions& options,
+                std::vector<FaceDetection>& found) {
+  const int upsample = std::max(small.cols, small.rows) <= options.hog_upsample_max_side ? 1 : 0;
+  for (const HogFace& face : hog.detect(small, upsample)) {
+    const cv::Rect2d box = cascade_box_from_hog(face.box);
+    if (box.width < search.min_size.width) continue;  // smaller than the cascades look for
+    FaceDetection d;
+    d.box = cv::Rect2d(box.x / search.shrink, box.y / search.shrink, box.width / search.shrink,
+                       box.height / search.shrink);
+    d.source = FaceDetection::Source::Hog;
+    found.push_back(d);
+  }
+}
+
 void sort_largest_first(std::vector<FaceDetection>& found) {
   std::sort(found.begin(), found.end(),
             [](const FaceDetection& a, const FaceDetection& b) { return a.box.area() > b.box.area(); });
@@ -141,48 +217,28 @@ std::vector<FaceDetection> FaceDetector::detect_near(const cv::Mat& gray, const 
 std::vector<FaceDetection> FaceDetector::detect(const cv::Mat& gray) {
   if (gray.empty() || gray.type() != CV_8U) throw Error("face detector: the image must be 8-bit grey");
   const double shrink = std::min(1.0, options_.max_image_side / static_cast<double>(std::max(gray.cols, gray.rows)));
-  const cv::Mat equalised = shrunk_and_equalised(gray, cv::Rect(0, 0, gray.cols, gray.rows), shrink);
+  const cv::Mat small = shrunk(gray, cv::Rect(0, 0, gray.cols, gray.rows), shrink);
+  cv::Mat equalised;
+  cv::equalizeHist(small, equalised);
   const int min_side =
       std::max(24, static_cast<int>(options_.min_face_fraction * std::min(equalised.cols, equalised.rows)));
-  const cv::Size min_size(min_side, min_side);
+  const Search search{equalised, cv::Size(min_side, min_side), cv::Size(), shrink, {}};
 
   std::vector<FaceDetection> found;
-  search_upright(cascades_->frontal, cascades_->profile, Search{equalised, min_size, cv::Size(), shrink, {}}, options_,
-                 found);
-  if (found.empty() && options_.rotated_search_degrees > 0.0) {
-    for (double degrees : {options_.rotated_search_degrees, -options_.rotated_search_degrees}) {
-      // The image turned about its centre onto a canvas that holds all of it.
-      const cv::Point2f centre(0.5f * static_cast<float>(equalised.cols - 1),
-                               0.5f * static_cast<float>(equalised.rows - 1));
-      const cv::Rect2f bounds =
-          cv::RotatedRect(centre, cv::Size2f(equalised.size()), static_cast<float>(degrees)).boundingRect2f();
-      cv::Mat turn = cv::getRotationMatrix2D(centre, degrees, 1.0);
-      turn.at<double>(0, 2) += 0.5 * bounds.width - centre.x;
-      turn.at<double>(1, 2) += 0.5 * bounds.height - centre.y;
-      cv::Mat turned;
-      cv::warpAffine(equalised, turned, turn, cv::Size(cvCeil(bounds.width), cvCeil(bounds.height)), cv::INTER_LINEAR,
-                     cv::BORDER_CONSTANT, cv::Scalar(0));
-      cv::Mat back;
-      cv::invertAffineTransform(turn, back);
-      std::vector<cv::Rect> boxes;
-      std::vector<int> neighbours;
-      cascades_->frontal.detectMultiScale(turned, boxes, neighbours, options_.scale_factor, options_.min_neighbours, 0,
-                                          min_size);
-      for (std::size_t k = 0; k < boxes.size(); ++k) {
-        // The box's centre back in the image; its size is kept and its sides turned.
-        const double cx = boxes[k].x + 0.5 * boxes[k].width, cy = boxes[k].y + 0.5 * boxes[k].height;
-        const double x = back.at<double>(0, 0) * cx + back.at<double>(0, 1) * cy + back.at<double>(0, 2);
-        const double y = back.at<double>(1, 0) * cx + back.at<double>(1, 1) * cy + back.at<double>(1, 2);
-        const double w = boxes[k].width / shrink, h = boxes[k].height / shrink;
-        FaceDetection d;
-        d.box = cv::Rect2d(x / shrink - 0.5 * w, y / shrink - 0.5 * h, w, h);
-        d.neighbours = neighbours[k];
-        d.rotation = std::atan2(back.at<double>(1, 0), back.at<double>(0, 0));
-        found.push_back(d);
-      }
-    }
-  }
+  search_upright(cascades_->frontal, cascades_->profile, search, options_, found);
+  const bool upright_found = !found.empty();
+  if (!upright_found && options_.rotated_search_degrees > 0.0)
+    for (double degrees : {options_.rotated_search_degrees, -options_.rotated_search_degrees})
+      search_rotated(cascades_->frontal, search, degrees, options_, found);
   sort_largest_first(found);
+  if (!upright_found && options_.hog_fallback) {
+    // After the rotated search's boxes: a confident fit from one of those beat the HOG boxes
+    // first on the dev and training faces (docs/results.md, "The HOG fallback").
+    std::vector<FaceDetection> hog;
+    search_hog(cascades_->hog_detector(), small, search, options_, hog);
+    sort_largest_first(hog);
+    found.insert(found.end(), hog.begin(), hog.end());
+  }
   return found;
 }
 

@@ -77,8 +77,11 @@ FaceInitialiser train_face_initialiser(const std::vector<LabelledImage>& images,
   // The placements and the start regressor learn from the upright detectors' boxes only: with the
   // rotated search's boxes among them the start regressor measured worse (dev split, fit-split
   // model: 4.25% -> 4.51% mean NME), and they are turned at run time anyway.
+  // Nor from the HOG fallback's: its boxes are mapped at run time to the frontal cascade's, whose
+  // placement this learns (so a model trained with it would not differ but for the faces it adds).
   FaceDetectorOptions upright = detector_options;
   upright.rotated_search_degrees = 0.0;
+  upright.hog_fallback = false;
   FaceDetector first(upright);  // fails here, outside the parallel region, if unloadable
 #pragma omp parallel
   {

@@ -166,11 +166,18 @@ TrackedFrame Tracker::redetect(const cv::Mat& gray, const std::string& why_lost)
   return accept(gray, *fit, TrackStatus::Redetected, FaceView::Frontal);
 }
 
-// The detection fit from the largest detection; none without a detection.
+// The detection fit from the first detection (the largest upright one), skipping, as
+// ImageAligner::align_detections does, boxes of the rotated search whose fit is not confident
+// enough (FaceDetectorOptions::rotated_min_confidence): the HOG fallback's boxes come after them.
+// None without a detection; the last fit tried when every box is skipped.
 std::optional<FitResult> Tracker::fit_detection(const cv::Mat& gray,
                                                 const std::vector<FaceDetection>& detections) const {
-  if (detections.empty()) return std::nullopt;
-  return detection_fitter_->fit(gray, initial_estimate(*model_, gray, detections.front()));
+  std::optional<FitResult> fit;
+  for (const FaceDetection& detection : detections) {
+    fit = detection_fitter_->fit(gray, initial_estimate(*model_, gray, detection));
+    if (detection.rotation == 0.0 || fit->confidence >= detector_->options().rotated_min_confidence) break;
+  }
+  return fit;
 }
 
 }  // namespace facetrack

@@ -1,4 +1,5 @@
-// The face detector's rotated search for tilted heads, and the box placement that turns with it.
+// The face detector's rotated search for tilted heads, the box placement that turns with it, and
+// the HOG fallback.
 
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -9,7 +10,9 @@
 #include "facetrack/core/model_file.hpp"
 #include "facetrack/track/face_detector.hpp"
 #include "facetrack/track/face_initialiser.hpp"
+#include "facetrack/track/tracker.hpp"
 #include "test_data.hpp"
+#include "track_photo.hpp"
 
 using namespace facetrack;
 
@@ -61,8 +64,9 @@ TEST_CASE("face detector: a head tilted beyond the cascade's reach is found by t
     const auto [image, map] = turned(upright, degrees);
     const Eigen::Vector2d centre = apply(map, face_centre);
 
-    FaceDetectorOptions no_search;
+    FaceDetectorOptions no_search;  // the upright cascades alone (dlib's HOG detector finds it)
     no_search.rotated_search_degrees = 0.0;
+    no_search.hog_fallback = false;
     const auto without = FaceDetector(no_search).detect(image);
     for (const auto& d : without) CHECK_FALSE(d.box.contains({centre.x(), centre.y()}));  // the cascade misses it
 
@@ -138,4 +142,68 @@ TEST_CASE("face detector: the search near a face seen a moment ago finds it ther
   CHECK(detector.detect_near(gray, cv::Rect2d(-10.0 * side, -10.0 * side, side, side)).empty());
   CHECK(detector.detect_near(gray, cv::Rect2d(10, 10, 0, 0)).empty());
   CHECK(detector.detect_near(gray, cv::Rect2d(std::nan(""), 10, 50, 50)).empty());
+}
+
+TEST_CASE("face detector: dlib's HOG fallback finds a face the cascades miss, in the cascade's box convention",
+          "[shared]") {
+  // A face that neither the upright cascades nor the rotated search find (the baseline's miss
+  // on the dev split, docs/results.md "The HOG fallback").
+  FACETRACK_REQUIRE_SHARED(image_path, "data/300w-train/helen_trainset_2008481784_1.jpg");
+  FACETRACK_REQUIRE_SHARED(pts_path, "data/300w-train/helen_trainset_2008481784_1.pts");
+  const cv::Mat gray = read_gray_image(image_path);
+  const Shape2D truth = read_pts(pts_path);
+
+  FaceDetectorOptions cascades_only;
+  cascades_only.hog_fallback = false;
+  const auto without = FaceDetector(cascades_only).detect(gray);
+  CHECK(match_detection(without, truth) < 0);
+  for (const auto& d : without) CHECK(d.source == FaceDetection::Source::Cascade);
+
+  const auto with = FaceDetector().detect(gray);
+  const int k = match_detection(with, truth);
+  REQUIRE(k >= 0);
+  const FaceDetection& d = with[static_cast<std::size_t>(k)];
+  CHECK(d.source == FaceDetection::Source::Hog);
+  CHECK(d.view == FaceDetection::View::Frontal);
+  CHECK(d.rotation == 0.0);
+
+  // Mapped to the frontal cascade's box, the shipped model's placement (learned from that
+  // cascade's boxes) puts the mean shape on the face: its scale and centre near the truth's.
+  const FaceModel& model = testing::shipped_model();
+  const SimilarityTransform start = model.initialiser.initial(d).pose;
+  const SimilarityTransform target = align_similarity(model.shape.mean_shape(), truth);
+  const double face_width = truth.col(0).maxCoeff() - truth.col(0).minCoeff();
+  CHECK(std::abs(start.scale() / target.scale() - 1.0) < 0.15);
+  CHECK(std::hypot(start.tx - target.tx, start.ty - target.ty) < 0.1 * face_width);
+
+  // The tracker finds it too (on its first frame, by the whole-image search), and not without.
+  Tracker tracker(model);
+  CHECK(tracker.track(gray).success());
+  TrackerOptions without_hog;
+  without_hog.detector.hog_fallback = false;
+  CHECK_FALSE(Tracker(model, without_hog).track(gray).success());
+}
+
+TEST_CASE("face detector: without the HOG fallback, and where the cascades find the face, it is as before",
+          "[shared]") {
+  const auto photo = testing::frontal_photo();
+  if (!photo) return;
+  FaceDetectorOptions cascades_only;
+  cascades_only.hog_fallback = false;
+  const auto before = FaceDetector(cascades_only).detect(photo->gray);
+  const auto now = FaceDetector().detect(photo->gray);
+  REQUIRE_FALSE(before.empty());
+  REQUIRE(now.size() == before.size());
+  for (std::size_t i = 0; i < now.size(); ++i) {
+    CHECK(now[i].box == before[i].box);
+    CHECK(now[i].source == FaceDetection::Source::Cascade);
+  }
+  // A blank image, where every stage runs: no false face from the HOG stage.
+  const cv::Mat blank(photo->gray.size(), CV_8U, cv::Scalar(128));
+  CHECK(FaceDetector().detect(blank).empty());
+  CHECK(FaceDetector(cascades_only).detect(blank).empty());
+
+  FaceDetectorOptions bad;
+  bad.hog_upsample_max_side = -1;
+  CHECK_THROWS_WITH(bad.validate(), Catch::Contains("hog_upsample_max_side"));
 }

@@ -1,7 +1,8 @@
 #pragma once
 // Face detection for initialisation: OpenCV's Viola-Jones cascades from Debian's opencv-data,
-// frontal first and, where it finds nothing, the profile cascade on the image and its mirror,
-// and then the frontal cascade on the image turned both ways (for tilted heads).
+// frontal first and, where it finds nothing, the profile cascade on the image and its mirror;
+// where those find nothing, the frontal cascade on the image turned both ways (for tilted heads)
+// and dlib's HOG frontal face detector.
 
 #include <filesystem>
 #include <memory>
@@ -26,10 +27,22 @@ struct FaceDetectorOptions {
   // degrees either way (0: never). The cascades tolerate only some head roll, and most of the
   // faces they miss are tilted beyond it (docs/results.md, "The rotated search").
   double rotated_search_degrees = 25.0;
-  // The rotated search finds more false faces than the upright one, so a still-image fit from
-  // one of its boxes counts only if its confidence (FitResult::confidence) reaches this: the
-  // Tracker's threshold for a lost face (TrackerOptions::min_confidence), not tuned here.
+  // The rotated search finds more false faces than the upright one, so a fit from one of its
+  // boxes counts only if its confidence (FitResult::confidence) reaches this (ImageAligner, and
+  // the Tracker's re-detection): the Tracker's threshold for a lost face
+  // (TrackerOptions::min_confidence), not tuned here.
   double rotated_min_confidence = 0.015;
+  // Where the upright cascades (frontal and profiles) find nothing, dlib's HOG frontal face
+  // detector searches the image too, and its boxes follow the rotated search's (a user of the
+  // boxes takes the first that fits; see detect()). It finds most of the faces the cascades miss,
+  // for about 10 ms per 640-px image (docs/results.md, "The HOG fallback"); its boxes are mapped
+  // to the frontal cascade's (the model's box placement and start regressor learned from those).
+  // false: the cascades only, as before.
+  bool hog_fallback = true;
+  // The HOG detector's window is 80 px, so it searches images whose longer side (after the
+  // max_image_side shrink) is at most this enlarged twice over (four times the time), for the
+  // faces of 40-80 px. 0: never enlarged.
+  int hog_upsample_max_side = 400;
 
   void validate() const;  // throws Error
 };
@@ -41,6 +54,9 @@ struct FaceDetection {
   enum class View { Frontal, LeftProfile, RightProfile } view = View::Frontal;
   int neighbours = 0;     // the cascade's support for the box (more is surer)
   double rotation = 0.0;  // radians, SimilarityTransform's sense; non-zero from the rotated search
+  // Which detector found it: a cascade, or the HOG fallback (then `view` is Frontal, `neighbours`
+  // 0, and `box` is the frontal cascade's box for that face).
+  enum class Source { Cascade, Hog } source = Source::Cascade;
 };
 
 class FaceDetector {
@@ -51,8 +67,11 @@ class FaceDetector {
   FaceDetector(FaceDetector&&) noexcept;
   FaceDetector& operator=(FaceDetector&&) noexcept;
 
-  // All faces found in an 8-bit grey image, the largest first. (Not const: OpenCV's cascade
-  // keeps scratch buffers; use one detector per thread.)
+  // All faces found in an 8-bit grey image: the upright cascades' boxes, the largest first; where
+  // they find none, the rotated search's, the largest first, then the HOG fallback's, the largest
+  // first. ImageAligner and Tracker fit the first box, skipping boxes of the rotated search whose
+  // fit is not confident enough. (Not const: OpenCV's cascade and dlib's scanner keep scratch
+  // buffers; use one detector per thread.)
   std::vector<FaceDetection> detect(const cv::Mat& gray);
   // The faces near `face` (the box of a face seen a moment ago, e.g. the bounding box of a lost
   // face's landmarks): the frontal and profile cascades over that box grown by its own size on

@@ -44,7 +44,7 @@ class ImageAligner {
 
   // The largest face of an 8-bit grey image: align_detections on the detector's faces.
   ImageAlignment align(const cv::Mat& gray);
-  // The first of `detections` (the detector's order, largest first) whose fit is accepted: a fit
+  // The first of `detections` (the detector's order, FaceDetector::detect) whose fit is accepted: a fit
   // from a box of the rotated search must reach FaceDetectorOptions::rotated_min_confidence,
   // any other is accepted. Not found when none is.
   ImageAlignment align_detections(const cv::Mat& gray, const std::vector<FaceDetection>& detections) const;

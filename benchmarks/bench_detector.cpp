@@ -27,7 +27,9 @@ using namespace facetrack;
 
 namespace {
 
-double processor_ms(std::clock_t since) { return 1000.0 * static_cast<double>(std::clock() - since) / CLOCKS_PER_SEC; }
+double processor_ms(std::clock_t since) {
+  return 1000.0 * static_cast<double>(std::clock() - since) / CLOCKS_PER_SEC;
+}
 
 struct Summary {
   double mean = 0, median = 0, sd = 0;
@@ -132,9 +134,10 @@ void calibrate(const Dataset& dataset) {
   const Summary s = summarise(scale), x = summarise(dx), y = summarise(dy);
   std::printf("HOG (no enlarging) found %d of %zu faces, %.1f ms per image; both found %zu\n", hog_found,
               dataset.items.size(), hog_ms / std::max(1, hog_ms_count), scale.size());
-  std::printf("cascade box / HOG box: scale mean %.4f median %.4f sd %.4f; centre offset in HOG widths: "
-              "x mean %+.4f median %+.4f sd %.4f, y mean %+.4f median %+.4f sd %.4f\n",
-              s.mean, s.median, s.sd, x.mean, x.median, x.sd, y.mean, y.median, y.sd);
+  std::printf(
+      "cascade box / HOG box: scale mean %.4f median %.4f sd %.4f; centre offset in HOG widths: "
+      "x mean %+.4f median %+.4f sd %.4f, y mean %+.4f median %+.4f sd %.4f\n",
+      s.mean, s.median, s.sd, x.mean, x.median, x.sd, y.mean, y.median, y.sd);
 }
 
 }  // namespace

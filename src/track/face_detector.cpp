@@ -170,7 +170,7 @@ cv::Rect2d cascade_box_from_hog(const cv::Rect2d& hog) {
 }
 
 // dlib's HOG frontal detector on the shrunk, unequalised image (it was trained on plain images),
-// enlarged once when that is small (its window is 80 px); its boxes in the frontal cascade's
+// enlarged once if it is at most hog_upsample_max_side; its boxes in the frontal cascade's
 // convention, mapped back to the original image.
 void search_hog(HogFaceDetector& hog, const cv::Mat& small, const Search& search, const FaceDetectorOptions& options,
                 std::vector<FaceDetection>& found) {

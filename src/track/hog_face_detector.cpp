@@ -34,9 +34,9 @@ std::vector<HogFace> HogFaceDetector::detect(const cv::Mat& gray, int upsample) 
   for (const dlib::rect_detection& d : found) {
     // dlib's rectangles are inclusive of their right and bottom pixels.
     const dlib::rectangle& r = d.rect;
-    faces.push_back({cv::Rect2d(r.left() * sx, r.top() * sy, (r.right() - r.left() + 1) * sx,
-                                (r.bottom() - r.top() + 1) * sy),
-                     d.detection_confidence});
+    faces.push_back(
+        {cv::Rect2d(r.left() * sx, r.top() * sy, (r.right() - r.left() + 1) * sx, (r.bottom() - r.top() + 1) * sy),
+         d.detection_confidence});
   }
   return faces;
 }

@@ -10,8 +10,8 @@
 namespace facetrack {
 
 struct HogFace {
-  cv::Rect2d box;       // dlib's box, in the searched image's pixels
-  double score = 0.0;   // the detector's score (above 0: found)
+  cv::Rect2d box;      // dlib's box, in the searched image's pixels
+  double score = 0.0;  // the detector's score (above 0: found)
 };
 
 class HogFaceDetector {

@@ -5,12 +5,15 @@
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "facetrack/core/evaluation.hpp"
 #include "facetrack/core/image.hpp"
 #include "facetrack/core/landmarks.hpp"
 #include "facetrack/core/model_file.hpp"
 #include "facetrack/track/face_detector.hpp"
 #include "facetrack/track/face_initialiser.hpp"
+#include "facetrack/track/image_aligner.hpp"
 #include "facetrack/track/tracker.hpp"
+#include "hog_face_detector.hpp"
 #include "test_data.hpp"
 #include "track_photo.hpp"
 
@@ -168,13 +171,29 @@ TEST_CASE("face detector: dlib's HOG fallback finds a face the cascades miss, in
   CHECK(d.rotation == 0.0);
 
   // Mapped to the frontal cascade's box, the shipped model's placement (learned from that
-  // cascade's boxes) puts the mean shape on the face: its scale and centre near the truth's.
+  // cascade's boxes) puts the mean shape on the face at about its scale, and the still-image fit
+  // from it does not fail (the NME bar of every accuracy figure, 8%).
   const FaceModel& model = testing::shipped_model();
   const SimilarityTransform start = model.initialiser.initial(d).pose;
   const SimilarityTransform target = align_similarity(model.shape.mean_shape(), truth);
-  const double face_width = truth.col(0).maxCoeff() - truth.col(0).minCoeff();
   CHECK(std::abs(start.scale() / target.scale() - 1.0) < 0.15);
-  CHECK(std::hypot(start.tx - target.tx, start.ty - target.ty) < 0.1 * face_width);
+  CHECK(inter_ocular_nme(ImageAligner(model).align_in_box(gray, d).fit.shape, truth) < 0.08);
+  // and nearer the face than dlib's own box, unmapped, would put it (the image is under 640 px:
+  // the detector searched it as it is).
+  REQUIRE(std::max(gray.cols, gray.rows) <= FaceDetectorOptions{}.max_image_side);
+  std::vector<FaceDetection> raw;
+  for (const HogFace& face : HogFaceDetector().detect(gray, 0)) raw.push_back({face.box});
+  const int r = match_detection(raw, truth);
+  REQUIRE(r >= 0);
+  const SimilarityTransform raw_start = model.initialiser.initial(raw[static_cast<std::size_t>(r)]).pose;
+  const auto scale_error = [&](const SimilarityTransform& s) { return std::abs(std::log(s.scale() / target.scale())); };
+  const auto centre_error = [&](const SimilarityTransform& s) {
+    return std::hypot(s.tx - target.tx, s.ty - target.ty);
+  };
+  INFO("scale error mapped " << scale_error(start) << ", unmapped " << scale_error(raw_start) << "; centre error "
+                             << centre_error(start) << " px, unmapped " << centre_error(raw_start) << " px");
+  CHECK(scale_error(start) < scale_error(raw_start));
+  CHECK(centre_error(start) < centre_error(raw_start));
 
   // The tracker finds it too (on its first frame, by the whole-image search), and not without.
   Tracker tracker(model);

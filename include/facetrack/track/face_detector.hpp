@@ -39,10 +39,12 @@ struct FaceDetectorOptions {
   // to the frontal cascade's (the model's box placement and start regressor learned from those).
   // false: the cascades only, as before.
   bool hog_fallback = true;
-  // The HOG detector's window is 80 px, so it searches images whose longer side (after the
-  // max_image_side shrink) is at most this enlarged twice over (four times the time), for the
-  // faces of 40-80 px. 0: never enlarged.
-  int hog_upsample_max_side = 400;
+  // The HOG detector's window is 80 px: images whose longer side (after the max_image_side
+  // shrink) is at most this are searched enlarged twice over, for faces of 40-80 px, at about four
+  // times the time. 0 (the default): never. On the training photos enlarging the small ones (at
+  // most 400 px, 42% of them) found no face more, and enlarging all of them one in 1,812, while a
+  // lost face's whole-frame search at 360 x 288 took 50 ms instead of 30 (docs/results.md).
+  int hog_upsample_max_side = 0;
 
   void validate() const;  // throws Error
 };

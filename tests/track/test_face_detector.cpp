@@ -1,15 +1,21 @@
-// The face detector's rotated search for tilted heads, and the box placement that turns with it.
+// The face detector's rotated search for tilted heads, the box placement that turns with it, and
+// the HOG fallback.
 
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <opencv2/imgproc.hpp>
 
+#include "facetrack/core/evaluation.hpp"
 #include "facetrack/core/image.hpp"
 #include "facetrack/core/landmarks.hpp"
 #include "facetrack/core/model_file.hpp"
 #include "facetrack/track/face_detector.hpp"
 #include "facetrack/track/face_initialiser.hpp"
+#include "facetrack/track/image_aligner.hpp"
+#include "facetrack/track/tracker.hpp"
+#include "hog_face_detector.hpp"
 #include "test_data.hpp"
+#include "track_photo.hpp"
 
 using namespace facetrack;
 
@@ -61,8 +67,9 @@ TEST_CASE("face detector: a head tilted beyond the cascade's reach is found by t
     const auto [image, map] = turned(upright, degrees);
     const Eigen::Vector2d centre = apply(map, face_centre);
 
-    FaceDetectorOptions no_search;
+    FaceDetectorOptions no_search;  // the upright cascades alone (dlib's HOG detector finds it)
     no_search.rotated_search_degrees = 0.0;
+    no_search.hog_fallback = false;
     const auto without = FaceDetector(no_search).detect(image);
     for (const auto& d : without) CHECK_FALSE(d.box.contains({centre.x(), centre.y()}));  // the cascade misses it
 
@@ -138,4 +145,84 @@ TEST_CASE("face detector: the search near a face seen a moment ago finds it ther
   CHECK(detector.detect_near(gray, cv::Rect2d(-10.0 * side, -10.0 * side, side, side)).empty());
   CHECK(detector.detect_near(gray, cv::Rect2d(10, 10, 0, 0)).empty());
   CHECK(detector.detect_near(gray, cv::Rect2d(std::nan(""), 10, 50, 50)).empty());
+}
+
+TEST_CASE("face detector: dlib's HOG fallback finds a face the cascades miss, in the cascade's box convention",
+          "[shared]") {
+  // A face that neither the upright cascades nor the rotated search find (the baseline's miss
+  // on the dev split, docs/results.md "The HOG fallback").
+  FACETRACK_REQUIRE_SHARED(image_path, "data/300w-train/helen_trainset_2008481784_1.jpg");
+  FACETRACK_REQUIRE_SHARED(pts_path, "data/300w-train/helen_trainset_2008481784_1.pts");
+  const cv::Mat gray = read_gray_image(image_path);
+  const Shape2D truth = read_pts(pts_path);
+
+  FaceDetectorOptions cascades_only;
+  cascades_only.hog_fallback = false;
+  const auto without = FaceDetector(cascades_only).detect(gray);
+  CHECK(match_detection(without, truth) < 0);
+  for (const auto& d : without) CHECK(d.source == FaceDetection::Source::Cascade);
+
+  const auto with = FaceDetector().detect(gray);
+  const int k = match_detection(with, truth);
+  REQUIRE(k >= 0);
+  const FaceDetection& d = with[static_cast<std::size_t>(k)];
+  CHECK(d.source == FaceDetection::Source::Hog);
+  CHECK(d.view == FaceDetection::View::Frontal);
+  CHECK(d.rotation == 0.0);
+
+  // Mapped to the frontal cascade's box, the shipped model's placement (learned from that
+  // cascade's boxes) puts the mean shape on the face at about its scale, and the still-image fit
+  // from it does not fail (the NME bar of every accuracy figure, 8%).
+  const FaceModel& model = testing::shipped_model();
+  const SimilarityTransform start = model.initialiser.initial(d).pose;
+  const SimilarityTransform target = align_similarity(model.shape.mean_shape(), truth);
+  CHECK(std::abs(start.scale() / target.scale() - 1.0) < 0.15);
+  CHECK(inter_ocular_nme(ImageAligner(model).align_in_box(gray, d).fit.shape, truth) < 0.08);
+  // and nearer the face than dlib's own box, unmapped, would put it (the image is under 640 px:
+  // the detector searched it as it is).
+  REQUIRE(std::max(gray.cols, gray.rows) <= FaceDetectorOptions{}.max_image_side);
+  std::vector<FaceDetection> raw;
+  for (const HogFace& face : HogFaceDetector().detect(gray, 0)) raw.push_back({face.box});
+  const int r = match_detection(raw, truth);
+  REQUIRE(r >= 0);
+  const SimilarityTransform raw_start = model.initialiser.initial(raw[static_cast<std::size_t>(r)]).pose;
+  const auto scale_error = [&](const SimilarityTransform& s) { return std::abs(std::log(s.scale() / target.scale())); };
+  const auto centre_error = [&](const SimilarityTransform& s) {
+    return std::hypot(s.tx - target.tx, s.ty - target.ty);
+  };
+  INFO("scale error mapped " << scale_error(start) << ", unmapped " << scale_error(raw_start) << "; centre error "
+                             << centre_error(start) << " px, unmapped " << centre_error(raw_start) << " px");
+  CHECK(scale_error(start) < scale_error(raw_start));
+  CHECK(centre_error(start) < centre_error(raw_start));
+
+  // The tracker finds it too (on its first frame, by the whole-image search), and not without.
+  Tracker tracker(model);
+  CHECK(tracker.track(gray).success());
+  TrackerOptions without_hog;
+  without_hog.detector.hog_fallback = false;
+  CHECK_FALSE(Tracker(model, without_hog).track(gray).success());
+}
+
+TEST_CASE("face detector: without the HOG fallback, and where the cascades find the face, it is as before",
+          "[shared]") {
+  const auto photo = testing::frontal_photo();
+  if (!photo) return;
+  FaceDetectorOptions cascades_only;
+  cascades_only.hog_fallback = false;
+  const auto before = FaceDetector(cascades_only).detect(photo->gray);
+  const auto now = FaceDetector().detect(photo->gray);
+  REQUIRE_FALSE(before.empty());
+  REQUIRE(now.size() == before.size());
+  for (std::size_t i = 0; i < now.size(); ++i) {
+    CHECK(now[i].box == before[i].box);
+    CHECK(now[i].source == FaceDetection::Source::Cascade);
+  }
+  // A blank image, where every stage runs: no false face from the HOG stage.
+  const cv::Mat blank(photo->gray.size(), CV_8U, cv::Scalar(128));
+  CHECK(FaceDetector().detect(blank).empty());
+  CHECK(FaceDetector(cascades_only).detect(blank).empty());
+
+  FaceDetectorOptions bad;
+  bad.hog_upsample_max_side = -1;
+  CHECK_THROWS_WITH(bad.validate(), Catch::Contains("hog_upsample_max_side"));
 }

@@ -11,7 +11,7 @@ within 8%); here on our dev split, or on any list of labelled photos.
 
     PYTHONPATH=build/python python3 benchmarks/python/bench_moving_photos.py \\
         [--data ../shared] [--list data/300w-train-dev.txt] [--count 60] [--frames 60] \\
-        [--model models/face68.ftm] [--tracking-rigid-iterations N]
+        [--model models/face68.ftm] [--min-confidence C] [--tracking-rigid-iterations N]
 
 Prints one line: clips, frames, frames without a face, the share within 8%, the mean and median
 NME of the tracked frames.
@@ -74,6 +74,8 @@ def main():
     parser.add_argument("--count", type=int, default=60, help="clips (the list's first photos)")
     parser.add_argument("--frames", type=int, default=60, help="frames per clip")
     parser.add_argument("--model", default=None, help="model file (default: the shipped one)")
+    parser.add_argument("--min-confidence", type=float, default=None,
+                        help="TrackerOptions.min_confidence (default: the library's)")
     parser.add_argument("--tracking-rigid-iterations", type=int, default=None,
                         help="pose-only steps of the tracking fit (default: the tracker's)")
     args = parser.parse_args()
@@ -83,6 +85,8 @@ def main():
     names = [line.strip() for line in (data / args.list).read_text().splitlines() if line.strip()][:args.count]
     model = facetrack.FaceModel.load(args.model) if args.model else facetrack.FaceModel.load()
     options = facetrack.TrackerOptions()
+    if args.min_confidence is not None:
+        options.min_confidence = args.min_confidence
     if args.tracking_rigid_iterations is not None:
         fit = options.tracking_fit
         fit.rigid_iterations = args.tracking_rigid_iterations

@@ -29,8 +29,8 @@ struct FaceDetectorOptions {
   double rotated_search_degrees = 25.0;
   // The rotated search finds more false faces than the upright one, so a fit from one of its
   // boxes counts only if its confidence (FitResult::confidence) reaches this (ImageAligner, and
-  // the Tracker's re-detection): the Tracker's threshold for a lost face
-  // (TrackerOptions::min_confidence), not tuned here.
+  // the Tracker's re-detection): the Tracker's threshold for a lost face until 2026-12-22
+  // (TrackerOptions::min_confidence, now 0.01), not tuned here.
   double rotated_min_confidence = 0.015;
   // Where the upright cascades (frontal and profiles) find nothing, dlib's HOG frontal face
   // detector searches the image too, and its boxes follow the rotated search's (a user of the

@@ -52,8 +52,10 @@ struct TrackerOptions {
   }();
   FaceDetectorOptions detector;
   // A fit whose confidence (mean calibrated patch probability, FitResult::confidence) is below
-  // this is a lost face.
-  double min_confidence = 0.015;
+  // this is a lost face. 0.01 rather than the earlier 0.015: of the dev photos' tracked frames
+  // within 8%, 0.015 dropped 6.7% and 0.01 1.6%, while fits left on a face that was taken away
+  // (inpainted) pass either in 2% of frames (docs/results.md, "Tracker validation").
+  double min_confidence = 0.01;
   // While lost, run the detector every this many frames (1: every frame).
   int redetect_interval = 1;
   // A lost face is searched for near where it was last seen first (FaceDetector::detect_near:

@@ -47,7 +47,7 @@ class Options(unittest.TestCase):
         tracker = facetrack.TrackerOptions()
         self.assertEqual(tracker.tracking_fit.windows, [7])
         self.assertEqual(tracker.detection_fit.texture_descent, facetrack.TextureDescent.ProjectOut)
-        self.assertEqual(tracker.min_confidence, 0.015)
+        self.assertEqual(tracker.min_confidence, 0.01)
         self.assertEqual(facetrack.SequenceRetargetOptions().mode, facetrack.CalibrationMode.Offline)
         self.assertEqual(facetrack.Animator.default_options().mode, facetrack.CalibrationMode.Live)
 

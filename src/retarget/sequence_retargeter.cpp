@@ -70,6 +70,16 @@ std::vector<FrameResult> solved_views(const std::vector<SmoothedFrame>& frames) 
   return out;
 }
 
+std::string key_shape_text(ExpressionTransfer expressions, const ModelDistance& distance) {
+  char text[200];
+  std::snprintf(text, sizeof text,
+                "; key shapes by %s (the avatar's landmarks are %.1f%% of their inter-ocular distance from the 3D "
+                "landmark model's faces, at %.2f times its size)",
+                expressions == ExpressionTransfer::Displacement ? "the avatar's displacements" : "deformation transfer",
+                100 * distance.residual, 1 / distance.scale);
+  return text;
+}
+
 LandmarkSmoothingOptions smoothing_for_mode(const SequenceRetargetOptions& options) {
   LandmarkSmoothingOptions smoothing = options.smoothing;
   if (options.mode == CalibrationMode::Live) smoothing.radius = options.live_smoothing_radius;
@@ -99,17 +109,10 @@ SequenceRetargeter::SequenceRetargeter(const Avatar& avatar, LandmarkModel3D lan
   if (prior_.empty()) options_.retarget.prior_weight = 0.0;
   options_.validate();
   smoother_ = LandmarkSmoother(smoothing_for_mode(options_));
-  if (options_.choose_expression_transfer) {
+  if (options_.choose_expression_transfer) {  // the copy made here; the caller's options are not changed
     ModelDistance distance;
     options_.key_shapes = key_shape_options_for(options_, landmark_avatar_, landmark_model_, &distance);
-    const bool family = options_.key_shapes.expressions == ExpressionTransfer::Displacement;
-    char text[200];
-    std::snprintf(text, sizeof text,
-                  "; key shapes by %s (the avatar's landmarks are %.1f%% of their inter-ocular distance from the 3D "
-                  "landmark model's faces, at %.2f times its size)",
-                  family ? "the avatar's displacements" : "deformation transfer", 100 * distance.residual,
-                  1 / distance.scale);
-    transfer_report_ = text;
+    transfer_report_ = key_shape_text(options_.key_shapes.expressions, distance);
   }
 }
 

@@ -114,6 +114,8 @@ void add_tracking_group(CLI::App& app, apps::ImageModeOptions& images, apps::Vid
       .add_option("--rotated-search", images.detector.rotated_search_degrees,
                   "Where the cascades find no face, search the image turned this many degrees either way (0: off)")
       ->capture_default_str();
+  group.add_flag("!--no-hog-fallback", images.detector.hog_fallback,
+                 "Do not try dlib's HOG frontal face detector where the upright cascades find no face");
 }
 
 void add_animation_group(CLI::App& app, apps::VideoModeOptions& video) {

@@ -176,7 +176,7 @@ TEST_CASE("ft-track --help shows what a user needs first, the fitting knobs afte
                             "Video fit from the previous frame (advanced)"})
     CHECK(at(group) >= first_group);
   for (const char* knob : {"--windows", "--prior-weight", "--detection-texture-descent", "--tracking-iterations",
-                           "--min-confidence", "--rotated-search", "--neutral-frame"})
+                           "--min-confidence", "--rotated-search", "--no-hog-fallback", "--neutral-frame"})
     CHECK(at(knob) > first_group);
 }
 

@@ -66,24 +66,34 @@ def nme(shape, truth):
     return np.linalg.norm(shape - truth, axis=1).mean() / np.linalg.norm(truth[36] - truth[45])
 
 
-def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+def add_photo_arguments(parser, count):
+    """The labelled photos and the model, as every moving-photo benchmark takes them."""
     parser.add_argument("--data", default=os.environ.get("FACETRACK_DATA", "../shared"), help="the shared data root")
     parser.add_argument("--list", default="data/300w-train-dev.txt", help="photo names, relative to --data")
     parser.add_argument("--images", default="data/300w-train", help="the photos' folder, relative to --data")
-    parser.add_argument("--count", type=int, default=60, help="clips (the list's first photos)")
-    parser.add_argument("--frames", type=int, default=60, help="frames per clip")
+    parser.add_argument("--count", type=int, default=count, help="clips (the list's first photos)")
     parser.add_argument("--model", default=None, help="model file (default: the shipped one)")
+
+
+def load_photos(args):
+    """(the photos' folder, their names, the model) from add_photo_arguments' arguments."""
+    data = pathlib.Path(args.data)
+    names = [line.strip() for line in (data / args.list).read_text().splitlines() if line.strip()][:args.count]
+    model = facetrack.FaceModel.load(args.model) if args.model else facetrack.FaceModel.load()
+    return data / args.images, names, model
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    add_photo_arguments(parser, count=60)
+    parser.add_argument("--frames", type=int, default=60, help="frames per clip")
     parser.add_argument("--min-confidence", type=float, default=None,
                         help="TrackerOptions.min_confidence (default: the library's)")
     parser.add_argument("--tracking-rigid-iterations", type=int, default=None,
                         help="pose-only steps of the tracking fit (default: the tracker's)")
     args = parser.parse_args()
 
-    data = pathlib.Path(args.data)
-    root = data / args.images
-    names = [line.strip() for line in (data / args.list).read_text().splitlines() if line.strip()][:args.count]
-    model = facetrack.FaceModel.load(args.model) if args.model else facetrack.FaceModel.load()
+    root, names, model = load_photos(args)
     options = facetrack.TrackerOptions()
     if args.min_confidence is not None:
         options.min_confidence = args.min_confidence

@@ -11,7 +11,6 @@ the fits on no face (false tracking):
     PYTHONPATH=build/python python3 benchmarks/python/bench_tracker_validation.py [--count 200] [--model M]
 """
 import argparse
-import os
 import pathlib
 import sys
 
@@ -21,7 +20,8 @@ import numpy as np
 import facetrack
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from bench_moving_photos import WITHIN, moving_clip, nme, photo_path, read_pts  # noqa: E402
+from bench_moving_photos import (  # noqa: E402
+    WITHIN, add_photo_arguments, load_photos, moving_clip, nme, photo_path, read_pts)
 
 
 def without_the_face(frame, landmarks):
@@ -35,17 +35,10 @@ def without_the_face(frame, landmarks):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--data", default=os.environ.get("FACETRACK_DATA", "../shared"), help="the shared data root")
-    parser.add_argument("--list", default="data/300w-train-dev.txt", help="photo names, relative to --data")
-    parser.add_argument("--images", default="data/300w-train", help="the photos' folder, relative to --data")
-    parser.add_argument("--count", type=int, default=200, help="clips (the list's first photos)")
-    parser.add_argument("--model", default=None, help="model file (default: the shipped one)")
+    add_photo_arguments(parser, count=200)
     args = parser.parse_args()
 
-    data = pathlib.Path(args.data)
-    root = data / args.images
-    names = [line.strip() for line in (data / args.list).read_text().splitlines() if line.strip()][:args.count]
-    model = facetrack.FaceModel.load(args.model) if args.model else facetrack.FaceModel.load()
+    root, names, model = load_photos(args)
     options = facetrack.TrackerOptions()
     options.min_confidence = 0.0
     face_confidence, face_error, empty_confidence = [], [], []

@@ -146,7 +146,7 @@ struct Measurement {
 
 Measurement measure(const FaceModel& model, const std::vector<Face>& faces, const FitOptions& fit_options,
                     const RunSettings& run) {
-  const Fitter fitter(model.shape, model.patches, &model.texture, &model.texture_regressor, fit_options);
+  const Fitter fitter(model.shape, model.still_image_patches(), &model.texture, &model.texture_regressor, fit_options);
   Measurement m;
   for (const Face& face : faces) {
     const LabelledImage& item = *face.item;
@@ -165,7 +165,7 @@ Measurement measure(const FaceModel& model, const std::vector<Face>& faces, cons
     std::optional<Fitter> own_fitter;
     if (run.oracle_template) {
       own_texture = own_texture_template(model, item);
-      own_fitter.emplace(model.shape, model.patches, &*own_texture, fit_options);
+      own_fitter.emplace(model.shape, model.still_image_patches(), &*own_texture, fit_options);
     }
     const Fitter& face_fitter = own_fitter ? *own_fitter : fitter;
     FitResult best;

@@ -141,6 +141,10 @@ void bind_face_model(py::module_& m) {
           "has_profile_views", [](const FaceModel& model) { return !model.profiles.empty(); },
           "Whether the model has patch experts for turned heads.")
       .def_property_readonly(
+          "has_still_image_patches", [](const FaceModel& model) { return !model.still_patches.empty(); },
+          "Whether the model has patch experts of its own for still images and the tracker's detection fits "
+          "(more feature channels; else the tracker's serve there too).")
+      .def_property_readonly(
           "head_pose", [](const FaceModel& model) { return model.head_pose; },
           "The model's mean 3D head (HeadPoseEstimator; empty in models trained before it).");
 }

@@ -33,6 +33,11 @@ FaceModel FaceModel::read(const ModelFile& file) {
       if (view->num_landmarks() != model.shape.num_points())
         throw Error(path + ": corrupt model (a profile view and the shape model disagree on the landmarks)");
   }
+  if (file.has(kStillPatchesTag)) {
+    model.still_patches = PatchExperts::read(file, kStillPatchesTag);
+    if (model.still_patches.num_landmarks() != model.shape.num_points())
+      throw Error(path + ": corrupt model (the still-image patch experts and the shape model disagree on the landmarks)");
+  }
   if (file.has(StartRegressor::kSectionTag)) {
     model.start_regressor = StartRegressor::read(file);
     if (model.start_regressor.num_points() != model.shape.num_points() ||
@@ -67,6 +72,7 @@ void FaceModel::save(const fs::path& path) const {
   if (!texture.empty()) texture.write(file);
   if (!texture_regressor.empty()) texture_regressor.write(file);
   patches.write(file);
+  if (!still_patches.empty()) still_patches.write(file, kStillPatchesTag);
   if (!profiles.empty()) {
     profiles.positive_yaw.write(file, ProfileViews::kPositiveYawTag);
     profiles.negative_yaw.write(file, ProfileViews::kNegativeYawTag);

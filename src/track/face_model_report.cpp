@@ -75,12 +75,13 @@ std::string texture_regressor_line(const TextureRegressor& regressor, const Face
               regressor.num_features(), features.c_str(), regressor.num_points(), regressor.training_fits());
 }
 
-std::string patch_line(const PatchExperts& patches) {
-  if (patches.empty()) return line("patch experts: none");
+// `what`: "patch experts" or "still-image patch experts".
+std::string patch_line(const PatchExperts& patches, const char* what) {
+  if (patches.empty()) return line("%s: none", what);
   std::string scales;
   for (int s = 0; s < patches.num_scales(); ++s) scales += format(" %g", patches.scale(s).frame.inter_ocular);
-  return line("patch experts: %d landmarks x %d scales (IOD%s px), %d x %d patches, %d feature channel%s",
-              patches.num_landmarks(), patches.num_scales(), scales.c_str(), patches.patch_size(), patches.patch_size(),
+  return line("%s: %d landmarks x %d scales (IOD%s px), %d x %d patches, %d feature channel%s",
+              what, patches.num_landmarks(), patches.num_scales(), scales.c_str(), patches.patch_size(), patches.patch_size(),
               patches.num_channels(), patches.num_channels() == 1 ? "" : "s");
 }
 
@@ -152,7 +153,8 @@ std::string face_model_report(const FaceModel& model, const FaceModelTrainingSum
   text += shape_line(model.shape, training);
   text += texture_line(model.texture);
   text += texture_regressor_line(model.texture_regressor, training);
-  text += patch_line(model.patches);
+  text += patch_line(model.patches, "patch experts");
+  text += patch_line(model.still_patches, "still-image patch experts");
   text += profile_line(model.profiles, training);
   text += start_line(model.start_regressor, training);
   text += refiner_line(model.refiner, training);

@@ -24,7 +24,16 @@ std::function<void(int, int)> stage_progress(const TrainingProgress& progress, c
   };
 }
 
-// Stages 1-3: the shape model, the texture model and the frontal patch experts.
+// The still-image experts' options: the tracker's with their own channels; nullopt for none.
+std::optional<PatchTrainingOptions> still_patch_options(const FaceModelTrainingOptions& options) {
+  if (options.still_patch_channels == 0 || options.still_patch_channels == options.patches.channels) return {};
+  PatchTrainingOptions still = options.patches;
+  still.channels = options.still_patch_channels;
+  return still;
+}
+
+// Stages 1-3: the shape model, the texture model and the frontal patch experts (the tracker's
+// and the still-image ones).
 void train_frontal_models(const Dataset& dataset, const FaceModelTrainingOptions& options,
                           const TrainingProgress& progress, FaceModel& model) {
   const auto shape_progress = stage_progress(progress, "shape model");
@@ -37,6 +46,12 @@ void train_frontal_models(const Dataset& dataset, const FaceModelTrainingOptions
   model.texture = train_texture_model(dataset.items, model.shape, options.texture,
                                       stage_progress(progress, "texture model: sampling images"));
   model.patches = train_patch_experts(dataset.items, model.shape, options.patches, progress);
+  if (const auto still = still_patch_options(options)) {
+    const TrainingProgress still_progress = [&progress](const std::string& what, int done, int total) {
+      if (progress) progress("still-image " + what, done, total);
+    };
+    model.still_patches = train_patch_experts(dataset.items, model.shape, *still, still_progress);
+  }
 }
 
 bool has_mean_head_points(const Dataset& dataset) {
@@ -52,8 +67,9 @@ void train_views(const Dataset& dataset, const FaceModelTrainingOptions& options
   summary.profile_faces = model.profiles.training_faces;
 }
 
-// Stage 5: the texture regressor, from the CLM's fits with the model's patch experts. A base
-// model's regressor is replaced too: it belongs to the fits of the patch experts.
+// Stage 5: the texture regressor, from the CLM's fits with the model's still-image patch experts
+// (it serves the still-image fit; the tracker takes the project-out step). A base model's
+// regressor is replaced too: it belongs to the fits of the patch experts.
 void train_regressor(const Dataset& dataset, const FaceModelTrainingOptions& options, const TrainingProgress& progress,
                      FaceModel& model, FaceModelTrainingSummary& summary) {
   model.texture_regressor = {};
@@ -65,7 +81,7 @@ void train_regressor(const Dataset& dataset, const FaceModelTrainingOptions& opt
     return;
   }
   model.texture_regressor = train_texture_regressor(
-      dataset.items, model.shape, model.patches, options.texture_regressor, &summary.texture_regressor,
+      dataset.items, model.shape, model.still_image_patches(), options.texture_regressor, &summary.texture_regressor,
       stage_progress(progress, "texture regressor: CLM fits of the training faces"));
 }
 
@@ -163,6 +179,8 @@ void FaceModelTrainingOptions::validate() const {
   shape.validate();
   texture.validate();
   patches.validate();
+  if (!(still_patch_channels == 0 || valid_patch_channels(still_patch_channels)))
+    throw Error("face model training: still_patch_channels must be 0 (none), 1, 2, 4, 5 or 6");
   profile_views.validate();
   texture_regressor.validate();
   detector.validate();

@@ -103,6 +103,7 @@ class Images(unittest.TestCase):
     def test_the_shipped_model(self):
         self.assertEqual(self.model.num_landmarks, 68)
         self.assertTrue(self.model.has_profile_views)
+        self.assertTrue(self.model.has_still_image_patches)
         self.assertFalse(self.model.head_pose.empty)
         self.assertTrue(pathlib.Path(facetrack.FaceModel.default_path()).is_file())
 

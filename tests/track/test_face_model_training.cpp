@@ -133,6 +133,14 @@ TEST_CASE("face model training: every stage, in order, from blob faces and the f
   CHECK(model.shape.training_shapes() == 30);  // without mirrors
   CHECK(model.texture.num_modes() > 0);
   CHECK(model.patches.num_scales() == 2);
+  CHECK(model.patches.num_channels() == 2);
+  // The still-image experts: the same landmarks, scales and patches, with the orientation
+  // channels; the still-image fit takes them.
+  REQUIRE_FALSE(model.still_patches.empty());
+  CHECK(model.still_patches.num_channels() == 6);
+  CHECK(model.still_patches.num_scales() == 2);
+  CHECK(model.still_patches.patch_size() == model.patches.patch_size());
+  CHECK(&model.still_image_patches() == &model.still_patches);
   // Profile views on the faces turned beyond 25 degrees (about 3 in 8 of them).
   CHECK(summary.profile_faces >= 5);
   REQUIRE_FALSE(model.profiles.empty());
@@ -154,6 +162,9 @@ TEST_CASE("face model training: every stage, in order, from blob faces and the f
   const FaceModel back = FaceModel::load(dir / "m.ftm");
   CHECK(back.head_pose.mean_head() == model.head_pose.mean_head());
   CHECK_FALSE(back.profiles.empty());
+  REQUIRE(back.still_patches.num_channels() == 6);
+  CHECK(cv::norm(back.still_patches.scale(1).experts[30].weights[5], model.still_patches.scale(1).experts[30].weights[5],
+                 cv::NORM_INF) == 0.0);
 }
 
 TEST_CASE("face model training: the same data and options give the same bytes") {
@@ -169,7 +180,9 @@ TEST_CASE("face model training: the report says what each part is and what train
   INFO(report);
   CHECK_THAT(report, Catch::StartsWith("training images: 30 used, 0 skipped\nshape model: 68 points, "));
   CHECK_THAT(report, Catch::Contains("texture regressor: 30 training fits, on intensities + gradient histograms"));
-  CHECK_THAT(report, Catch::Contains("patch experts: 68 landmarks x 2 scales (IOD 25 40 px), 11 x 11 patches"));
+  CHECK_THAT(report, Catch::Contains("\npatch experts: 68 landmarks x 2 scales (IOD 25 40 px), 11 x 11 patches, 2 feature "
+                                     "channels\nstill-image patch experts: 68 landmarks x 2 scales (IOD 25 40 px), 11 x "
+                                     "11 patches, 6 feature channels\n"));
   CHECK_THAT(report, Catch::Contains("profile views: yaw beyond +-25 degrees, " +
                                      std::to_string(t.training.summary.profile_faces) + " faces per view"));
   CHECK_THAT(report, Catch::Contains("start regressor: 1 global and 0 local stages, 2 shape modes\n"));
@@ -229,6 +242,18 @@ TEST_CASE("face model training: what is left out, and why") {
     CHECK_THAT(other.report(), Catch::Contains("profile views: not trained\n") &&
                                    Catch::Contains("texture regressor: none\n") &&
                                    Catch::Contains("start regressor: none\n"));
+  }
+  SECTION("no still-image experts when asked for none: still images take the tracker's") {
+    FaceModelTrainingOptions options = t.options;
+    options.still_patch_channels = 0;
+    options.train_profile_views = false;
+    options.train_texture_regressor = false;
+    const FaceModelTraining plain = train_face_model(t.dataset, options);
+    CHECK(plain.model.still_patches.empty());
+    CHECK(&plain.model.still_image_patches() == &plain.model.patches);
+    CHECK_THAT(plain.report(), Catch::Contains("still-image patch experts: none\n"));
+    options.still_patch_channels = 3;
+    CHECK_THROWS_WITH(train_face_model(t.dataset, options), Catch::Contains("still_patch_channels must be 0"));
   }
   SECTION("too few faces for a texture regressor, too few turned ones for profile views") {
     Dataset few = turned_blob_faces(12, 6);

@@ -25,7 +25,16 @@ struct FaceModel {
   // What the texture says about the landmarks (sections TXRF and TXRG, with its own texture
   // frame): may be empty.
   TextureRegressor texture_regressor;
+  // The patch experts of the tracker's fits (section PTCH), and of still images when the model
+  // has no still-image experts.
   PatchExperts patches;
+  // Patch experts for the still-image fit alone (section PTST): the same landmarks and scales
+  // with more feature channels (gradient orientations), which fit unseen photos better but cost
+  // twice as much per response map and make the tracker less steady (docs/results.md, "The
+  // patch experts: augmented training faces and orientation channels"). May be empty (older
+  // models, or ft-train --still-patch-channels 0).
+  PatchExperts still_patches;
+  static constexpr SectionTag kStillPatchesTag = make_tag("PTST");
   FaceInitialiser initialiser;
   ProfileViews profiles;           // may be empty (sections PTVP and PTVN, both or neither)
   StartRegressor start_regressor;  // may be empty (section SREG): the box placement alone
@@ -36,6 +45,10 @@ struct FaceModel {
   // The mean 3D head that gives a fit its head pose, and so the profile views their yaw (section
   // HEAD): empty in models trained before it, which then need a 3D landmark file for a pose.
   HeadPoseEstimator head_pose;
+
+  // The patch experts of a still-image fit (ImageAligner, and the fits the texture regressor and
+  // the landmark refiner learn from): still_patches when the model has them, else patches.
+  const PatchExperts& still_image_patches() const { return still_patches.empty() ? patches : still_patches; }
 
   // The texture model and regressor as a Fitter takes them: null when the model has none.
   const TextureModel* texture_or_null() const { return texture.empty() ? nullptr : &texture; }

@@ -5,9 +5,10 @@
 //
 // The stages, in their order (each section of docs/model-format.md):
 //   1. the shape model (SHAP) from the labelled shapes;
-//   2. the texture model (TEXR) and 3. the patch experts (PTCH) from the images and that model;
+//   2. the texture model (TEXR) and 3. the patch experts (PTCH) from the images and that model,
+//      and again with more feature channels for still images (PTST);
 //   4. the profile views (PTVP, PTVN) on the faces the mean 3D head finds turned;
-//   5. the texture regressor (TXRF, TXRG) from the CLM's fits with those patch experts;
+//   5. the texture regressor (TXRF, TXRG) from the CLM's fits with the still-image experts;
 //   6. the detector-box initialiser (INIT) from the detector run over the images;
 //   7. the start regressor (SREG) from the detector's starts;
 //   8. the landmark refiner (LREF) from the still-image fits of the training faces.
@@ -46,6 +47,13 @@ struct FaceModelTrainingOptions {
   FaceDetectorOptions detector;
   StartRegressorOptions start_regressor;
   LandmarkRefinerTrainingOptions landmark_refiner;
+
+  // The still-image patch experts (FaceModel::still_patches): the patch experts trained again
+  // with this many feature channels (patches' other options), for the still-image fit alone. 6
+  // (grey, gradient magnitude, 4 orientation bins): on the dev split 3.92% -> 3.8x% mean NME,
+  // while the tracker keeps the two-channel experts, twice as fast and steadier on video
+  // (docs/results.md). 0, or patches.channels: none, still images use the tracker's experts.
+  int still_patch_channels = 6;
 
   // The stages that may be left out: without the profile views the fitter has the frontal patch
   // experts only; without the texture regressor clm+aam takes the paper's project-out step;

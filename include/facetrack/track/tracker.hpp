@@ -19,7 +19,10 @@ namespace facetrack {
 
 struct TrackerOptions {
   // The fit after a detection, from the start regressor's estimate (FitOptions' defaults but
-  // for the texture). Both fits use the eye and lip texture (clm+aam), which on video lowers the
+  // for the texture), with the model's still-image patch experts (FaceModel::still_image_patches):
+  // it starts from a box as a still-image fit does, and a clip then follows the face it found
+  // (on the moving-photo clips of unseen faces 89.9% -> 93.4% of frames within 8%; docs/results.md).
+  // The frame-to-frame fits keep the tracker's experts, which cost half and jitter less. Both fits use the eye and lip texture (clm+aam), which on video lowers the
   // jitter and lets the eyelids follow blinks, with the paper's texture weight w = 0.6 (the
   // still-image default is 0.4) and the paper's project-out step: the learned step, best on
   // still images, follows a video's lids and lips less (docs/results.md, "Video tracking" and

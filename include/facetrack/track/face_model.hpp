@@ -28,7 +28,8 @@ struct FaceModel {
   // The patch experts of the tracker's fits (section PTCH), and of still images when the model
   // has no still-image experts.
   PatchExperts patches;
-  // Patch experts for the still-image fit alone (section PTST): the same landmarks and scales
+  // Patch experts for still-image fits (section PTST: ImageAligner, and the tracker's fit after a
+  // detection, which starts from a box as a still image's does): the same landmarks and scales
   // with more feature channels (gradient orientations), which fit unseen photos better but cost
   // twice as much per response map and make the tracker less steady (docs/results.md, "The
   // patch experts: augmented training faces and orientation channels"). May be empty (older

@@ -49,10 +49,11 @@ struct FaceModelTrainingOptions {
   LandmarkRefinerTrainingOptions landmark_refiner;
 
   // The still-image patch experts (FaceModel::still_patches): the patch experts trained again
-  // with this many feature channels (patches' other options), for the still-image fit alone. 6
-  // (grey, gradient magnitude, 4 orientation bins): on the dev split 3.92% -> 3.8x% mean NME,
-  // while the tracker keeps the two-channel experts, twice as fast and steadier on video
-  // (docs/results.md). 0, or patches.channels: none, still images use the tracker's experts.
+  // with this many feature channels (patches' other options), for the still-image fit and the
+  // tracker's fits after a detection. 6 (grey, gradient magnitude, 4 orientation bins): on the
+  // dev split 3.92% -> 3.81% mean NME (the fit-split model), while the tracker's frame-to-frame
+  // fits keep the two-channel experts, twice as fast and steadier on video (docs/results.md).
+  // 0, or patches.channels: none, still images use the tracker's experts.
   int still_patch_channels = 6;
 
   // The stages that may be left out: without the profile views the fitter has the frontal patch

@@ -7,6 +7,7 @@
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/evaluation.hpp"
 #include "facetrack/track/image_aligner.hpp"
+#include "facetrack/track/tracker.hpp"
 #include "track_photo.hpp"
 
 using namespace facetrack;
@@ -71,4 +72,33 @@ TEST_CASE("image aligner: the profile refit's yaw is checked") {
   CHECK_THROWS_AS(options.validate(), Error);
   options.min_yaw_degrees = 25.0;
   CHECK_NOTHROW(options.validate());
+}
+
+TEST_CASE("image aligner and tracker: a detection's fit takes the still-image experts",
+          "[shared]") {
+  const auto photo = frontal_photo();
+  if (!photo) return;
+  const FaceModel& model = shipped_model();
+  REQUIRE_FALSE(model.still_patches.empty());
+  CHECK(model.still_patches.num_channels() > model.patches.num_channels());
+  FaceModel without = model;  // the same model, its still images fitted with the tracker's experts
+  without.still_patches = PatchExperts();
+  REQUIRE(&without.still_image_patches() == &without.patches);
+
+  ImageAligner aligner(model), plain_aligner(without);
+  const ImageAlignment with_still = aligner.align(photo->gray);
+  const ImageAlignment with_plain = plain_aligner.align(photo->gray);
+  REQUIRE(with_still.found);
+  REQUIRE(with_plain.found);
+  CHECK(with_still.fit.shape != with_plain.fit.shape);
+  CHECK(inter_ocular_nme(with_still.fit.shape, photo->truth) < 0.06);
+  CHECK(inter_ocular_nme(with_plain.fit.shape, photo->truth) < 0.06);
+
+  // The tracker's first frame is a detection's fit: it too differs with the still-image experts.
+  Tracker tracker(model), plain_tracker(without);
+  const TrackedFrame first = tracker.track(photo->gray);
+  const TrackedFrame plain_first = plain_tracker.track(photo->gray);
+  REQUIRE(first.status == TrackStatus::Redetected);
+  REQUIRE(plain_first.status == TrackStatus::Redetected);
+  CHECK(first.shape != plain_first.shape);
 }

@@ -20,8 +20,9 @@ void bind_model_options(const Bind& bind, FaceModelTrainingOptions& o) {
        "Patch expert features: 1 = grey levels, 2 = grey + gradient magnitude, 4-6 = those + 2-4 gradient orientation "
        "bins");
   bind("--still-patch-channels", o.still_patch_channels,
-       "Patch experts for still images alone, trained again with this many feature channels (the tracker keeps "
-       "--patch-channels'); 0 or the same as --patch-channels: none");
+       "Patch experts for still images and the tracker's fits after a detection, trained again with this many "
+       "feature channels (the tracker's frame-to-frame fits keep --patch-channels'); 0 or the same as "
+       "--patch-channels: none");
   bind("--scale-jitter", o.patches.scale_jitter, "Patch expert training faces rescaled by up to this fraction");
   bind("--rotation-jitter", o.patches.rotation_jitter, "Patch expert training faces rotated by up to this (radians)");
   bind("--svm-cost", o.patches.svm_cost, "Linear SVM cost C of the patch experts");

@@ -36,7 +36,8 @@ FaceModel FaceModel::read(const ModelFile& file) {
   if (file.has(kStillPatchesTag)) {
     model.still_patches = PatchExperts::read(file, kStillPatchesTag);
     if (model.still_patches.num_landmarks() != model.shape.num_points())
-      throw Error(path + ": corrupt model (the still-image patch experts and the shape model disagree on the landmarks)");
+      throw Error(path +
+                  ": corrupt model (the still-image patch experts and the shape model disagree on the landmarks)");
   }
   if (file.has(StartRegressor::kSectionTag)) {
     model.start_regressor = StartRegressor::read(file);

@@ -80,8 +80,8 @@ std::string patch_line(const PatchExperts& patches, const char* what) {
   if (patches.empty()) return line("%s: none", what);
   std::string scales;
   for (int s = 0; s < patches.num_scales(); ++s) scales += format(" %g", patches.scale(s).frame.inter_ocular);
-  return line("%s: %d landmarks x %d scales (IOD%s px), %d x %d patches, %d feature channel%s",
-              what, patches.num_landmarks(), patches.num_scales(), scales.c_str(), patches.patch_size(), patches.patch_size(),
+  return line("%s: %d landmarks x %d scales (IOD%s px), %d x %d patches, %d feature channel%s", what,
+              patches.num_landmarks(), patches.num_scales(), scales.c_str(), patches.patch_size(), patches.patch_size(),
               patches.num_channels(), patches.num_channels() == 1 ? "" : "s");
 }
 

@@ -12,7 +12,8 @@ void ProfileRefitOptions::validate() const {
 ImageAligner::ImageAligner(const FaceModel& model, FitOptions fit_options, FaceDetectorOptions detector_options,
                            ProfileRefitOptions profile_refit, RefinementOptions refinement)
     : model_(model),
-      fitter_(model.shape, model.still_image_patches(), model.texture_or_null(), model.texture_regressor_or_null(), fit_options),
+      fitter_(model.shape, model.still_image_patches(), model.texture_or_null(), model.texture_regressor_or_null(),
+              fit_options),
       detector_(std::move(detector_options)),
       profile_refit_(std::move(profile_refit)) {
   profile_refit_.validate();

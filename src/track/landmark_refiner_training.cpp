@@ -453,8 +453,8 @@ std::vector<RefinerTrainingFace> refiner_training_fits(const std::vector<Labelle
                                                        const LandmarkRefinerTrainingOptions& options,
                                                        const std::function<void(int, int)>& progress) {
   options.validate();
-  const Fitter fitter(model.shape, model.still_image_patches(), model.texture_or_null(), model.texture_regressor_or_null(),
-                      options.fit);
+  const Fitter fitter(model.shape, model.still_image_patches(), model.texture_or_null(),
+                      model.texture_regressor_or_null(), options.fit);
   const int copies = options.add_mirrored ? 2 : 1;
   const int total = static_cast<int>(images.size());
   std::vector<RefinerTrainingFace> faces(images.size() * copies);

@@ -53,8 +53,8 @@ Tracker::Tracker(const FaceModel& model, TrackerOptions options, HeadPoseEstimat
   // The texture model is given when there is one; the fit options say whether it is used.
   const TextureModel* texture = model_->texture_or_null();
   const TextureRegressor* regressor = model_->texture_regressor_or_null();
-  detection_fitter_ =
-      std::make_unique<Fitter>(model_->shape, model_->still_image_patches(), texture, regressor, options_.detection_fit);
+  detection_fitter_ = std::make_unique<Fitter>(model_->shape, model_->still_image_patches(), texture, regressor,
+                                               options_.detection_fit);
   tracking_fitter_ =
       std::make_unique<Fitter>(model_->shape, model_->patches, texture, regressor, options_.tracking_fit);
   detector_ = std::make_unique<FaceDetector>(options_.detector);

@@ -163,8 +163,8 @@ TEST_CASE("face model training: every stage, in order, from blob faces and the f
   CHECK(back.head_pose.mean_head() == model.head_pose.mean_head());
   CHECK_FALSE(back.profiles.empty());
   REQUIRE(back.still_patches.num_channels() == 6);
-  CHECK(cv::norm(back.still_patches.scale(1).experts[30].weights[5], model.still_patches.scale(1).experts[30].weights[5],
-                 cv::NORM_INF) == 0.0);
+  CHECK(cv::norm(back.still_patches.scale(1).experts[30].weights[5],
+                 model.still_patches.scale(1).experts[30].weights[5], cv::NORM_INF) == 0.0);
 }
 
 TEST_CASE("face model training: the same data and options give the same bytes") {
@@ -180,9 +180,10 @@ TEST_CASE("face model training: the report says what each part is and what train
   INFO(report);
   CHECK_THAT(report, Catch::StartsWith("training images: 30 used, 0 skipped\nshape model: 68 points, "));
   CHECK_THAT(report, Catch::Contains("texture regressor: 30 training fits, on intensities + gradient histograms"));
-  CHECK_THAT(report, Catch::Contains("\npatch experts: 68 landmarks x 2 scales (IOD 25 40 px), 11 x 11 patches, 2 feature "
-                                     "channels\nstill-image patch experts: 68 landmarks x 2 scales (IOD 25 40 px), 11 x "
-                                     "11 patches, 6 feature channels\n"));
+  CHECK_THAT(report,
+             Catch::Contains("\npatch experts: 68 landmarks x 2 scales (IOD 25 40 px), 11 x 11 patches, 2 feature "
+                             "channels\nstill-image patch experts: 68 landmarks x 2 scales (IOD 25 40 px), 11 x "
+                             "11 patches, 6 feature channels\n"));
   CHECK_THAT(report, Catch::Contains("profile views: yaw beyond +-25 degrees, " +
                                      std::to_string(t.training.summary.profile_faces) + " faces per view"));
   CHECK_THAT(report, Catch::Contains("start regressor: 1 global and 0 local stages, 2 shape modes\n"));

@@ -74,8 +74,7 @@ TEST_CASE("image aligner: the profile refit's yaw is checked") {
   CHECK_NOTHROW(options.validate());
 }
 
-TEST_CASE("image aligner and tracker: a detection's fit takes the still-image experts",
-          "[shared]") {
+TEST_CASE("image aligner and tracker: a detection's fit takes the still-image experts", "[shared]") {
   const auto photo = frontal_photo();
   if (!photo) return;
   const FaceModel& model = shipped_model();

@@ -47,8 +47,9 @@ struct FaceModel {
   // HEAD): empty in models trained before it, which then need a 3D landmark file for a pose.
   HeadPoseEstimator head_pose;
 
-  // The patch experts of a still-image fit (ImageAligner, and the fits the texture regressor and
-  // the landmark refiner learn from): still_patches when the model has them, else patches.
+  // The patch experts of a fit from a detection (ImageAligner, the tracker's fit after a
+  // detection, and the fits the texture regressor and the landmark refiner learn from):
+  // still_patches when the model has them, else patches.
   const PatchExperts& still_image_patches() const { return still_patches.empty() ? patches : still_patches; }
 
   // The texture model and regressor as a Fitter takes them: null when the model has none.

@@ -21,12 +21,15 @@ struct TrackerOptions {
   // The fit after a detection, from the start regressor's estimate (FitOptions' defaults but
   // for the texture), with the model's still-image patch experts (FaceModel::still_image_patches):
   // it starts from a box as a still-image fit does, and a clip then follows the face it found
-  // (on the moving-photo clips of unseen faces 89.9% -> 93.4% of frames within 8%; docs/results.md).
-  // The frame-to-frame fits keep the tracker's experts, which cost half and jitter less. Both fits use the eye and lip texture (clm+aam), which on video lowers the
-  // jitter and lets the eyelids follow blinks, with the paper's texture weight w = 0.6 (the
-  // still-image default is 0.4) and the paper's project-out step: the learned step, best on
-  // still images, follows a video's lids and lips less (docs/results.md, "Video tracking" and
-  // "The learned texture step").
+  // (moving-photo clips of unseen faces: 91.7% -> 92.2% of frames within 8%, docs/results.md).
+  // The frame-to-frame fits keep the tracker's experts, which cost half and jitter less.
+  // Both fits use the eye and lip texture (clm+aam), which on video lowers the jitter and lets
+  // the eyelids follow blinks, with the paper's texture weight w = 0.6 (the still-image default
+  // is 0.4) and the paper's project-out step: the learned step, best on still images, follows a
+  // video's lids and lips less (docs/results.md, "Video tracking" and "The learned texture
+  // step"). On the moving-photo clips of unseen faces a lighter texture fits better (94.4% of
+  // frames within 8% at w = 0.3 in the frame-to-frame fits) but follows fewer blinks and jitters
+  // more on the demo video (docs/results.md, "Still-image patch experts").
   FitOptions detection_fit = [] {
     FitOptions o;
     o.method = FitMethod::ClmAam;
@@ -111,10 +114,10 @@ FrameResult to_frame_result(const TrackedFrame& tracked, int frame, double times
 
 struct TrackerStatistics {
   int frames = 0;
-  int tracked = 0;         // frames with a face (Tracked or Redetected)
-  int redetections = 0;    // detector successes after the first
+  int tracked = 0;             // frames with a face (Tracked or Redetected)
+  int redetections = 0;        // detector successes after the first
   int local_redetections = 0;  // of those, found near the lost face (TrackerOptions::local_redetection)
-  int profile_frames = 0;  // frames fitted with a profile view
+  int profile_frames = 0;      // frames fitted with a profile view
   int detector_runs = 0;
 };
 

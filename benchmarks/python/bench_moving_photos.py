@@ -11,7 +11,13 @@ within 8%); here on our dev split, or on any list of labelled photos.
 
     PYTHONPATH=build/python python3 benchmarks/python/bench_moving_photos.py \\
         [--data ../shared] [--list data/300w-train-dev.txt] [--count 60] [--frames 60] \\
-        [--model models/face68.ftm] [--min-confidence C] [--tracking-rigid-iterations N]
+        [--model models/face68.ftm] [--cuts] [--min-confidence C] [--own-texture-weight B]
+        [--own-texture-update A] [--tracking-rigid-iterations N] [--tracking-texture-weight W]
+        [--tracking-texture-modes M]
+
+With --cuts one tracker plays all the clips one after another, with hard cuts between them (the
+held-out video of issue 18 cuts between photos): a cut must not leave the tracker on the last
+face's fit or template.
 
 Prints one line: clips, frames, frames without a face, the share within 8%, the mean and median
 NME of the tracked frames.
@@ -45,13 +51,13 @@ def photo_path(root, name):
     raise SystemExit(f"bench_moving_photos: {root / name}: no .jpg or .png beside the .pts")
 
 
-def moving_clip(image, truth, frames, seed):
-    """(frame, moved truth) for each frame of the photo's clip."""
+def moving_clip(image, truth, frames, seed, max_roll=10.0):
+    """(frame, moved truth) for each frame of the photo's clip (roll up to max_roll degrees)."""
     rng = np.random.default_rng(seed)
     height, width = image.shape[:2]
     centre = truth.mean(axis=0)
     shift = rng.uniform(5.0, 15.0, 2)
-    roll = rng.uniform(3.0, 10.0)
+    roll = rng.uniform(3.0, max(3.0, max_roll))
     scale = rng.uniform(0.03, 0.1)
     phase = rng.uniform(0.0, 2.0 * math.pi, 4)
     for t in range(frames):
@@ -83,6 +89,20 @@ def load_photos(args):
     return data / args.images, names, model
 
 
+def tracker_options(args):
+    """The library's TrackerOptions with the options given on the command line."""
+    options = facetrack.TrackerOptions()
+    for name in ("min_confidence", "own_texture_weight", "own_texture_update"):
+        if getattr(args, name) is not None:
+            setattr(options, name, getattr(args, name))
+    fit = options.tracking_fit
+    for name in ("rigid_iterations", "texture_weight", "texture_modes"):
+        if getattr(args, "tracking_" + name) is not None:
+            setattr(fit, name, getattr(args, "tracking_" + name))
+    options.tracking_fit = fit
+    return options
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     add_photo_arguments(parser, count=60)
@@ -91,23 +111,31 @@ def main():
                         help="TrackerOptions.min_confidence (default: the library's)")
     parser.add_argument("--tracking-rigid-iterations", type=int, default=None,
                         help="pose-only steps of the tracking fit (default: the tracker's)")
+    parser.add_argument("--own-texture-weight", type=float, default=None,
+                        help="TrackerOptions.own_texture_weight (default: the library's)")
+    parser.add_argument("--tracking-texture-weight", type=float, default=None,
+                        help="the tracking fit's texture weight (default: the tracker's)")
+    parser.add_argument("--tracking-texture-modes", type=int, default=None,
+                        help="appearance modes projected out of the tracking fit's texture term (default: the tracker's)")
+    parser.add_argument("--own-texture-update", type=float, default=None,
+                        help="TrackerOptions.own_texture_update (default: the library's)")
+    parser.add_argument("--max-roll", type=float, default=10.0,
+                        help="the clips roll up to this many degrees (at least 3)")
+    parser.add_argument("--cuts", action="store_true",
+                        help="one tracker for all clips, played one after another with hard cuts between them")
     args = parser.parse_args()
 
     root, names, model = load_photos(args)
-    options = facetrack.TrackerOptions()
-    if args.min_confidence is not None:
-        options.min_confidence = args.min_confidence
-    if args.tracking_rigid_iterations is not None:
-        fit = options.tracking_fit
-        fit.rigid_iterations = args.tracking_rigid_iterations
-        options.tracking_fit = fit
+    options = tracker_options(args)
 
     errors = []
+    tracker = facetrack.Tracker(model, options)
     for index, name in enumerate(names):
         image = cv2.imread(str(photo_path(root, name)), cv2.IMREAD_GRAYSCALE)
         truth = read_pts(root / (name + ".pts"))
-        tracker = facetrack.Tracker(model, options)
-        for frame, moved in moving_clip(image, truth, args.frames, seed=index):
+        if not args.cuts:
+            tracker = facetrack.Tracker(model, options)
+        for frame, moved in moving_clip(image, truth, args.frames, seed=index, max_roll=args.max_roll):
             tracked = tracker.track(frame)
             errors.append(nme(np.asarray(tracked.landmarks), moved) if tracked.success else math.inf)
     errors = np.array(errors)

@@ -72,6 +72,13 @@ void bind_track_options(py::module_& m) {
       .field("motion_prediction", &TrackerOptions::motion_prediction,
              "Start each frame from the previous fit moved by the last frame's motion.")
       .field("profile_views", &TrackerOptions::profile_views, "Use the profile views for a turned head.")
+      .field("own_texture_weight", &TrackerOptions::own_texture_weight,
+             "The frame-to-frame fits' texture template this far, in [0, 1], from the model's mean towards the "
+             "face's own texture.")
+      .field("own_texture_update", &TrackerOptions::own_texture_update,
+             "Every own_texture_update_interval tracked frames, the own texture moved this far towards the frame's.")
+      .field("own_texture_update_interval", &TrackerOptions::own_texture_update_interval,
+             "Tracked frames between the own texture's updates.")
       .field("profile_enter_degrees", &TrackerOptions::profile_enter_degrees,
              "Use a profile view beyond this yaw (degrees).")
       .field("profile_leave_degrees", &TrackerOptions::profile_leave_degrees,
@@ -219,6 +226,8 @@ void bind_tracker(py::module_& m) {
       .def_readonly("status", &TrackedFrame::status, "TrackStatus.")
       .def_readonly("reason", &TrackedFrame::reason, "Why, in a few words ('low confidence 0.01', ...).")
       .def_readonly("confidence", &TrackedFrame::confidence, "The fit's confidence (ft-track's confidence column).")
+      .def_readonly("texture_cost", &TrackedFrame::texture_cost,
+                    "The fit's texture residual Q_aam at its last texture step (0 without the texture term).")
       .def_property_readonly(
           "landmarks", [](const TrackedFrame& t) { return landmarks_or_none(t.success(), t.shape); },
           "A (68, 2) float64 array of 0-based pixels, as ft-track's x_i, y_i columns; None when lost.")

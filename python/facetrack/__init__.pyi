@@ -145,6 +145,9 @@ class TrackerOptions:
     profile_views: bool
     profile_enter_degrees: float
     profile_leave_degrees: float
+    own_texture_weight: float
+    own_texture_update: float
+    own_texture_update_interval: int
     def __init__(self, **options: Any) -> None: ...
     def validate(self) -> None: ...
 
@@ -317,6 +320,8 @@ class TrackedFrame:
     def reason(self) -> str: ...
     @property
     def confidence(self) -> float: ...
+    @property
+    def texture_cost(self) -> float: ...
     @property
     def landmarks(self) -> Optional[_FloatArray]:
         """(68, 2) float64, 0-based pixels; None when lost."""

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <cmath>
 
+#include "facetrack/core/check.hpp"
 #include "facetrack/core/error.hpp"
 #include "response_targets.hpp"
 #include "texture_term.hpp"
@@ -98,6 +99,15 @@ Fitter::Fitter(const ShapeModel& shape_model, const PatchExperts& patch_experts,
       texture_term_ = std::make_shared<const detail::TextureTerm>(*texture_model, options_.texture_modes);
     }
   }
+}
+
+Fitter Fitter::with_texture_template(const Eigen::VectorXf& mean) const {
+  FACETRACK_CHECK(texture_term_ && descent_ == TextureDescent::ProjectOut);
+  if (mean.size() != texture_term_->num_pixels() || !mean.allFinite())
+    throw Error("fitter: a texture template needs one finite value per texture pixel");
+  Fitter copy = *this;
+  copy.texture_term_ = std::make_shared<const detail::TextureTerm>(texture_term_->with_mean(mean.cast<double>()));
+  return copy;
 }
 
 namespace {

@@ -5,6 +5,7 @@
 #include <map>
 #include <opencv2/imgproc.hpp>
 
+#include "facetrack/core/check.hpp"
 #include "facetrack/core/error.hpp"
 
 namespace facetrack::detail {
@@ -77,6 +78,13 @@ TextureTerm::TextureTerm(const TextureModel& model, int modes, const TextureRegr
     regressor_bias_ = regressor_->weights().row(features).transpose().cast<double>();
     target_weight_ = regressor_->residual_variance().cast<double>().cwiseInverse();
   }
+}
+
+TextureTerm TextureTerm::with_mean(Eigen::VectorXd mean) const {
+  FACETRACK_CHECK(mean.size() == num_pixels());
+  TextureTerm term = *this;
+  term.mean_ = std::move(mean);
+  return term;
 }
 
 void TextureTerm::index_landmark_pairs() {

@@ -61,6 +61,9 @@ class TextureTerm {
   int num_pixels() const { return static_cast<int>(vertices_.size()); }
   int num_modes() const { return static_cast<int>(basis_.cols()); }
 
+  // This term with `mean` as A0 (num_pixels() values): the same pixels, warp data and modes.
+  TextureTerm with_mean(Eigen::VectorXd mean) const;
+
   // The normalised texture t of `image` under `shape` (landmarks in the image's coordinates),
   // with the raw samples' deviation; `gradients` (optional) receives the image derivative at
   // every sample (N x 2).

@@ -14,6 +14,11 @@ void TrackerOptions::validate() const {
   if (redetect_interval < 1) throw Error("tracker: redetect_interval must be >= 1");
   if (!(profile_leave_degrees > 0.0 && profile_leave_degrees <= profile_enter_degrees && profile_enter_degrees < 90.0))
     throw Error("tracker: need 0 < profile_leave_degrees <= profile_enter_degrees < 90");
+  if (!(own_texture_weight >= 0.0 && own_texture_weight <= 1.0))
+    throw Error("tracker: own_texture_weight must be in [0, 1]");
+  if (!(own_texture_update >= 0.0 && own_texture_update <= 1.0))
+    throw Error("tracker: own_texture_update must be in [0, 1]");
+  if (own_texture_update_interval < 1) throw Error("tracker: own_texture_update_interval must be >= 1");
 }
 
 const char* to_string(TrackStatus status) {
@@ -55,16 +60,55 @@ Tracker::Tracker(const FaceModel& model, TrackerOptions options, HeadPoseEstimat
   const TextureRegressor* regressor = model_->texture_regressor_or_null();
   detection_fitter_ = std::make_unique<Fitter>(model_->shape, model_->still_image_patches(), texture, regressor,
                                                options_.detection_fit);
-  tracking_fitter_ =
-      std::make_unique<Fitter>(model_->shape, model_->patches, texture, regressor, options_.tracking_fit);
   detector_ = std::make_unique<FaceDetector>(options_.detector);
   if (options_.refinement.enabled && !model_->refiner.empty()) refiner_ = &model_->refiner;
+  tracking_fitter_ =
+      std::make_unique<Fitter>(model_->shape, model_->patches, texture, regressor, options_.tracking_fit);
   if (options_.profile_views && !model_->profiles.empty() && !head_pose_.empty()) {
     positive_yaw_fitter_ = std::make_unique<Fitter>(model_->shape, model_->profiles.positive_yaw, texture, regressor,
                                                     options_.tracking_fit);
     negative_yaw_fitter_ = std::make_unique<Fitter>(model_->shape, model_->profiles.negative_yaw, texture, regressor,
                                                     options_.tracking_fit);
   }
+  uses_own_texture_ = options_.own_texture_weight > 0.0 && texture &&
+                      tracking_fitter_->options().method == FitMethod::ClmAam &&
+                      tracking_fitter_->texture_descent() == TextureDescent::ProjectOut;
+}
+
+// This face's eye and lip texture at `fit`, sampled as the fitter samples it (in the finest
+// level's frame) and normalised as every texture is.
+Eigen::VectorXf Tracker::texture_at(const cv::Mat& gray, const FitResult& fit) const {
+  const ReferenceFrame& frame = model_->patches.scale(model_->patches.num_scales() - 1).frame;
+  const SimilarityTransform to_frame = frame.image_to_frame(fit.params.pose);
+  return model_->texture.sample(frame.warp(gray, to_frame), to_frame.apply(fit.shape));
+}
+
+// The tracking fits' template (TrackerOptions::own_texture_weight): after a detection, this
+// face's texture at the detection fit; every own_texture_update_interval tracked frames after
+// that, moved by own_texture_update towards the frame's. Then blended with the model's mean.
+void Tracker::update_texture_template(const cv::Mat& gray, const FitResult& fit, TrackStatus status) {
+  if (!uses_own_texture_) return;
+  if (status == TrackStatus::Redetected) {
+    own_texture_ = texture_at(gray, fit);
+    frames_since_template_update_ = 0;
+  } else {
+    if (own_texture_.size() == 0 || options_.own_texture_update <= 0.0 ||
+        ++frames_since_template_update_ < options_.own_texture_update_interval)
+      return;
+    frames_since_template_update_ = 0;
+    const auto a = static_cast<float>(options_.own_texture_update);
+    own_texture_ = (1.0f - a) * own_texture_ + a * texture_at(gray, fit);
+  }
+  const auto b = static_cast<float>(options_.own_texture_weight);
+  Eigen::VectorXf mean = (1.0f - b) * model_->texture.mean() + b * own_texture_;
+  normalise_texture(mean);
+  if (!mean.allFinite() || mean.isZero()) return;  // a featureless patch (a blank frame): keep the template
+  const auto with_template = [&mean](std::unique_ptr<Fitter>& fitter) {
+    if (fitter) fitter = std::make_unique<Fitter>(fitter->with_texture_template(mean));
+  };
+  with_template(tracking_fitter_);
+  with_template(positive_yaw_fitter_);
+  with_template(negative_yaw_fitter_);
 }
 
 const Fitter& Tracker::tracking_fitter(FaceView view) const {
@@ -82,6 +126,7 @@ void Tracker::reset() {
   view_ = FaceView::Frontal;
   has_velocity_ = false;
   frames_since_detection_attempt_ = 0;
+  own_texture_.resize(0);
 }
 
 TrackedFrame Tracker::accept(const cv::Mat& gray, const FitResult& fit, TrackStatus status, FaceView view) {
@@ -90,10 +135,12 @@ TrackedFrame Tracker::accept(const cv::Mat& gray, const FitResult& fit, TrackSta
   frame.view = view;
   if (view != FaceView::Frontal) ++statistics_.profile_frames;
   frame.confidence = fit.confidence;
+  frame.texture_cost = fit.texture_cost;
   frame.shape = refiner_ ? refiner_->refine(gray, fit.shape) : fit.shape;
   frame.params = fit.params;
   frame.reason = status == TrackStatus::Tracked ? "followed from the previous frame" : "found by the detector";
   if (!head_pose_.empty()) frame.head_pose = head_pose_.estimate(frame.shape);
+  update_texture_template(gray, fit, status);
   if (positive_yaw_fitter_)
     view_ = choose_view(frame.head_pose->rotation.y(), view_, options_.profile_enter_degrees,
                         options_.profile_leave_degrees);

@@ -175,8 +175,9 @@ TEST_CASE("ft-track --help shows what a user needs first, the fitting knobs afte
   for (const char* group : {"Still-image fit (advanced)", "Video fit after a detection (advanced)",
                             "Video fit from the previous frame (advanced)"})
     CHECK(at(group) >= first_group);
-  for (const char* knob : {"--windows", "--prior-weight", "--detection-texture-descent", "--tracking-iterations",
-                           "--min-confidence", "--rotated-search", "--no-hog-fallback", "--neutral-frame"})
+  for (const char* knob :
+       {"--windows", "--prior-weight", "--detection-texture-descent", "--tracking-iterations", "--min-confidence",
+        "--own-texture-weight", "--rotated-search", "--no-hog-fallback", "--neutral-frame"})
     CHECK(at(knob) > first_group);
 }
 

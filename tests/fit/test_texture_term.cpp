@@ -2,6 +2,7 @@
 
 #include <Eigen/Eigenvalues>
 #include <catch2/catch.hpp>
+#include <limits>
 #include <opencv2/imgproc.hpp>
 
 #include "facetrack/core/error.hpp"
@@ -206,6 +207,71 @@ TEST_CASE("the texture term alone refines a face rendered from the texture model
   CHECK(before > 2.0);
   CHECK(after < 0.4 * before);
   CHECK(result.texture_weight == 1.0);
+}
+
+// A face whose eyes and lips are not the model's mean: its own texture, painted as above, is
+// mostly a smooth random pattern (smooth, so that painting and sampling it again keep it) that
+// the appearance modes do not span.
+Eigen::VectorXf unusual_texture(const TextureModel& texture, unsigned seed) {
+  cv::RNG rng(seed);
+  Eigen::VectorXf noise(texture.num_pixels());
+  for (int j = 0; j < noise.size(); ++j) noise[j] = static_cast<float>(rng.gaussian(1.0));
+  cv::Mat smooth = texture.to_frame_image(noise);
+  cv::GaussianBlur(smooth, smooth, cv::Size(0, 0), 1.0);
+  Eigen::VectorXf pattern = texture.sample(smooth, texture.warp().reference());
+  const Eigen::MatrixXf& basis = texture.basis();
+  pattern -= basis * (basis.transpose() * pattern);
+  Eigen::VectorXf own = 0.3f * texture.mean() + pattern;
+  normalise_texture(own);
+  return own;
+}
+
+TEST_CASE("a face's own texture as the template: the texture term finds a face the model's mean does not describe") {
+  const auto& s = setup();
+  const LabelledImage& face = s.faces[2];
+  const Eigen::VectorXf own = unusual_texture(s.texture, 7);
+  cv::Mat painted = s.texture.warp().warp_back(s.texture.to_frame_image(own), face.shape, face.image.size());
+  cv::Mat image;
+  painted.convertTo(image, CV_8U, 40.0, 128.0);
+  cv::GaussianBlur(image, image, cv::Size(3, 3), 0.7);
+
+  FitOptions options;
+  options.windows = {9};
+  options.method = FitMethod::ClmAam;
+  options.texture_descent = TextureDescent::ProjectOut;
+  options.texture_weight = 1.0;  // texture and prior only
+  options.rigid_iterations = 5;
+  options.iterations = 10;
+  const Fitter generic(s.model, s.experts, &s.texture, options);
+  const Fitter with_own = generic.with_texture_template(own);
+  CHECK(with_own.options().texture_weight == 1.0);
+  CHECK(with_own.texture_descent() == TextureDescent::ProjectOut);
+
+  ShapeParameters start = perturbed(s.model, face.shape, 2.0, 1.03, 0.03);
+  start.params = 0.5 * s.model.project(face.shape).params;
+  const double before = points_error(s.model.instance(start.params, start.pose), face.shape, 36, 68);
+  const FitResult from_mean = generic.fit(image, start);
+  const FitResult from_own = with_own.fit(image, start);
+  const double mean_error = points_error(from_mean.shape, face.shape, 36, 68);
+  const double own_error = points_error(from_own.shape, face.shape, 36, 68);
+  INFO(before << " px -> " << mean_error << " px with the model's mean, " << own_error << " px with the own texture");
+  CHECK(before > 2.0);
+  CHECK(own_error < 0.4 * before);
+  CHECK(own_error < mean_error);
+  // The residual at the truth is (nearly) nothing against the face's own texture.
+  const detail::TextureImage texture_image = detail::make_texture_image(image);
+  const detail::TextureTerm term(s.texture, options.texture_modes);
+  const detail::TextureTerm own_term = term.with_mean(own.cast<double>());
+  INFO("cost at the truth: " << own_term.cost(texture_image, face.shape) << " against the own texture, "
+                             << term.cost(texture_image, face.shape) << " against the mean");
+  CHECK(own_term.cost(texture_image, face.shape) < 0.2 * term.cost(texture_image, face.shape));
+  CHECK(own_term.num_modes() == term.num_modes());
+
+  // A template of the wrong size or not finite is refused.
+  CHECK_THROWS_AS(generic.with_texture_template(Eigen::VectorXf::Zero(own.size() - 1)), Error);
+  Eigen::VectorXf not_finite = own;
+  not_finite[0] = std::numeric_limits<float>::quiet_NaN();
+  CHECK_THROWS_AS(generic.with_texture_template(not_finite), Error);
 }
 
 TEST_CASE("CLM + AAM recovers synthetic faces from perturbed starts") {

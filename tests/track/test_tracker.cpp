@@ -2,6 +2,7 @@
 // on a real photo moved a little every frame (a video whose truth is known).
 
 #include <catch2/catch.hpp>
+#include <cmath>
 
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/evaluation.hpp"
@@ -92,6 +93,17 @@ TEST_CASE("tracker: bad options and frames are errors, not a crash", "[shared]")
   options = {};
   options.profile_leave_degrees = 30.0;  // beyond the entering yaw
   CHECK_THROWS_AS(Tracker(model, options), Error);
+  for (const double weight : {-0.1, 1.5, std::nan("")}) {
+    options = {};
+    options.own_texture_weight = weight;
+    CHECK_THROWS_AS(Tracker(model, options), Error);
+    options = {};
+    options.own_texture_update = weight;
+    CHECK_THROWS_AS(Tracker(model, options), Error);
+  }
+  options = {};
+  options.own_texture_update_interval = 0;
+  CHECK_THROWS_AS(Tracker(model, options), Error);
   Tracker tracker(model);
   CHECK_THROWS_AS(tracker.track(cv::Mat()), Error);
   CHECK_THROWS_AS(tracker.track(cv::Mat(10, 10, CV_8UC3)), Error);
@@ -106,4 +118,31 @@ TEST_CASE("tracker: while lost it runs the detector every redetect_interval fram
   const cv::Mat blank(photo->gray.size(), CV_8U, cv::Scalar(128));
   for (int k = 0; k < 6; ++k) CHECK(tracker.track(blank).status == TrackStatus::Lost);
   CHECK(tracker.statistics().detector_runs == 2);
+}
+
+// The frame-to-frame fits' template is the face's own texture (TrackerOptions::own_texture_weight),
+// sampled at the detection fit: the texture residual the tracking fit leaves is then far smaller
+// than against the model's mean, and stays so as the template is updated.
+TEST_CASE("tracker: the tracking fits measure the texture against the face's own", "[shared]") {
+  const auto photo = frontal_photo();
+  if (!photo) return;
+  const FaceModel& model = shipped_model();
+  double cost[2] = {0.0, 0.0};
+  for (const int own : {0, 1}) {
+    TrackerOptions options;
+    options.own_texture_weight = own;
+    options.own_texture_update_interval = 3;
+    Tracker tracker(model, options);
+    REQUIRE(tracker.track(photo->gray).status == TrackStatus::Redetected);
+    for (int k = 1; k <= 12; ++k) {
+      const LabelledPhoto frame = shifted(*photo, 0.5 * k, 0.25 * k);
+      const TrackedFrame tracked = tracker.track(frame.gray);
+      REQUIRE(tracked.status == TrackStatus::Tracked);
+      CHECK(inter_ocular_nme(tracked.shape, frame.truth) < 0.08);
+      cost[own] += tracked.texture_cost;
+    }
+  }
+  INFO("texture cost over 12 tracked frames: " << cost[0] << " against the model's mean, " << cost[1]
+                                               << " against the face's own texture");
+  CHECK(cost[1] < 0.2 * cost[0]);
 }

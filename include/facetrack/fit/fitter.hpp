@@ -235,6 +235,13 @@ class Fitter {
   // Fits from `initial` (model parameters and model-to-image pose) in `image` (8-bit grey).
   FitResult fit(const cv::Mat& image, const ShapeParameters& initial) const;
 
+  // A copy of this fitter whose texture term measures the residual from `mean` instead of the
+  // texture model's mean A0: a template for one face (the Tracker's own texture). `mean` is over
+  // the texture model's pixels and normalised as sampled textures are; the appearance modes
+  // projected out stay the model's. Only for a ClmAam fitter with the ProjectOut descent (the
+  // learned step's regressor was trained on residuals from the model's mean).
+  Fitter with_texture_template(const Eigen::VectorXf& mean) const;
+
   const FitOptions& options() const { return options_; }
   // The texture descent in use (Auto resolved): ProjectOut or Learned.
   TextureDescent texture_descent() const { return descent_; }

@@ -87,6 +87,23 @@ struct TrackerOptions {
   // fit's own parameters. Off by default: on the demo video the trees made the landmarks less
   // steady and the tracker slower (docs/results.md, "Refinement after the fit").
   RefinementOptions refinement{false};
+  // The frame-to-frame fits' texture template: the eye and lip texture whose residual the
+  // project-out step minimises (A0 of eq. 8) moved this far, in [0, 1], from the texture model's
+  // mean towards this face's own texture. The model's mean is the training faces' average: on a
+  // face it was not trained on it pulls the landmarks to where those faces' eyes and lips would
+  // be, and the tracked points drift from the detection fit (moving-photo clips of unseen faces,
+  // 200 x 30 frames: 92.2% of frames within 8% with 0, 94.5% with 0.75, 94.7% with 1; the demo
+  // video's jawOpen follows the lips a little less: r 0.933, 0.917, 0.902; docs/results.md,
+  // "The face's own texture"). The appearance modes projected out stay the model's; the fit
+  // after a detection keeps the model's mean.
+  double own_texture_weight = 0.75;
+  // The own texture is sampled at each fit after a detection, then every
+  // own_texture_update_interval tracked frames moved this far towards the frame's texture at
+  // its fit (0: kept from the detection). So the template follows the face's usual look: one
+  // fixed at a single frame's eyes and mouth resists the lids (the demo video's tracked lid
+  // closures fall from 64 to 57 with a fixed one, stay at 63-64 with 0.1).
+  double own_texture_update = 0.1;
+  int own_texture_update_interval = 10;
 
   void validate() const;  // throws Error
 };
@@ -102,6 +119,9 @@ struct TrackedFrame {
   TrackStatus status = TrackStatus::Lost;
   std::string reason;  // why, in a few words ("low confidence 0.01", "no face detected", ...)
   double confidence = 0.0;
+  // The fit's texture residual (FitResult::texture_cost: Q_aam at its last texture step; 0
+  // without the texture term), against the template of the fitter it came from.
+  double texture_cost = 0.0;
   Shape2D shape;  // 68 x 2, empty when lost (refined when the tracker refines)
   ShapeParameters params;
   std::optional<WeakPerspectivePose> head_pose;  // empty when lost or without a mean 3D head
@@ -144,6 +164,8 @@ class Tracker {
   TrackedFrame lose(std::string reason);
   TrackedFrame redetect(const cv::Mat& gray, const std::string& why_lost);
   std::optional<FitResult> fit_detection(const cv::Mat& gray, const std::vector<FaceDetection>& detections) const;
+  Eigen::VectorXf texture_at(const cv::Mat& gray, const FitResult& fit) const;
+  void update_texture_template(const cv::Mat& gray, const FitResult& fit, TrackStatus status);
 
   const FaceModel* model_;
   TrackerOptions options_;
@@ -151,6 +173,7 @@ class Tracker {
   std::unique_ptr<Fitter> detection_fitter_, tracking_fitter_;
   std::unique_ptr<Fitter> positive_yaw_fitter_, negative_yaw_fitter_;  // set when profile views are used
   std::unique_ptr<FaceDetector> detector_;
+  bool uses_own_texture_ = false;             // own_texture_weight > 0 and a project-out texture term
   const LandmarkRefiner* refiner_ = nullptr;  // the model's; null when not refining
   // The state of the video.
   bool has_face_ = false;
@@ -159,6 +182,8 @@ class Tracker {
   bool has_velocity_ = false;
   int frames_since_detection_attempt_ = 0;
   std::optional<cv::Rect2d> last_face_;  // the landmarks' box of the last frame with a face
+  Eigen::VectorXf own_texture_;          // this face's texture before the blend (empty before a detection)
+  int frames_since_template_update_ = 0;
   TrackerStatistics statistics_;
 };
 

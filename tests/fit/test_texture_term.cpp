@@ -173,25 +173,38 @@ TEST_CASE("the texture term's Hessian is SD^T (I - A A^T) SD, whatever the Jacob
   }
 }
 
+namespace {
+
+// `texture` painted into the face's image at its true shape, on a flat background.
+cv::Mat painted_face(const TextureModel& model, const Eigen::VectorXf& texture, const LabelledImage& face) {
+  const cv::Mat painted = model.warp().warp_back(model.to_frame_image(texture), face.shape, face.image.size());
+  cv::Mat image;
+  painted.convertTo(image, CV_8U, 40.0, 128.0);
+  cv::GaussianBlur(image, image, cv::Size(3, 3), 0.7);
+  return image;
+}
+
+// A fit by the texture term and the shape prior alone (w = 1), from a start already close.
+FitOptions texture_only_options() {
+  FitOptions options;
+  options.windows = {9};
+  options.method = FitMethod::ClmAam;
+  options.texture_descent = TextureDescent::ProjectOut;
+  options.texture_weight = 1.0;
+  options.rigid_iterations = 5;
+  options.iterations = 10;
+  return options;
+}
+
+}  // namespace
+
 TEST_CASE("the texture term alone refines a face rendered from the texture model") {
   const auto& s = setup();
   const LabelledImage& face = s.faces[2];
   // The model's mean texture painted into the image at the true shape, on a flat background:
   // the texture term is the only information there is about where the face is.
-  const Eigen::VectorXf mean = s.texture.mean();
-  const cv::Mat frame_texture = s.texture.to_frame_image(mean);
-  cv::Mat painted = s.texture.warp().warp_back(frame_texture, face.shape, face.image.size());
-  cv::Mat image;
-  painted.convertTo(image, CV_8U, 40.0, 128.0);
-  cv::GaussianBlur(image, image, cv::Size(3, 3), 0.7);
-
-  FitOptions options;
-  options.windows = {9};
-  options.method = FitMethod::ClmAam;
-  options.texture_descent = TextureDescent::ProjectOut;
-  options.texture_weight = 1.0;  // texture and prior only
-  options.rigid_iterations = 5;
-  options.iterations = 10;
+  const cv::Mat image = painted_face(s.texture, s.texture.mean(), face);
+  const FitOptions options = texture_only_options();
   const Fitter fitter(s.model, s.experts, &s.texture, options);
   const ShapeModel& model = s.model;
   // The texture refines a fit that is already close (the paper starts it from the CLM's
@@ -208,6 +221,8 @@ TEST_CASE("the texture term alone refines a face rendered from the texture model
   CHECK(after < 0.4 * before);
   CHECK(result.texture_weight == 1.0);
 }
+
+namespace {
 
 // A face whose eyes and lips are not the model's mean: its own texture, painted as above, is
 // mostly a smooth random pattern (smooth, so that painting and sampling it again keep it) that
@@ -226,22 +241,14 @@ Eigen::VectorXf unusual_texture(const TextureModel& texture, unsigned seed) {
   return own;
 }
 
+}  // namespace
+
 TEST_CASE("a face's own texture as the template: the texture term finds a face the model's mean does not describe") {
   const auto& s = setup();
   const LabelledImage& face = s.faces[2];
   const Eigen::VectorXf own = unusual_texture(s.texture, 7);
-  cv::Mat painted = s.texture.warp().warp_back(s.texture.to_frame_image(own), face.shape, face.image.size());
-  cv::Mat image;
-  painted.convertTo(image, CV_8U, 40.0, 128.0);
-  cv::GaussianBlur(image, image, cv::Size(3, 3), 0.7);
-
-  FitOptions options;
-  options.windows = {9};
-  options.method = FitMethod::ClmAam;
-  options.texture_descent = TextureDescent::ProjectOut;
-  options.texture_weight = 1.0;  // texture and prior only
-  options.rigid_iterations = 5;
-  options.iterations = 10;
+  const cv::Mat image = painted_face(s.texture, own, face);
+  const FitOptions options = texture_only_options();
   const Fitter generic(s.model, s.experts, &s.texture, options);
   const Fitter with_own = generic.with_texture_template(own);
   CHECK(with_own.options().texture_weight == 1.0);

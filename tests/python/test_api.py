@@ -48,6 +48,7 @@ class Options(unittest.TestCase):
         self.assertEqual(tracker.tracking_fit.windows, [7])
         self.assertEqual(tracker.detection_fit.texture_descent, facetrack.TextureDescent.ProjectOut)
         self.assertEqual(tracker.min_confidence, 0.01)
+        self.assertEqual((tracker.own_texture_weight, tracker.own_texture_update), (0.75, 0.1))
         self.assertEqual(facetrack.SequenceRetargetOptions().mode, facetrack.CalibrationMode.Offline)
         self.assertEqual(facetrack.Animator.default_options().mode, facetrack.CalibrationMode.Live)
 
@@ -56,6 +57,8 @@ class Options(unittest.TestCase):
         self.assertEqual((fit.windows, fit.iterations, fit.method), ([9, 7], 4, facetrack.FitMethod.Clm))
         with self.assertRaisesRegex(facetrack.Error, "texture_weight must be in"):
             facetrack.FitOptions(texture_weight=2.0)
+        with self.assertRaisesRegex(facetrack.Error, "own_texture_weight must be in"):
+            facetrack.TrackerOptions(own_texture_weight=1.5)
         with self.assertRaisesRegex(facetrack.Error, "window sizes must be odd"):
             facetrack.FitOptions(windows=[8])
         with self.assertRaisesRegex(facetrack.Error, "'kde2' is not a response approximation"):

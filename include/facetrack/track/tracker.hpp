@@ -27,9 +27,11 @@ struct TrackerOptions {
   // the eyelids follow blinks, with the paper's texture weight w = 0.6 (the still-image default
   // is 0.4) and the paper's project-out step: the learned step, best on still images, follows a
   // video's lids and lips less (docs/results.md, "Video tracking" and "The learned texture
-  // step"). On the moving-photo clips of unseen faces a lighter texture fits better (94.4% of
-  // frames within 8% at w = 0.3 in the frame-to-frame fits) but follows fewer blinks and jitters
-  // more on the demo video (docs/results.md, "Still-image patch experts").
+  // step"). On the moving-photo clips of unseen faces a lighter texture fitted better against
+  // the model's mean texture (94.4% of frames within 8% at w = 0.3 against 92.2%) but followed
+  // fewer blinks and jittered more on the demo video (docs/results.md, "Still-image patch
+  // experts"); against the face's own texture (own_texture_weight) w = 0.6 gains as much without
+  // those costs.
   FitOptions detection_fit = [] {
     FitOptions o;
     o.method = FitMethod::ClmAam;

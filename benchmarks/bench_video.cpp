@@ -164,19 +164,7 @@ void add_bench_options(CLI::App& app, BenchOptions& bench) {
       ->capture_default_str();
   app.add_flag("--no-dlib", bench.no_dlib, "Skip the peer");
   app.add_flag("--no-profile-views", bench.no_profile_views, "Frontal patch experts only");
-  app.add_option("--own-texture-weight", bench.tracker.own_texture_weight,
-                 "The tracking fits' eye and lip template this far (0-1) from the model's mean towards the face's "
-                 "own texture (as ft-track)")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  app.add_option("--own-texture-update", bench.tracker.own_texture_update,
-                 "Every --own-texture-interval tracked frames, the own texture moved this far towards the frame's")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  app.add_option("--own-texture-interval", bench.tracker.own_texture_update_interval,
-                 "Tracked frames between the own texture's updates")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
+  apps::add_own_texture_options(app, bench.tracker);
   app.add_option("--threads", bench.fit_threads,
                  "OpenMP threads within each fit (over the landmarks); 1 is the reference")
       ->check(CLI::Range(1, 256))

@@ -93,23 +93,7 @@ void add_tracking_group(CLI::App& app, apps::ImageModeOptions& images, apps::Vid
       .add_option("--redetect-interval", video.tracker.redetect_interval,
                   "Videos: while lost, run the detector every N frames")
       ->capture_default_str();
-  group
-      .add_option("--own-texture-weight", video.tracker.own_texture_weight,
-                  "Videos: the frame-to-frame fits' eye and lip template this far (0-1) from the model's mean "
-                  "towards the face's own texture (0: the model's mean)")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  group
-      .add_option("--own-texture-update", video.tracker.own_texture_update,
-                  "Videos: every --own-texture-interval tracked frames, the face's own texture moved this far "
-                  "(0-1) towards the frame's (0: kept from the detection fit)")
-      ->check(CLI::Range(0.0, 1.0))
-      ->capture_default_str();
-  group
-      .add_option("--own-texture-interval", video.tracker.own_texture_update_interval,
-                  "Videos: tracked frames between the updates of the face's own texture")
-      ->check(CLI::PositiveNumber)
-      ->capture_default_str();
+  apps::add_own_texture_options(group, video.tracker, "Videos");
   group.add_flag("!--no-local-redetection", video.tracker.local_redetection,
                  "Videos: search a lost face in the whole image at once, not near where it was last seen first");
   shared.landmarks_3d =

@@ -90,6 +90,24 @@ void add_fit_options(CLI::App& app, FitOptions& fit, const FitOptionNames& names
   if (names.experiments) add_experiment_options(app, fit, p, help);
 }
 
+void add_own_texture_options(CLI::App& app, TrackerOptions& tracker, const std::string& what) {
+  const HelpText help(what);
+  app.add_option("--own-texture-weight", tracker.own_texture_weight,
+                 help("the frame-to-frame fits' eye and lip template this far (0-1) from the model's mean towards "
+                      "the face's own texture (0: the model's mean)"))
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  app.add_option("--own-texture-update", tracker.own_texture_update,
+                 help("every --own-texture-interval tracked frames, the face's own texture moved this far (0-1) "
+                      "towards the frame's (0: kept from the detection fit)"))
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  app.add_option("--own-texture-interval", tracker.own_texture_update_interval,
+                 help("tracked frames between the updates of the face's own texture"))
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+}
+
 CLI::Option* add_config_option(CLI::App& app) {
   app.allow_config_extras(false);  // a misspelt option is an error, not silently ignored
   return app

@@ -10,6 +10,7 @@
 
 #include "facetrack/core/enum_words.hpp"
 #include "facetrack/fit/fitter.hpp"
+#include "facetrack/track/tracker.hpp"
 
 namespace facetrack::apps {
 
@@ -81,6 +82,11 @@ struct FitOptionNames {
 // --texture-scaling, --texture-scale-factor, --texture-weight-updates, --texture-levels,
 // --texture-modes and --texture-blur. Values are checked by FitOptions::validate() afterwards.
 void add_fit_options(CLI::App& app, FitOptions& fit, const FitOptionNames& names = {});
+
+// Binds the tracker's own-texture template (TrackerOptions::own_texture_weight,
+// own_texture_update, own_texture_update_interval) to --own-texture-weight,
+// --own-texture-update and --own-texture-interval, each help line after `what` ("Videos").
+void add_own_texture_options(CLI::App& app, TrackerOptions& tracker, const std::string& what = "");
 
 // --config FILE: the options read from a file (TOML or INI, one "name = value" line per option,
 // named without the dashes), given options on the command line taking precedence.

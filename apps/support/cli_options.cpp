@@ -104,7 +104,7 @@ void add_own_texture_options(CLI::App& app, TrackerOptions& tracker, const std::
       ->capture_default_str();
   app.add_option("--own-texture-interval", tracker.own_texture_update_interval,
                  help("tracked frames between the updates of the face's own texture"))
-      ->check(CLI::PositiveNumber)
+      ->check(CLI::Range(1, 1000000))
       ->capture_default_str();
 }
 

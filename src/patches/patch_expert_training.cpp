@@ -12,6 +12,7 @@
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/landmarks.hpp"
 #include "linear_svm.hpp"
+#include "neural_expert.hpp"
 
 namespace facetrack {
 
@@ -29,6 +30,11 @@ void PatchTrainingOptions::validate() const {
     throw Error("patch experts: the negatives per ring must be in [0, 100]");
   if (close_negatives + near_negatives + far_negatives == 0) throw Error("patch experts: need some negatives");
   if (!(svm_cost > 0.0)) throw Error("patch experts: svm_cost must be positive");
+  if (hidden_units < 0 || hidden_units > kMaxNeurons)
+    throw Error("patch experts: hidden_units must be in [0, " + std::to_string(kMaxNeurons) + "]");
+  if (neural_epochs < 1 || neural_epochs > 1000) throw Error("patch experts: neural_epochs must be in [1, 1000]");
+  if (!(neural_weight_decay >= 0.0 && neural_weight_decay < 1.0))
+    throw Error("patch experts: neural_weight_decay must be in [0, 1)");
   if (!(scale_jitter >= 0.0 && scale_jitter < 0.5)) throw Error("patch experts: scale_jitter must be in [0, 0.5)");
   if (!(rotation_jitter >= 0.0 && rotation_jitter < 1.0))
     throw Error("patch experts: rotation_jitter must be in [0, 1) radians");
@@ -177,6 +183,46 @@ std::vector<FrameSample> warp_samples(const std::vector<LabelledImage>& images, 
   return samples;
 }
 
+// The zero-mean templates of a weight vector laid out as the features are (channel-major, each
+// channel's patch row-major): the mean acts on no normalised patch.
+std::vector<cv::Mat> templates_of(const Eigen::Ref<const Eigen::VectorXf>& w, int channels, int size) {
+  const int area = size * size;
+  std::vector<cv::Mat> templates;
+  for (int c = 0; c < channels; ++c) {
+    cv::Mat t(size, size, CV_32F);
+    for (int k = 0; k < area; ++k) t.at<float>(k / size, k % size) = w(c * area + k);
+    t -= cv::mean(t)[0];
+    templates.push_back(t);
+  }
+  return templates;
+}
+
+PatchExpert linear_expert(const Eigen::MatrixXf& features, const std::vector<int>& labels,
+                          const PatchTrainingOptions& options, unsigned seed) {
+  const detail::LinearSvm svm = detail::train_linear_svm(features, labels, options.svm_cost, seed);
+  PatchExpert expert;
+  expert.weights = templates_of(svm.weights.cast<float>(), options.channels, options.patch_size);
+  return expert;
+}
+
+PatchExpert neural_expert(const Eigen::MatrixXf& features, const std::vector<int>& labels,
+                          const PatchTrainingOptions& options, unsigned seed) {
+  detail::NeuralExpertTraining training;
+  training.hidden_units = options.hidden_units;
+  training.epochs = options.neural_epochs;
+  training.weight_decay = options.neural_weight_decay;
+  const detail::NeuralExpertWeights net = detail::train_neural_expert(features, labels, training, seed);
+  PatchExpert expert;
+  for (int u = 0; u < options.hidden_units; ++u) {
+    PatchNeuron neuron;
+    neuron.weights = templates_of(net.hidden.col(u), options.channels, options.patch_size);
+    neuron.bias = net.hidden_bias(u);
+    neuron.output_weight = net.output(u);
+    expert.neurons.push_back(std::move(neuron));
+  }
+  return expert;  // the output bias is the calibration's to absorb
+}
+
 PatchExpert train_expert(const std::vector<FrameSample>& samples, std::size_t calibration_start, int landmark,
                          const PatchTrainingOptions& options, unsigned seed) {
   std::mt19937 rng(seed);
@@ -205,20 +251,14 @@ PatchExpert train_expert(const std::vector<FrameSample>& samples, std::size_t ca
     for (int n = 0; n < options.near_negatives; ++n) add(samples[k], truth + random_shift(rng, 4.0, 10.0), -1);
     for (int n = 0; n < options.far_negatives; ++n) add(samples[k], truth + random_shift(rng, 10.0, 20.0), -1);
   }
-  const detail::LinearSvm svm = detail::train_linear_svm(features, labels, options.svm_cost, seed);
-
-  // The weights of a normalised (zero-mean) patch act only through their zero-mean part.
-  PatchExpert expert;
-  for (int c = 0; c < channels; ++c) {
-    cv::Mat w(size, size, CV_32F);
-    for (int k = 0; k < area; ++k) w.at<float>(k / size, k % size) = static_cast<float>(svm.weights(c * area + k));
-    w -= cv::mean(w)[0];
-    expert.weights.push_back(w);
-  }
+  PatchExpert expert = options.hidden_units > 0 ? neural_expert(features, labels, options, seed)
+                                                 : linear_expert(features, labels, options, seed);
 
   // Calibration on held-out response maps: the grid position nearest the truth is "aligned",
   // every other position is not. The window's centre is jittered so the truth is not always
-  // in the middle.
+  // in the middle. The expert alone, as a one-landmark set, gives the score maps its responses
+  // will calibrate.
+  const PatchExperts uncalibrated(size, channels, {PatchScale{ReferenceFrame{}, {expert}}});
   std::vector<double> x;
   std::vector<int> y;
   const int half = kCalibrationWindow / 2;
@@ -226,16 +266,7 @@ PatchExpert train_expert(const std::vector<FrameSample>& samples, std::size_t ca
     const Eigen::Vector2d truth = samples[k].points.row(landmark).transpose();
     const Eigen::Vector2d shift(std::round(jitter(rng) * 4), std::round(jitter(rng) * 4));
     const Eigen::Vector2d centre = truth + shift;
-    const int side = kCalibrationWindow + size - 1;
-    cv::Mat score = cv::Mat::zeros(kCalibrationWindow, kCalibrationWindow, CV_32F);
-    for (int c = 0; c < channels; ++c) {
-      cv::Mat region, ncc;
-      cv::getRectSubPix(samples[k].channels[c], cv::Size(side, side),
-                        cv::Point2f(static_cast<float>(centre.x()), static_cast<float>(centre.y())), region, CV_32F);
-      cv::matchTemplate(region, expert.weights[c], ncc, cv::TM_CCOEFF_NORMED);
-      score += cv::norm(expert.weights[c]) * ncc;
-    }
-    const cv::Mat& ncc = score;
+    const cv::Mat ncc = uncalibrated.score_map(samples[k].channels, 0, 0, centre, kCalibrationWindow);
     const int tc = half - static_cast<int>(shift.x()), tr = half - static_cast<int>(shift.y());
     for (int r = 0; r < ncc.rows; ++r) {
       for (int c = 0; c < ncc.cols; ++c) {

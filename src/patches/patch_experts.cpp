@@ -107,52 +107,103 @@ PatchExperts::PatchExperts(int patch_size, int num_channels, std::vector<PatchSc
     : patch_size_(patch_size), num_channels_(num_channels), scales_(std::move(scales)) {
   FACETRACK_CHECK(patch_size_ % 2 == 1);
   FACETRACK_CHECK(valid_patch_channels(num_channels_));
+  const auto add_norms = [this](const std::vector<cv::Mat>& weights) {
+    FACETRACK_CHECK(static_cast<int>(weights.size()) >= num_channels_);
+    for (int c = 0; c < num_channels_; ++c) {
+      weight_norms_.push_back(cv::norm(weights[c]));
+      template_norms_.push_back(detail::template_norm(weights[c]));
+    }
+  };
   for (const PatchScale& scale : scales_) {
     FACETRACK_CHECK(scale.experts.size() == scales_.front().experts.size());
     for (const PatchExpert& expert : scale.experts) {
-      FACETRACK_CHECK(static_cast<int>(expert.weights.size()) >= num_channels_);
-      for (int c = 0; c < num_channels_; ++c) {
-        weight_norms_.push_back(cv::norm(expert.weights[c]));
-        template_norms_.push_back(detail::template_norm(expert.weights[c]));
-      }
+      norm_offsets_.push_back(weight_norms_.size());
+      if (!expert.is_neural()) add_norms(expert.weights);
+      for (const PatchNeuron& neuron : expert.neurons) add_norms(neuron.weights);
     }
   }
 }
 
-std::size_t PatchExperts::norm_index(int s, int landmark, int channel) const {
-  return (static_cast<std::size_t>(s) * static_cast<std::size_t>(num_landmarks()) +
-          static_cast<std::size_t>(landmark)) *
-             static_cast<std::size_t>(num_channels_) +
-         static_cast<std::size_t>(channel);
+std::size_t PatchExperts::norm_offset(int s, int landmark) const {
+  return norm_offsets_[static_cast<std::size_t>(s) * static_cast<std::size_t>(num_landmarks()) +
+                       static_cast<std::size_t>(landmark)];
 }
 
-ResponseMap PatchExperts::response(const std::vector<cv::Mat>& channels, int s, int landmark,
-                                   const Eigen::Vector2d& centre, int window, double temperature) const {
+namespace {
+
+// score += weight * ncc, in float as cv::Mat's scaling and cv::scaleAdd compute it (the same
+// values, without the matrix expressions' temporaries); score = weight * ncc when `first`.
+void accumulate_scaled(const cv::Mat& ncc, float weight, bool first, cv::Mat& score) {
+  if (first) score.create(ncc.size(), CV_32F);
+  for (int r = 0; r < ncc.rows; ++r) {
+    const float* in = ncc.ptr<float>(r);
+    float* out = score.ptr<float>(r);
+    if (first) {
+      for (int k = 0; k < ncc.cols; ++k) out[k] = in[k] * weight;
+    } else {
+      for (int k = 0; k < ncc.cols; ++k) out[k] += weight * in[k];
+    }
+  }
+}
+
+}  // namespace
+
+void PatchExperts::linear_score(const std::vector<cv::Mat>& regions, const PatchExpert& expert, std::size_t norms,
+                                cv::Mat& score) const {
+  thread_local cv::Mat ncc;
+  for (int c = 0; c < num_channels_; ++c) {
+    const std::size_t k = norms + static_cast<std::size_t>(c);
+    detail::normalised_cross_correlation(regions[c], expert.weights[c], template_norms_[k], c == 0 ? score : ncc);
+    if (c == 0) {
+      accumulate_scaled(score, static_cast<float>(weight_norms_[k]), true, score);
+    } else {
+      accumulate_scaled(ncc, static_cast<float>(weight_norms_[k]), false, score);
+    }
+  }
+}
+
+void PatchExperts::neural_score(const std::vector<cv::Mat>& regions, const PatchExpert& expert, std::size_t norms,
+                                cv::Mat& score) const {
+  thread_local cv::Mat ncc, unit;
+  for (std::size_t u = 0; u < expert.neurons.size(); ++u) {
+    const PatchNeuron& neuron = expert.neurons[u];
+    for (int c = 0; c < num_channels_; ++c) {
+      const std::size_t k = norms + u * static_cast<std::size_t>(num_channels_) + static_cast<std::size_t>(c);
+      detail::normalised_cross_correlation(regions[c], neuron.weights[c], template_norms_[k], ncc);
+      accumulate_scaled(ncc, static_cast<float>(weight_norms_[k]), c == 0, unit);
+    }
+    FACETRACK_CHECK(unit.isContinuous());
+    detail::logistic_in_place(unit.ptr<float>(0), unit.rows * unit.cols, 1.0f, static_cast<float>(neuron.bias));
+    accumulate_scaled(unit, static_cast<float>(neuron.output_weight), u == 0, score);
+  }
+}
+
+cv::Mat PatchExperts::score_map(const std::vector<cv::Mat>& channels, int s, int landmark, const Eigen::Vector2d& centre,
+                                int window) const {
   FACETRACK_CHECK(window % 2 == 1);
   FACETRACK_CHECK(static_cast<int>(channels.size()) >= num_channels_);
   const PatchExpert& expert = scale(s).experts.at(static_cast<std::size_t>(landmark));
   const int side = window + patch_size_ - 1;
   const cv::Point2f at(static_cast<float>(centre.x()), static_cast<float>(centre.y()));
-  ResponseMap map;
   // Reused between calls (68 landmarks, several steps a frame): no allocation but the map's.
-  thread_local cv::Mat region, ncc;
-  for (int c = 0; c < num_channels_; ++c) {
-    extract_region(channels[c], side, at, region);
-    detail::normalised_cross_correlation(region, expert.weights[c], template_norms_[norm_index(s, landmark, c)],
-                                         c == 0 ? map.probability : ncc);
-    // The channels' scores weighted by their templates' norms, in float as cv::Mat's scaling
-    // and cv::scaleAdd compute them (the same values, without the matrix expressions' temporaries).
-    const float norm = static_cast<float>(weight_norms_[norm_index(s, landmark, c)]);
-    for (int r = 0; r < map.probability.rows; ++r) {
-      float* row = map.probability.ptr<float>(r);
-      if (c == 0) {
-        for (int k = 0; k < map.probability.cols; ++k) row[k] *= norm;
-      } else {
-        const float* channel_row = ncc.ptr<float>(r);
-        for (int k = 0; k < map.probability.cols; ++k) row[k] += norm * channel_row[k];
-      }
-    }
+  thread_local std::vector<cv::Mat> regions;
+  regions.resize(static_cast<std::size_t>(num_channels_));
+  for (int c = 0; c < num_channels_; ++c) extract_region(channels[c], side, at, regions[c]);
+  const std::size_t norms = norm_offset(s, landmark);
+  cv::Mat score;
+  if (expert.is_neural()) {
+    neural_score(regions, expert, norms, score);
+  } else {
+    linear_score(regions, expert, norms, score);
   }
+  return score;
+}
+
+ResponseMap PatchExperts::response(const std::vector<cv::Mat>& channels, int s, int landmark,
+                                   const Eigen::Vector2d& centre, int window, double temperature) const {
+  const PatchExpert& expert = scale(s).experts.at(static_cast<std::size_t>(landmark));
+  ResponseMap map;
+  map.probability = score_map(channels, s, landmark, centre, window);
   // Calibrated probability, eq. 3, over the map's values in one run (the map is continuous).
   // (Not cv::Mat::forEach or matrix expressions: they would hand these few hundred values to
   // OpenCV's thread pool or allocate, which costs more than the work.)
@@ -163,6 +214,33 @@ ResponseMap PatchExperts::response(const std::vector<cv::Mat>& channels, int s, 
   map.origin = centre - Eigen::Vector2d(half, half);
   return map;
 }
+
+namespace {
+
+void write_templates(ByteWriter& out, const std::vector<cv::Mat>& templates, int channels, int patch_size) {
+  FACETRACK_CHECK(static_cast<int>(templates.size()) == channels);
+  for (const cv::Mat& channel : templates) {
+    Eigen::MatrixXf w(patch_size, patch_size);
+    for (int r = 0; r < patch_size; ++r)
+      for (int c = 0; c < patch_size; ++c) w(r, c) = channel.at<float>(r, c);
+    out.matrix_f32(w);
+  }
+}
+
+std::vector<cv::Mat> read_templates(ByteReader& in, int channels, int patch_size) {
+  std::vector<cv::Mat> templates;
+  for (int channel = 0; channel < channels; ++channel) {
+    const Eigen::MatrixXf w = in.matrix_f32();
+    if (w.rows() != patch_size || w.cols() != patch_size) in.fail("corrupt (patch expert of the wrong size)");
+    cv::Mat weights(patch_size, patch_size, CV_32F);
+    for (int r = 0; r < patch_size; ++r)
+      for (int c = 0; c < patch_size; ++c) weights.at<float>(r, c) = w(r, c);
+    templates.push_back(weights);
+  }
+  return templates;
+}
+
+}  // namespace
 
 void PatchExperts::write(ModelFile& file, const SectionTag& section) const {
   ByteWriter out;
@@ -179,11 +257,12 @@ void PatchExperts::write(ModelFile& file, const SectionTag& section) const {
     out.i32(s.frame.size.height);
     out.u32(static_cast<std::uint32_t>(s.experts.size()));
     for (const auto& e : s.experts) {
-      for (const cv::Mat& channel : e.weights) {
-        Eigen::MatrixXf w(patch_size_, patch_size_);
-        for (int r = 0; r < patch_size_; ++r)
-          for (int c = 0; c < patch_size_; ++c) w(r, c) = channel.at<float>(r, c);
-        out.matrix_f32(w);
+      out.u32(static_cast<std::uint32_t>(e.neurons.size()));
+      if (!e.is_neural()) write_templates(out, e.weights, num_channels_, patch_size_);
+      for (const PatchNeuron& neuron : e.neurons) {
+        write_templates(out, neuron.weights, num_channels_, patch_size_);
+        out.f64(neuron.bias);
+        out.f64(neuron.output_weight);
       }
       out.f64(e.alpha);
       out.f64(e.beta);
@@ -197,6 +276,7 @@ PatchExperts PatchExperts::read(const ModelFile& file, const SectionTag& section
     throw Error(file.source() + ", section " + tag_string(section) + ": version " +
                 std::to_string(file.section(section).version) +
                 " is from a development build of facetrack; retrain the model with ft-train");
+  const std::uint32_t version = file.section(section).version;
   ByteReader in = file.reader(section, kSectionVersion);
   const int patch_size = in.i32();
   if (patch_size < 3 || patch_size > kMaxPatchSize || patch_size % 2 == 0) in.fail("corrupt (bad patch size)");
@@ -220,13 +300,15 @@ PatchExperts PatchExperts::read(const ModelFile& file, const SectionTag& section
     if (experts == 0 || experts > 1000) in.fail("corrupt (bad number of landmarks)");
     s.experts.resize(experts);
     for (auto& e : s.experts) {
-      for (int channel = 0; channel < num_channels; ++channel) {
-        const Eigen::MatrixXf w = in.matrix_f32();
-        if (w.rows() != patch_size || w.cols() != patch_size) in.fail("corrupt (patch expert of the wrong size)");
-        cv::Mat weights(patch_size, patch_size, CV_32F);
-        for (int r = 0; r < patch_size; ++r)
-          for (int c = 0; c < patch_size; ++c) weights.at<float>(r, c) = w(r, c);
-        e.weights.push_back(weights);
+      const std::uint32_t neurons = version >= 4 ? in.u32() : 0;
+      if (neurons > kMaxNeurons) in.fail("corrupt (bad number of hidden units)");
+      if (neurons == 0) e.weights = read_templates(in, num_channels, patch_size);
+      e.neurons.resize(neurons);
+      for (PatchNeuron& neuron : e.neurons) {
+        neuron.weights = read_templates(in, num_channels, patch_size);
+        neuron.bias = in.f64();
+        neuron.output_weight = in.f64();
+        if (!std::isfinite(neuron.bias) || !std::isfinite(neuron.output_weight)) in.fail("corrupt (hidden unit)");
       }
       e.alpha = in.f64();
       e.beta = in.f64();

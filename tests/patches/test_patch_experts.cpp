@@ -9,6 +9,7 @@
 #include "facetrack/patches/patch_expert_training.hpp"
 #include "facetrack/patches/reference_frame.hpp"
 #include "linear_svm.hpp"
+#include "neural_expert.hpp"
 #include "logistic.hpp"
 #include "model_fixtures.hpp"
 #include "synthetic_faces.hpp"
@@ -233,7 +234,7 @@ TEST_CASE("the orientation channels split the gradient magnitude by the edges' d
   CHECK(valid_patch_channels(6));
 }
 
-TEST_CASE("patch experts with orientation channels peak at the landmarks; file round trip at version 3") {
+TEST_CASE("patch experts with orientation channels peak at the landmarks; file round trip") {
   const ShapeModel model = train_shape_model(synthetic_training_shapes(200, 21));
   const auto faces = synthetic_blob_faces(model, 40, 22);
   PatchTrainingOptions options;
@@ -250,7 +251,7 @@ TEST_CASE("patch experts with orientation channels peak at the landmarks; file r
   experts.write(file);
   file.save(dir / "p6.ftm");
   const ModelFile loaded = ModelFile::load(dir / "p6.ftm");
-  CHECK(loaded.section(PatchExperts::kSectionTag).version == 3);
+  CHECK(loaded.section(PatchExperts::kSectionTag).version == PatchExperts::kSectionVersion);
   const PatchExperts back = PatchExperts::read(loaded);
   REQUIRE(back.num_channels() == 6);
   for (int c = 0; c < 6; ++c)
@@ -304,6 +305,136 @@ TEST_CASE("patch experts trained on augmented copies still peak at the landmarks
   CHECK(same_as_plain == 0);
 }
 
+TEST_CASE("the nonlinear experts' gradients equal the numeric derivatives of their objective") {
+  cv::RNG rng(3);
+  const int rows = 20, features = 6, units = 3;
+  Eigen::MatrixXf x(rows, features);
+  Eigen::VectorXf y(rows);
+  for (int r = 0; r < rows; ++r) {
+    for (int c = 0; c < features; ++c) x(r, c) = static_cast<float>(rng.gaussian(1.0));
+    y(r) = static_cast<float>(r % 3 == 0);
+  }
+  detail::NeuralExpertWeights net;
+  net.hidden = Eigen::MatrixXf::NullaryExpr(features, units, [&] { return static_cast<float>(rng.gaussian(0.5)); });
+  net.hidden_bias = Eigen::VectorXf::NullaryExpr(units, [&] { return static_cast<float>(rng.gaussian(0.5)); });
+  net.output = Eigen::VectorXf::NullaryExpr(units, [&] { return static_cast<float>(rng.gaussian(1.0)); });
+  net.output_bias = 0.3f;
+  const float decay = 0.05f;
+  const detail::NeuralExpertGradients g = detail::neural_expert_gradients(net, x, y, decay);
+  // Central differences of the loss, each parameter in turn (float: a step of 1e-2 keeps the
+  // truncation and the rounding both near 1e-4 of these gradients).
+  const auto numeric = [&](float& parameter) {
+    const float kept = parameter, h = 1e-2f;
+    parameter = kept + h;
+    const double up = detail::neural_expert_gradients(net, x, y, decay).loss;
+    parameter = kept - h;
+    const double down = detail::neural_expert_gradients(net, x, y, decay).loss;
+    parameter = kept;
+    return (up - down) / (2.0 * h);
+  };
+  for (int u = 0; u < units; ++u) {
+    for (int f = 0; f < features; ++f) CHECK(g.hidden(f, u) == Approx(numeric(net.hidden(f, u))).margin(2e-4));
+    CHECK(g.hidden_bias(u) == Approx(numeric(net.hidden_bias(u))).margin(2e-4));
+    CHECK(g.output(u) == Approx(numeric(net.output(u))).margin(2e-4));
+  }
+  CHECK(g.output_bias == Approx(numeric(net.output_bias)).margin(2e-4));
+  // The loss itself: log 2 per row for a net whose score is 0 everywhere, without decay.
+  detail::NeuralExpertWeights zero = net;
+  zero.output.setZero();
+  zero.output_bias = 0.0f;
+  CHECK(detail::neural_expert_gradients(zero, x, y, 0.0f).loss == Approx(std::log(2.0)).epsilon(1e-6));
+}
+
+TEST_CASE("nonlinear patch experts peak at the landmarks, score as their formula says, and round-trip") {
+  const ShapeModel model = train_shape_model(synthetic_training_shapes(200, 21));
+  const auto faces = synthetic_blob_faces(model, 40, 22);
+  PatchTrainingOptions options;
+  options.scales = {30.0};
+  options.channels = 2;
+  options.hidden_units = 4;
+  options.neural_epochs = 10;
+  const PatchExperts experts = train_patch_experts(faces, model, options);
+  REQUIRE(experts.hidden_units() == 4);
+  const PatchExpert& expert = experts.scale(0).experts[20];
+  REQUIRE(expert.is_neural());
+  CHECK(expert.weights.empty());
+  CHECK(peaks_within_a_pixel(experts, model, synthetic_blob_faces(model, 3, 23)) >= 0.9 * 3 * 68);
+
+  // The score at one position by the formula at PatchExpert, from OpenCV's correlation.
+  const auto face = synthetic_blob_faces(model, 1, 24).front();
+  const ReferenceFrame& frame = experts.scale(0).frame;
+  const SimilarityTransform to_frame = frame.image_to_frame(align_similarity(model.mean_shape(), face.shape));
+  const std::vector<cv::Mat> channels = patch_channels(frame.warp(face.image, to_frame), 2);
+  const Eigen::Vector2d at = to_frame.apply(face.shape).row(20).transpose().array().round();
+  double expected = 0.0;
+  for (const PatchNeuron& neuron : expert.neurons) {
+    double unit = neuron.bias;
+    for (int c = 0; c < 2; ++c) {
+      cv::Mat patch, ncc;
+      cv::getRectSubPix(channels[c], cv::Size(11, 11), cv::Point2f(float(at.x()), float(at.y())), patch, CV_32F);
+      cv::matchTemplate(patch, neuron.weights[c], ncc, cv::TM_CCOEFF_NORMED);
+      unit += cv::norm(neuron.weights[c]) * ncc.at<float>(0, 0);
+    }
+    expected += neuron.output_weight / (1.0 + std::exp(-unit));
+  }
+  CHECK(experts.score_map(channels, 0, 20, at, 1).at<float>(0, 0) == Approx(expected).epsilon(1e-4));
+
+  // Trained again: the same to the bit (each expert's own seeded draws).
+  const PatchExperts again = train_patch_experts(faces, model, options);
+  const PatchExpert& twin = again.scale(0).experts[20];
+  CHECK(twin.alpha == expert.alpha);
+  CHECK(cv::norm(twin.neurons[3].weights[1], expert.neurons[3].weights[1], cv::NORM_INF) == 0);
+
+  TempDir dir;
+  ModelFile file;
+  experts.write(file);
+  file.save(dir / "pn.ftm");
+  const PatchExperts back = PatchExperts::read(ModelFile::load(dir / "pn.ftm"));
+  REQUIRE(back.hidden_units() == 4);
+  const PatchExpert& read_back = back.scale(0).experts[20];
+  for (std::size_t u = 0; u < 4; ++u) {
+    CHECK(read_back.neurons[u].bias == expert.neurons[u].bias);
+    CHECK(read_back.neurons[u].output_weight == expert.neurons[u].output_weight);
+    for (int c = 0; c < 2; ++c)
+      CHECK(cv::norm(read_back.neurons[u].weights[c], expert.neurons[u].weights[c], cv::NORM_INF) == 0);
+  }
+  CHECK(read_back.beta == expert.beta);
+  const cv::Mat before = experts.response(channels, 0, 20, at, 7).probability;
+  CHECK(cv::norm(back.response(channels, 0, 20, at, 7).probability, before, cv::NORM_INF) == 0);
+}
+
+TEST_CASE("a version-3 section (linear experts, no unit counts) is still read; too many units are refused") {
+  // Version 3's layout: one scale of one expert, two channels.
+  const auto section = [](std::uint32_t version, std::uint32_t units) {
+    ByteWriter out;
+    out.i32(3);  // patch size
+    out.i32(2);  // channels
+    out.u32(1);  // scales
+    for (double v : {30.0, 1.0, 0.0, 5.0, 5.0}) out.f64(v);
+    out.i32(10);
+    out.i32(10);
+    out.u32(1);  // experts
+    if (version >= 4) out.u32(units);
+    Eigen::MatrixXf templ(3, 3);
+    templ << 1, 0, -1, 2, 0, -2, 1, 0, -1;
+    out.matrix_f32(templ);
+    out.matrix_f32(templ.transpose());
+    out.f64(2.0);
+    out.f64(-1.0);
+    ModelFile file;
+    file.add(PatchExperts::kSectionTag, version, out);
+    return file;
+  };
+  const PatchExperts old = PatchExperts::read(section(3, 0));
+  CHECK(old.hidden_units() == 0);
+  REQUIRE(old.scale(0).experts.size() == 1);
+  CHECK(old.scale(0).experts[0].weights[1].at<float>(0, 1) == 2.0f);
+  CHECK(old.scale(0).experts[0].beta == -1.0);
+  CHECK(PatchExperts::read(section(4, 0)).scale(0).experts[0].alpha == 2.0);
+  CHECK_THROWS_WITH(PatchExperts::read(section(4, kMaxNeurons + 1)), Catch::Contains("bad number of hidden units"));
+  CHECK_THROWS_WITH(PatchExperts::read(section(5, 0)), Catch::Contains("newer facetrack"));
+}
+
 TEST_CASE("patch training options are validated") {
   PatchTrainingOptions options;
   options.patch_size = 10;
@@ -314,6 +445,13 @@ TEST_CASE("patch training options are validated") {
   options = {};
   options.svm_cost = 0;
   CHECK_THROWS_AS(options.validate(), Error);
+  options = {};
+  options.hidden_units = kMaxNeurons + 1;
+  CHECK_THROWS_WITH(options.validate(), Catch::Contains("hidden_units"));
+  options = {};
+  options.hidden_units = 4;
+  options.neural_epochs = 0;
+  CHECK_THROWS_WITH(options.validate(), Catch::Contains("neural_epochs"));
   for (const auto& bad : std::vector<std::function<void(PatchAugmentationOptions&)>>{
            [](auto& a) { a.copies = 0; }, [](auto& a) { a.max_shading = -0.1; }, [](auto& a) { a.max_gamma = 0.5; },
            [](auto& a) { a.max_blur = 6.0; }, [](auto& a) { a.max_noise = -1.0; },

@@ -63,6 +63,13 @@ struct PatchTrainingOptions {
   double rotation_jitter = 0.14;
   // SVM cost (liblinear's C).
   double svm_cost = 0.1;
+  // Hidden units of nonlinear experts (PatchExpert::neurons), trained by Adam on the log-loss
+  // of the same positives and negatives instead of the linear SVM; 0: linear experts. Each unit
+  // costs a linear expert's correlations in every response map.
+  int hidden_units = 0;
+  // The nonlinear experts' passes over their training patches, and their weight decay.
+  int neural_epochs = 25;
+  double neural_weight_decay = 1e-4;
   // Fraction of the images held out to calibrate the logistic (not used to train the SVMs).
   double calibration_fraction = 0.1;
   PatchAugmentationOptions augmentation;

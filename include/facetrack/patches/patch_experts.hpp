@@ -36,6 +36,8 @@ enum class PatchChannel { Intensity = 0, GradientMagnitude = 1, FirstOrientation
 constexpr int kMaxPatchChannels = 6;
 // The largest patch side a model file may hold (odd, in reference-frame pixels).
 constexpr int kMaxPatchSize = 63;
+// The most hidden units a nonlinear expert in a model file may have.
+constexpr int kMaxNeurons = 64;
 
 // The feature images of a reference-frame image (CV_32F each): channel 0 the grey levels,
 // channel 1 (if num_channels > 1) the Sobel gradient magnitude, channels 2.. its orientation
@@ -43,10 +45,30 @@ constexpr int kMaxPatchSize = 63;
 std::vector<cv::Mat> patch_channels(const cv::Mat& frame_image, int num_channels);
 bool valid_patch_channels(int num_channels);
 
-struct PatchExpert {
+// A hidden unit of a nonlinear expert: a linear expert's score (its templates' weighted
+// correlations with the patch, plus a bias) through the logistic function.
+struct PatchNeuron {
   std::vector<cv::Mat> weights;  // one CV_32F patch_size x patch_size zero-mean template per channel
+  double bias = 0.0;
+  double output_weight = 1.0;  // v_k below
+};
+
+// A linear expert scores a window by its templates (`weights`); a nonlinear one, when `neurons`
+// is not empty, by a layer of hidden units (the neurons of CLNF's local neural fields, without
+// their spatial terms), which can respond to a combination of edges that no single template
+// describes:
+//
+//     score(x) = sum_k v_k / (1 + exp(-(sum_c |w_kc| ncc(channel_c around x, w_kc) + b_k)))
+//
+// Either score goes through the same calibration, eq. 3.
+struct PatchExpert {
+  // A linear expert's CV_32F patch_size x patch_size zero-mean template per channel (empty for a
+  // nonlinear one, whose templates are its neurons').
+  std::vector<cv::Mat> weights;
+  std::vector<PatchNeuron> neurons;  // empty: a linear expert
   double alpha = 1.0;            // logistic calibration of the score
   double beta = 0.0;
+  bool is_neural() const { return !neurons.empty(); }
 };
 
 // The experts of all landmarks at one reference scale.
@@ -73,6 +95,8 @@ class PatchExperts {
   int num_channels() const { return num_channels_; }
   const PatchScale& scale(int s) const { return scales_.at(static_cast<std::size_t>(s)); }
   bool empty() const { return scales_.empty(); }
+  // The hidden units of the first expert (0: linear experts; a trained set is all of one kind).
+  int hidden_units() const { return empty() ? 0 : static_cast<int>(scales_[0].experts[0].neurons.size()); }
 
   // The response map of landmark `landmark` at scale `s`, over a window x window grid of
   // integer offsets centred on `centre`, in reference-frame pixels of `channels` (the
@@ -80,11 +104,17 @@ class PatchExperts {
   // `temperature` > 1 flattens the calibrated map (its logit is divided by it).
   ResponseMap response(const std::vector<cv::Mat>& channels, int s, int landmark, const Eigen::Vector2d& centre,
                        int window, double temperature = 1.0) const;
+  // The expert's score over the same grid before its calibration (the score of the comment at
+  // PatchExpert), CV_32F window x window.
+  cv::Mat score_map(const std::vector<cv::Mat>& channels, int s, int landmark, const Eigen::Vector2d& centre,
+                    int window) const;
 
   // Version 2 added the feature channels; version 3 the orientation channels (4-6 channels, the
-  // same layout: version 2 sections, of 1 or 2 channels, read as before). Version 1 files
-  // (single channel, from before any release) are refused with a request to retrain.
-  static constexpr std::uint32_t kSectionVersion = 3;
+  // same layout: version 2 sections, of 1 or 2 channels, read as before); version 4 the
+  // nonlinear experts (a count of hidden units before each expert; versions 2-3 are all
+  // linear). Version 1 files (single channel, from before any release) are refused with a
+  // request to retrain.
+  static constexpr std::uint32_t kSectionVersion = 4;
   static constexpr std::uint32_t kOldestSectionVersion = 2;
   // The frontal experts' section; profile views use the same layout under their own tags
   // (ProfileViews::kPositiveYawTag and kNegativeYawTag, profile_views.hpp).
@@ -94,13 +124,21 @@ class PatchExperts {
   static PatchExperts read(const ModelFile& file, const SectionTag& tag = kSectionTag);
 
  private:
-  // Per scale, landmark and channel (flattened in that order): cv::norm of the weights and the
-  // correlation's own template norm, computed once rather than at each of a frame's hundreds
-  // of response maps.
-  std::size_t norm_index(int s, int landmark, int channel) const;
+  // The linear expert's score map over the window, into `score`.
+  void linear_score(const std::vector<cv::Mat>& regions, const PatchExpert& expert, std::size_t norms,
+                    cv::Mat& score) const;
+  // The nonlinear expert's.
+  void neural_score(const std::vector<cv::Mat>& regions, const PatchExpert& expert, std::size_t norms,
+                    cv::Mat& score) const;
+  // Per scale and landmark (flattened), the offset of the expert's first template in the norms
+  // below; then one entry per template (per channel, of each hidden unit in turn): cv::norm of
+  // the weights and the correlation's own template norm, computed once rather than at each of a
+  // frame's hundreds of response maps.
+  std::size_t norm_offset(int s, int landmark) const;
   int patch_size_ = 0;
   int num_channels_ = 1;
   std::vector<PatchScale> scales_;
+  std::vector<std::size_t> norm_offsets_;
   std::vector<double> weight_norms_, template_norms_;
 };
 

@@ -13,7 +13,10 @@ within 8%); here on our dev split, or on any list of labelled photos.
         [--data ../shared] [--list data/300w-train-dev.txt] [--count 60] [--frames 60] \\
         [--model models/face68.ftm] [--cuts] [--min-confidence C] [--own-texture-weight B]
         [--own-texture-update A] [--tracking-rigid-iterations N] [--tracking-texture-weight W]
-        [--tracking-texture-modes M]
+        [--tracking-texture-modes M] [--max-roll D] [--occlude F]
+
+With --occlude F a still wall hides the lower face in every frame (the face moves behind it):
+the tracker has to keep the face from what it sees, and its hidden points are still measured.
 
 With --cuts one tracker plays all the clips one after another, with hard cuts between them (the
 held-out video of issue 18 cuts between photos): a cut must not leave the tracker on the last
@@ -66,6 +69,23 @@ def moving_clip(image, truth, frames, seed, max_roll=10.0):
                                     1.0 + scale * math.sin(a + phase[3]))
         m[:, 2] += (shift[0] * math.sin(a + phase[0]), shift[1] * math.sin(2.0 * a + phase[1]))
         yield cv2.warpAffine(image, m, (width, height), borderMode=cv2.BORDER_REPLICATE), truth @ m[:, :2].T + m[:, 2]
+
+
+def occlude_below(frame, top, seed):
+    """The frame with a wall in front of the face: everything below row `top` hidden by a flat grey
+    surface with a little texture (as a desk, a wall or a hand would hide a chin)."""
+    rng = np.random.default_rng(seed)
+    out = frame.copy()
+    row = int(round(top))
+    if row < out.shape[0]:
+        wall = rng.normal(rng.uniform(60.0, 200.0), 6.0, out[row:].shape)
+        out[row:] = np.clip(wall, 0, 255).astype(out.dtype)
+    return out
+
+
+def wall_top(truth, fraction):
+    """The row that hides `fraction` of the way from the chin (point 8) up to the nose's base (33)."""
+    return truth[8, 1] - fraction * (truth[8, 1] - truth[33, 1])
 
 
 def nme(shape, truth):
@@ -121,6 +141,9 @@ def main():
                         help="TrackerOptions.own_texture_update (default: the library's)")
     parser.add_argument("--max-roll", type=float, default=10.0,
                         help="the clips roll up to this many degrees (at least 3)")
+    parser.add_argument("--occlude", type=float, default=0.0,
+                        help="a still wall hides the face below this fraction of the way from the chin up to the "
+                             "nose's base, in every frame (0: none; 0.5 hides the chin and the lower lip)")
     parser.add_argument("--cuts", action="store_true",
                         help="one tracker for all clips, played one after another with hard cuts between them")
     args = parser.parse_args()
@@ -135,7 +158,10 @@ def main():
         truth = read_pts(root / (name + ".pts"))
         if not args.cuts:
             tracker = facetrack.Tracker(model, options)
+        top = wall_top(truth, args.occlude)
         for frame, moved in moving_clip(image, truth, args.frames, seed=index, max_roll=args.max_roll):
+            if args.occlude > 0.0:
+                frame = occlude_below(frame, top, seed=index)
             tracked = tracker.track(frame)
             errors.append(nme(np.asarray(tracked.landmarks), moved) if tracked.success else math.inf)
     errors = np.array(errors)

@@ -21,8 +21,11 @@ void bind_model_options(const Bind& bind, FaceModelTrainingOptions& o) {
        "bins");
   bind("--still-patch-channels", o.still_patch_channels,
        "Patch experts for still images and the tracker's fits after a detection, trained again with this many "
-       "feature channels (the tracker's frame-to-frame fits keep --patch-channels'); 0 or the same as "
-       "--patch-channels: none");
+       "feature channels (the tracker's frame-to-frame fits keep --patch-channels'); 0, or the same as "
+       "--patch-channels with no --still-patch-hidden-units: none");
+  bind("--still-patch-hidden-units", o.still_patch_hidden_units,
+       "Still-image patch experts with this many hidden units each (nonlinear experts, trained by Adam on the "
+       "log-loss; docs/results.md); 0: linear SVMs");
   bind("--scale-jitter", o.patches.scale_jitter, "Patch expert training faces rescaled by up to this fraction");
   bind("--rotation-jitter", o.patches.rotation_jitter, "Patch expert training faces rotated by up to this (radians)");
   bind("--svm-cost", o.patches.svm_cost, "Linear SVM cost C of the patch experts");

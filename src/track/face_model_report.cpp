@@ -80,9 +80,11 @@ std::string patch_line(const PatchExperts& patches, const char* what) {
   if (patches.empty()) return line("%s: none", what);
   std::string scales;
   for (int s = 0; s < patches.num_scales(); ++s) scales += format(" %g", patches.scale(s).frame.inter_ocular);
-  return line("%s: %d landmarks x %d scales (IOD%s px), %d x %d patches, %d feature channel%s", what,
+  const std::string kind =
+      patches.hidden_units() > 0 ? format(", %d hidden units each", patches.hidden_units()) : std::string(", linear");
+  return line("%s: %d landmarks x %d scales (IOD%s px), %d x %d patches, %d feature channel%s%s", what,
               patches.num_landmarks(), patches.num_scales(), scales.c_str(), patches.patch_size(), patches.patch_size(),
-              patches.num_channels(), patches.num_channels() == 1 ? "" : "s");
+              patches.num_channels(), patches.num_channels() == 1 ? "" : "s", kind.c_str());
 }
 
 std::string profile_line(const ProfileViews& profiles, const FaceModelTrainingSummary* training) {

@@ -26,9 +26,13 @@ std::function<void(int, int)> stage_progress(const TrainingProgress& progress, c
 
 // The still-image experts' options: the tracker's with their own channels; nullopt for none.
 std::optional<PatchTrainingOptions> still_patch_options(const FaceModelTrainingOptions& options) {
-  if (options.still_patch_channels == 0 || options.still_patch_channels == options.patches.channels) return {};
+  if (options.still_patch_channels == 0) return {};
+  if (options.still_patch_channels == options.patches.channels &&
+      options.still_patch_hidden_units == options.patches.hidden_units)
+    return {};  // the tracker's experts again
   PatchTrainingOptions still = options.patches;
   still.channels = options.still_patch_channels;
+  still.hidden_units = options.still_patch_hidden_units;
   return still;
 }
 
@@ -181,6 +185,8 @@ void FaceModelTrainingOptions::validate() const {
   patches.validate();
   if (!(still_patch_channels == 0 || valid_patch_channels(still_patch_channels)))
     throw Error("face model training: still_patch_channels must be 0 (none), 1, 2, 4, 5 or 6");
+  if (still_patch_hidden_units < 0 || still_patch_hidden_units > kMaxNeurons)
+    throw Error("face model training: still_patch_hidden_units must be in [0, " + std::to_string(kMaxNeurons) + "]");
   profile_views.validate();
   texture_regressor.validate();
   detector.validate();

@@ -163,8 +163,9 @@ TEST_CASE("face model training: every stage, in order, from blob faces and the f
   CHECK(back.head_pose.mean_head() == model.head_pose.mean_head());
   CHECK_FALSE(back.profiles.empty());
   REQUIRE(back.still_patches.num_channels() == 6);
-  CHECK(cv::norm(back.still_patches.scale(1).experts[30].weights[5],
-                 model.still_patches.scale(1).experts[30].weights[5], cv::NORM_INF) == 0.0);
+  REQUIRE(back.still_patches.hidden_units() == 8);
+  CHECK(cv::norm(back.still_patches.scale(1).experts[30].neurons[7].weights[5],
+                 model.still_patches.scale(1).experts[30].neurons[7].weights[5], cv::NORM_INF) == 0.0);
 }
 
 TEST_CASE("face model training: the same data and options give the same bytes") {
@@ -182,8 +183,8 @@ TEST_CASE("face model training: the report says what each part is and what train
   CHECK_THAT(report, Catch::Contains("texture regressor: 30 training fits, on intensities + gradient histograms"));
   CHECK_THAT(report,
              Catch::Contains("\npatch experts: 68 landmarks x 2 scales (IOD 25 40 px), 11 x 11 patches, 2 feature "
-                             "channels\nstill-image patch experts: 68 landmarks x 2 scales (IOD 25 40 px), 11 x "
-                             "11 patches, 6 feature channels\n"));
+                             "channels, linear\nstill-image patch experts: 68 landmarks x 2 scales (IOD 25 40 px), "
+                             "11 x 11 patches, 6 feature channels, 8 hidden units each\n"));
   CHECK_THAT(report, Catch::Contains("profile views: yaw beyond +-25 degrees, " +
                                      std::to_string(t.training.summary.profile_faces) + " faces per view"));
   CHECK_THAT(report, Catch::Contains("start regressor: 1 global and 0 local stages, 2 shape modes\n"));
@@ -255,6 +256,21 @@ TEST_CASE("face model training: what is left out, and why") {
     CHECK_THAT(plain.report(), Catch::Contains("still-image patch experts: none\n"));
     options.still_patch_channels = 3;
     CHECK_THROWS_WITH(train_face_model(t.dataset, options), Catch::Contains("still_patch_channels must be 0"));
+  }
+  SECTION("nonlinear still-image experts, also with the tracker's channels") {
+    FaceModelTrainingOptions options = t.options;
+    options.still_patch_channels = options.patches.channels;
+    options.still_patch_hidden_units = 3;
+    options.patches.neural_epochs = 3;
+    options.train_profile_views = false;
+    options.train_texture_regressor = false;
+    const FaceModelTraining neural = train_face_model(t.dataset, options);
+    CHECK(neural.model.still_patches.hidden_units() == 3);
+    CHECK(neural.model.still_patches.num_channels() == neural.model.patches.num_channels());
+    CHECK(neural.model.patches.hidden_units() == 0);
+    CHECK_THAT(neural.report(), Catch::Contains("3 hidden units each\n"));
+    options.still_patch_hidden_units = -1;
+    CHECK_THROWS_WITH(train_face_model(t.dataset, options), Catch::Contains("still_patch_hidden_units must be in"));
   }
   SECTION("too few faces for a texture regressor, too few turned ones for profile views") {
     Dataset few = turned_blob_faces(12, 6);

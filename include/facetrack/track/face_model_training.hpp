@@ -53,8 +53,14 @@ struct FaceModelTrainingOptions {
   // tracker's fits after a detection. 6 (grey, gradient magnitude, 4 orientation bins): on the
   // dev split 3.92% -> 3.81% mean NME (the fit-split model), while the tracker's frame-to-frame
   // fits keep the two-channel experts, twice as fast and steadier on video (docs/results.md).
-  // 0, or patches.channels: none, still images use the tracker's experts.
+  // 0, or patches.channels without hidden units: none, still images use the tracker's experts.
   int still_patch_channels = 6;
+  // The still-image experts' hidden units (PatchTrainingOptions::hidden_units): nonlinear experts
+  // for still images and the tracker's fits after a detection (trained also with the tracker's
+  // channel count; still_patch_channels 0 still means none). 8: the fit-split model's dev split
+  // 3.81% -> 3.78% mean NME, moving dev photos 94.47% -> 95.68% of frames within 8% (fewer
+  // detections whose fit is refused), 10% more time per photo (docs/results.md). 0: linear SVMs.
+  int still_patch_hidden_units = 8;
 
   // The stages that may be left out: without the profile views the fitter has the frontal patch
   // experts only; without the texture regressor clm+aam takes the paper's project-out step;

@@ -11,7 +11,8 @@
 //     score(x) = sum_c |w_c| ncc(channel_c around x, w_c)        (the SVM's w^T psi, eq. 4)
 //     p(aligned | x) = 1 / (1 + exp(-(alpha * score(x) + beta)))  (eq. 3; alpha = -rho, beta = -eps)
 //
-// where the logistic absorbs the SVM's bias.
+// where the logistic absorbs the SVM's bias. A nonlinear expert (PatchExpert::neurons) puts
+// several such scores through logistic hidden units and sums them before the same calibration.
 
 #include <cstdint>
 #include <opencv2/core.hpp>

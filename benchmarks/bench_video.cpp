@@ -244,8 +244,9 @@ void run_benchmark(BenchOptions& bench) {
   TrackerStatistics stats;
   const Run ours = run_facetrack(model, bench.tracker, pose, bench.video, bench.max_frames, stats);
   report("facetrack", ours, bench.fit_threads);
-  std::printf("           re-detections %d (%d near the lost face), detector runs %d, frames in a profile view %d\n",
-              stats.redetections, stats.local_redetections, stats.detector_runs, stats.profile_frames);
+  std::printf(
+      "           re-detections %d (%d near the lost face), detector runs %d, frames in a profile view %d, hard cuts %d\n",
+      stats.redetections, stats.local_redetections, stats.detector_runs, stats.profile_frames, stats.cuts);
   if (bench.videos > 1) run_several_videos(model, bench, pose);
   report_recovery(model, bench);
   if (!bench.no_dlib) {

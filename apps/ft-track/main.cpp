@@ -93,6 +93,12 @@ void add_tracking_group(CLI::App& app, apps::ImageModeOptions& images, apps::Vid
       .add_option("--redetect-interval", video.tracker.redetect_interval,
                   "Videos: while lost, run the detector every N frames")
       ->capture_default_str();
+  group
+      .add_option("--cut-correlation", video.tracker.cut_correlation,
+                  "Videos: a frame whose 32 x 32 thumbnail correlates with the previous one's by less than this is a "
+                  "hard cut: the face is looked for afresh in the whole image (0: no cut detection)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 0.999));
   apps::add_own_texture_options(group, video.tracker, "Videos");
   group.add_flag("!--no-local-redetection", video.tracker.local_redetection,
                  "Videos: search a lost face in the whole image at once, not near where it was last seen first");

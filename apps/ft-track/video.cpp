@@ -132,9 +132,10 @@ void print_summary(const Tracker& tracker, const FrameSource& source, int frames
   const auto& stats = tracker.statistics();
   std::fprintf(stderr,
                "ft-track: %d frames, %d tracked (%.2f%%, %d in a profile view), longest loss %d frames, %d "
-               "re-detections (%d near the lost face), %d detector runs; %.1f s, %.0f fps\n",
+               "re-detections (%d near the lost face), %d detector runs, %d hard cuts; %.1f s, %.0f fps\n",
                stats.frames, stats.tracked, 100.0 * stats.tracked / std::max(1, stats.frames), stats.profile_frames,
-               longest_loss, stats.redetections, stats.local_redetections, stats.detector_runs, seconds, frames / std::max(seconds, 1e-9));
+               longest_loss, stats.redetections, stats.local_redetections, stats.detector_runs, stats.cuts, seconds,
+               frames / std::max(seconds, 1e-9));
   if (source.dropped() > 0)
     std::fprintf(stderr, "ft-track: %d frames dropped to keep up with real time\n", source.dropped());
 }

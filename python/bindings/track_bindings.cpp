@@ -66,6 +66,8 @@ void bind_track_options(py::module_& m) {
       .field("tracking_fit", &TrackerOptions::tracking_fit, "The fit from the previous frame (FitOptions).")
       .field("detector", &TrackerOptions::detector, "The face detector (FaceDetectorOptions).")
       .field("min_confidence", &TrackerOptions::min_confidence, "A fit below this confidence is a lost face.")
+      .field("cut_correlation", &TrackerOptions::cut_correlation,
+             "A frame whose thumbnail correlates with the previous one's by less than this is a hard cut (0: none).")
       .field("redetect_interval", &TrackerOptions::redetect_interval, "While lost, detect every this many frames.")
       .field("local_redetection", &TrackerOptions::local_redetection,
              "Search a lost face near where it was last seen first, then the whole image.")
@@ -250,7 +252,8 @@ void bind_tracker(py::module_& m) {
       .def_readonly("local_redetections", &TrackerStatistics::local_redetections,
                     "Re-detections found near the lost face (TrackerOptions.local_redetection).")
       .def_readonly("profile_frames", &TrackerStatistics::profile_frames, "Frames fitted with a profile view.")
-      .def_readonly("detector_runs", &TrackerStatistics::detector_runs, "Frames on which the face detector ran.");
+      .def_readonly("detector_runs", &TrackerStatistics::detector_runs, "Frames on which the face detector ran.")
+      .def_readonly("cuts", &TrackerStatistics::cuts, "Frames taken as a hard cut (TrackerOptions.cut_correlation).");
 
   py::class_<Guarded<Tracker>>(m, "Tracker",
                                "The per-video tracker: detect, fit, then follow the face from frame to frame and "

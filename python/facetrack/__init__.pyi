@@ -139,6 +139,7 @@ class TrackerOptions:
     tracking_fit: FitOptions
     detector: FaceDetectorOptions
     min_confidence: float
+    cut_correlation: float
     redetect_interval: int
     local_redetection: bool
     motion_prediction: bool
@@ -346,6 +347,8 @@ class TrackerStatistics:
     def profile_frames(self) -> int: ...
     @property
     def detector_runs(self) -> int: ...
+    @property
+    def cuts(self) -> int: ...
 
 class Tracker:
     def __init__(self, model: FaceModel, options: Optional[TrackerOptions] = None,

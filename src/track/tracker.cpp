@@ -1,5 +1,6 @@
 #include "facetrack/track/tracker.hpp"
 
+#include <algorithm>
 #include <cstdio>
 
 #include "facetrack/core/error.hpp"
@@ -19,6 +20,7 @@ void TrackerOptions::validate() const {
   if (!(own_texture_update >= 0.0 && own_texture_update <= 1.0))
     throw Error("tracker: own_texture_update must be in [0, 1]");
   if (own_texture_update_interval < 1) throw Error("tracker: own_texture_update_interval must be >= 1");
+  if (!(cut_correlation >= 0.0 && cut_correlation < 1.0)) throw Error("tracker: cut_correlation must be in [0, 1)");
 }
 
 const char* to_string(TrackStatus status) {
@@ -117,6 +119,51 @@ const Fitter& Tracker::tracking_fitter(FaceView view) const {
   return *tracking_fitter_;
 }
 
+namespace {
+
+// The frame seen as 32 x 32 cells, each the mean of a block of 2 rows of 16 pixels at its centre
+// (a full area average costs a sixth of a tracked frame at 360 x 288; blocks of few rows, which
+// touch few cache lines, next to nothing), zero-mean and of unit norm, so that the dot product of
+// two is their normalised correlation (a change of exposure or contrast does not move it). Empty
+// when the frame has less contrast than one grey level's standard deviation (a blank frame).
+Eigen::VectorXf frame_thumbnail(const cv::Mat& gray) {
+  constexpr int kSide = 32, kBlockRows = 2, kBlockCols = 16;
+  Eigen::VectorXf thumbnail(kSide * kSide);
+  const auto block_start = [](int cell, int extent, int block) {
+    const int centre = static_cast<int>((cell + 0.5) * extent / kSide);
+    return std::clamp(centre - block / 2, 0, std::max(0, extent - block));
+  };
+  const int rows = std::min(kBlockRows, gray.rows), cols = std::min(kBlockCols, gray.cols);
+  for (int r = 0; r < kSide; ++r) {
+    const int y = block_start(r, gray.rows, rows);
+    for (int c = 0; c < kSide; ++c) {
+      const int x = block_start(c, gray.cols, cols);
+      int sum = 0;
+      for (int dy = 0; dy < rows; ++dy) {
+        const unsigned char* row = gray.ptr<unsigned char>(y + dy) + x;
+        for (int dx = 0; dx < cols; ++dx) sum += row[dx];
+      }
+      thumbnail(r * kSide + c) = static_cast<float>(sum) / static_cast<float>(rows * cols);
+    }
+  }
+  thumbnail.array() -= thumbnail.mean();
+  const float norm = thumbnail.norm();
+  if (!(norm >= static_cast<float>(kSide))) return {};  // norm = standard deviation x 32
+  return thumbnail / norm;
+}
+
+}  // namespace
+
+// Whether this frame starts a new shot (TrackerOptions::cut_correlation); remembers its thumbnail.
+bool Tracker::is_cut(const cv::Mat& gray) {
+  if (options_.cut_correlation <= 0.0) return false;
+  Eigen::VectorXf thumbnail = frame_thumbnail(gray);
+  const bool cut = previous_thumbnail_.size() > 0 && thumbnail.size() > 0 &&
+                   previous_thumbnail_.dot(thumbnail) < options_.cut_correlation;
+  previous_thumbnail_ = std::move(thumbnail);
+  return cut;
+}
+
 Tracker::~Tracker() = default;
 Tracker::Tracker(Tracker&&) noexcept = default;
 
@@ -167,6 +214,13 @@ TrackedFrame Tracker::track(const cv::Mat& gray) {
   if (gray.empty() || gray.type() != CV_8U) throw Error("tracker: frames must be 8-bit grey");
   ++statistics_.frames;
   std::string why_lost;
+  if (is_cut(gray)) {
+    // A new shot: whatever face is there is looked for afresh, in the whole image, now.
+    ++statistics_.cuts;
+    reset();
+    frames_since_detection_attempt_ = options_.redetect_interval;
+    why_lost = "a new shot";
+  }
 
   if (has_face_) {
     ShapeParameters start = previous_;

@@ -58,6 +58,7 @@ TEST_CASE("tracker: detects the face, follows it as it moves, loses it on a blan
   CHECK(stats.local_redetections == 1);  // found where it was lost, without a whole-image search
   // The first frame, the blank one (once the tracking fit lost the face) and the face's return.
   CHECK(stats.detector_runs == 3);
+  CHECK(stats.cuts == 0);  // neither the small moves nor the blank frame (no contrast) are cuts
   // reset() forgets the face: the next frame is a detection again.
   tracker.reset();
   CHECK(tracker.track(photo->gray).status == TrackStatus::Redetected);
@@ -104,9 +105,50 @@ TEST_CASE("tracker: bad options and frames are errors, not a crash", "[shared]")
   options = {};
   options.own_texture_update_interval = 0;
   CHECK_THROWS_AS(Tracker(model, options), Error);
+  for (const double correlation : {-0.1, 1.0, std::nan("")}) {
+    options = {};
+    options.cut_correlation = correlation;
+    CHECK_THROWS_AS(Tracker(model, options), Error);
+  }
   Tracker tracker(model);
   CHECK_THROWS_AS(tracker.track(cv::Mat()), Error);
   CHECK_THROWS_AS(tracker.track(cv::Mat(10, 10, CV_8UC3)), Error);
+}
+
+// A hard cut (TrackerOptions::cut_correlation): the photo on the left of a grey frame twice its
+// width, then, from one frame to the next, on its right. The tracker takes the new shot as one
+// and looks for the face in the whole image at once, not near where the last one was.
+TEST_CASE("tracker: a hard cut starts a new shot, found by a whole-image search", "[shared]") {
+  const auto photo = frontal_photo();
+  if (!photo) return;
+  const auto on_side = [&](bool right) {
+    LabelledPhoto frame{cv::Mat(photo->gray.rows, 2 * photo->gray.cols, CV_8U, cv::Scalar(128)), photo->truth};
+    const int x = right ? photo->gray.cols : 0;
+    photo->gray.copyTo(frame.gray(cv::Rect(x, 0, photo->gray.cols, photo->gray.rows)));
+    frame.truth.col(0).array() += x;
+    return frame;
+  };
+  const LabelledPhoto left = on_side(false), right = on_side(true);
+  for (const double cut_correlation : {0.5, 0.0}) {
+    TrackerOptions options;
+    options.cut_correlation = cut_correlation;
+    Tracker tracker(shipped_model(), options);
+    REQUIRE(tracker.track(left.gray).success());
+    REQUIRE(tracker.track(left.gray).status == TrackStatus::Tracked);
+    const TrackedFrame after_cut = tracker.track(right.gray);
+    INFO("cut_correlation " << cut_correlation << ": " << after_cut.reason);
+    const TrackerStatistics& stats = tracker.statistics();
+    if (cut_correlation > 0.0) {
+      CHECK(stats.cuts == 1);
+      CHECK(after_cut.status == TrackStatus::Redetected);
+      CHECK(inter_ocular_nme(after_cut.shape, right.truth) < 0.08);
+      CHECK(stats.redetections == 1);
+      CHECK(stats.local_redetections == 0);  // not searched for near the last face
+    } else {
+      CHECK(stats.cuts == 0);
+      CHECK(after_cut.success());
+    }
+  }
 }
 
 TEST_CASE("tracker: while lost it runs the detector every redetect_interval frames", "[shared]") {

@@ -18,33 +18,31 @@
 namespace facetrack {
 
 struct TrackerOptions {
-  // The fit after a detection, from the start regressor's estimate (FitOptions' defaults but
-  // for the texture), with the model's still-image patch experts (FaceModel::still_image_patches):
-  // it starts from a box as a still-image fit does, and a clip then follows the face it found
-  // (moving-photo clips of unseen faces: 91.7% -> 92.2% of frames within 8%, docs/results.md).
-  // The frame-to-frame fits keep the tracker's experts, which cost half and jitter less.
-  // Both fits use the eye and lip texture (clm+aam), which on video lowers the jitter and lets
-  // the eyelids follow blinks, with the paper's texture weight w = 0.6 (the still-image default
-  // is 0.4) and the paper's project-out step: the learned step, best on still images, follows a
-  // video's lids and lips less (docs/results.md, "Video tracking" and "The learned texture
-  // step"). On the moving-photo clips of unseen faces a lighter texture fitted better against
-  // the model's mean texture (94.4% of frames within 8% at w = 0.3 against 92.2%) but followed
-  // fewer blinks and jittered more on the demo video (docs/results.md, "Still-image patch
-  // experts"); against the face's own texture (own_texture_weight) w = 0.6 gains as much without
-  // those costs.
-  FitOptions detection_fit = [] {
-    FitOptions o;
-    o.method = FitMethod::ClmAam;
-    o.texture_descent = TextureDescent::ProjectOut;
-    o.texture_weight = 0.6;
-    return o;
-  }();
+  // The fit after a detection: the still-image fit (FitOptions' defaults: the learned texture
+  // step at w = 0.4 when the model has a texture regressor), from the start regressor's
+  // estimate, with the model's still-image patch experts (FaceModel::still_image_patches). It
+  // starts from a box as a still-image fit does, so it is made as one. Moving-photo clips of
+  // unseen faces: 95.7% -> 96.9% of frames within 8% (200 x 30 frames; five other kinds of clip
+  // 0.8-2.1 points higher, the lower face hidden too), against the paper's project-out step at
+  // w = 0.6 that the frame-to-frame fits keep; the demo video's jitter, blinks and jaw do not
+  // move, as it is detected three times (docs/results.md, "The detection fit as a still-image
+  // fit"). The frame-to-frame fits keep the tracker's two-channel experts, which cost a
+  // fraction and jitter less.
+  FitOptions detection_fit;
   // The fit from the previous frame: the face is close, so the finest scale with a small window.
   // No pose-only step: the start is the previous fit moved by the last frame's motion, and the
   // two full steps correct the pose with the shape. With a pose-only step first, on the demo
   // video and its four harder versions the jitter was higher (median 0.242% against 0.237% on
   // the demo, up to 0.252% against 0.244%), as many frames were tracked and the whole tracking
   // took a third more time (docs/results.md, "Speed", third pass).
+  // Its texture is the eye and lip texture (clm+aam) with the paper's weight w = 0.6 and its
+  // project-out step, which on video lowers the jitter and lets the eyelids follow blinks: the
+  // learned step, best on still images, follows a video's lids and lips less (docs/results.md,
+  // "Video tracking" and "The learned texture step"). On moving-photo clips of unseen faces a
+  // lighter texture fitted better against the model's mean texture (94.4% of frames within 8%
+  // at w = 0.3 against 92.2%) but followed fewer blinks and jittered more on the demo video
+  // ("Still-image patch experts"); against the face's own texture (own_texture_weight) w = 0.6
+  // gains as much without those costs.
   FitOptions tracking_fit = [] {
     FitOptions o;
     o.method = FitMethod::ClmAam;
@@ -106,6 +104,16 @@ struct TrackerOptions {
   // closures fall from 64 to 57 with a fixed one, stay at 63-64 with 0.1).
   double own_texture_update = 0.1;
   int own_texture_update_interval = 10;
+  // A hard cut (an edited video, a switch of cameras): a frame whose 32 x 32 thumbnail
+  // correlates with the previous frame's by less than this (zero-mean normalised correlation)
+  // starts a new shot. The tracker then forgets the face, as reset() does, and looks for one in
+  // the whole image at once, not from the last fit nor near where the last face was: in a photo
+  // of several people that search found another person. Consecutive frames of the demo video
+  // and its harder versions correlate by at least 0.83 (median 0.9995), of moving-photo clips by
+  // at least 0.73; the cuts between the dev photos' clips by at most 0.64 (99% under 0.57,
+  // median 0.06: 193 of 199 taken as cuts). A frame without contrast (blank) is never a cut: a
+  // face that returns after one is looked for where it was. 0: no cut detection.
+  double cut_correlation = 0.5;
 
   void validate() const;  // throws Error
 };
@@ -141,6 +149,7 @@ struct TrackerStatistics {
   int local_redetections = 0;  // of those, found near the lost face (TrackerOptions::local_redetection)
   int profile_frames = 0;      // frames fitted with a profile view
   int detector_runs = 0;
+  int cuts = 0;  // frames taken as a hard cut (TrackerOptions::cut_correlation)
 };
 
 class Tracker {
@@ -164,6 +173,7 @@ class Tracker {
   TrackedFrame accept(const cv::Mat& gray, const FitResult& fit, TrackStatus status, FaceView view);
   const Fitter& tracking_fitter(FaceView view) const;
   TrackedFrame lose(std::string reason);
+  bool is_cut(const cv::Mat& gray);
   TrackedFrame redetect(const cv::Mat& gray, const std::string& why_lost);
   std::optional<FitResult> fit_detection(const cv::Mat& gray, const std::vector<FaceDetection>& detections) const;
   Eigen::VectorXf texture_at(const cv::Mat& gray, const FitResult& fit) const;
@@ -186,6 +196,9 @@ class Tracker {
   std::optional<cv::Rect2d> last_face_;  // the landmarks' box of the last frame with a face
   Eigen::VectorXf own_texture_;          // this face's texture before the blend (empty before a detection)
   int frames_since_template_update_ = 0;
+  // The last frame's thumbnail (frame_thumbnail in tracker.cpp); empty before the first frame and
+  // after a frame without contrast.
+  Eigen::VectorXf previous_thumbnail_;
   TrackerStatistics statistics_;
 };
 

@@ -26,8 +26,8 @@ struct TrackerOptions {
   // 0.8-2.1 points higher, the lower face hidden too), against the paper's project-out step at
   // w = 0.6 that the frame-to-frame fits keep; the demo video's jitter, blinks and jaw do not
   // move, as it is detected three times (docs/results.md, "The detection fit as a still-image
-  // fit"). The frame-to-frame fits keep the tracker's two-channel experts, which cost a
-  // fraction and jitter less.
+  // fit, and hard cuts"). The frame-to-frame fits keep the tracker's two-channel experts, which
+  // cost a fraction and jitter less.
   FitOptions detection_fit;
   // The fit from the previous frame: the face is close, so the finest scale with a small window.
   // No pose-only step: the start is the previous fit moved by the last frame's motion, and the
@@ -112,7 +112,9 @@ struct TrackerOptions {
   // and its harder versions correlate by at least 0.83 (median 0.9995), of moving-photo clips by
   // at least 0.73; the cuts between the dev photos' clips by at most 0.64 (99% under 0.57,
   // median 0.06: 193 of 199 taken as cuts). A frame without contrast (blank) is never a cut: a
-  // face that returns after one is looked for where it was. 0: no cut detection.
+  // face that returns after one is looked for where it was. Moving-photo clips with hard cuts:
+  // 95.8% -> 96.8% of frames within 8%, as many as with a fresh tracker for each clip
+  // (docs/results.md, the same section). 0: no cut detection.
   double cut_correlation = 0.5;
 
   void validate() const;  // throws Error

@@ -169,11 +169,23 @@ TEST_CASE("a linear SVM separates separable data with the right sign") {
   CHECK(correct == 200);
 }
 
+// The training set the experts' tests share: a shape model of synthetic shapes, 40 blob faces
+// drawn from it, and training options for one scale (each test adds its own).
+struct SyntheticTrainingSet {
+  ShapeModel model = train_shape_model(synthetic_training_shapes(200, 21));
+  std::vector<LabelledImage> faces = synthetic_blob_faces(model, 40, 22);
+  PatchTrainingOptions options = [] {
+    PatchTrainingOptions o;
+    o.scales = {30.0};
+    return o;
+  }();
+};
+
 TEST_CASE("patch experts trained on synthetic faces peak at the landmarks; file round trip") {
-  const ShapeModel model = train_shape_model(synthetic_training_shapes(200, 21));
-  const auto faces = synthetic_blob_faces(model, 40, 22);
-  PatchTrainingOptions options;
-  options.scales = {30.0};
+  SyntheticTrainingSet set;
+  const ShapeModel& model = set.model;
+  const auto& faces = set.faces;
+  PatchTrainingOptions& options = set.options;
   const PatchExperts experts = train_patch_experts(faces, model, options);
   REQUIRE(experts.num_scales() == 1);
   REQUIRE(experts.num_landmarks() == 68);
@@ -235,10 +247,10 @@ TEST_CASE("the orientation channels split the gradient magnitude by the edges' d
 }
 
 TEST_CASE("patch experts with orientation channels peak at the landmarks; file round trip") {
-  const ShapeModel model = train_shape_model(synthetic_training_shapes(200, 21));
-  const auto faces = synthetic_blob_faces(model, 40, 22);
-  PatchTrainingOptions options;
-  options.scales = {30.0};
+  SyntheticTrainingSet set;
+  const ShapeModel& model = set.model;
+  const auto& faces = set.faces;
+  PatchTrainingOptions& options = set.options;
   options.channels = 6;
   const PatchExperts experts = train_patch_experts(faces, model, options);
   REQUIRE(experts.num_channels() == 6);
@@ -260,10 +272,10 @@ TEST_CASE("patch experts with orientation channels peak at the landmarks; file r
 }
 
 TEST_CASE("patch experts trained on augmented copies still peak at the landmarks, repeatably") {
-  const ShapeModel model = train_shape_model(synthetic_training_shapes(200, 21));
-  const auto faces = synthetic_blob_faces(model, 40, 22);
-  PatchTrainingOptions options;
-  options.scales = {30.0};
+  SyntheticTrainingSet set;
+  const ShapeModel& model = set.model;
+  const auto& faces = set.faces;
+  PatchTrainingOptions& options = set.options;
   const PatchExperts plain = train_patch_experts(faces, model, options);
   PatchAugmentationOptions& a = options.augmentation;
   a.copies = 2;
@@ -346,10 +358,10 @@ TEST_CASE("the nonlinear experts' gradients equal the numeric derivatives of the
 }
 
 TEST_CASE("nonlinear patch experts peak at the landmarks, score as their formula says, and round-trip") {
-  const ShapeModel model = train_shape_model(synthetic_training_shapes(200, 21));
-  const auto faces = synthetic_blob_faces(model, 40, 22);
-  PatchTrainingOptions options;
-  options.scales = {30.0};
+  SyntheticTrainingSet set;
+  const ShapeModel& model = set.model;
+  const auto& faces = set.faces;
+  PatchTrainingOptions& options = set.options;
   options.channels = 2;
   options.hidden_units = 4;
   options.neural_epochs = 10;

@@ -41,10 +41,11 @@ WITHIN = 0.08
 
 
 def read_pts(path):
-    """The 68 points of an iBUG .pts file."""
+    """The 68 points of an iBUG .pts file as 0-based pixel centres, the tracker's convention (the file's
+    coordinates are 1-based, ../shared/data/README.md; facetrack::read_pts subtracts 1 as well)."""
     lines = pathlib.Path(path).read_text().splitlines()
     start = next(k for k, line in enumerate(lines) if line.strip() == "{")
-    return np.array([[float(v) for v in line.split()] for line in lines[start + 1:start + 69]])
+    return np.array([[float(v) for v in line.split()] for line in lines[start + 1:start + 69]]) - 1.0
 
 
 def photo_path(root, name):

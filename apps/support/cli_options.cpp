@@ -85,6 +85,10 @@ void add_fit_options(CLI::App& app, FitOptions& fit, const FitOptionNames& names
   app.add_option("--" + p + "prior-weight", fit.prior_weight,
                  help("weight of the shape prior against the landmark terms (1: the paper's eq. 6)"))
       ->capture_default_str();
+  app.add_option("--" + p + "shape-modes", fit.shape_modes,
+                 help("shape modes the fit moves, the largest first (0: all; the others stay at the start's values)"))
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   add_choice_option(app, "--" + p + "response", fit.approximation,
                     help("response map approximation: gaussian (the paper's eq. 5) or kde (mean-shift)"));
   if (names.experiments) add_experiment_options(app, fit, p, help);

@@ -58,6 +58,8 @@ void bind_fit_options(py::module_& m) {
       .field("iterations", &FitOptions::iterations, "Full (pose and shape) steps per level, 1 to 100.")
       .field("prior_weight", &FitOptions::prior_weight, "Weight of the shape prior (1: the paper's eq. 6).")
       .field("clamp_sd", &FitOptions::clamp_sd, "Shape parameters are clamped to this many standard deviations.")
+      .field("shape_modes", &FitOptions::shape_modes,
+             "The fit moves the first this many shape modes, the others stay at the start's (0: all).")
       .field("tolerance", &FitOptions::tolerance, "A level stops when no landmark moves more than this.")
       .field("approximation", &FitOptions::approximation, "The response-map approximation (ResponseApproximation).")
       .field("final_approximation", &FitOptions::final_approximation, "The approximation of the finest level.")

@@ -92,6 +92,7 @@ class FitOptions:
     iterations: int
     prior_weight: float
     clamp_sd: float
+    shape_modes: int
     tolerance: float
     approximation: ResponseApproximation
     final_approximation: ResponseApproximation

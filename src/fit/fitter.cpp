@@ -19,6 +19,7 @@ void FitOptions::validate() const {
   if (rigid_iterations > 100 || iterations > 100) throw Error("fit options: at most 100 iterations per level");
   if (!(prior_weight >= 0.0)) throw Error("fit options: prior_weight must be >= 0");
   if (!(clamp_sd > 0.0)) throw Error("fit options: clamp_sd must be positive");
+  if (shape_modes < 0) throw Error("fit options: shape_modes must be >= 0 (0: all)");
   if (!(tolerance >= 0.0)) throw Error("fit options: tolerance must be >= 0");
   if (!(covariance_floor > 0.0)) throw Error("fit options: covariance_floor must be positive");
   if (!(kde_sigma > 0.0)) throw Error("fit options: kde_sigma must be positive");
@@ -162,18 +163,20 @@ struct NormalEquations {
 // How a level ended.
 enum class LevelEnd { Converged, MaxIterations, NonFiniteStep, Diverged };
 
-// d x_i / d (a, b, tx, ty, p) for x_i = Q(m_i + B_i p), stacked for all landmarks (2N x 4+n).
-Eigen::MatrixXd jacobian(const ShapeModel& model, const LevelState& state, const Eigen::VectorXd& local) {
+// d x_i / d (a, b, tx, ty, p_1..p_modes) for x_i = Q(m_i + B_i p), stacked for all landmarks
+// (2N x 4+modes): the pose and the first `modes` shape parameters, those the fit moves.
+Eigen::MatrixXd jacobian(const ShapeModel& model, const LevelState& state, const Eigen::VectorXd& local,
+                         Eigen::Index modes) {
   const Eigen::Index n = model.num_points();
-  const Eigen::Index modes = model.num_modes();
+  const auto basis = model.basis().leftCols(modes);
   Eigen::MatrixXd j(2 * n, 4 + modes);
   const double a = state.pose.a, b = state.pose.b;
   for (Eigen::Index i = 0; i < n; ++i) {
     const double x = local(2 * i), y = local(2 * i + 1);
     j.row(2 * i).head<4>() << x, -y, 1.0, 0.0;
     j.row(2 * i + 1).head<4>() << y, x, 0.0, 1.0;
-    j.row(2 * i).tail(modes) = a * model.basis().row(2 * i) - b * model.basis().row(2 * i + 1);
-    j.row(2 * i + 1).tail(modes) = b * model.basis().row(2 * i) + a * model.basis().row(2 * i + 1);
+    j.row(2 * i).tail(modes) = a * basis.row(2 * i) - b * basis.row(2 * i + 1);
+    j.row(2 * i + 1).tail(modes) = b * basis.row(2 * i) + a * basis.row(2 * i + 1);
   }
   return j;
 }
@@ -235,6 +238,8 @@ class FitRun {
         texture_term_(options.method == FitMethod::ClmAam ? texture_term : nullptr),
         descent_(descent),
         inverse_eigenvalues_(model.eigenvalues().cwiseInverse()),
+        moving_modes_(options.shape_modes > 0 ? std::min<Eigen::Index>(options.shape_modes, model.num_modes())
+                                              : model.num_modes()),
         levels_(static_cast<int>(options.windows.size())) {
     const std::size_t n = static_cast<std::size_t>(model.num_points());
     targets_.target.resize(n);
@@ -303,13 +308,13 @@ class FitRun {
   // One regularised Gauss-Newton step (eqs. 12 and 17; with the texture, eqs. 11 and 15), pose
   // only when `rigid`. MaxIterations: the level goes on.
   LevelEnd gauss_newton_step(const LevelImage& li, LevelState& state, bool rigid) {
-    const Eigen::Index modes = model_.num_modes();
+    const Eigen::Index modes = moving_modes_;
     const Eigen::VectorXd local = model_.mean() + model_.basis() * state.params;
     const Shape2D current = state.pose.apply(as_shape(local));
     if (!(current.cwiseAbs().maxCoeff() < kMaxFrameCoordinate)) return LevelEnd::Diverged;
 
     compute_targets(li, current);
-    const Eigen::MatrixXd j = jacobian(model_, state, local);
+    const Eigen::MatrixXd j = jacobian(model_, state, local, modes);
     const Eigen::Index unknowns = rigid ? 4 : 4 + modes;
     NormalEquations equations = landmark_equations(j, current, targets_, unknowns);
     if (li.uses_texture) add_texture_term(li, current, j, unknowns, equations);
@@ -323,7 +328,10 @@ class FitRun {
     state.pose.b += delta(1);
     state.pose.tx += delta(2);
     state.pose.ty += delta(3);
-    if (!rigid) state.params = model_.clamp(state.params + delta.tail(modes), options_.clamp_sd);
+    if (!rigid) {
+      state.params.head(modes) += delta.tail(modes);
+      state.params = model_.clamp(state.params, options_.clamp_sd);
+    }
     ++result_.iterations;
 
     const Shape2D moved = state.pose.apply(as_shape(model_.mean() + model_.basis() * state.params));
@@ -389,14 +397,15 @@ class FitRun {
     texture_.initial_cost = texture.cost;
   }
 
-  // The shape prior 1/2 |p|^2_{Lambda^-1}, weighted (in the cost always, in the step when the
-  // shape moves).
+  // The shape prior 1/2 |p|^2_{Lambda^-1}, weighted (in the cost always, over every mode; in the
+  // step, for the modes the fit moves, when the shape moves).
   void add_shape_prior(const Eigen::VectorXd& params, bool rigid, NormalEquations& equations) const {
-    const Eigen::Index modes = model_.num_modes();
+    const Eigen::Index modes = moving_modes_;
     equations.cost += 0.5 * options_.prior_weight * params.dot(inverse_eigenvalues_.cwiseProduct(params));
     if (rigid) return;
-    equations.h.bottomRightCorner(modes, modes).diagonal() += options_.prior_weight * inverse_eigenvalues_;
-    equations.g.tail(modes) -= options_.prior_weight * inverse_eigenvalues_.cwiseProduct(params);
+    const auto inverse = inverse_eigenvalues_.head(modes);
+    equations.h.bottomRightCorner(modes, modes).diagonal() += options_.prior_weight * inverse;
+    equations.g.tail(modes) -= options_.prior_weight * inverse.cwiseProduct(params.head(modes));
   }
 
   // The mean calibrated probability at the returned landmarks, with the finest level's experts:
@@ -451,6 +460,7 @@ class FitRun {
   const detail::TextureTerm* texture_term_;  // null for Clm
   const TextureDescent descent_;
   const Eigen::VectorXd inverse_eigenvalues_;
+  const Eigen::Index moving_modes_;  // FitOptions::shape_modes, at most the model's
   const int levels_;
   LandmarkTargets targets_;
   std::vector<ResponseMap> maps_;

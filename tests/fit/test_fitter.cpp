@@ -32,7 +32,7 @@ struct SyntheticSetup {
 const SyntheticSetup& setup() {
   static const SyntheticSetup s = [] {
     SyntheticSetup out;
-    out.model = train_shape_model(synthetic_training_shapes(200, 31));
+    out.model = synthetic_shape_model(200, 31);
     PatchTrainingOptions options;
     options.scales = {25.0, 40.0};
     out.experts = train_patch_experts(synthetic_blob_faces(out.model, 40, 32), out.model, options);
@@ -94,8 +94,47 @@ TEST_CASE("fitting a synthetic face from a perturbed start recovers the truth") 
   }
 }
 
+TEST_CASE("a fit that moves the largest shape modes leaves the others where the start put them") {
+  const auto& s = setup();
+  REQUIRE(s.model.num_modes() >= 3);
+  const auto faces = synthetic_blob_faces(s.model, 3, 35);
+  FitOptions all;
+  all.method = FitMethod::Clm;
+  all.windows = {15, 9};
+  FitOptions largest = all;
+  largest.shape_modes = 2;
+  const Fitter fit_all(s.model, s.experts, all), fit_largest(s.model, s.experts, largest);
+  for (const auto& face : faces) {
+    const ShapeParameters truth = s.model.project(face.shape);
+    ShapeParameters start{Eigen::VectorXd::Zero(s.model.num_modes()), truth.pose};
+    // The smaller modes start at the truth, the two largest at the mean; the pose is moved.
+    start.params.tail(s.model.num_modes() - 2) = truth.params.tail(s.model.num_modes() - 2);
+    start.pose.tx += 3.0;
+    start.pose.ty -= 2.0;
+    const FitResult moved_largest = fit_largest.fit(face.image, start);
+    const FitResult moved_all = fit_all.fit(face.image, start);
+    INFO("start " << mean_point_error(s.model.instance(start.params, start.pose), face.shape) << " px; two modes "
+                  << mean_point_error(moved_largest.shape, face.shape) << " px, all "
+                  << mean_point_error(moved_all.shape, face.shape) << " px");
+    CHECK(moved_largest.params.params.tail(s.model.num_modes() - 2) == start.params.tail(s.model.num_modes() - 2));
+    CHECK((moved_largest.params.params.head(2) - start.params.head(2)).norm() > 0.0);
+    CHECK(mean_point_error(moved_largest.shape, face.shape) < 1.0);
+    CHECK((moved_all.params.params.tail(s.model.num_modes() - 2) - start.params.tail(s.model.num_modes() - 2))
+              .norm() > 0.0);
+  }
+  // More modes than the model has means all of them.
+  FitOptions more = all;
+  more.shape_modes = 1000;
+  const ShapeParameters truth = s.model.project(faces.front().shape);
+  CHECK(Fitter(s.model, s.experts, more).fit(faces.front().image, truth).shape.isApprox(
+      fit_all.fit(faces.front().image, truth).shape));
+}
+
 TEST_CASE("fit options are validated") {
   FitOptions options;
+  options.shape_modes = -1;
+  CHECK_THROWS_AS(options.validate(), Error);
+  options = {};
   options.windows = {8};
   CHECK_THROWS_AS(options.validate(), Error);
   options = {};

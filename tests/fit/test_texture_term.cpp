@@ -31,7 +31,7 @@ struct TexturedSetup {
 const TexturedSetup& setup() {
   static const TexturedSetup s = [] {
     TexturedSetup out;
-    out.model = train_shape_model(synthetic_training_shapes(200, 31));
+    out.model = synthetic_shape_model(200, 31);
     const auto training = synthetic_blob_faces(out.model, 40, 32);
     PatchTrainingOptions options;
     options.scales = {25.0, 40.0};

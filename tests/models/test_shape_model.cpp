@@ -12,7 +12,7 @@ using namespace facetrack;
 using namespace facetrack::testing;
 
 TEST_CASE("a shape made from known parameters and pose is recovered exactly") {
-  const ShapeModel model = train_shape_model(synthetic_training_shapes(300, 1));
+  const ShapeModel model = synthetic_shape_model(300, 1);
   REQUIRE(model.num_modes() >= 3);
   Eigen::VectorXd truth = Eigen::VectorXd::Zero(model.num_modes());
   for (int i = 0; i < model.num_modes(); ++i) truth(i) = (i % 2 ? -1.5 : 2.0) * std::sqrt(model.eigenvalues()(i));
@@ -29,7 +29,7 @@ TEST_CASE("a shape made from known parameters and pose is recovered exactly") {
 }
 
 TEST_CASE("the basis is orthonormal and orthogonal to the mean's similarity motions") {
-  const ShapeModel model = train_shape_model(synthetic_training_shapes(200, 2));
+  const ShapeModel model = synthetic_shape_model(200, 2);
   const Eigen::MatrixXd gram = model.basis().transpose() * model.basis();
   CHECK((gram - Eigen::MatrixXd::Identity(model.num_modes(), model.num_modes())).cwiseAbs().maxCoeff() < 1e-10);
   CHECK((similarity_basis(model.mean()).transpose() * model.basis()).cwiseAbs().maxCoeff() < 1e-10);
@@ -61,7 +61,7 @@ TEST_CASE("alignment is invariant to a similarity transform of the input") {
 }
 
 TEST_CASE("mirrored training makes the model symmetric") {
-  const ShapeModel model = train_shape_model(synthetic_training_shapes(100, 4));
+  const ShapeModel model = synthetic_shape_model(100, 4);
   const Shape2D mean = model.mean_shape();
   const Shape2D mirrored = mirror_shape(mean, 0);
   const auto t = align_similarity(mirrored, mean);
@@ -69,7 +69,7 @@ TEST_CASE("mirrored training makes the model symmetric") {
 }
 
 TEST_CASE("clamping limits each parameter to +-3 sd") {
-  const ShapeModel model = train_shape_model(synthetic_training_shapes(100, 5));
+  const ShapeModel model = synthetic_shape_model(100, 5);
   const Eigen::VectorXd big = Eigen::VectorXd::Constant(model.num_modes(), 1e6);
   const Eigen::VectorXd c = model.clamp(big);
   for (int i = 0; i < c.size(); ++i) CHECK(c(i) == Approx(3.0 * std::sqrt(model.eigenvalues()(i))));
@@ -85,7 +85,7 @@ TEST_CASE("training options are validated") {
 
 TEST_CASE("shape model file round trip") {
   TempDir dir;
-  const ShapeModel model = train_shape_model(synthetic_training_shapes(100, 7));
+  const ShapeModel model = synthetic_shape_model(100, 7);
   ModelFile file;
   model.write(file);
   file.save(dir / "s.ftm");
@@ -117,7 +117,8 @@ TEST_CASE("on the dev split, a model trained on the fit split reconstructs held-
   }
   const double mean_error = total / static_cast<double>(dev.size());
   INFO("modes " << model.num_modes() << ", mean reconstruction error " << 100 * mean_error << "% of IOD");
-  CHECK(model.num_modes() >= 10);
-  CHECK(model.num_modes() <= 40);
-  CHECK(mean_error < 0.02);
+  // The default keeps 99% of the variance: 45 modes, 0.88% (docs/results.md, "Shape model").
+  CHECK(model.num_modes() >= 30);
+  CHECK(model.num_modes() <= 50);
+  CHECK(mean_error < 0.01);
 }

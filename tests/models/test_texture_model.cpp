@@ -44,7 +44,7 @@ std::vector<LabelledImage> synthetic_images(int n, unsigned seed) {
 }  // namespace
 
 TEST_CASE("the texture frame holds the eye and lip regions") {
-  const ShapeModel shapes = train_shape_model(synthetic_training_shapes(100, 11));
+  const ShapeModel shapes = synthetic_shape_model(100, 11);
   const TextureModel frame = make_texture_frame(shapes);
   CHECK(frame.num_pixels() > 100);
   CHECK(frame.num_pixels() < static_cast<int>(frame.warp().pixels().size()) / 2);
@@ -56,7 +56,7 @@ TEST_CASE("the texture frame holds the eye and lip regions") {
 }
 
 TEST_CASE("the face region holds every frame pixel of the eyes and lips, and the nose and brows too") {
-  const ShapeModel shapes = train_shape_model(synthetic_training_shapes(100, 11));
+  const ShapeModel shapes = synthetic_shape_model(100, 11);
   TextureModelTrainingOptions options;
   const cv::Mat eyes_lips = make_texture_frame(shapes, options).mask_image();
   options.region = TextureRegion::Face;

@@ -18,7 +18,7 @@ namespace {
 
 // A frame of the whole face at a small scale, with a made-up mean texture (no modes).
 TextureModel small_frame() {
-  const ShapeModel shape = train_shape_model(synthetic_training_shapes(50, 3));
+  const ShapeModel shape = synthetic_shape_model(50, 3);
   TextureModelTrainingOptions options;
   options.region = TextureRegion::Face;
   options.frame_inter_ocular = 10.0;

@@ -172,7 +172,7 @@ TEST_CASE("a linear SVM separates separable data with the right sign") {
 // The training set the experts' tests share: a shape model of synthetic shapes, 40 blob faces
 // drawn from it, and training options for one scale (each test adds its own).
 struct SyntheticTrainingSet {
-  ShapeModel model = train_shape_model(synthetic_training_shapes(200, 21));
+  ShapeModel model = synthetic_shape_model(200, 21);
   std::vector<LabelledImage> faces = synthetic_blob_faces(model, 40, 22);
   PatchTrainingOptions options = [] {
     PatchTrainingOptions o;

@@ -34,12 +34,18 @@ def tool(name):
     return path
 
 
-def run_ft_track(*args):
-    """Runs ft-track with `args`; fails the test with its output unless it exits 0."""
-    result = subprocess.run([str(tool("ft-track")), *map(str, args)], capture_output=True, text=True)
+def run_tool(name, *args):
+    """Runs the built tool `name` with `args`; fails the test with its output unless it exits 0.
+    Returns its standard error (the tools' progress and summary)."""
+    result = subprocess.run([str(tool(name)), *map(str, args)], capture_output=True, text=True)
     if result.returncode != 0:
-        raise AssertionError(f"ft-track {' '.join(map(str, args))} exited {result.returncode}:\n{result.stderr}")
+        raise AssertionError(f"{name} {' '.join(map(str, args))} exited {result.returncode}:\n{result.stderr}")
     return result.stderr
+
+
+def run_ft_track(*args):
+    """Runs ft-track with `args` (run_tool)."""
+    return run_tool("ft-track", *args)
 
 
 def _landmarks(row):

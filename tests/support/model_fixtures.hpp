@@ -6,6 +6,7 @@
 
 #include "facetrack/core/landmarks.hpp"
 #include "facetrack/models/shape_model.hpp"
+#include "facetrack/models/shape_model_training.hpp"
 
 namespace facetrack::testing {
 
@@ -54,6 +55,16 @@ inline std::vector<Shape2D> synthetic_training_shapes(int n, unsigned seed) {
     shapes.push_back(pose.apply(s));
   }
   return shapes;
+}
+
+// The shape model of synthetic_training_shapes(n, seed), at the 97% of the variance the tests
+// were written for: the shapes' modes of mouth, width, brows and size, and the largest of their
+// noise's. The library's default (99%) is chosen for real faces, and here it would keep dozens of
+// modes of the noise alone.
+inline ShapeModel synthetic_shape_model(int n, unsigned seed) {
+  ShapeModelTrainingOptions options;
+  options.variance_fraction = 0.97;
+  return train_shape_model(synthetic_training_shapes(n, seed), options);
 }
 
 }  // namespace facetrack::testing

@@ -47,7 +47,7 @@ Scene make_scene(int n, unsigned seed) {
   // The blob faces' background noise comes from OpenCV's thread-local generator: seeded here so
   // that a scene is the same whichever tests ran before it.
   cv::theRNG() = cv::RNG(seed);
-  scene.model = train_shape_model(synthetic_training_shapes(200, 31));
+  scene.model = synthetic_shape_model(200, 31);
   scene.images = synthetic_blob_faces(scene.model, n, seed);
   return scene;
 }

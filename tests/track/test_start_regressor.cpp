@@ -34,7 +34,7 @@ ShapeParameters misplaced_start(const ShapeModel& model, const Shape2D& truth, s
 
 Scene make_scene(int n, unsigned seed) {
   Scene scene;
-  scene.model = train_shape_model(synthetic_training_shapes(200, 31));
+  scene.model = synthetic_shape_model(200, 31);
   scene.images = synthetic_blob_faces(scene.model, n, seed);
   std::mt19937 rng(seed + 1);
   for (const auto& image : scene.images)
@@ -87,7 +87,7 @@ TEST_CASE("start regressor: trained on misplaced starts, it moves unseen starts 
 }
 
 TEST_CASE("start regressor: an empty one leaves the start alone") {
-  const ShapeModel model = train_shape_model(synthetic_training_shapes(50, 3));
+  const ShapeModel model = synthetic_shape_model(50, 3);
   const StartRegressor empty;
   const ShapeParameters start{Eigen::VectorXd(), SimilarityTransform{50.0, 0.0, 60.0, 70.0}};
   const ShapeParameters out = empty.refine(cv::Mat(120, 120, CV_8U, cv::Scalar(0)), start, model);

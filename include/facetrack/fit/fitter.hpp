@@ -123,6 +123,11 @@ struct FitOptions {
   double prior_weight = 2.0;
   // Parameters are clamped to +- clamp_sd standard deviations after every step.
   double clamp_sd = 3.0;
+  // The fit moves the first this many shape modes (the largest) and leaves the others where the
+  // start put them; 0 = all. A speed knob for tracking: the frame-to-frame fits moving 25 of the
+  // shipped model's 45 modes take a seventh less time per frame, at a cost to the avatar's mouth
+  // and symmetry (docs/results.md, "The shape model's modes").
+  int shape_modes = 0;
   // A level stops early when no landmark moves more than this (reference-frame pixels).
   double tolerance = 0.01;
   ResponseApproximation approximation = ResponseApproximation::Gaussian;

@@ -10,8 +10,8 @@ namespace facetrack {
 struct ShapeModelTrainingOptions {
   // Keep the fewest modes whose eigenvalues add up to this fraction of the total variance.
   // 0.99 (45 modes for the 300-W photos and their mirrors) fits unseen faces better than 0.97
-  // (25 modes) or 0.98, and as well as 0.995 or 0.999: the shape prior, not the modes' count,
-  // holds the fit to a face (docs/results.md, "The shape model's modes").
+  // (25 modes) or 0.98, and as well as 0.995 or 0.999 (docs/results.md, "The shape model's
+  // modes").
   double variance_fraction = 0.99;
   // Upper limit on the number of modes (0: no limit).
   int max_modes = 0;

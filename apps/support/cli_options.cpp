@@ -87,7 +87,7 @@ void add_fit_options(CLI::App& app, FitOptions& fit, const FitOptionNames& names
       ->capture_default_str();
   app.add_option("--" + p + "shape-modes", fit.shape_modes,
                  help("shape modes the fit moves, the largest first (0: all; the others stay at the start's values)"))
-      ->check(CLI::NonNegativeNumber)
+      ->check(CLI::Range(0, 10000))
       ->capture_default_str();
   add_choice_option(app, "--" + p + "response", fit.approximation,
                     help("response map approximation: gaussian (the paper's eq. 5) or kde (mean-shift)"));

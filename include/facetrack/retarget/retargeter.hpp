@@ -67,16 +67,19 @@ struct RetargetOptions {
   // Weight of the jaw points 0-16 in E (squared residuals): a tracker's jaw points slide along
   // the silhouette as the head turns, the key shapes' are fixed vertices.
   double jaw_weight = 0.25;
-  // Alternations of the pose and coefficient steps per frame, and the pose step's iteration limit
-  // (the coefficient step is exact).
+  // Alternations of the pose and coefficient steps per frame (fewer when the coefficients stop
+  // moving), and the pose step's iteration limit (the coefficient step is exact). Each
+  // alternation renews the prior terms' quadratic forms at the current b, so more of them bring
+  // the solve nearer the minimum of the whole objective: 4 instead of 1 (with 1 joint iteration
+  // instead of 2) took the synthetic benchmark's bar cases from 0.0468 / 0.0563 / 0.0548 to
+  // 0.0412 / 0.0527 / 0.0511 at about 0.1 ms more a frame (docs/results.md, "More alternations").
   // (A frame without a previous pose gets at least 3 alternations and 4 x joint_iterations.)
-  int alternations = 1;
+  int alternations = 4;
   int pose_iterations = 10;
   // Then Levenberg-Marquardt over pose and b together for at most this many iterations:
   // alternation alone converges slowly where pose and expression trade off (pitch against
-  // jawOpen). 0: the paper's alternation only. (2: the synthetic benchmark's MAE is that of 5
-  // to three digits, at half the time: docs/retargeting.md.)
-  int joint_iterations = 2;
+  // jawOpen), above all on a frame without a previous pose. 0: the paper's alternation only.
+  int joint_iterations = 1;
   // The coefficients' lower bound: 0 for animation. The neutral calibration lets them go below
   // 0, so that a frame more neutral than the current K0 says by how much.
   double coefficient_lower_bound = 0.0;

@@ -70,11 +70,12 @@ struct RetargetOptions {
   // Alternations of the pose and coefficient steps per frame (fewer when the coefficients stop
   // moving), and the pose step's iteration limit (the coefficient step is exact). Each
   // alternation renews the prior terms' quadratic forms at the current b, so more of them bring
-  // the solve nearer the minimum of the whole objective: 4 instead of 1 (with 1 joint iteration
+  // the solve nearer the minimum of the whole objective: 3 instead of 1 (with 1 joint iteration
   // instead of 2) took the synthetic benchmark's bar cases from 0.0468 / 0.0563 / 0.0548 to
-  // 0.0412 / 0.0527 / 0.0511 at about 0.1 ms more a frame (docs/results.md, "More alternations").
+  // 0.0427 / 0.0532 / 0.0521 at 0.1 ms more a frame; 4 would reach the 1.5 ms bar (docs/results.md,
+  // "More alternations").
   // (A frame without a previous pose gets at least 3 alternations and 4 x joint_iterations.)
-  int alternations = 4;
+  int alternations = 3;
   int pose_iterations = 10;
   // Then Levenberg-Marquardt over pose and b together for at most this many iterations:
   // alternation alone converges slowly where pose and expression trade off (pitch against

@@ -22,12 +22,21 @@ void add_retarget_options(CLI::App& app, SequenceRetargetOptions& options, const
       "frame (and after each recalibration)");
   add("--neutral-max-rotation", options.neutral.max_rotation_degrees,
       "Calibration frames are turned at most this far (yaw or pitch, degrees)");
+  add("--neutral-fitted-candidates", options.neutral.fitted_candidates,
+      "Files: the first K0 is the best of this many candidate frames fitted with the 3D identity model (the "
+      "candidates are ranked first by the mean face's fit)");
   grouped(app.add_flag("!--no-rest-levels", options.calibration.rest_levels,
                        prefix + "Calibration: do not move the neutral face to each shape's rest level"));
   add("--rest-quantile", options.calibration.rest_quantile,
       "Calibration: the quantile of a shape's coefficients over the least expressive frames taken as its rest level");
   add("--calibration-rounds", options.calibration.rounds,
       "Rounds of the neutral calibration (0: the best single frame, as the paper)");
+  add("--calibration-frames", options.calibration.max_frames,
+      "Calibration: at most this many candidate frames, evenly spread over the window");
+  add("--calibration-alternations", options.calibration.fit_alternations,
+      "Calibration: pose/coefficient alternations of each frame's fit in a round (it starts from the last round's)");
+  add("--calibration-joint-iterations", options.calibration.fit_joint_iterations,
+      "Calibration: joint pose and coefficient iterations of each frame's fit in a round");
   grouped(app.add_flag_function(
       "--live-calibration", [&options](std::int64_t) { options.mode = CalibrationMode::Live; },
       prefix + "Coefficients from the first tracked frame, the neutral face refined while the calibration window "

@@ -12,6 +12,7 @@
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/input_file.hpp"
 #include "facetrack/core/landmarks.hpp"
+#include "facetrack/retarget/pose_fit.hpp"
 
 namespace fs = std::filesystem;
 
@@ -71,6 +72,7 @@ void NeutralFrameOptions::validate() const {
   if (!(search_seconds > 0)) throw Error("neutral frame: search_seconds must be positive");
   if (!(max_rotation_degrees > 0)) throw Error("neutral frame: max_rotation_degrees must be positive");
   if (!(rotation_penalty >= 0)) throw Error("neutral frame: rotation_penalty must be >= 0");
+  if (fitted_candidates < 1) throw Error("neutral frame: fitted_candidates must be at least 1");
 }
 
 LandmarkModel3D::LandmarkModel3D(Points3D mean, Eigen::MatrixXd basis)
@@ -182,6 +184,90 @@ Points3D lift_to_3d(const Shape2D& image, const Points3D& model_points, const We
   return lifted;
 }
 
+namespace {
+
+// What a frame would score as the neutral frame: the fit's residual (an expression the identity
+// model cannot explain) + the inner lips' opening + the rotation penalty; also the rotation test.
+struct NeutralScore {
+  double score = 0.0;
+  bool near_frontal = false;
+};
+
+NeutralScore neutral_score(const Shape2D& shape, const WeakPerspectivePose& pose, double residual,
+                           const NeutralFrameOptions& options) {
+  const double yaw = std::abs(pose.rotation.y()) * kDegrees;
+  const double pitch = std::abs(pose.rotation.x()) * kDegrees;
+  const double iod = ibug68::inter_ocular_distance(shape);
+  const double mouth = ((shape.row(61) - shape.row(67)).norm() + (shape.row(62) - shape.row(66)).norm() +
+                        (shape.row(63) - shape.row(65)).norm()) /
+                       (3.0 * iod);
+  const double angle = rotation_distance(pose.rotation, Eigen::Vector3d::Zero()) * kDegrees;
+  return {residual + mouth + options.rotation_penalty * angle, std::max(yaw, pitch) <= options.max_rotation_degrees};
+}
+
+// The pose and weighted RMS residual (/ inter-ocular) of the model's mean face: a frame's score
+// without the identity fit, which costs twenty times more.
+NeutralScore rough_neutral_score(const Shape2D& shape, const LandmarkModel3D& model, const Eigen::VectorXd& weights,
+                                 const NeutralFrameOptions& options) {
+  const PoseFitResult fit = fit_pose(model.mean(), shape, weights, initial_pose(model.mean(), shape, weights), 10);
+  const Shape2D projected = fit.pose.project(model.mean());
+  const double residual =
+      std::sqrt((weights.asDiagonal() * (projected - shape).rowwise().squaredNorm()).sum() / weights.sum()) /
+      ibug68::inter_ocular_distance(shape);
+  return neutral_score(shape, fit.pose, residual, options);
+}
+
+double median_confidence(const std::vector<FrameResult>& frames, const std::vector<std::size_t>& pool) {
+  std::vector<double> confidences;
+  for (std::size_t i : pool) confidences.push_back(frames[i].confidence);
+  std::nth_element(confidences.begin(), confidences.begin() + static_cast<long>(confidences.size() / 2),
+                   confidences.end());
+  return confidences[confidences.size() / 2];
+}
+
+// The best frame of `pool`: the confident ones (at least the median confidence) near-frontal
+// by the mean face's pose are the candidates; the `fitted_candidates` of them that score best
+// so are fitted with the identity model, and the best of those by its score is the choice.
+NeutralFrameChoice pick_neutral_frame(const std::vector<FrameResult>& frames, const std::vector<std::size_t>& pool,
+                                      bool limit_rotation, const LandmarkModel3D& model,
+                                      const NeutralFrameOptions& options, const LandmarkFitOptions& fit_options) {
+  NeutralFrameChoice best;
+  if (pool.empty()) return best;  // no candidates (a window of non-finite times)
+  const double median = median_confidence(frames, pool);
+  const Eigen::VectorXd weights = landmark_weights(fit_options.jaw_weight);
+  std::vector<std::pair<double, std::size_t>> rough;  // (score, index into frames)
+  for (std::size_t i : pool) {
+    if (frames[i].confidence < median) continue;
+    const NeutralScore s = rough_neutral_score(frames[i].shape, model, weights, options);
+    if (limit_rotation && !s.near_frontal) continue;
+    best.candidate_indices.push_back(i);
+    rough.emplace_back(s.score, i);
+  }
+  best.candidates = static_cast<int>(best.candidate_indices.size());
+  std::sort(rough.begin(), rough.end());
+  best.score = std::numeric_limits<double>::infinity();
+  int fitted = 0;  // near-frontal by their own fit too (the mean face's pose may say otherwise)
+  for (std::size_t k = 0; k < rough.size() && fitted < options.fitted_candidates; ++k) {
+    const FrameResult& f = frames[rough[k].second];
+    LandmarkFit fit = model.fit(f.shape, fit_options);
+    const NeutralScore s = neutral_score(f.shape, fit.pose, fit.residual, options);
+    if (limit_rotation && !s.near_frontal) continue;
+    ++fitted;
+    if (!(s.score < best.score)) continue;
+    best.score = s.score;
+    best.index = rough[k].second;
+    best.frame = f.frame;
+    best.fit = std::move(fit);
+  }
+  if (fitted == 0) {  // none near-frontal when fitted: no candidates after all
+    best.candidates = 0;
+    best.candidate_indices.clear();
+  }
+  return best;
+}
+
+}  // namespace
+
 NeutralFrameChoice choose_neutral_frame(const std::vector<FrameResult>& frames, const LandmarkModel3D& model,
                                         const NeutralFrameOptions& options, const LandmarkFitOptions& fit_options) {
   options.validate();
@@ -195,39 +281,8 @@ NeutralFrameChoice choose_neutral_frame(const std::vector<FrameResult>& frames, 
     if (frames[i].timestamp < start + options.search_seconds) window.push_back(i);
   }
   if (!any) throw Error("no successfully tracked frame to take the user's neutral face from");
-
   auto pick = [&](const std::vector<std::size_t>& pool, bool limit_rotation) {
-    if (pool.empty()) return NeutralFrameChoice{};  // no candidates (a window of non-finite times)
-    std::vector<double> confidences;
-    for (std::size_t i : pool) confidences.push_back(frames[i].confidence);
-    std::nth_element(confidences.begin(), confidences.begin() + static_cast<long>(confidences.size() / 2),
-                     confidences.end());
-    const double median = confidences[confidences.size() / 2];
-    NeutralFrameChoice best;
-    best.score = std::numeric_limits<double>::infinity();
-    for (std::size_t i : pool) {
-      const FrameResult& f = frames[i];
-      if (f.confidence < median) continue;
-      LandmarkFit fit = model.fit(f.shape, fit_options);
-      const double yaw = std::abs(fit.pose.rotation.y()) * kDegrees;
-      const double pitch = std::abs(fit.pose.rotation.x()) * kDegrees;
-      if (limit_rotation && std::max(yaw, pitch) > options.max_rotation_degrees) continue;
-      ++best.candidates;
-      best.candidate_indices.push_back(i);
-      const double iod = ibug68::inter_ocular_distance(f.shape);
-      const double mouth = ((f.shape.row(61) - f.shape.row(67)).norm() + (f.shape.row(62) - f.shape.row(66)).norm() +
-                            (f.shape.row(63) - f.shape.row(65)).norm()) /
-                           (3.0 * iod);
-      const double angle = rotation_distance(fit.pose.rotation, Eigen::Vector3d::Zero()) * kDegrees;
-      const double score = fit.residual + mouth + options.rotation_penalty * angle;
-      if (score < best.score) {
-        best.score = score;
-        best.index = i;
-        best.frame = f.frame;
-        best.fit = std::move(fit);
-      }
-    }
-    return best;
+    return pick_neutral_frame(frames, pool, limit_rotation, model, options, fit_options);
   };
   NeutralFrameChoice choice = pick(window, true);
   if (choice.candidates > 0) {

@@ -18,6 +18,8 @@ void NeutralCalibrationOptions::validate() const {
   if (!(prior_frames > 0)) throw Error("neutral calibration: prior_frames must be positive");
   if (!(robust_threshold > 0)) throw Error("neutral calibration: robust_threshold must be positive");
   if (max_frames < 1) throw Error("neutral calibration: max_frames must be at least 1");
+  if (fit_alternations < 0 || fit_joint_iterations < 0 || (fit_alternations == 0 && fit_joint_iterations == 0))
+    throw Error("neutral calibration: fit_alternations and fit_joint_iterations must be >= 0, not both 0");
 }
 
 namespace {
@@ -157,6 +159,9 @@ NeutralCalibration calibrate_neutral(const std::vector<FrameResult>& all_candida
   // The rest levels need coefficients free of the animation's biases towards 0.
   fit_options.sparsity_weight = 0.0;
   fit_options.antagonist_weight = 0.0;
+  // Each round's fits start from the last round's, so their solves converge over the rounds.
+  fit_options.alternations = options.fit_alternations;
+  fit_options.joint_iterations = options.fit_joint_iterations;
   // Each frame's fit of the previous round starts the next (K0 moves little between rounds). In
   // the first round each frame starts from the pose of the candidate before it (a fraction of a
   // second earlier: the head has moved little), which saves the cold start's extra iterations

@@ -416,7 +416,7 @@ RetargetResult Retargeter::fit_frame(const Shape2D& landmarks, const std::vector
   // Without a previous pose (the first frame, after a loss) the start is far: work harder.
   const bool cold = initial == nullptr;
   const int alternations = cold ? std::max(3, options_.alternations) : options_.alternations;
-  const int joint_iterations = cold ? 4 * options_.joint_iterations : options_.joint_iterations;
+  const int joint_iterations = cold ? std::max(4, 4 * options_.joint_iterations) : options_.joint_iterations;
   for (int it = 0; it < alternations; ++it) {
     const Eigen::VectorXd before = solve.coefficients();
     if (!solve.pose_step() || !solve.coefficient_step()) {

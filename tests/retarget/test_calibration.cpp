@@ -123,6 +123,12 @@ TEST_CASE("neutral calibration: the residual step recovers a 3D neutral seen fro
   options.neutral_share = 0.5;
   options.max_frames = 0;
   CHECK_THROWS_AS(options.validate(), Error);
+  options.max_frames = 90;
+  options.fit_alternations = 0;
+  options.fit_joint_iterations = 0;  // a fit with neither step
+  CHECK_THROWS_AS(options.validate(), Error);
+  options.fit_joint_iterations = 1;
+  CHECK_NOTHROW(options.validate());
 }
 
 namespace {
@@ -136,6 +142,9 @@ std::pair<double, double> calibration_errors(const IctScene& scene, SyntheticSeq
     o.seed = seed;
     const SyntheticSequence s = make_synthetic_sequence(scene.avatar, scene.model, o);
     const NeutralFrameChoice choice = choose_neutral_frame(s.frames, scene.model);
+    NeutralFrameOptions fit_every_candidate;
+    fit_every_candidate.fitted_candidates = 1000;
+    CHECK(choose_neutral_frame(s.frames, scene.model, fit_every_candidate).index == choice.index);
     const Points3D start = lift_to_3d(s.frames[choice.index].shape, choice.fit.shape, choice.fit.pose);
     std::vector<FrameResult> candidates;
     for (std::size_t i : choice.candidate_indices) candidates.push_back(s.frames[i]);

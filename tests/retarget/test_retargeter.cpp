@@ -218,6 +218,16 @@ TEST_CASE("neutral frame: the frontal, expressionless frame is chosen", "[shared
   const NeutralFrameChoice choice = choose_neutral_frame(frames, model);
   CHECK(choice.frame == 6);
   CHECK(choice.candidates > 0);
+  // Fitting one candidate or every one with the identity model chooses the same frame: the
+  // mean face's score ranks the frames as the fit's does here.
+  for (int fitted : {1, 1000}) {
+    NeutralFrameOptions options;
+    options.fitted_candidates = fitted;
+    CHECK(choose_neutral_frame(frames, model, options).frame == 6);
+  }
+  NeutralFrameOptions none;
+  none.fitted_candidates = 0;
+  CHECK_THROWS_AS(none.validate(), Error);
   for (auto& f : frames) f.success = false;
   CHECK_THROWS_AS(choose_neutral_frame(frames, model), Error);
 }

@@ -26,8 +26,12 @@
 namespace facetrack {
 
 struct NeutralCalibrationOptions {
-  // Rounds of the steps (0: K0 stays the start).
-  int rounds = 2;
+  // Rounds of the steps (0: K0 stays the start). Each round takes K0 part of the way to where
+  // the steps would leave it unchanged (the frames' fits put part of its error into their pose
+  // and coefficients), so the error shrinks round by round: 8 rather than 2 took the synthetic
+  // bar cases from 0.0429 / 0.0535 / 0.0521 to 0.0386 / 0.0484 / 0.0441 of MAE (with the
+  // retargeter's 8 alternations; docs/results.md, "A cheaper neutral frame search, and calibration rounds").
+  int rounds = 8;
   // The least expressive share of the frames that K0 is estimated from (step 2).
   double neutral_share = 0.5;
   // Step 3 (false: only step 4).
@@ -43,10 +47,16 @@ struct NeutralCalibrationOptions {
   // inter-ocular distance.
   double robust_threshold = 0.02;
   // At most this many candidates are used, evenly spread over the window (each round retargets
-  // every one, so this bounds the calibration's time): 30 s of a 30 fps file give some 180;
-  // thinned to 60, the synthetic bar cases lose 0.0015 of MAE and 0.4 ms a frame of
-  // bench_retarget's 900 (docs/results.md).
-  int max_frames = 180;
+  // every one, so this bounds the calibration's time): 30 s of a 30 fps file give some 180 (at
+  // 8 rounds, 180 rather than 90 gain the synthetic bar cases 0.0002-0.0008 of MAE for 0.3 ms a
+  // frame of bench_retarget's 900).
+  int max_frames = 90;
+  // The alternations and joint iterations of each frame's fit in a round (RetargetOptions'
+  // alternations and joint_iterations). Each round's fit of a frame starts from its fit in the
+  // round before, so a few alternations a round converge over the rounds; the joint step makes
+  // the calibration worse (docs/results.md).
+  int fit_alternations = 2;
+  int fit_joint_iterations = 0;
 
   void validate() const;  // throws Error
 };

@@ -70,17 +70,20 @@ struct RetargetOptions {
   // Alternations of the pose and coefficient steps per frame (fewer when the coefficients stop
   // moving), and the pose step's iteration limit (the coefficient step is exact). Each
   // alternation renews the prior terms' quadratic forms at the current b, so more of them bring
-  // the solve nearer the minimum of the whole objective: 3 instead of 1 (with 1 joint iteration
-  // instead of 2) took the synthetic benchmark's bar cases from 0.0468 / 0.0563 / 0.0548 to
-  // 0.0427 / 0.0532 / 0.0521 at 0.1 ms more a frame; 4 would reach the 1.5 ms bar (docs/results.md,
-  // "More alternations").
-  // (A frame without a previous pose gets at least 3 alternations and 4 x joint_iterations.)
-  int alternations = 3;
+  // the solve nearer the minimum of the whole objective: 8 (with no joint iteration) instead of
+  // 3 (with 1) took the synthetic benchmark's bar cases from 0.0429 / 0.0535 / 0.0521 to
+  // 0.0389 / 0.0518 / 0.0492 with the calibration as it was, in 1.2 ms a frame
+  // (docs/results.md, "More alternations" and "A cheaper neutral frame search, and calibration rounds").
+  // (A frame without a previous pose gets at least 3 alternations and 4 joint iterations.)
+  int alternations = 8;
   int pose_iterations = 10;
   // Then Levenberg-Marquardt over pose and b together for at most this many iterations:
   // alternation alone converges slowly where pose and expression trade off (pitch against
-  // jawOpen), above all on a frame without a previous pose. 0: the paper's alternation only.
-  int joint_iterations = 1;
+  // jawOpen), above all on a frame without a previous pose, which gets 4 x this, at least 4.
+  // With enough alternations the joint step adds nothing but time on the synthetic benchmark
+  // (8 alternations with 1: 0.0389 / 0.0521 / 0.0502, 0.25 ms more a frame). 0: the paper's
+  // alternation alone on frames with a previous pose.
+  int joint_iterations = 0;
   // The coefficients' lower bound: 0 for animation. The neutral calibration lets them go below
   // 0, so that a frame more neutral than the current K0 says by how much.
   double coefficient_lower_bound = 0.0;

@@ -149,7 +149,9 @@ void bind_animation_options(py::module_& m) {
       .field("search_seconds", &NeutralFrameOptions::search_seconds, "The calibration window of files (offline), seconds.")
       .field("max_rotation_degrees", &NeutralFrameOptions::max_rotation_degrees,
              "Calibration frames are turned at most this far (yaw or pitch).")
-      .field("rotation_penalty", &NeutralFrameOptions::rotation_penalty, "Score per degree of rotation.");
+      .field("rotation_penalty", &NeutralFrameOptions::rotation_penalty, "Score per degree of rotation.")
+      .field("fitted_candidates", &NeutralFrameOptions::fitted_candidates,
+             "The candidates best scored by the mean face that are fitted with the identity model.");
   OptionsClass<NeutralCalibrationOptions>(m, "NeutralCalibrationOptions",
                                           "The calibration of the neutral face K0 on many frames.")
       .field("rounds", &NeutralCalibrationOptions::rounds, "Rounds (0: K0 stays the start).")
@@ -160,7 +162,13 @@ void bind_animation_options(py::module_& m) {
       .field("lower_bound", &NeutralCalibrationOptions::lower_bound, "The calibration fits' coefficient bound.")
       .field("prior_frames", &NeutralCalibrationOptions::prior_frames, "Weight of the previous K0, in frames.")
       .field("robust_threshold", &NeutralCalibrationOptions::robust_threshold,
-             "Huber threshold, fraction of the inter-ocular distance.");
+             "Huber threshold, fraction of the inter-ocular distance.")
+      .field("max_frames", &NeutralCalibrationOptions::max_frames,
+             "At most this many candidates, evenly spread over the window.")
+      .field("fit_alternations", &NeutralCalibrationOptions::fit_alternations,
+             "Pose/coefficient alternations of each frame's fit in a round.")
+      .field("fit_joint_iterations", &NeutralCalibrationOptions::fit_joint_iterations,
+             "Joint iterations of each frame's fit in a round.");
   OptionsClass<LandmarkFitOptions>(m, "LandmarkFitOptions", "The 3D landmark model's fit of a neutral frame.")
       .field("iterations", &LandmarkFitOptions::iterations, "Pose/identity alternations.")
       .field("max_modes", &LandmarkFitOptions::max_modes, "Identity modes used (0: all).")

@@ -52,6 +52,12 @@ class Options(unittest.TestCase):
         self.assertEqual(tracker.cut_correlation, 0.5)
         self.assertEqual((tracker.own_texture_weight, tracker.own_texture_update), (0.75, 0.1))
         self.assertEqual(facetrack.SequenceRetargetOptions().mode, facetrack.CalibrationMode.Offline)
+        retarget = facetrack.RetargetOptions()
+        self.assertEqual((retarget.alternations, retarget.joint_iterations), (8, 0))
+        calibration = facetrack.NeutralCalibrationOptions()
+        self.assertEqual((calibration.rounds, calibration.max_frames), (8, 90))
+        self.assertEqual((calibration.fit_alternations, calibration.fit_joint_iterations), (2, 0))
+        self.assertEqual(facetrack.NeutralFrameOptions().fitted_candidates, 12)
         self.assertEqual(facetrack.Animator.default_options().mode, facetrack.CalibrationMode.Live)
 
     def test_keywords_set_fields_and_are_validated(self):

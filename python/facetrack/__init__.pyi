@@ -164,6 +164,8 @@ class RetargetOptions:
     adapt_to_noise: bool
     noise_time_constant: float
     jaw_weight: float
+    brow_weight: float
+    lip_weight: float
     alternations: int
     pose_iterations: int
     joint_iterations: int
@@ -176,6 +178,7 @@ class NeutralFrameOptions:
     search_seconds: float
     max_rotation_degrees: float
     rotation_penalty: float
+    fitted_candidates: int
     def __init__(self, **options: Any) -> None: ...
     def validate(self) -> None: ...
 
@@ -187,6 +190,9 @@ class NeutralCalibrationOptions:
     lower_bound: float
     prior_frames: float
     robust_threshold: float
+    max_frames: int
+    fit_alternations: int
+    fit_joint_iterations: int
     def __init__(self, **options: Any) -> None: ...
     def validate(self) -> None: ...
 
@@ -195,6 +201,8 @@ class LandmarkFitOptions:
     max_modes: int
     landmark_noise: float
     jaw_weight: float
+    brow_weight: float
+    lip_weight: float
     def __init__(self, **options: Any) -> None: ...
     def validate(self) -> None: ...
 

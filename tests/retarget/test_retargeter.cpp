@@ -168,6 +168,25 @@ TEST_CASE("retargeter: excluded shapes are 0; a prior over other shapes and bad 
   RetargetOptions bad;
   bad.jaw_weight = 2;
   CHECK_THROWS_AS(Retargeter(keys, bad), Error);
+  bad = RetargetOptions{};
+  bad.brow_weight = -0.1;
+  CHECK_THROWS_AS(Retargeter(keys, bad), Error);
+  bad = RetargetOptions{};
+  bad.lip_weight = 1.5;
+  CHECK_THROWS_AS(Retargeter(keys, bad), Error);
+}
+
+TEST_CASE("retargeter: landmark weights by region") {
+  const Eigen::VectorXd w = landmark_weights(0.17, 0.33, 0.65);
+  REQUIRE(w.size() == 68);
+  for (int i = 0; i < 68; ++i) {
+    const double expected = i < 17 ? 0.17 : i < 27 ? 0.33 : i < 48 ? 1.0 : 0.65;  // jaw, brows, nose and eyes, lips
+    CHECK(w(i) == expected);
+  }
+  CHECK(landmark_weights(0.25) == landmark_weights(0.25, 1.0, 1.0));
+  LandmarkFitOptions fit;
+  fit.brow_weight = 2;
+  CHECK_THROWS_AS(fit.validate(), Error);
 }
 
 TEST_CASE("3D landmark model: a synthetic identity's depth is recovered from its projection", "[shared]") {

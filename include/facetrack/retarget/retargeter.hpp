@@ -64,9 +64,17 @@ struct RetargetOptions {
   bool adapt_to_noise = true;
   // Time constant of the running noise estimate, frames.
   double noise_time_constant = 30.0;
-  // Weight of the jaw points 0-16 in E (squared residuals): a tracker's jaw points slide along
-  // the silhouette as the head turns, the key shapes' are fixed vertices.
-  double jaw_weight = 0.25;
+  // Weights of the squared residuals in E by region, the nose and the eyes 1: about the inverse
+  // of the tracker's error variance in each region against the eyes' (dev split, inter-ocular
+  // NME: eyes 2.43%, nose 2.49, lips 3.02, brows 4.20, jaw 5.87; (2.43 / 4.20)^2 = 0.33), so
+  // that the solve trusts each point as far as the tracker places it. The jaw points slide
+  // along the silhouette as well (the key shapes' are fixed vertices). With these instead of the
+  // jaw alone at 0.25, the demo video and its harder versions lost about half their asymmetric
+  // brow activity and a fifth of the rare shapes' (docs/results.md, "Landmark weights from the
+  // tracker's error").
+  double jaw_weight = 0.17;
+  double brow_weight = 0.33;
+  double lip_weight = 0.65;
   // Alternations of the pose and coefficient steps per frame (fewer when the coefficients stop
   // moving), and the pose step's iteration limit (the coefficient step is exact). Each
   // alternation renews the prior terms' quadratic forms at the current b, so more of them bring

@@ -57,7 +57,7 @@ std::vector<std::vector<double>> read_rows(const fs::path& path, std::vector<std
 
 Eigen::VectorXd landmark_weights(double jaw_weight, double brow_weight, double lip_weight) {
   Eigen::VectorXd w = Eigen::VectorXd::Ones(kPoints);
-  w.head(17).setConstant(jaw_weight);      // 0-16
+  w.head(17).setConstant(jaw_weight);          // 0-16
   w.segment(17, 10).setConstant(brow_weight);  // 17-26
   w.segment(48, 20).setConstant(lip_weight);   // 48-67
   return w;
@@ -238,7 +238,8 @@ NeutralFrameChoice pick_neutral_frame(const std::vector<FrameResult>& frames, co
   NeutralFrameChoice best;
   if (pool.empty()) return best;  // no candidates (a window of non-finite times)
   const double median = median_confidence(frames, pool);
-  const Eigen::VectorXd weights = landmark_weights(fit_options.jaw_weight, fit_options.brow_weight, fit_options.lip_weight);
+  const Eigen::VectorXd weights =
+      landmark_weights(fit_options.jaw_weight, fit_options.brow_weight, fit_options.lip_weight);
   std::vector<std::pair<double, std::size_t>> rough;  // (score, index into frames)
   for (std::size_t i : pool) {
     if (frames[i].confidence < median) continue;

@@ -210,7 +210,7 @@ NeutralScore neutral_score(const Shape2D& shape, const WeakPerspectivePose& pose
 }
 
 // The pose and weighted RMS residual (/ inter-ocular) of the model's mean face: a frame's score
-// without the identity fit, which costs twenty times more.
+// without the identity fit, which costs an order of magnitude more.
 NeutralScore rough_neutral_score(const Shape2D& shape, const LandmarkModel3D& model, const Eigen::VectorXd& weights,
                                  const NeutralFrameOptions& options) {
   const PoseFitResult fit = fit_pose(model.mean(), shape, weights, initial_pose(model.mean(), shape, weights), 10);

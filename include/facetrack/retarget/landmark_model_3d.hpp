@@ -101,11 +101,12 @@ struct NeutralFrameOptions {
   // Score = fit residual (an expression the identity model cannot explain) + mouth opening
   // (inner lips, / inter-ocular) + rotation_penalty * rotation in degrees.
   double rotation_penalty = 0.002;
-  // The identity fit that the score's residual and rotation need costs twenty times a pose fit
+  // The identity fit that the score's residual and rotation need costs more than ten pose fits
   // of the mean face. So every confident frame is scored first with the mean face's pose and
   // residual (which also decides whether it is near-frontal), and only this many of the best
-  // scored so are fitted and scored exactly (docs/results.md, "A cheaper neutral frame search,
-  // and calibration rounds": the same choice as fitting all of them, in half the retargeting's time).
+  // scored so are fitted and scored exactly. Fitting every candidate took half of the
+  // retargeting's time, for the same choice (docs/results.md, "A cheaper neutral frame search,
+  // and calibration rounds").
   int fitted_candidates = 12;
 
   void validate() const;  // throws Error

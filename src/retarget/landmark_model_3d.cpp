@@ -23,6 +23,11 @@ namespace {
 constexpr int kPoints = 68;
 constexpr double kDegrees = 57.29577951308232;  // per radian
 
+// The weighted RMS distance between two shapes' points, in pixels.
+double weighted_rms(const Shape2D& a, const Shape2D& b, const Eigen::VectorXd& weights) {
+  return std::sqrt((weights.asDiagonal() * (a - b).rowwise().squaredNorm()).sum() / weights.sum());
+}
+
 // The numbers of each non-comment, non-blank line.
 std::vector<std::vector<double>> read_rows(const fs::path& path, std::vector<std::size_t>& line_numbers) {
   require_regular_file(path, "3D landmark model file");
@@ -144,7 +149,7 @@ LandmarkFit LandmarkModel3D::fit(const Shape2D& shape, const LandmarkFitOptions&
   }
   fit.pose = fit_pose(fit.shape, shape, w, fit.pose, 10).pose;
   const Shape2D projected = fit.pose.project(fit.shape);
-  fit.residual = std::sqrt((w.asDiagonal() * (projected - shape).rowwise().squaredNorm()).sum() / w.sum()) / iod;
+  fit.residual = weighted_rms(projected, shape, w) / iod;
   return fit;
 }
 
@@ -214,10 +219,8 @@ NeutralScore neutral_score(const Shape2D& shape, const WeakPerspectivePose& pose
 NeutralScore rough_neutral_score(const Shape2D& shape, const LandmarkModel3D& model, const Eigen::VectorXd& weights,
                                  const NeutralFrameOptions& options) {
   const PoseFitResult fit = fit_pose(model.mean(), shape, weights, initial_pose(model.mean(), shape, weights), 10);
-  const Shape2D projected = fit.pose.project(model.mean());
   const double residual =
-      std::sqrt((weights.asDiagonal() * (projected - shape).rowwise().squaredNorm()).sum() / weights.sum()) /
-      ibug68::inter_ocular_distance(shape);
+      weighted_rms(fit.pose.project(model.mean()), shape, weights) / ibug68::inter_ocular_distance(shape);
   return neutral_score(shape, fit.pose, residual, options);
 }
 

@@ -74,10 +74,10 @@ std::vector<FitEvaluation> fit_and_evaluate(const FitImagesOptions& options, Tru
       const Job& job = jobs[static_cast<std::size_t>(i)];
       try {
         const cv::Mat gray = read_gray_image(job.image);  // throws Error naming the file
-        // One detection for all methods: the comparison is of the fits alone.
-        const std::vector<FaceDetection> detections = aligners.front()->detector().detect(gray);
+        // Each method chooses its own box: which one depends on how sure its fit is of a face
+        // (fit_detected_face).
         for (std::size_t m = 0; m < aligners.size(); ++m) {
-          const ImageAlignment alignment = aligners[m]->align_detections(gray, detections);
+          const ImageAlignment alignment = aligners[m]->align(gray);
           for (std::size_t r = 0; r < rows_per_method; ++r) {
             ImageResult result;
             result.file = job.image.string();

@@ -29,6 +29,7 @@ struct ImageJob {
   std::string problem;  // why an image could not be read
   double fit_ms = 0.0;
   double detect_ms = 0.0;
+  int boxes_fitted = 0;
 };
 
 void write_overlay(const fs::path& folder, const fs::path& image_path, const ImageAlignment& alignment) {
@@ -116,12 +117,12 @@ int track_images(const ImageModeOptions& options) {
       try {
         const cv::Mat gray = read_gray_image(paths[i]);
         const auto t0 = std::chrono::steady_clock::now();
-        const auto detections = aligner.detector().detect(gray);
-        const auto t1 = std::chrono::steady_clock::now();
-        const ImageAlignment alignment = aligner.align_detections(gray, detections);
-        const auto t2 = std::chrono::steady_clock::now();
-        job.detect_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
-        job.fit_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
+        const ImageAlignment alignment = aligner.align(gray);
+        const double total_ms =
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        job.fit_ms = 1000.0 * alignment.fit_seconds;
+        job.detect_ms = total_ms - job.fit_ms;
+        job.boxes_fitted = alignment.boxes_fitted;
         job.result.success = alignment.found;
         if (alignment.found) {
           job.result.confidence = alignment.fit.confidence;
@@ -141,6 +142,7 @@ int track_images(const ImageModeOptions& options) {
   std::vector<ImageResult> results;
   int found = 0, unreadable = 0;
   double fit_ms = 0.0, detect_ms = 0.0;
+  int boxes_fitted = 0;
   for (const auto& job : jobs) {
     if (!job.problem.empty()) {
       std::fprintf(stderr, "ft-track: warning: %s\n", job.problem.c_str());
@@ -149,6 +151,7 @@ int track_images(const ImageModeOptions& options) {
     found += job.result.success;
     fit_ms += job.fit_ms;
     detect_ms += job.detect_ms;
+    boxes_fitted += job.boxes_fitted;
     results.push_back(job.result);
   }
   if (unreadable == static_cast<int>(paths.size()))
@@ -158,9 +161,9 @@ int track_images(const ImageModeOptions& options) {
   const double images = static_cast<double>(std::max<std::size_t>(1, paths.size()));
   std::fprintf(stderr,
                "ft-track: %zu images, face found in %d (%.1f%%), %d unreadable; %.1f s (%d thread%s), detection "
-               "%.1f ms and fit %.2f ms per image\n",
+               "%.1f ms and fit %.2f ms per image (%d boxes fitted)\n",
                paths.size(), found, 100.0 * found / images, unreadable, seconds, options.threads,
-               options.threads == 1 ? "" : "s", detect_ms / images, fit_ms / std::max(1, found));
+               options.threads == 1 ? "" : "s", detect_ms / images, fit_ms / images, boxes_fitted);
   return 0;
 }
 

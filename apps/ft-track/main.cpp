@@ -123,6 +123,19 @@ void add_tracking_group(CLI::App& app, apps::ImageModeOptions& images, apps::Vid
       ->capture_default_str();
   group.add_flag("!--no-hog-fallback", images.detector.hog_fallback,
                  "Do not try dlib's HOG frontal face detector where the upright cascades find no face");
+  group
+      .add_option("--upright-min-confidence", images.detector.upright_min_confidence,
+                  "A fit from an upright cascade box below this confidence is doubted: the other boxes and the "
+                  "fallback searches (rotated, HOG, padded) are fitted too, and the first sure fit is taken, else the "
+                  "most confident (0: take the upright box as it is)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
+  group
+      .add_option("--padded-search", images.detector.padded_search_border,
+                  "After the HOG fallback, search the image with its edges repeated for this fraction of its longer "
+                  "side, for a face that fills the picture (0: off)")
+      ->capture_default_str()
+      ->check(CLI::Range(0.0, 1.0));
 }
 
 void add_animation_group(CLI::App& app, apps::VideoModeOptions& video) {

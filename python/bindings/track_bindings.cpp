@@ -48,11 +48,20 @@ void bind_track_options(py::module_& m) {
              "Where the cascades find nothing, search the image turned this far either way (0: off).")
       .field("rotated_min_confidence", &FaceDetectorOptions::rotated_min_confidence,
              "A still-image fit from a box of the rotated search counts only from this confidence.")
+      .field("upright_min_confidence", &FaceDetectorOptions::upright_min_confidence,
+             "A fit from an upright box below this confidence is doubted: the other boxes and the fallback searches "
+             "are fitted too and the first sure fit taken, else the most confident (0: take the upright box as it "
+             "is).")
       .field("hog_fallback", &FaceDetectorOptions::hog_fallback,
              "Where the upright cascades find nothing, also run dlib's HOG frontal face detector.")
       .field("hog_upsample_max_side", &FaceDetectorOptions::hog_upsample_max_side,
              "The HOG detector searches images with at most this longer side (after the shrink) enlarged twice "
-             "over (0: never).");
+             "over (0: never).")
+      .field("padded_search_border", &FaceDetectorOptions::padded_search_border,
+             "After the HOG fallback, the frontal cascade searches the image with its edges repeated for this "
+             "fraction of its longer side, for faces that fill the picture (0: never).")
+      .field("padded_search_min_face", &FaceDetectorOptions::padded_search_min_face,
+             "The padded search's smallest face, as a fraction of the image's shorter side.");
   OptionsClass<ProfileRefitOptions>(m, "ProfileRefitOptions",
                                     "The still-image second pass for a turned head with the profile view's patch "
                                     "experts (C++ facetrack::ProfileRefitOptions).")
@@ -165,7 +174,9 @@ void bind_image_aligner(py::module_& m) {
       .value("NegativeYaw", FaceView::NegativeYaw, "A head turned to negative yaw.");
   py::enum_<FaceDetection::Source>(m, "DetectionSource", "Which detector found a face.")
       .value("Cascade", FaceDetection::Source::Cascade, "One of OpenCV's cascades.")
-      .value("Hog", FaceDetection::Source::Hog, "dlib's HOG detector, the cascades' fallback.");
+      .value("Hog", FaceDetection::Source::Hog, "dlib's HOG detector, the cascades' fallback.")
+      .value("PaddedCascade", FaceDetection::Source::PaddedCascade,
+             "The frontal cascade over the image with its edges repeated (a face that fills the picture).");
   py::class_<FaceDetection>(m, "FaceDetection", "A detected face's box.")
       .def_property_readonly(
           "box", [](const FaceDetection& d) { return py::make_tuple(d.box.x, d.box.y, d.box.width, d.box.height); },
@@ -190,7 +201,9 @@ void bind_image_aligner(py::module_& m) {
       .def_property_readonly(
           "reason", [](const ImageAlignment& a) { return a.found ? a.fit.reason : std::string("no face detected"); },
           "Why the fit stopped, in a sentence; or why there is no face.")
-      .def_readonly("view", &ImageAlignment::view, "The patch experts of the final fit (FaceView).");
+      .def_readonly("view", &ImageAlignment::view, "The patch experts of the final fit (FaceView).")
+      .def_readonly("boxes_fitted", &ImageAlignment::boxes_fitted,
+                    "How many detector boxes were fitted to choose this one (more than 1 when the first was doubted).");
 
   py::class_<Guarded<ImageAligner>>(m, "ImageAligner",
                                     "Landmarks in still images: detect the largest face, fit, and fit a turned head "

@@ -65,6 +65,7 @@ class FitStatus(enum.Enum):
 class DetectionSource(enum.Enum):
     Cascade = 0
     Hog = 1
+    PaddedCascade = 2
 
 class FaceView(enum.Enum):
     Frontal = 0
@@ -123,8 +124,11 @@ class FaceDetectorOptions:
     max_image_side: int
     rotated_search_degrees: float
     rotated_min_confidence: float
+    upright_min_confidence: float
     hog_fallback: bool
     hog_upsample_max_side: int
+    padded_search_border: float
+    padded_search_min_face: float
     def __init__(self, **options: Any) -> None: ...
     def validate(self) -> None: ...
 
@@ -313,6 +317,8 @@ class ImageAlignment:
     def reason(self) -> str: ...
     @property
     def view(self) -> FaceView: ...
+    @property
+    def boxes_fitted(self) -> int: ...
 
 class ImageAligner:
     def __init__(self, model: FaceModel, fit_options: Optional[FitOptions] = None,

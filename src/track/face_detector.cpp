@@ -21,7 +21,13 @@ void FaceDetectorOptions::validate() const {
     throw Error("face detector: rotated_search_degrees must be in [0, 90]");
   if (!(rotated_min_confidence >= 0.0 && rotated_min_confidence <= 1.0))
     throw Error("face detector: rotated_min_confidence must be in [0, 1]");
+  if (!(upright_min_confidence >= 0.0 && upright_min_confidence <= 1.0))
+    throw Error("face detector: upright_min_confidence must be in [0, 1]");
   if (hog_upsample_max_side < 0) throw Error("face detector: hog_upsample_max_side must be >= 0");
+  if (!(padded_search_border >= 0.0 && padded_search_border <= 1.0))
+    throw Error("face detector: padded_search_border must be in [0, 1]");
+  if (!(padded_search_min_face > 0.0 && padded_search_min_face <= 2.0))
+    throw Error("face detector: padded_search_min_face must be in (0, 2]");
 }
 
 struct FaceDetector::Cascades {
@@ -99,8 +105,8 @@ void run_cascade(cv::CascadeClassifier& cascade, const cv::Mat& image, const Sea
                  std::vector<FaceDetection>& found) {
   std::vector<cv::Rect> boxes;
   std::vector<int> neighbours;
-  cascade.detectMultiScale(image, boxes, neighbours, options.scale_factor, options.min_neighbours, 0,
-                           search.min_size, search.max_size);
+  cascade.detectMultiScale(image, boxes, neighbours, options.scale_factor, options.min_neighbours, 0, search.min_size,
+                           search.max_size);
   for (std::size_t k = 0; k < boxes.size(); ++k) {
     cv::Rect2d box = boxes[k];
     if (mirrored) box.x = image.cols - box.x - box.width;
@@ -141,8 +147,7 @@ void search_rotated(cv::CascadeClassifier& frontal, const Search& search, double
   cv::invertAffineTransform(turn, back);
   std::vector<cv::Rect> boxes;
   std::vector<int> neighbours;
-  frontal.detectMultiScale(turned, boxes, neighbours, options.scale_factor, options.min_neighbours, 0,
-                           search.min_size);
+  frontal.detectMultiScale(turned, boxes, neighbours, options.scale_factor, options.min_neighbours, 0, search.min_size);
   for (std::size_t k = 0; k < boxes.size(); ++k) {
     const double cx = boxes[k].x + 0.5 * boxes[k].width, cy = boxes[k].y + 0.5 * boxes[k].height;
     const double x = back.at<double>(0, 0) * cx + back.at<double>(0, 1) * cy + back.at<double>(0, 2);
@@ -179,11 +184,30 @@ void search_hog(HogFaceDetector& hog, const cv::Mat& small, const Search& search
     const cv::Rect2d box = cascade_box_from_hog(face.box);
     if (box.width < search.min_size.width) continue;  // smaller than the cascades look for
     FaceDetection d;
-    d.box = cv::Rect2d(box.x / search.shrink, box.y / search.shrink, box.width / search.shrink,
-                       box.height / search.shrink);
+    d.box =
+        cv::Rect2d(box.x / search.shrink, box.y / search.shrink, box.width / search.shrink, box.height / search.shrink);
     d.source = FaceDetection::Source::Hog;
     found.push_back(d);
   }
+}
+
+// The frontal cascade on the search's image with a border of `border` times its longer side on
+// every side (its edges repeated), for faces at least `min_fraction` of its shorter side: a face
+// that fills the picture, cut by its edges, has no window of the plain image that holds it whole.
+// Boxes are mapped back to the original image, and may reach beyond it.
+void search_padded(cv::CascadeClassifier& frontal, const Search& search, double border, double min_fraction,
+                   const FaceDetectorOptions& options, std::vector<FaceDetection>& found) {
+  const cv::Mat& image = search.equalised;
+  const int pad = static_cast<int>(std::lround(border * std::max(image.cols, image.rows)));
+  cv::Mat padded;
+  cv::copyMakeBorder(image, padded, pad, pad, pad, pad, cv::BORDER_REPLICATE);
+  const int min_side =
+      std::max(search.min_size.width, static_cast<int>(min_fraction * std::min(image.cols, image.rows)));
+  const Search padded_search{padded, cv::Size(min_side, min_side), cv::Size(), search.shrink,
+                             cv::Point2d(-pad / search.shrink, -pad / search.shrink)};
+  const std::size_t first = found.size();
+  run_cascade(frontal, padded, padded_search, options, FaceDetection::View::Frontal, false, found);
+  for (std::size_t k = first; k < found.size(); ++k) found[k].source = FaceDetection::Source::PaddedCascade;
 }
 
 void sort_largest_first(std::vector<FaceDetection>& found) {
@@ -214,32 +238,75 @@ std::vector<FaceDetection> FaceDetector::detect_near(const cv::Mat& gray, const 
   return found;
 }
 
-std::vector<FaceDetection> FaceDetector::detect(const cv::Mat& gray) {
+FaceDetector::PreparedImage FaceDetector::prepare(const cv::Mat& gray) const {
   if (gray.empty() || gray.type() != CV_8U) throw Error("face detector: the image must be 8-bit grey");
-  const double shrink = std::min(1.0, options_.max_image_side / static_cast<double>(std::max(gray.cols, gray.rows)));
-  const cv::Mat small = shrunk(gray, cv::Rect(0, 0, gray.cols, gray.rows), shrink);
-  cv::Mat equalised;
-  cv::equalizeHist(small, equalised);
-  const int min_side =
-      std::max(24, static_cast<int>(options_.min_face_fraction * std::min(equalised.cols, equalised.rows)));
-  const Search search{equalised, cv::Size(min_side, min_side), cv::Size(), shrink, {}};
+  PreparedImage image;
+  image.shrink = std::min(1.0, options_.max_image_side / static_cast<double>(std::max(gray.cols, gray.rows)));
+  image.small = shrunk(gray, cv::Rect(0, 0, gray.cols, gray.rows), image.shrink);
+  cv::equalizeHist(image.small, image.equalised);
+  image.min_side =
+      std::max(24, static_cast<int>(options_.min_face_fraction * std::min(image.small.cols, image.small.rows)));
+  return image;
+}
 
+namespace {
+
+Search whole_image_search(const FaceDetector::PreparedImage& image) {
+  return {image.equalised, cv::Size(image.min_side, image.min_side), cv::Size(), image.shrink, {}};
+}
+
+}  // namespace
+
+std::vector<FaceDetection> FaceDetector::detect_upright(const PreparedImage& image) {
   std::vector<FaceDetection> found;
-  search_upright(cascades_->frontal, cascades_->profile, search, options_, found);
-  const bool upright_found = !found.empty();
-  if (!upright_found && options_.rotated_search_degrees > 0.0)
+  search_upright(cascades_->frontal, cascades_->profile, whole_image_search(image), options_, found);
+  sort_largest_first(found);
+  return found;
+}
+
+std::vector<FaceDetection> FaceDetector::detect_fallbacks(const PreparedImage& image) {
+  const Search search = whole_image_search(image);
+  std::vector<FaceDetection> found;
+  if (options_.rotated_search_degrees > 0.0)
     for (double degrees : {options_.rotated_search_degrees, -options_.rotated_search_degrees})
       search_rotated(cascades_->frontal, search, degrees, options_, found);
   sort_largest_first(found);
-  if (!upright_found && options_.hog_fallback) {
+  if (options_.hog_fallback) {
     // After the rotated search's boxes: a confident fit from one of those beat the HOG boxes
     // first on the dev and training faces (docs/results.md, "The HOG fallback").
     std::vector<FaceDetection> hog;
-    search_hog(cascades_->hog_detector(), small, search, options_, hog);
+    search_hog(cascades_->hog_detector(), image.small, search, options_, hog);
     sort_largest_first(hog);
     found.insert(found.end(), hog.begin(), hog.end());
   }
+  if (options_.padded_search_border > 0.0) {
+    std::vector<FaceDetection> padded;
+    search_padded(cascades_->frontal, search, options_.padded_search_border, options_.padded_search_min_face, options_,
+                  padded);
+    sort_largest_first(padded);
+    found.insert(found.end(), padded.begin(), padded.end());
+  }
   return found;
+}
+
+std::vector<FaceDetection> FaceDetector::detect_upright(const cv::Mat& gray) {
+  return detect_upright(prepare(gray));
+}
+
+std::vector<FaceDetection> FaceDetector::detect_fallbacks(const cv::Mat& gray) {
+  return detect_fallbacks(prepare(gray));
+}
+
+double box_overlap(const cv::Rect2d& a, const cv::Rect2d& b) {
+  const double shared = (a & b).area();
+  const double either = a.area() + b.area() - shared;
+  return either > 0.0 ? shared / either : 0.0;
+}
+
+std::vector<FaceDetection> FaceDetector::detect(const cv::Mat& gray) {
+  const PreparedImage image = prepare(gray);
+  std::vector<FaceDetection> found = detect_upright(image);
+  return found.empty() ? detect_fallbacks(image) : found;
 }
 
 }  // namespace facetrack

@@ -77,18 +77,16 @@ FaceInitialiser train_face_initialiser(const std::vector<LabelledImage>& images,
   // The placements and the start regressor learn from the upright detectors' boxes only: with the
   // rotated search's boxes among them the start regressor measured worse (dev split, fit-split
   // model: 4.25% -> 4.51% mean NME), and they are turned at run time anyway.
-  // Nor from the HOG fallback's: its boxes are mapped at run time to the frontal cascade's, whose
-  // placement this learns (so a model trained with it would not differ but for the faces it adds).
-  FaceDetectorOptions upright = detector_options;
-  upright.rotated_search_degrees = 0.0;
-  upright.hog_fallback = false;
-  FaceDetector first(upright);  // fails here, outside the parallel region, if unloadable
+  // Nor from the HOG fallback's or the padded search's: the HOG boxes are mapped at run time to the
+  // frontal cascade's, whose placement this learns, and the padded search runs that cascade (so a
+  // model trained with them would not differ but for the faces they add).
+  FaceDetector first(detector_options);  // fails here, outside the parallel region, if unloadable
 #pragma omp parallel
   {
-    FaceDetector detector(upright);
+    FaceDetector detector(detector_options);
 #pragma omp for schedule(dynamic)
     for (int i = 0; i < static_cast<int>(images.size()); ++i) {
-      const auto detections = detector.detect(images[i].image);
+      const auto detections = detector.detect_upright(images[i].image);
       const int k = match_detection(detections, images[i].shape);
       if (k >= 0) samples[i] = {true, detections[k], align_similarity(mean, images[i].shape)};
       const int finished = ++done;

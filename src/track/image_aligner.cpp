@@ -1,5 +1,7 @@
 #include "facetrack/track/image_aligner.hpp"
 
+#include <chrono>
+
 #include "facetrack/core/error.hpp"
 
 namespace facetrack {
@@ -30,17 +32,21 @@ ImageAligner::ImageAligner(const FaceModel& model, FitOptions fit_options, FaceD
 }
 
 ImageAlignment ImageAligner::align(const cv::Mat& gray) {
-  return align_detections(gray, detector_.detect(gray));
-}
-
-ImageAlignment ImageAligner::align_detections(const cv::Mat& gray, const std::vector<FaceDetection>& detections) const {
-  for (const FaceDetection& detection : detections) {
+  int boxes_fitted = 0;
+  double fit_seconds = 0.0;
+  const auto fit_box = [&](const FaceDetection& detection) {
+    const auto start = std::chrono::steady_clock::now();
     ImageAlignment alignment = align_in_box(gray, detection);
-    const bool accepted =
-        detection.rotation == 0.0 || alignment.fit.confidence >= detector_.options().rotated_min_confidence;
-    if (accepted) return alignment;
-  }
-  return {};
+    fit_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    ++boxes_fitted;
+    return alignment;
+  };
+  std::optional<ImageAlignment> alignment =
+      fit_detected_face(detector_, gray, fit_box, [](const ImageAlignment& a) { return a.fit.confidence; });
+  ImageAlignment result = alignment ? std::move(*alignment) : ImageAlignment{};
+  result.boxes_fitted = boxes_fitted;
+  result.fit_seconds = fit_seconds;
+  return result;
 }
 
 ImageAlignment ImageAligner::align_in_box(const cv::Mat& gray, const FaceDetection& detection) const {

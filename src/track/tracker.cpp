@@ -248,16 +248,20 @@ TrackedFrame Tracker::track(const cv::Mat& gray) {
 TrackedFrame Tracker::redetect(const cv::Mat& gray, const std::string& why_lost) {
   ++statistics_.detector_runs;
   if (options_.local_redetection && last_face_) {
-    const auto fit = fit_detection(gray, detector_->detect_near(gray, *last_face_));
+    const auto fit = fit_near_detection(gray, detector_->detect_near(gray, *last_face_));
     if (fit && fit->confidence >= options_.min_confidence) {
       ++statistics_.redetections;
       ++statistics_.local_redetections;
       return accept(gray, *fit, TrackStatus::Redetected, FaceView::Frontal);
     }
   }
-  const auto detections = detector_->detect(gray);
-  if (detections.empty()) return lose(why_lost.empty() ? "no face detected" : why_lost + ", no face detected");
-  const auto fit = fit_detection(gray, detections);
+  const auto fit = fit_detected_face(
+      *detector_, gray,
+      [&](const FaceDetection& detection) {
+        return detection_fitter_->fit(gray, initial_estimate(*model_, gray, detection));
+      },
+      [](const FitResult& f) { return f.confidence; });
+  if (!fit) return lose(why_lost.empty() ? "no face detected" : why_lost + ", no face detected");
   if (fit->confidence < options_.min_confidence) {
     char text[80];
     std::snprintf(text, sizeof text, "detected, but the fit's confidence %.3f is too low", fit->confidence);
@@ -267,18 +271,12 @@ TrackedFrame Tracker::redetect(const cv::Mat& gray, const std::string& why_lost)
   return accept(gray, *fit, TrackStatus::Redetected, FaceView::Frontal);
 }
 
-// The detection fit from the first detection (the largest upright one), skipping, as
-// ImageAligner::align_detections does, boxes of the rotated search whose fit is not confident
-// enough (FaceDetectorOptions::rotated_min_confidence): the HOG fallback's boxes come after them.
-// None without a detection; the last fit tried when every box is skipped.
-std::optional<FitResult> Tracker::fit_detection(const cv::Mat& gray,
-                                                const std::vector<FaceDetection>& detections) const {
-  std::optional<FitResult> fit;
-  for (const FaceDetection& detection : detections) {
-    fit = detection_fitter_->fit(gray, initial_estimate(*model_, gray, detection));
-    if (detection.rotation == 0.0 || fit->confidence >= detector_->options().rotated_min_confidence) break;
-  }
-  return fit;
+// The detection fit from the first of the boxes near a lost face (the largest; they are all
+// upright). None without one.
+std::optional<FitResult> Tracker::fit_near_detection(const cv::Mat& gray,
+                                                     const std::vector<FaceDetection>& detections) const {
+  if (detections.empty()) return std::nullopt;
+  return detection_fitter_->fit(gray, initial_estimate(*model_, gray, detections.front()));
 }
 
 }  // namespace facetrack

@@ -1,5 +1,5 @@
-// The face detector's rotated search for tilted heads, the box placement that turns with it, and
-// the HOG fallback.
+// The face detector's rotated search for tilted heads, the box placement that turns with it, the
+// HOG fallback, and the padded search for a face that fills the picture.
 
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -115,16 +115,14 @@ TEST_CASE("face initialiser: a placement of (nearly) zero scale in a model file 
   CHECK(FaceInitialiser::read(file).frontal().scale_per_width == 0.01);
 }
 
-TEST_CASE("face detector: the search near a face seen a moment ago finds it there, and nothing elsewhere",
-          "[shared]") {
+TEST_CASE("face detector: the search near a face seen a moment ago finds it there, and nothing elsewhere", "[shared]") {
   FACETRACK_REQUIRE_SHARED(image_path, "data/300w-train/lfpw_trainset_image_0012.jpg");
   FACETRACK_REQUIRE_SHARED(pts_path, "data/300w-train/lfpw_trainset_image_0012.pts");
   const cv::Mat gray = read_gray_image(image_path);
   const Shape2D truth = read_pts(pts_path);
   // The landmarks' box, as the tracker keeps it, moved a little as a face between frames moves.
   const Eigen::Vector2d low = truth.colwise().minCoeff(), high = truth.colwise().maxCoeff();
-  const cv::Rect2d landmarks_box(low.x() + 0.1 * (high.x() - low.x()), low.y(), high.x() - low.x(),
-                                 high.y() - low.y());
+  const cv::Rect2d landmarks_box(low.x() + 0.1 * (high.x() - low.x()), low.y(), high.x() - low.x(), high.y() - low.y());
   const Eigen::Vector2d centre = truth.colwise().mean().transpose();
 
   FaceDetector detector;
@@ -158,6 +156,7 @@ TEST_CASE("face detector: dlib's HOG fallback finds a face the cascades miss, in
 
   FaceDetectorOptions cascades_only;
   cascades_only.hog_fallback = false;
+  cascades_only.padded_search_border = 0.0;
   const auto without = FaceDetector(cascades_only).detect(gray);
   CHECK(match_detection(without, truth) < 0);
   for (const auto& d : without) CHECK(d.source == FaceDetection::Source::Cascade);
@@ -200,7 +199,47 @@ TEST_CASE("face detector: dlib's HOG fallback finds a face the cascades miss, in
   CHECK(tracker.track(gray).success());
   TrackerOptions without_hog;
   without_hog.detector.hog_fallback = false;
+  without_hog.detector.padded_search_border = 0.0;
   CHECK_FALSE(Tracker(model, without_hog).track(gray).success());
+}
+
+TEST_CASE("face detector: a face that fills the picture, cut by its edge, is found by the padded search", "[shared]") {
+  // A dev photo whose face runs off the bottom edge: the only upright box is on the nose, and
+  // neither the rotated search nor dlib's detector finds the face.
+  const auto photo = testing::shared_photo("helen_trainset_1156177278_1");
+  if (!photo) return;
+  REQUIRE(photo->truth.col(1).maxCoeff() > photo->gray.rows - 2);  // the chin at the edge
+  FaceDetectorOptions unpadded;
+  unpadded.padded_search_border = 0.0;
+  FaceDetector plain(unpadded);
+  CHECK(match_detection(plain.detect_upright(photo->gray), photo->truth) < 0);
+  CHECK(match_detection(plain.detect_fallbacks(photo->gray), photo->truth) < 0);
+
+  FaceDetector detector;
+  const auto fallbacks = detector.detect_fallbacks(photo->gray);
+  const int k = match_detection(fallbacks, photo->truth);
+  REQUIRE(k >= 0);
+  const FaceDetection& found = fallbacks[static_cast<std::size_t>(k)];
+  CHECK(found.source == FaceDetection::Source::PaddedCascade);
+  CHECK(found.box.br().y > photo->gray.rows);  // it reaches beyond the picture, as the face does
+  // The aligner doubts the nose's box, and the fit from the padded box finds the face.
+  const FaceModel& model = testing::shipped_model();
+  const ImageAlignment alignment = ImageAligner(model).align(photo->gray);
+  REQUIRE(alignment.found);
+  CHECK(alignment.detection.source == FaceDetection::Source::PaddedCascade);
+  CHECK(inter_ocular_nme(alignment.fit.shape, photo->truth) < 0.08);
+  // So does a fresh tracker on its first frame.
+  Tracker tracker(model);
+  const TrackedFrame frame = tracker.track(photo->gray);
+  REQUIRE(frame.success());
+  CHECK(inter_ocular_nme(frame.shape, photo->truth) < 0.08);
+
+  FaceDetectorOptions bad;
+  bad.padded_search_border = -0.1;
+  CHECK_THROWS_WITH(bad.validate(), Catch::Contains("padded_search_border"));
+  bad = FaceDetectorOptions{};
+  bad.upright_min_confidence = 1.5;
+  CHECK_THROWS_WITH(bad.validate(), Catch::Contains("upright_min_confidence"));
 }
 
 TEST_CASE("face detector: without the HOG fallback, and where the cascades find the face, it is as before",

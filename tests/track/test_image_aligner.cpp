@@ -1,8 +1,10 @@
 // Landmarks in a still image (ImageAligner): detect, place, refine the start, fit; which
 // detections are accepted; and the profile refit's options.
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <functional>
 
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/evaluation.hpp"
@@ -41,27 +43,126 @@ TEST_CASE("image aligner: the landmarks of a frontal photo, with the default fit
   CHECK(inter_ocular_nme(plain.fit.shape, photo->truth) < 0.08);
 }
 
-TEST_CASE("image aligner: no detection is no face; a rotated box must give a confident fit", "[shared]") {
+// fit_detected_face with fits whose confidences the test sets by the box's source: which box
+// wins, and how many fits it took.
+struct ScriptedFits {
+  double upright = 0.0, rotated = 0.0, hog = 0.0, padded = 0.0;
+  int calls = 0;
+  FitResult operator()(const FaceDetection& detection) {
+    ++calls;
+    FitResult fit;
+    fit.confidence = detection.rotation != 0.0                                  ? rotated
+                     : detection.source == FaceDetection::Source::Hog           ? hog
+                     : detection.source == FaceDetection::Source::PaddedCascade ? padded
+                                                                                : upright;
+    return fit;
+  }
+};
+
+double confidence_of(const FitResult& fit) {
+  return fit.confidence;
+}
+
+// The fallback boxes that are not over one of the upright boxes (those fit_detected_face fits).
+std::vector<FaceDetection> elsewhere(const std::vector<FaceDetection>& fallbacks,
+                                     const std::vector<FaceDetection>& upright) {
+  std::vector<FaceDetection> out;
+  for (const FaceDetection& f : fallbacks)
+    if (std::none_of(upright.begin(), upright.end(),
+                     [&](const FaceDetection& u) { return box_overlap(u.box, f.box) > 0.5; }))
+      out.push_back(f);
+  return out;
+}
+
+TEST_CASE("fit_detected_face: a sure upright fit at once; a doubted one looks further", "[shared]") {
+  // A training photo where the frontal cascade boxes the nose and mouth and misses the face, which
+  // dlib's HOG detector finds.
+  const auto photo = shared_photo("afw_281972218_1");
+  if (!photo) return;
+  FaceDetector detector;
+  const std::vector<FaceDetection> upright = detector.detect_upright(photo->gray);
+  const std::vector<FaceDetection> others = elsewhere(detector.detect_fallbacks(photo->gray), upright);
+  REQUIRE_FALSE(upright.empty());
+  const auto hog = std::find_if(others.begin(), others.end(),
+                                [](const FaceDetection& d) { return d.source == FaceDetection::Source::Hog; });
+  REQUIRE(hog != others.end());
+  const int fits_to_hog = static_cast<int>(upright.size()) + static_cast<int>(hog - others.begin()) + 1;
+
+  SECTION("a sure upright fit is taken, after one fit") {
+    ScriptedFits fits{0.05, 0.05, 0.05, 0.05};
+    const auto fit = fit_detected_face(detector, photo->gray, std::ref(fits), confidence_of);
+    REQUIRE(fit);
+    CHECK(fit->confidence == 0.05);
+    CHECK(fits.calls == 1);
+  }
+  SECTION("doubted upright fits: every upright box, then the fallbacks up to a sure fit") {
+    ScriptedFits fits{0.005, 0.0, 0.03, 0.0};
+    const auto fit = fit_detected_face(detector, photo->gray, std::ref(fits), confidence_of);
+    REQUIRE(fit);
+    CHECK(fit->confidence == 0.03);
+    CHECK(fits.calls == fits_to_hog);
+  }
+  SECTION("nothing sure: the most confident fit kept, never an unsure rotated or padded one") {
+    ScriptedFits fits{0.005, 0.009, 0.004, 0.008};
+    const auto fit = fit_detected_face(detector, photo->gray, std::ref(fits), confidence_of);
+    REQUIRE(fit);
+    CHECK(fit->confidence == 0.005);
+    CHECK(fits.calls == static_cast<int>(upright.size() + others.size()));
+  }
+  SECTION("upright_min_confidence 0: the first upright box as it is") {
+    FaceDetectorOptions options;
+    options.upright_min_confidence = 0.0;
+    FaceDetector trusting(options);
+    ScriptedFits fits{0.001, 0.05, 0.05, 0.05};
+    const auto fit = fit_detected_face(trusting, photo->gray, std::ref(fits), confidence_of);
+    REQUIRE(fit);
+    CHECK(fit->confidence == 0.001);
+    CHECK(fits.calls == 1);
+  }
+  SECTION("no box at all: no face") {
+    const cv::Mat blank(photo->gray.size(), CV_8U, cv::Scalar(128));
+    ScriptedFits fits{0.05, 0.05, 0.05, 0.05};
+    CHECK_FALSE(fit_detected_face(detector, blank, std::ref(fits), confidence_of));
+    CHECK(fits.calls == 0);
+  }
+}
+
+TEST_CASE("fit_detected_face: a fallback box over a doubted upright box is the same face, not fitted again",
+          "[shared]") {
+  // On the frontal photo dlib's detector boxes the face the frontal cascade boxed.
   const auto photo = frontal_photo();
   if (!photo) return;
-  const ImageAligner aligner(shipped_model());
-  CHECK_FALSE(aligner.align_detections(photo->gray, {}).found);
-  // A box on a blank image: the fit finds nothing to hold on to. From an upright box it is
-  // still "found" (the caller asked for that box); from a box of the rotated search, whose
-  // boxes are less sure, it is refused.
-  const cv::Mat blank(photo->gray.size(), CV_8U, cv::Scalar(128));
-  FaceDetection box;
-  box.box = cv::Rect2d(100, 100, 120, 120);
-  CHECK(aligner.align_detections(blank, {box}).found);
-  box.rotation = 0.4;
-  CHECK_FALSE(aligner.align_detections(blank, {box}).found);
-  // The first accepted detection wins: the refused rotated box, then the real face's box.
-  ImageAligner detecting(shipped_model());
-  const std::vector<FaceDetection> detections = detecting.detector().detect(photo->gray);
-  REQUIRE_FALSE(detections.empty());
-  const ImageAlignment second = aligner.align_detections(blank, {box, detections.front()});
-  CHECK(second.found);
-  CHECK(second.detection.rotation == 0.0);
+  FaceDetector detector;
+  const std::vector<FaceDetection> upright = detector.detect_upright(photo->gray);
+  const std::vector<FaceDetection> fallbacks = detector.detect_fallbacks(photo->gray);
+  const std::vector<FaceDetection> others = elsewhere(fallbacks, upright);
+  REQUIRE(others.size() < fallbacks.size());
+  ScriptedFits fits{0.005, 0.03, 0.03, 0.03};
+  const auto fit = fit_detected_face(detector, photo->gray, std::ref(fits), confidence_of);
+  REQUIRE(fit);
+  if (others.empty()) CHECK(fit->confidence == 0.005);  // the upright fit stands for the face
+  CHECK(fits.calls <= static_cast<int>(upright.size() + others.size()));
+  CHECK(box_overlap(cv::Rect2d(0, 0, 10, 10), cv::Rect2d(5, 0, 10, 10)) == Approx(1.0 / 3.0));
+  CHECK(box_overlap(cv::Rect2d(0, 0, 10, 10), cv::Rect2d(20, 0, 10, 10)) == 0.0);
+}
+
+TEST_CASE("image aligner: a false upright box is doubted and the face found by the fallbacks", "[shared]") {
+  // A training photo where the frontal cascade boxes a nose and misses the face around it.
+  const auto photo = shared_photo("afw_281972218_1");
+  if (!photo) return;
+  FaceDetectorOptions trusting;
+  trusting.upright_min_confidence = 0.0;  // as before: the upright box taken as it is
+  const ImageAlignment before = ImageAligner(shipped_model(), {}, trusting).align(photo->gray);
+  REQUIRE(before.found);
+  INFO("the first upright box's fit: confidence " << before.fit.confidence);
+  CHECK(before.fit.confidence < FaceDetectorOptions{}.upright_min_confidence);
+  CHECK(inter_ocular_nme(before.fit.shape, photo->truth) > 0.3);
+  ImageAligner aligner(shipped_model());
+  const ImageAlignment now = aligner.align(photo->gray);
+  REQUIRE(now.found);
+  CHECK(now.boxes_fitted > 1);
+  CHECK(now.fit.confidence >= FaceDetectorOptions{}.upright_min_confidence);
+  CHECK(inter_ocular_nme(now.fit.shape, photo->truth) < 0.08);
 }
 
 TEST_CASE("image aligner: the profile refit's yaw is checked") {

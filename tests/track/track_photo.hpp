@@ -4,6 +4,7 @@
 
 #include <opencv2/imgproc.hpp>
 #include <optional>
+#include <string>
 
 #include "facetrack/core/image.hpp"
 #include "facetrack/core/landmarks.hpp"
@@ -17,12 +18,17 @@ struct LabelledPhoto {
   Shape2D truth;
 };
 
-// A frontal face (also the face detector's test photo); nullopt without ../shared.
-inline std::optional<LabelledPhoto> frontal_photo() {
-  const auto image = shared_data("data/300w-train/lfpw_trainset_image_0012.jpg");
-  const auto pts = shared_data("data/300w-train/lfpw_trainset_image_0012.pts");
+// The labelled photo data/300w-train/NAME.jpg; nullopt without ../shared.
+inline std::optional<LabelledPhoto> shared_photo(const std::string& name) {
+  const auto image = shared_data("data/300w-train/" + name + ".jpg");
+  const auto pts = shared_data("data/300w-train/" + name + ".pts");
   if (!image || !pts) return std::nullopt;
   return LabelledPhoto{read_gray_image(*image), read_pts(*pts)};
+}
+
+// A frontal face (also the face detector's test photo).
+inline std::optional<LabelledPhoto> frontal_photo() {
+  return shared_photo("lfpw_trainset_image_0012");
 }
 
 // The shipped model (models/face68.ftm), loaded once.

@@ -4,9 +4,11 @@
 // where those find nothing, the frontal cascade on the image turned both ways (for tilted heads)
 // and dlib's HOG frontal face detector.
 
+#include <algorithm>
 #include <filesystem>
 #include <memory>
 #include <opencv2/core.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -32,6 +34,14 @@ struct FaceDetectorOptions {
   // the Tracker's re-detection): the Tracker's threshold for a lost face until 2026-12-22
   // (TrackerOptions::min_confidence, now 0.01), not tuned here.
   double rotated_min_confidence = 0.015;
+  // A fit from an upright box is taken at once when its confidence reaches this. Below it the box
+  // is doubted: the cascades put boxes on a nose, a mouth or an ear while missing the face itself
+  // (21 of the 1,812 training photos; every such fit below 0.0105, every right one above 0.0117),
+  // so the other upright boxes, the rotated search's and the HOG detector's are fitted too, and
+  // the first fit that reaches it is taken, else the most confident (fit_detected_face below). The
+  // Tracker's threshold for a lost face (TrackerOptions::min_confidence); 0: every upright box is
+  // taken as it is.
+  double upright_min_confidence = 0.01;
   // Where the upright cascades (frontal and profiles) find nothing, dlib's HOG frontal face
   // detector searches the image too, and its boxes follow the rotated search's (a user of the
   // boxes takes the first that fits; see detect()). It finds most of the faces the cascades miss,
@@ -45,6 +55,15 @@ struct FaceDetectorOptions {
   // most 400 px, 42% of them) found no face more, and enlarging all of them one in 1,812, while a
   // lost face's whole-frame search at 360 x 288 took 50 ms instead of 30 (docs/results.md).
   int hog_upsample_max_side = 0;
+  // After the HOG fallback, the frontal cascade searches the image with its edges repeated for
+  // this fraction of its longer side on every side (0: never), for faces at least
+  // padded_search_min_face of its shorter side. A face that fills the picture, cut by its edges or
+  // nearly, is missed by the plain search (no window holds it whole) and found by this one: 10 of
+  // the 29 training photos where no detector found a face (docs/results.md, "Doubted boxes"). Its
+  // boxes may reach beyond the image, and are kept only when their fit is sure
+  // (upright_min_confidence), as they are searched partly in made-up pixels.
+  double padded_search_border = 0.25;
+  double padded_search_min_face = 0.5;
 
   void validate() const;  // throws Error
 };
@@ -56,9 +75,10 @@ struct FaceDetection {
   enum class View { Frontal, LeftProfile, RightProfile } view = View::Frontal;
   int neighbours = 0;     // the cascade's support for the box (more is surer)
   double rotation = 0.0;  // radians, SimilarityTransform's sense; non-zero from the rotated search
-  // Which detector found it: a cascade, or the HOG fallback (then `view` is Frontal, `neighbours`
-  // 0, and `box` is the frontal cascade's box for that face).
-  enum class Source { Cascade, Hog } source = Source::Cascade;
+  // Which detector found it: a cascade, the HOG fallback (then `view` is Frontal, `neighbours` 0,
+  // and `box` is the frontal cascade's box for that face), or the frontal cascade over the image
+  // with its edges repeated (FaceDetectorOptions::padded_search_border).
+  enum class Source { Cascade, Hog, PaddedCascade } source = Source::Cascade;
 };
 
 class FaceDetector {
@@ -75,6 +95,12 @@ class FaceDetector {
   // fit is not confident enough. (Not const: OpenCV's cascade and dlib's scanner keep scratch
   // buffers; use one detector per thread.)
   std::vector<FaceDetection> detect(const cv::Mat& gray);
+  // The two stages of detect(), for a caller that doubts the upright boxes (fit_detected_face):
+  // the upright cascades' boxes, the largest first; the rotated search's boxes, then the HOG
+  // fallback's, then the padded search's, each the largest first (whatever the upright cascades
+  // find).
+  std::vector<FaceDetection> detect_upright(const cv::Mat& gray);
+  std::vector<FaceDetection> detect_fallbacks(const cv::Mat& gray);
   // The faces near `face` (the box of a face seen a moment ago, e.g. the bounding box of a lost
   // face's landmarks): the frontal and profile cascades over that box grown by its own size on
   // each side, for faces from half to twice its size, with the crop shrunk so that such a face
@@ -84,10 +110,70 @@ class FaceDetector {
 
   const FaceDetectorOptions& options() const { return options_; }
 
+  // An image made ready for the whole-image searches: shrunk to max_image_side, equalised, and
+  // the smallest face searched for in the shrunk image's pixels.
+  struct PreparedImage {
+    cv::Mat small, equalised;
+    double shrink = 1.0;
+    int min_side = 24;
+  };
+  PreparedImage prepare(const cv::Mat& gray) const;  // throws Error unless 8-bit grey
+  std::vector<FaceDetection> detect_upright(const PreparedImage& image);
+  std::vector<FaceDetection> detect_fallbacks(const PreparedImage& image);
+
  private:
   struct Cascades;
   FaceDetectorOptions options_;
   std::unique_ptr<Cascades> cascades_;
 };
+
+// The overlap of two boxes: the area of their intersection over that of their union, in [0, 1]
+// (a rotated box as its axis-aligned size and centre).
+double box_overlap(const cv::Rect2d& a, const cv::Rect2d& b);
+
+// The face that a fit from a detection finds, for a still image or a tracker's fresh start:
+// `fit_box(detection)` fits one box and returns a result whose confidence `confidence_of(result)`
+// gives. The upright boxes are fitted in turn and the first fit that reaches
+// upright_min_confidence is returned. When none does (or there are none), the fallback searches'
+// boxes are fitted in turn, but not those over a doubted upright box (overlap above one half: the
+// same face boxed again, less surely, whose upright fit stands for it); a rotated box's fit is
+// kept only if it reaches rotated_min_confidence, a padded box's only if it reaches
+// upright_min_confidence; the first that reaches upright_min_confidence is returned. Failing that, the most confident
+// fit kept; empty when no box was found or kept. So a sure first box costs one fit, as it always did.
+template <class FitBox, class ConfidenceOf>
+auto fit_detected_face(FaceDetector& detector, const cv::Mat& gray, FitBox&& fit_box, ConfidenceOf&& confidence_of)
+    -> std::optional<decltype(fit_box(FaceDetection{}))> {
+  using Result = decltype(fit_box(FaceDetection{}));
+  constexpr double kSameFace = 0.5;
+  const FaceDetectorOptions& options = detector.options();
+  std::optional<Result> best;
+  double best_confidence = -1.0;
+  // Fits one box; true when its fit is sure and so the answer.
+  const auto sure = [&](const FaceDetection& detection) {
+    Result result = fit_box(detection);
+    const double confidence = confidence_of(result);
+    const bool is_sure = confidence >= options.upright_min_confidence;
+    const bool kept = detection.rotation != 0.0 ? confidence >= options.rotated_min_confidence
+                      : detection.source == FaceDetection::Source::PaddedCascade ? is_sure
+                                                                                 : true;
+    if (!kept) return false;
+    if (is_sure || confidence > best_confidence) {
+      best = std::move(result);
+      best_confidence = confidence;
+    }
+    return is_sure;
+  };
+  const FaceDetector::PreparedImage image = detector.prepare(gray);
+  const std::vector<FaceDetection> upright = detector.detect_upright(image);
+  for (const FaceDetection& detection : upright)
+    if (sure(detection)) return best;
+  for (const FaceDetection& detection : detector.detect_fallbacks(image)) {
+    const bool boxed_upright = std::any_of(upright.begin(), upright.end(), [&](const FaceDetection& u) {
+      return box_overlap(u.box, detection.box) > kSameFace;
+    });
+    if (!boxed_upright && sure(detection)) return best;
+  }
+  return best;
+}
 
 }  // namespace facetrack

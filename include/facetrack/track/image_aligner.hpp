@@ -22,6 +22,10 @@ struct ImageAlignment {
   Shape2D fitted_shape;
   bool refined = false;
   FaceView view = FaceView::Frontal;  // the patch experts of the final fit
+  // align(): the boxes fitted to choose this one, and those fits' time (the rest of align()'s
+  // time is the detector's).
+  int boxes_fitted = 0;
+  double fit_seconds = 0.0;
 };
 
 // The second pass of a still-image fit for a turned head: when the model has profile views and
@@ -42,12 +46,10 @@ class ImageAligner {
   explicit ImageAligner(const FaceModel& model, FitOptions fit_options = {}, FaceDetectorOptions detector_options = {},
                         ProfileRefitOptions profile_refit = {}, RefinementOptions refinement = {});
 
-  // The largest face of an 8-bit grey image: align_detections on the detector's faces.
+  // The face of an 8-bit grey image: the fit from the first of the detector's boxes that is sure
+  // of a face, the largest upright box first (fit_detected_face, face_detector.hpp). Not found
+  // when no box was found or kept.
   ImageAlignment align(const cv::Mat& gray);
-  // The first of `detections` (the detector's order, FaceDetector::detect) whose fit is accepted: a fit
-  // from a box of the rotated search must reach FaceDetectorOptions::rotated_min_confidence,
-  // any other is accepted. Not found when none is.
-  ImageAlignment align_detections(const cv::Mat& gray, const std::vector<FaceDetection>& detections) const;
   // Fits from a given detection box (for comparisons on the same detections), always found.
   ImageAlignment align_in_box(const cv::Mat& gray, const FaceDetection& detection) const;
 

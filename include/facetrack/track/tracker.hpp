@@ -177,7 +177,7 @@ class Tracker {
   TrackedFrame lose(std::string reason);
   bool is_cut(const cv::Mat& gray);
   TrackedFrame redetect(const cv::Mat& gray, const std::string& why_lost);
-  std::optional<FitResult> fit_detection(const cv::Mat& gray, const std::vector<FaceDetection>& detections) const;
+  std::optional<FitResult> fit_near_detection(const cv::Mat& gray, const std::vector<FaceDetection>& detections) const;
   Eigen::VectorXf texture_at(const cv::Mat& gray, const FitResult& fit) const;
   void update_texture_template(const cv::Mat& gray, const FitResult& fit, TrackStatus status);
 

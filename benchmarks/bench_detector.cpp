@@ -49,11 +49,12 @@ Summary summarise(std::vector<double> v) {
 // Which stage of the default detector found each face, and its time per image; the cascades
 // alone for comparison.
 void stages(const Dataset& dataset, const FaceDetectorOptions& options) {
-  FaceDetectorOptions cascades_only = options;
+  FaceDetectorOptions cascades_only = options;  // as before the HOG fallback and the padded search
   cascades_only.hog_fallback = false;
+  cascades_only.padded_search_border = 0.0;
   FaceDetector with_hog(options), without_hog(cascades_only);
   with_hog.detect(cv::Mat(100, 100, CV_8U, cv::Scalar(0)));  // unpacks the HOG detector (0.26 s) untimed
-  int found_without = 0, found_with = 0, by_hog = 0, by_rotated = 0;
+  int found_without = 0, found_with = 0, by_hog = 0, by_rotated = 0, by_padded = 0;
   double ms_without = 0, ms_with = 0, ms_hog_images = 0, ms_hog_images_before = 0;
   int hog_images = 0;
   for (const LabelledImage& item : dataset.items) {
@@ -71,6 +72,7 @@ void stages(const Dataset& dataset, const FaceDetectorOptions& options) {
       ++found_with;
       by_hog += now[k].source == FaceDetection::Source::Hog;
       by_rotated += now[k].rotation != 0.0;
+      by_padded += now[k].source == FaceDetection::Source::Padded;
     } else {
       std::printf("  not found: %s\n", item.name.c_str());
     }
@@ -86,8 +88,10 @@ void stages(const Dataset& dataset, const FaceDetectorOptions& options) {
   const double n = static_cast<double>(dataset.items.size());
   std::printf("%zu images\n", dataset.items.size());
   std::printf("cascades only:        %4d found, %6.1f ms per image\n", found_without, ms_without / n);
-  std::printf("with the HOG fallback: %4d found (%d by HOG, %d by the rotated search), %6.1f ms per image\n",
-              found_with, by_hog, by_rotated, ms_with / n);
+  std::printf(
+      "with the fallbacks:   %4d found (%d by HOG, %d by the rotated search, %d by the padded search), %6.1f ms per "
+      "image\n",
+      found_with, by_hog, by_rotated, by_padded, ms_with / n);
   std::printf("on the %d images the upright cascades miss: %.1f ms per image, %.1f ms with the cascades only\n",
               hog_images, ms_hog_images / std::max(1, hog_images), ms_hog_images_before / std::max(1, hog_images));
 }

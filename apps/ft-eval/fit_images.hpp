@@ -1,7 +1,9 @@
 #pragma once
-// ft-eval's fitting mode (--images): fits every labelled image with each requested method from
-// one shared detection, so that the methods are compared on the same model and detections in
-// one command (the comparison of issue 4 and the paper's Fig. 6).
+// ft-eval's fitting mode (--images): fits every labelled image with each requested method, so
+// that the methods are compared on the same model and images in one command (the comparison of
+// issue 4 and the paper's Fig. 6). Each method chooses its box as ft-track does
+// (fit_detected_face: the same detector's boxes, the first whose fit is sure of a face), so where
+// the first box's fit is sure, as on most photos, they start from the same detection.
 
 #include <filesystem>
 #include <string>

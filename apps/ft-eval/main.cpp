@@ -1,7 +1,7 @@
 // ft-eval: measures per-image landmark results (results CSV files, facetrack/core/results_csv.hpp)
 // against the true iBUG landmarks, and compares several tools on the images all of them found.
-// With --images it also fits the images itself, once per --method from one shared detection, so
-// that methods are compared on the same model and detections (fit_images.hpp).
+// With --images it also fits the images itself, once per --method, each choosing its box as
+// ft-track does, so that methods are compared on the same model and images (fit_images.hpp).
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
@@ -135,7 +135,7 @@ int main(int argc, char** argv) {
   FitImagesOptions& fitting = options.fitting;
   app.add_option("--images", fitting.images,
                  "Also fit these images (a folder, an image, or a list file) with each --method and evaluate the "
-                 "fits; every method starts from the same detection");
+                 "fits; each method chooses its detector box as ft-track does");
   app.add_option("--image-root", fitting.image_root,
                  "Folder that relative names in an --images list are relative to (default: the list's)");
   app.add_option("--model", fitting.model, "Model for --images (default: the shipped models/face68.ftm)");

@@ -133,7 +133,7 @@ void add_tracking_group(CLI::App& app, apps::ImageModeOptions& images, apps::Vid
   group
       .add_option("--padded-search", images.detector.padded_search_border,
                   "After the HOG fallback, search the image with its edges repeated for this fraction of its longer "
-                  "side, for a face that fills the picture (0: off)")
+                  "side (the frontal cascade and dlib's detector), for a face that fills the picture (0: off)")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
 }

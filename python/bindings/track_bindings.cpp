@@ -58,8 +58,8 @@ void bind_track_options(py::module_& m) {
              "The HOG detector searches images with at most this longer side (after the shrink) enlarged twice "
              "over (0: never).")
       .field("padded_search_border", &FaceDetectorOptions::padded_search_border,
-             "After the HOG fallback, the frontal cascade searches the image with its edges repeated for this "
-             "fraction of its longer side, for faces that fill the picture (0: never).")
+             "After the HOG fallback, the frontal cascade and dlib's detector search the image with its edges "
+             "repeated for this fraction of its longer side, for faces that fill the picture (0: never).")
       .field("padded_search_min_face", &FaceDetectorOptions::padded_search_min_face,
              "The padded search's smallest face, as a fraction of the image's shorter side.");
   OptionsClass<ProfileRefitOptions>(m, "ProfileRefitOptions",
@@ -175,8 +175,9 @@ void bind_image_aligner(py::module_& m) {
   py::enum_<FaceDetection::Source>(m, "DetectionSource", "Which detector found a face.")
       .value("Cascade", FaceDetection::Source::Cascade, "One of OpenCV's cascades.")
       .value("Hog", FaceDetection::Source::Hog, "dlib's HOG detector, the cascades' fallback.")
-      .value("PaddedCascade", FaceDetection::Source::PaddedCascade,
-             "The frontal cascade over the image with its edges repeated (a face that fills the picture).");
+      .value("Padded", FaceDetection::Source::Padded,
+             "The padded search: the frontal cascade or dlib's detector over the image with its edges repeated (a "
+             "face that fills the picture).");
   py::class_<FaceDetection>(m, "FaceDetection", "A detected face's box.")
       .def_property_readonly(
           "box", [](const FaceDetection& d) { return py::make_tuple(d.box.x, d.box.y, d.box.width, d.box.height); },

@@ -65,7 +65,7 @@ class FitStatus(enum.Enum):
 class DetectionSource(enum.Enum):
     Cascade = 0
     Hog = 1
-    PaddedCascade = 2
+    Padded = 2
 
 class FaceView(enum.Enum):
     Frontal = 0

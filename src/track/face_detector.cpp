@@ -191,28 +191,49 @@ void search_hog(HogFaceDetector& hog, const cv::Mat& small, const Search& search
   }
 }
 
-// The frontal cascade on the search's image with a border of `border` times its longer side on
-// every side (its edges repeated), for faces at least `min_fraction` of its shorter side: a face
-// that fills the picture, cut by its edges, has no window of the plain image that holds it whole.
-// Boxes are mapped back to the original image, and may reach beyond it.
-void search_padded(cv::CascadeClassifier& frontal, const Search& search, double border, double min_fraction,
-                   const FaceDetectorOptions& options, std::vector<FaceDetection>& found) {
-  const cv::Mat& image = search.equalised;
-  const int pad = static_cast<int>(std::lround(border * std::max(image.cols, image.rows)));
-  cv::Mat padded;
-  cv::copyMakeBorder(image, padded, pad, pad, pad, pad, cv::BORDER_REPLICATE);
-  const int min_side =
-      std::max(search.min_size.width, static_cast<int>(min_fraction * std::min(image.cols, image.rows)));
-  const Search padded_search{padded, cv::Size(min_side, min_side), cv::Size(), search.shrink,
-                             cv::Point2d(-pad / search.shrink, -pad / search.shrink)};
-  const std::size_t first = found.size();
-  run_cascade(frontal, padded, padded_search, options, FaceDetection::View::Frontal, false, found);
-  for (std::size_t k = first; k < found.size(); ++k) found[k].source = FaceDetection::Source::PaddedCascade;
-}
-
 void sort_largest_first(std::vector<FaceDetection>& found) {
   std::sort(found.begin(), found.end(),
             [](const FaceDetection& a, const FaceDetection& b) { return a.box.area() > b.box.area(); });
+}
+
+// The image with a border of `border` times its longer side on every side (its edges repeated),
+// searched for faces at least `min_fraction` of its shorter side: by the frontal cascade (on the
+// equalised image), then, with the HOG fallback, by dlib's detector (on the plain one). A face that
+// fills the picture, cut by its edges, has no window of the plain image that holds it whole.
+// Boxes are mapped back to the original image, and may reach beyond it.
+void search_padded(cv::CascadeClassifier& frontal, HogFaceDetector* hog, const cv::Mat& small, const Search& search,
+                   double border, double min_fraction, const FaceDetectorOptions& options,
+                   std::vector<FaceDetection>& found) {
+  const int pad = static_cast<int>(std::lround(border * std::max(small.cols, small.rows)));
+  const cv::Point2d offset(-pad / search.shrink, -pad / search.shrink);
+  const int min_side =
+      std::max(search.min_size.width, static_cast<int>(min_fraction * std::min(small.cols, small.rows)));
+  cv::Mat padded;
+  cv::copyMakeBorder(search.equalised, padded, pad, pad, pad, pad, cv::BORDER_REPLICATE);
+  const Search padded_search{padded, cv::Size(min_side, min_side), cv::Size(), search.shrink, offset};
+  std::vector<FaceDetection> boxes;
+  run_cascade(frontal, padded, padded_search, options, FaceDetection::View::Frontal, false, boxes);
+  sort_largest_first(boxes);
+  if (hog) {
+    // Shrunk so that the smallest face searched for is about 90 px, just over the HOG window's
+    // 80: the detector's time goes with the pixels, and it needs no more for a large face.
+    cv::Mat plain;
+    cv::copyMakeBorder(small, plain, pad, pad, pad, pad, cv::BORDER_REPLICATE);
+    const double scale = std::min(1.0, 90.0 / min_side);
+    if (scale < 1.0) cv::resize(plain, plain, cv::Size(), scale, scale, cv::INTER_AREA);
+    const int hog_min_side = static_cast<int>(min_side * scale);
+    const Search hog_search{plain, cv::Size(hog_min_side, hog_min_side), cv::Size(), search.shrink * scale, offset};
+    std::vector<FaceDetection> hog_boxes;
+    search_hog(*hog, plain, hog_search, options, hog_boxes);  // mapped by the shrinks, not the offset
+    sort_largest_first(hog_boxes);
+    for (FaceDetection& d : hog_boxes) {
+      d.box.x += offset.x;
+      d.box.y += offset.y;
+      boxes.push_back(d);
+    }
+  }
+  for (FaceDetection& d : boxes) d.source = FaceDetection::Source::Padded;
+  found.insert(found.end(), boxes.begin(), boxes.end());
 }
 
 }  // namespace
@@ -280,11 +301,9 @@ std::vector<FaceDetection> FaceDetector::detect_fallbacks(const PreparedImage& i
     found.insert(found.end(), hog.begin(), hog.end());
   }
   if (options_.padded_search_border > 0.0) {
-    std::vector<FaceDetection> padded;
-    search_padded(cascades_->frontal, search, options_.padded_search_border, options_.padded_search_min_face, options_,
-                  padded);
-    sort_largest_first(padded);
-    found.insert(found.end(), padded.begin(), padded.end());
+    // Its cascade's boxes, the largest first, then its HOG boxes.
+    search_padded(cascades_->frontal, options_.hog_fallback ? &cascades_->hog_detector() : nullptr, image.small, search,
+                  options_.padded_search_border, options_.padded_search_min_face, options_, found);
   }
   return found;
 }

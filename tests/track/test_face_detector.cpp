@@ -220,19 +220,33 @@ TEST_CASE("face detector: a face that fills the picture, cut by its edge, is fou
   const int k = match_detection(fallbacks, photo->truth);
   REQUIRE(k >= 0);
   const FaceDetection& found = fallbacks[static_cast<std::size_t>(k)];
-  CHECK(found.source == FaceDetection::Source::PaddedCascade);
+  CHECK(found.source == FaceDetection::Source::Padded);
   CHECK(found.box.br().y > photo->gray.rows);  // it reaches beyond the picture, as the face does
   // The aligner doubts the nose's box, and the fit from the padded box finds the face.
   const FaceModel& model = testing::shipped_model();
   const ImageAlignment alignment = ImageAligner(model).align(photo->gray);
   REQUIRE(alignment.found);
-  CHECK(alignment.detection.source == FaceDetection::Source::PaddedCascade);
+  CHECK(alignment.detection.source == FaceDetection::Source::Padded);
   CHECK(inter_ocular_nme(alignment.fit.shape, photo->truth) < 0.08);
   // So does a fresh tracker on its first frame.
   Tracker tracker(model);
   const TrackedFrame frame = tracker.track(photo->gray);
   REQUIRE(frame.success());
   CHECK(inter_ocular_nme(frame.shape, photo->truth) < 0.08);
+
+  // A training photo whose face no cascade finds, even padded, and dlib's detector only padded.
+  const auto hog_only = testing::shared_photo("afw_2118625994_1");
+  REQUIRE(hog_only);
+  CHECK(match_detection(plain.detect_upright(hog_only->gray), hog_only->truth) < 0);
+  CHECK(match_detection(plain.detect_fallbacks(hog_only->gray), hog_only->truth) < 0);
+  FaceDetectorOptions padded_cascade_only;
+  padded_cascade_only.hog_fallback = false;
+  CHECK(match_detection(FaceDetector(padded_cascade_only).detect_fallbacks(hog_only->gray), hog_only->truth) < 0);
+  const auto padded = detector.detect_fallbacks(hog_only->gray);
+  const int h = match_detection(padded, hog_only->truth);
+  REQUIRE(h >= 0);
+  CHECK(padded[static_cast<std::size_t>(h)].source == FaceDetection::Source::Padded);
+  CHECK(inter_ocular_nme(ImageAligner(model).align(hog_only->gray).fit.shape, hog_only->truth) < 0.08);
 
   FaceDetectorOptions bad;
   bad.padded_search_border = -0.1;

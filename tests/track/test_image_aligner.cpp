@@ -51,10 +51,10 @@ struct ScriptedFits {
   FitResult operator()(const FaceDetection& detection) {
     ++calls;
     FitResult fit;
-    fit.confidence = detection.rotation != 0.0                                  ? rotated
-                     : detection.source == FaceDetection::Source::Hog           ? hog
-                     : detection.source == FaceDetection::Source::PaddedCascade ? padded
-                                                                                : upright;
+    fit.confidence = detection.rotation != 0.0                           ? rotated
+                     : detection.source == FaceDetection::Source::Hog    ? hog
+                     : detection.source == FaceDetection::Source::Padded ? padded
+                                                                         : upright;
     return fit;
   }
 };

@@ -55,13 +55,15 @@ struct FaceDetectorOptions {
   // most 400 px, 42% of them) found no face more, and enlarging all of them one in 1,812, while a
   // lost face's whole-frame search at 360 x 288 took 50 ms instead of 30 (docs/results.md).
   int hog_upsample_max_side = 0;
-  // After the HOG fallback, the frontal cascade searches the image with its edges repeated for
-  // this fraction of its longer side on every side (0: never), for faces at least
-  // padded_search_min_face of its shorter side. A face that fills the picture, cut by its edges or
-  // nearly, is missed by the plain search (no window holds it whole) and found by this one: 10 of
-  // the 29 training photos where no detector found a face (docs/results.md, "Doubted boxes"). Its
-  // boxes may reach beyond the image, and are kept only when their fit is sure
-  // (upright_min_confidence), as they are searched partly in made-up pixels.
+  // After the HOG fallback, the image with its edges repeated for this fraction of its longer side
+  // on every side (0: never) is searched for faces at least padded_search_min_face of its shorter
+  // side, by the frontal cascade and (with hog_fallback) dlib's detector. A face that fills the
+  // picture, cut by its edges or nearly, is missed by the plain searches (no window holds it
+  // whole): this finds 14 of the 29 training photos' faces that no other search found, and the
+  // dev photo cut by its bottom edge (docs/results.md, "Doubted boxes"). 0.5-3 ms of a lost
+  // video frame for the cascade, 6-18 ms for the HOG detector (on the padded image shrunk to
+  // what a large face needs). Its boxes may reach beyond the image, and count only when their fit
+  // is sure (upright_min_confidence), as they are searched partly in made-up pixels.
   double padded_search_border = 0.25;
   double padded_search_min_face = 0.5;
 
@@ -76,9 +78,9 @@ struct FaceDetection {
   int neighbours = 0;     // the cascade's support for the box (more is surer)
   double rotation = 0.0;  // radians, SimilarityTransform's sense; non-zero from the rotated search
   // Which detector found it: a cascade, the HOG fallback (then `view` is Frontal, `neighbours` 0,
-  // and `box` is the frontal cascade's box for that face), or the frontal cascade over the image
-  // with its edges repeated (FaceDetectorOptions::padded_search_border).
-  enum class Source { Cascade, Hog, PaddedCascade } source = Source::Cascade;
+  // and `box` is the frontal cascade's box for that face), or the padded search, the frontal
+  // cascade's or dlib's over the image with its edges repeated (padded_search_border).
+  enum class Source { Cascade, Hog, Padded } source = Source::Cascade;
 };
 
 class FaceDetector {
@@ -153,9 +155,9 @@ auto fit_detected_face(FaceDetector& detector, const cv::Mat& gray, FitBox&& fit
     Result result = fit_box(detection);
     const double confidence = confidence_of(result);
     const bool is_sure = confidence >= options.upright_min_confidence;
-    const bool kept = detection.rotation != 0.0 ? confidence >= options.rotated_min_confidence
-                      : detection.source == FaceDetection::Source::PaddedCascade ? is_sure
-                                                                                 : true;
+    const bool kept = detection.rotation != 0.0                           ? confidence >= options.rotated_min_confidence
+                      : detection.source == FaceDetection::Source::Padded ? is_sure
+                                                                          : true;
     if (!kept) return false;
     if (is_sure || confidence > best_confidence) {
       best = std::move(result);

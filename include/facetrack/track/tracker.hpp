@@ -66,11 +66,12 @@ struct TrackerOptions {
   int redetect_interval = 1;
   // A lost face is searched for near where it was last seen first (FaceDetector::detect_near:
   // its landmarks' box grown by its size on each side, faces of half to twice its size), and
-  // only when that finds no face the fit accepts, in the whole image (FaceDetector::detect: the
-  // fit is from its first box, skipping boxes of the rotated search whose fit is not confident,
-  // so the HOG fallback's come after them). A whole-image search is about 40 ms of a core at
-  // 360 x 288; most losses in a video are a face still there (a blink, a fast turn, a hand),
-  // found again in the crop for a tenth of that.
+  // only when that finds no face the fit accepts, in the whole image (fit_detected_face: the
+  // upright boxes first, the fallback searches' when no upright fit is sure of a face). A
+  // whole-image search is about 40 ms of a core at 360 x 288 where the frontal cascade finds the
+  // face, and 150-240 ms on a frame without one, where every search runs; most losses in a video
+  // are a face still there (a blink, a fast turn, a hand), found again in the crop for a tenth of
+  // the first.
   bool local_redetection = true;
   // Start each frame from the previous fit moved by the last frame's motion (constant velocity).
   bool motion_prediction = true;

@@ -63,6 +63,18 @@ double confidence_of(const FitResult& fit) {
   return fit.confidence;
 }
 
+// What fit_detected_face chose with these scripted fits: whether a fit, its confidence, and how
+// many boxes it fitted.
+struct ScriptedChoice {
+  bool found = false;
+  double confidence = 0.0;
+  int fits = 0;
+};
+ScriptedChoice choose(FaceDetector& detector, const cv::Mat& gray, ScriptedFits fits) {
+  const auto fit = fit_detected_face(detector, gray, std::ref(fits), confidence_of);
+  return {fit.has_value(), fit ? fit->confidence : 0.0, fits.calls};
+}
+
 // The fallback boxes that are not over one of the upright boxes (those fit_detected_face fits).
 std::vector<FaceDetection> elsewhere(const std::vector<FaceDetection>& fallbacks,
                                      const std::vector<FaceDetection>& upright) {
@@ -89,41 +101,33 @@ TEST_CASE("fit_detected_face: a sure upright fit at once; a doubted one looks fu
   const int fits_to_hog = static_cast<int>(upright.size()) + static_cast<int>(hog - others.begin()) + 1;
 
   SECTION("a sure upright fit is taken, after one fit") {
-    ScriptedFits fits{0.05, 0.05, 0.05, 0.05};
-    const auto fit = fit_detected_face(detector, photo->gray, std::ref(fits), confidence_of);
-    REQUIRE(fit);
-    CHECK(fit->confidence == 0.05);
-    CHECK(fits.calls == 1);
+    const ScriptedChoice chosen = choose(detector, photo->gray, {0.05, 0.05, 0.05, 0.05});
+    CHECK(chosen.confidence == 0.05);
+    CHECK(chosen.fits == 1);
   }
   SECTION("doubted upright fits: every upright box, then the fallbacks up to a sure fit") {
-    ScriptedFits fits{0.005, 0.0, 0.03, 0.0};
-    const auto fit = fit_detected_face(detector, photo->gray, std::ref(fits), confidence_of);
-    REQUIRE(fit);
-    CHECK(fit->confidence == 0.03);
-    CHECK(fits.calls == fits_to_hog);
+    const ScriptedChoice chosen = choose(detector, photo->gray, {0.005, 0.0, 0.03, 0.0});
+    CHECK(chosen.confidence == 0.03);
+    CHECK(chosen.fits == fits_to_hog);
   }
   SECTION("nothing sure: the most confident fit kept, never an unsure rotated or padded one") {
-    ScriptedFits fits{0.005, 0.009, 0.004, 0.008};
-    const auto fit = fit_detected_face(detector, photo->gray, std::ref(fits), confidence_of);
-    REQUIRE(fit);
-    CHECK(fit->confidence == 0.005);
-    CHECK(fits.calls == static_cast<int>(upright.size() + others.size()));
+    const ScriptedChoice chosen = choose(detector, photo->gray, {0.005, 0.009, 0.004, 0.008});
+    CHECK(chosen.confidence == 0.005);
+    CHECK(chosen.fits == static_cast<int>(upright.size() + others.size()));
   }
   SECTION("upright_min_confidence 0: the first upright box as it is") {
     FaceDetectorOptions options;
     options.upright_min_confidence = 0.0;
     FaceDetector trusting(options);
-    ScriptedFits fits{0.001, 0.05, 0.05, 0.05};
-    const auto fit = fit_detected_face(trusting, photo->gray, std::ref(fits), confidence_of);
-    REQUIRE(fit);
-    CHECK(fit->confidence == 0.001);
-    CHECK(fits.calls == 1);
+    const ScriptedChoice chosen = choose(trusting, photo->gray, {0.001, 0.05, 0.05, 0.05});
+    CHECK(chosen.confidence == 0.001);
+    CHECK(chosen.fits == 1);
   }
   SECTION("no box at all: no face") {
     const cv::Mat blank(photo->gray.size(), CV_8U, cv::Scalar(128));
-    ScriptedFits fits{0.05, 0.05, 0.05, 0.05};
-    CHECK_FALSE(fit_detected_face(detector, blank, std::ref(fits), confidence_of));
-    CHECK(fits.calls == 0);
+    const ScriptedChoice chosen = choose(detector, blank, {0.05, 0.05, 0.05, 0.05});
+    CHECK_FALSE(chosen.found);
+    CHECK(chosen.fits == 0);
   }
 }
 
@@ -137,11 +141,10 @@ TEST_CASE("fit_detected_face: a fallback box over a doubted upright box is the s
   const std::vector<FaceDetection> fallbacks = detector.detect_fallbacks(photo->gray);
   const std::vector<FaceDetection> others = elsewhere(fallbacks, upright);
   REQUIRE(others.size() < fallbacks.size());
-  ScriptedFits fits{0.005, 0.03, 0.03, 0.03};
-  const auto fit = fit_detected_face(detector, photo->gray, std::ref(fits), confidence_of);
-  REQUIRE(fit);
-  if (others.empty()) CHECK(fit->confidence == 0.005);  // the upright fit stands for the face
-  CHECK(fits.calls <= static_cast<int>(upright.size() + others.size()));
+  const ScriptedChoice chosen = choose(detector, photo->gray, {0.005, 0.03, 0.03, 0.03});
+  REQUIRE(chosen.found);
+  if (others.empty()) CHECK(chosen.confidence == 0.005);  // the upright fit stands for the face
+  CHECK(chosen.fits <= static_cast<int>(upright.size() + others.size()));
   CHECK(box_overlap(cv::Rect2d(0, 0, 10, 10), cv::Rect2d(5, 0, 10, 10)) == Approx(1.0 / 3.0));
   CHECK(box_overlap(cv::Rect2d(0, 0, 10, 10), cv::Rect2d(20, 0, 10, 10)) == 0.0);
 }

@@ -94,6 +94,18 @@ void add_tracking_group(CLI::App& app, apps::ImageModeOptions& images, apps::Vid
                   "Videos: while lost, run the detector every N frames")
       ->capture_default_str();
   group
+      .add_option("--complete-search-interval", video.tracker.complete_search_interval,
+                  "Videos: while lost, after the first --complete-searches-after-loss searches, search the whole "
+                  "image completely (every cascade and fallback) every N searches and with the frontal cascade "
+                  "alone in between (1: always complete)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  group
+      .add_option("--complete-searches-after-loss", video.tracker.complete_searches_after_loss,
+                  "Videos: while lost, the first N whole-image searches are all complete")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  group
       .add_option("--cut-correlation", video.tracker.cut_correlation,
                   "Videos: a frame whose 32 x 32 thumbnail correlates with the previous one's by less than this is a "
                   "hard cut: the face is looked for afresh in the whole image (0: no cut detection)")

@@ -78,6 +78,11 @@ void bind_track_options(py::module_& m) {
       .field("cut_correlation", &TrackerOptions::cut_correlation,
              "A frame whose thumbnail correlates with the previous one's by less than this is a hard cut (0: none).")
       .field("redetect_interval", &TrackerOptions::redetect_interval, "While lost, detect every this many frames.")
+      .field("complete_search_interval", &TrackerOptions::complete_search_interval,
+             "While lost, after the first complete_searches_after_loss searches, the whole-image search is complete "
+             "every this many searches and the frontal cascade's alone in between (1: complete every time).")
+      .field("complete_searches_after_loss", &TrackerOptions::complete_searches_after_loss,
+             "While lost, the first this many whole-image searches are all complete.")
       .field("local_redetection", &TrackerOptions::local_redetection,
              "Search a lost face near where it was last seen first, then the whole image.")
       .field("motion_prediction", &TrackerOptions::motion_prediction,
@@ -267,6 +272,8 @@ void bind_tracker(py::module_& m) {
                     "Re-detections found near the lost face (TrackerOptions.local_redetection).")
       .def_readonly("profile_frames", &TrackerStatistics::profile_frames, "Frames fitted with a profile view.")
       .def_readonly("detector_runs", &TrackerStatistics::detector_runs, "Frames on which the face detector ran.")
+      .def_readonly("complete_searches", &TrackerStatistics::complete_searches,
+                    "Whole-image searches that ran every search (the others, the frontal cascade's alone).")
       .def_readonly("cuts", &TrackerStatistics::cuts, "Frames taken as a hard cut (TrackerOptions.cut_correlation).");
 
   py::class_<Guarded<Tracker>>(m, "Tracker",

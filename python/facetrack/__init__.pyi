@@ -146,6 +146,8 @@ class TrackerOptions:
     min_confidence: float
     cut_correlation: float
     redetect_interval: int
+    complete_search_interval: int
+    complete_searches_after_loss: int
     local_redetection: bool
     motion_prediction: bool
     profile_views: bool
@@ -362,6 +364,8 @@ class TrackerStatistics:
     def profile_frames(self) -> int: ...
     @property
     def detector_runs(self) -> int: ...
+    @property
+    def complete_searches(self) -> int: ...
     @property
     def cuts(self) -> int: ...
 

@@ -285,6 +285,14 @@ std::vector<FaceDetection> FaceDetector::detect_upright(const PreparedImage& ima
   return found;
 }
 
+std::vector<FaceDetection> FaceDetector::detect_frontal(const PreparedImage& image) {
+  std::vector<FaceDetection> found;
+  run_cascade(cascades_->frontal, image.equalised, whole_image_search(image), options_, FaceDetection::View::Frontal,
+              false, found);
+  sort_largest_first(found);
+  return found;
+}
+
 std::vector<FaceDetection> FaceDetector::detect_fallbacks(const PreparedImage& image) {
   const Search search = whole_image_search(image);
   std::vector<FaceDetection> found;

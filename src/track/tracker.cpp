@@ -13,6 +13,8 @@ void TrackerOptions::validate() const {
   detector.validate();
   if (!(min_confidence >= 0.0 && min_confidence < 1.0)) throw Error("tracker: min_confidence must be in [0, 1)");
   if (redetect_interval < 1) throw Error("tracker: redetect_interval must be >= 1");
+  if (complete_search_interval < 1) throw Error("tracker: complete_search_interval must be >= 1");
+  if (complete_searches_after_loss < 0) throw Error("tracker: complete_searches_after_loss must be >= 0");
   if (!(profile_leave_degrees > 0.0 && profile_leave_degrees <= profile_enter_degrees && profile_enter_degrees < 90.0))
     throw Error("tracker: need 0 < profile_leave_degrees <= profile_enter_degrees < 90");
   if (!(own_texture_weight >= 0.0 && own_texture_weight <= 1.0))
@@ -173,10 +175,12 @@ void Tracker::reset() {
   view_ = FaceView::Frontal;
   has_velocity_ = false;
   frames_since_detection_attempt_ = 0;
+  lost_searches_ = 0;
   own_texture_.resize(0);
 }
 
 TrackedFrame Tracker::accept(const cv::Mat& gray, const FitResult& fit, TrackStatus status, FaceView view) {
+  lost_searches_ = 0;
   TrackedFrame frame;
   frame.status = status;
   frame.view = view;
@@ -255,12 +259,16 @@ TrackedFrame Tracker::redetect(const cv::Mat& gray, const std::string& why_lost)
       return accept(gray, *fit, TrackStatus::Redetected, FaceView::Frontal);
     }
   }
+  const int after_first = lost_searches_++ - options_.complete_searches_after_loss;
+  const bool complete = after_first < 0 || after_first % options_.complete_search_interval == 0;
+  const FaceSearch search = complete ? FaceSearch::Complete : FaceSearch::FrontalOnly;
+  statistics_.complete_searches += complete;
   const auto fit = fit_detected_face(
       *detector_, gray,
       [&](const FaceDetection& detection) {
         return detection_fitter_->fit(gray, initial_estimate(*model_, gray, detection));
       },
-      [](const FitResult& f) { return f.confidence; });
+      [](const FitResult& f) { return f.confidence; }, search);
   if (!fit) return lose(why_lost.empty() ? "no face detected" : why_lost + ", no face detected");
   if (fit->confidence < options_.min_confidence) {
     char text[80];

@@ -54,7 +54,7 @@ TEST_CASE("tracker: detects the face, follows it as it moves, loses it on a blan
   const TrackerStatistics& stats = tracker.statistics();
   CHECK(stats.frames == 8);
   CHECK(stats.tracked == 7);
-  CHECK(stats.redetections == 1);  // the first detection is not a re-detection
+  CHECK(stats.redetections == 1);        // the first detection is not a re-detection
   CHECK(stats.local_redetections == 1);  // found where it was lost, without a whole-image search
   // The first frame, the blank one (once the tracking fit lost the face) and the face's return.
   CHECK(stats.detector_runs == 3);
@@ -160,6 +160,27 @@ TEST_CASE("tracker: while lost it runs the detector every redetect_interval fram
   const cv::Mat blank(photo->gray.size(), CV_8U, cv::Scalar(128));
   for (int k = 0; k < 6; ++k) CHECK(tracker.track(blank).status == TrackStatus::Lost);
   CHECK(tracker.statistics().detector_runs == 2);
+}
+
+TEST_CASE("tracker: a face that stays lost is searched for completely at first, then every few searches", "[shared]") {
+  const auto photo = frontal_photo();
+  if (!photo) return;
+  TrackerOptions options;
+  options.complete_searches_after_loss = 3;
+  options.complete_search_interval = 4;
+  Tracker tracker(shipped_model(), options);
+  const cv::Mat blank(photo->gray.size(), CV_8U, cv::Scalar(128));
+  // Searches 1-3 complete, then 4, 8 and 12 of searches 4-13 (counted from 0 after the first 3).
+  for (int k = 0; k < 13; ++k) CHECK_FALSE(tracker.track(blank).success());
+  CHECK(tracker.statistics().detector_runs == 13);
+  CHECK(tracker.statistics().complete_searches == 6);
+  // The frontal face that comes back is found at once, by the frontal cascade's search alone,
+  // and a loss after it starts the count again.
+  CHECK(tracker.track(photo->gray).success());
+  for (int k = 0; k < 3; ++k) CHECK_FALSE(tracker.track(blank).success());
+  CHECK(tracker.statistics().complete_searches == 9);
+  options.complete_search_interval = 0;
+  CHECK_THROWS_WITH(options.validate(), Catch::Contains("complete_search_interval"));
 }
 
 // The frame-to-frame fits' template is the face's own texture (TrackerOptions::own_texture_weight),

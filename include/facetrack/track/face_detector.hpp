@@ -122,6 +122,9 @@ class FaceDetector {
   PreparedImage prepare(const cv::Mat& gray) const;  // throws Error unless 8-bit grey
   std::vector<FaceDetection> detect_upright(const PreparedImage& image);
   std::vector<FaceDetection> detect_fallbacks(const PreparedImage& image);
+  // The frontal cascade's boxes alone, the largest first (a tenth to a half of a complete search
+  // where there is no face: the profile cascades and the fallbacks are most of that).
+  std::vector<FaceDetection> detect_frontal(const PreparedImage& image);
 
  private:
   struct Cascades;
@@ -142,9 +145,11 @@ double box_overlap(const cv::Rect2d& a, const cv::Rect2d& b);
 // kept only if it reaches rotated_min_confidence, a padded box's only if it reaches
 // upright_min_confidence; the first that reaches upright_min_confidence is returned. Failing that, the most confident
 // fit kept; empty when no box was found or kept. So a sure first box costs one fit, as it always did.
+enum class FaceSearch { Complete, FrontalOnly };
+
 template <class FitBox, class ConfidenceOf>
-auto fit_detected_face(FaceDetector& detector, const cv::Mat& gray, FitBox&& fit_box, ConfidenceOf&& confidence_of)
-    -> std::optional<decltype(fit_box(FaceDetection{}))> {
+auto fit_detected_face(FaceDetector& detector, const cv::Mat& gray, FitBox&& fit_box, ConfidenceOf&& confidence_of,
+                       FaceSearch search = FaceSearch::Complete) -> std::optional<decltype(fit_box(FaceDetection{}))> {
   using Result = decltype(fit_box(FaceDetection{}));
   constexpr double kSameFace = 0.5;
   const FaceDetectorOptions& options = detector.options();
@@ -166,9 +171,11 @@ auto fit_detected_face(FaceDetector& detector, const cv::Mat& gray, FitBox&& fit
     return is_sure;
   };
   const FaceDetector::PreparedImage image = detector.prepare(gray);
-  const std::vector<FaceDetection> upright = detector.detect_upright(image);
+  const std::vector<FaceDetection> upright =
+      search == FaceSearch::Complete ? detector.detect_upright(image) : detector.detect_frontal(image);
   for (const FaceDetection& detection : upright)
     if (sure(detection)) return best;
+  if (search == FaceSearch::FrontalOnly) return best;
   for (const FaceDetection& detection : detector.detect_fallbacks(image)) {
     const bool boxed_upright = std::any_of(upright.begin(), upright.end(), [&](const FaceDetection& u) {
       return box_overlap(u.box, detection.box) > kSameFace;

@@ -64,6 +64,20 @@ struct TrackerOptions {
   double min_confidence = 0.01;
   // While lost, run the detector every this many frames (1: every frame).
   int redetect_interval = 1;
+  // While the face stays lost, the whole-image search is complete (the upright cascades, and the
+  // fallback searches where no upright fit is sure: fit_detected_face) on each of the first
+  // complete_searches_after_loss searches after the loss and then on every
+  // complete_search_interval-th, and the frontal cascade's alone in between
+  // (FaceSearch::FrontalOnly). On a frame without a face a complete search costs 150-250 ms of a
+  // core at 360 x 288 and the frontal cascade's 16-40 ms: over 100 frames without a face the
+  // tracker spends 17-106 ms a frame instead of 45-250. The first searches stay complete because a
+  // face that is there but hard (turned, tilted, half hidden) is usually found by them or soon:
+  // moving clips of the dev photos with the lower face behind a wall lose as few frames as with
+  // every search complete, where complete searches every 4th frame only lost 46 more of 3,600
+  // (docs/results.md, "Doubted boxes"). A frontal face that comes back is found as soon either
+  // way. Interval 1: every search complete.
+  int complete_search_interval = 4;
+  int complete_searches_after_loss = 8;
   // A lost face is searched for near where it was last seen first (FaceDetector::detect_near:
   // its landmarks' box grown by its size on each side, faces of half to twice its size), and
   // only when that finds no face the fit accepts, in the whole image (fit_detected_face: the
@@ -152,7 +166,8 @@ struct TrackerStatistics {
   int local_redetections = 0;  // of those, found near the lost face (TrackerOptions::local_redetection)
   int profile_frames = 0;      // frames fitted with a profile view
   int detector_runs = 0;
-  int cuts = 0;  // frames taken as a hard cut (TrackerOptions::cut_correlation)
+  int complete_searches = 0;  // whole-image searches that ran every search (complete_search_interval)
+  int cuts = 0;               // frames taken as a hard cut (TrackerOptions::cut_correlation)
 };
 
 class Tracker {
@@ -196,6 +211,7 @@ class Tracker {
   ShapeParameters previous_, before_previous_;
   bool has_velocity_ = false;
   int frames_since_detection_attempt_ = 0;
+  int lost_searches_ = 0;                // whole-image searches since the face was last accepted (or reset)
   std::optional<cv::Rect2d> last_face_;  // the landmarks' box of the last frame with a face
   Eigen::VectorXf own_texture_;          // this face's texture before the blend (empty before a detection)
   int frames_since_template_update_ = 0;

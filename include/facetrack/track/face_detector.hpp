@@ -1,8 +1,10 @@
 #pragma once
 // Face detection for initialisation: OpenCV's Viola-Jones cascades from Debian's opencv-data,
 // frontal first and, where it finds nothing, the profile cascade on the image and its mirror;
-// where those find nothing, the frontal cascade on the image turned both ways (for tilted heads)
-// and dlib's HOG frontal face detector.
+// where those find nothing (or, for fit_detected_face, where no fit from their boxes is sure of a
+// face), the fallbacks: the frontal cascade on the image turned both ways (for tilted heads),
+// dlib's HOG frontal face detector, and both on the image with its edges repeated (for a face
+// that fills the picture). fit_detected_face chooses the box a fit starts from.
 
 #include <algorithm>
 #include <filesystem>
@@ -43,8 +45,8 @@ struct FaceDetectorOptions {
   // taken as it is.
   double upright_min_confidence = 0.01;
   // Where the upright cascades (frontal and profiles) find nothing, dlib's HOG frontal face
-  // detector searches the image too, and its boxes follow the rotated search's (a user of the
-  // boxes takes the first that fits; see detect()). It finds most of the faces the cascades miss,
+  // detector searches the image too, and its boxes follow the rotated search's
+  // (detect_fallbacks). It finds most of the faces the cascades miss,
   // for about 10 ms per 640-px image (docs/results.md, "The HOG fallback"); its boxes are mapped
   // to the frontal cascade's (the model's box placement and start regressor learned from those).
   // false: the cascades only, as before.
@@ -92,10 +94,10 @@ class FaceDetector {
   FaceDetector& operator=(FaceDetector&&) noexcept;
 
   // All faces found in an 8-bit grey image: the upright cascades' boxes, the largest first; where
-  // they find none, the rotated search's, the largest first, then the HOG fallback's, the largest
-  // first. ImageAligner and Tracker fit the first box, skipping boxes of the rotated search whose
-  // fit is not confident enough. (Not const: OpenCV's cascade and dlib's scanner keep scratch
-  // buffers; use one detector per thread.)
+  // they find none, the fallbacks' (detect_fallbacks). ImageAligner and Tracker choose among the
+  // boxes by their fits (fit_detected_face), which also doubts an upright box whose fit is not
+  // sure. (Not const: OpenCV's cascade and dlib's scanner keep scratch buffers; use one detector
+  // per thread.)
   std::vector<FaceDetection> detect(const cv::Mat& gray);
   // The two stages of detect(), for a caller that doubts the upright boxes (fit_detected_face):
   // the upright cascades' boxes, the largest first; the rotated search's boxes, then the HOG
@@ -136,6 +138,11 @@ class FaceDetector {
 // (a rotated box as its axis-aligned size and centre).
 double box_overlap(const cv::Rect2d& a, const cv::Rect2d& b);
 
+// How much of the detector a search uses: all of it, or the frontal cascade alone (a tenth to a
+// half of the time on a frame without a face), for the cheap searches between complete ones
+// while a video's face is lost (TrackerOptions::complete_search_interval).
+enum class FaceSearch { Complete, FrontalOnly };
+
 // The face that a fit from a detection finds, for a still image or a tracker's fresh start:
 // `fit_box(detection)` fits one box and returns a result whose confidence `confidence_of(result)`
 // gives. The upright boxes are fitted in turn and the first fit that reaches
@@ -143,9 +150,9 @@ double box_overlap(const cv::Rect2d& a, const cv::Rect2d& b);
 // boxes are fitted in turn, but not those over a doubted upright box (overlap above one half: the
 // same face boxed again, less surely, whose upright fit stands for it); a rotated box's fit is
 // kept only if it reaches rotated_min_confidence, a padded box's only if it reaches
-// upright_min_confidence; the first that reaches upright_min_confidence is returned. Failing that, the most confident
-// fit kept; empty when no box was found or kept. So a sure first box costs one fit, as it always did.
-enum class FaceSearch { Complete, FrontalOnly };
+// upright_min_confidence; the first that reaches upright_min_confidence is returned. Failing
+// that, the most confident fit kept; empty when no box was found or kept. So a sure first box
+// costs one fit, as it always did. FrontalOnly fits the frontal cascade's boxes alone.
 
 template <class FitBox, class ConfidenceOf>
 auto fit_detected_face(FaceDetector& detector, const cv::Mat& gray, FitBox&& fit_box, ConfidenceOf&& confidence_of,

@@ -99,12 +99,12 @@ void add_tracking_group(CLI::App& app, apps::ImageModeOptions& images, apps::Vid
                   "image completely (every cascade and fallback) every N searches and with the frontal cascade "
                   "alone in between (1: always complete)")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(1, 100000));
   group
       .add_option("--complete-searches-after-loss", video.tracker.complete_searches_after_loss,
                   "Videos: while lost, the first N whole-image searches are all complete")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(CLI::Range(0, 100000));
   group
       .add_option("--cut-correlation", video.tracker.cut_correlation,
                   "Videos: a frame whose 32 x 32 thumbnail correlates with the previous one's by less than this is a "

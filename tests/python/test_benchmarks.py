@@ -1,7 +1,8 @@
 """The Python benchmarks measure as ft-eval does. bench_moving_photos.py (and the benchmarks that
 read photos through it) compares the tracker's landmarks, 0-based pixel centres, with the .pts
 truth: the truth must be read in the same convention (the files are 1-based), or every figure
-carries a pixel of error that is not the tracker's."""
+carries a pixel of error that is not the tracker's. bench_animation_photos.py warps photos onto
+landmarks it moved: the texture must go where the truth says it went."""
 
 import csv
 import pathlib
@@ -9,11 +10,13 @@ import sys
 import tempfile
 import unittest
 
+import cv2
 import numpy as np
 
 import support
 
 sys.path.insert(0, str(support.SOURCE_DIR / "benchmarks" / "python"))
+import bench_animation_photos  # noqa: E402
 import bench_moving_photos  # noqa: E402
 
 PHOTOS = 5
@@ -53,6 +56,80 @@ class MovingPhotoTruth(unittest.TestCase):
             measured = bench_moving_photos.nme(np.array(landmarks), truth)
             # ft-eval prints 6 significant digits.
             self.assertAlmostEqual(measured, expected[name], delta=1e-5, msg=name)
+
+
+def textured_crop(size=240, seed=3):
+    """A smooth random texture (so that bilinear sampling is nearly exact) and a face's 68 points
+    on it: a dev photo's, scaled into the crop."""
+    rng = np.random.default_rng(seed)
+    noise = rng.uniform(0, 255, (size // 8, size // 8, 3)).astype(np.float32)
+    crop = cv2.resize(noise, (size, size), interpolation=cv2.INTER_CUBIC)
+    crop = cv2.GaussianBlur(crop, (0, 0), 4).clip(0, 255).astype(np.uint8)
+    name = support.shared("data/300w-train-dev.txt").read_text().split()[0]
+    points = bench_animation_photos.read_pts(support.shared("data/300w-train") / (name + ".pts"))
+    lo, hi = points.min(0), points.max(0)
+    points = (points - 0.5 * (lo + hi)) * (0.45 * size / (hi - lo).max()) + 0.5 * size
+    return crop, points
+
+
+class ExpressionClipTruth(unittest.TestCase):
+    def test_unmoved_landmarks_leave_the_photo_as_it_is(self):
+        crop, points = textured_crop()
+        warp = bench_animation_photos.ExpressionWarp(crop, points)
+        np.testing.assert_array_equal(warp.warp(points), crop)
+
+    def test_the_texture_under_each_landmark_moves_with_it(self):
+        crop, points = textured_crop()
+        warp = bench_animation_photos.ExpressionWarp(crop, points)
+        moved = points.copy()
+        moved[48:68] += [0.0, 3.0]  # the mouth moves down 3 px, the rest stays
+        moved[36:48] += [2.0, -1.0]  # the eyes move right and up
+        image = warp.warp(moved).astype(np.float32)
+        original = crop.astype(np.float32)
+        for k in list(range(36, 48)) + [48, 54]:  # not the inner lips: an opening mouth is filled dark
+            x, y = moved[k]
+            at_moved = cv2.getRectSubPix(image, (1, 1), (float(x), float(y)))[0, 0]
+            at_rest = cv2.getRectSubPix(original, (1, 1), (float(points[k, 0]), float(points[k, 1])))[0, 0]
+            np.testing.assert_allclose(at_moved, at_rest, atol=3.0, err_msg=f"landmark {k}")
+
+    def test_an_opened_mouth_is_dark_inside(self):
+        crop, points = textured_crop()
+        points[[61, 62, 63]] = points[[67, 66, 65]]  # a closed mouth
+        warp = bench_animation_photos.ExpressionWarp(crop, points)
+        moved = points.copy()
+        moved[[65, 66, 67]] += [0.0, 8.0]
+        moved[55:60] += [0.0, 8.0]
+        inside = 0.5 * (moved[62] + moved[66])
+        pixel = warp.warp(moved)[int(round(inside[1])), int(round(inside[0]))]
+        self.assertLess(int(pixel.max()), 70)
+
+    def test_the_similarity_onto_a_face_is_recovered(self):
+        rng = np.random.default_rng(5)
+        source = rng.normal(size=(68, 2))
+        angle, scale, shift = 0.3, 7.5, np.array([120.0, -40.0])
+        linear = scale * np.array([[np.cos(angle), -np.sin(angle)], [np.sin(angle), np.cos(angle)]])
+        fitted, translation = bench_animation_photos.umeyama_2d(source, source @ linear.T + shift)
+        np.testing.assert_allclose(fitted, linear, atol=1e-9)
+        np.testing.assert_allclose(translation, shift, atol=1e-9)
+
+    def test_mirrored_points_swap_sides(self):
+        points = bench_animation_photos.read_pts(
+            support.shared("data/300w-train") / (support.shared("data/300w-train-dev.txt").read_text().split()[0] + ".pts"))
+        flipped = bench_animation_photos.mirror_points(points, 500)
+        np.testing.assert_allclose(bench_animation_photos.mirror_points(flipped, 500), points)
+        self.assertAlmostEqual(flipped[36, 0], 499 - points[45, 0])  # the right eye's outer corner
+        self.assertAlmostEqual(flipped[8, 0], 499 - points[8, 0])  # the chin stays the chin
+
+    def test_the_script_has_neutral_stretches_and_every_event(self):
+        names = ["browInnerUp", "browOuterUpLeft", "browOuterUpRight", "eyeBlinkLeft", "eyeBlinkRight", "jawOpen",
+                 "mouthSmileLeft", "mouthSmileRight", "cheekPuff"]
+        truth = bench_animation_photos.expression_script(names, 3600, np.random.default_rng(1))
+        self.assertTrue(np.all(truth[:45] == 0))  # the neutral start
+        self.assertGreater(np.mean(truth.max(1) == 0), 0.25)
+        for j, name in enumerate(names[:-1]):
+            self.assertGreater(truth[:, j].max(), 0.3, name)
+        self.assertEqual(truth[:, -1].max(), 0.0)
+        self.assertTrue(np.all((truth >= 0) & (truth <= 1)))
 
 
 if __name__ == "__main__":

@@ -27,6 +27,9 @@ void add_retarget_options(CLI::App& app, SequenceRetargetOptions& options, const
       "candidates are ranked first by the mean face's fit)");
   grouped(app.add_flag("!--no-rest-levels", options.calibration.rest_levels,
                        prefix + "Calibration: do not move the neutral face to each shape's rest level"));
+  grouped(app.add_flag("!--no-turn-trends", options.calibration.turn_trends,
+                       prefix + "Calibration: take the coefficients as fitted, not less what follows the head's turn "
+                                "(which is K0's depth error; docs/retargeting.md)"));
   add("--rest-quantile", options.calibration.rest_quantile,
       "Calibration: the quantile of a shape's coefficients over the least expressive frames taken as its rest level");
   add("--calibration-rounds", options.calibration.rounds,

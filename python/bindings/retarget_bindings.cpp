@@ -161,6 +161,8 @@ void bind_animation_options(py::module_& m) {
              "The least expressive share of the frames that move K0.")
       .field("rest_levels", &NeutralCalibrationOptions::rest_levels, "Move K0 to each shape's rest level first.")
       .field("rest_quantile", &NeutralCalibrationOptions::rest_quantile, "How a rest level is read off.")
+      .field("turn_trends", &NeutralCalibrationOptions::turn_trends,
+             "Take out of the coefficients what follows the head's turn (K0's depth error).")
       .field("lower_bound", &NeutralCalibrationOptions::lower_bound, "The calibration fits' coefficient bound.")
       .field("prior_frames", &NeutralCalibrationOptions::prior_frames, "Weight of the previous K0, in frames.")
       .field("robust_threshold", &NeutralCalibrationOptions::robust_threshold,

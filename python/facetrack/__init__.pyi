@@ -193,6 +193,7 @@ class NeutralCalibrationOptions:
     neutral_share: float
     rest_levels: bool
     rest_quantile: float
+    turn_trends: bool
     lower_bound: float
     prior_frames: float
     robust_threshold: float

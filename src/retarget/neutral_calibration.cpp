@@ -95,6 +95,46 @@ Points3D residual_offsets(const std::vector<CalibrationFrame>& frames, const Key
   return offsets;
 }
 
+// Step 3b, for step 4 alone: each coefficient less its linear trend in the head's turn over the
+// frames. Over the
+// least expressive frames no shape should rise and fall as the head turns; when one does, its key
+// shape stands in for an error of K0's depth (a chin placed too far forward climbs on the image
+// as the head tips back, and a jaw opening explains that). Without the trend in the coefficients
+// its landmark motion stays in the frames' residuals, where step 4 turns it into K0's 3D offsets
+// as each frame's pose sees them. The turn is the rotated model axis towards the camera (its x
+// and y: yaw and pitch to first order); the ridge keeps a window of frames that hardly turn (a
+// spread under a degree or so) from fitting a trend to noise.
+void remove_turn_trends(std::vector<CalibrationFrame>& frames) {
+  constexpr double kTurnSpread = 0.02;  // radians: about a degree
+  constexpr double kMinTrendShare = 0.35;
+  const auto n = static_cast<Eigen::Index>(frames.size());
+  if (n < 3) return;
+  Eigen::MatrixXd turn(n, 2);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Eigen::Matrix3d r = frames[static_cast<std::size_t>(i)].pose.model_rotation();
+    turn.row(i) << r(0, 2), r(1, 2);
+  }
+  turn.rowwise() -= turn.colwise().mean();
+  const Eigen::Index shapes = frames.front().coefficients.size();
+  Eigen::MatrixXd coefficients(n, shapes);
+  for (Eigen::Index i = 0; i < n; ++i) coefficients.row(i) = frames[static_cast<std::size_t>(i)].coefficients.transpose();
+  const Eigen::Matrix2d normal =
+      turn.transpose() * turn + static_cast<double>(n) * kTurnSpread * kTurnSpread * Eigen::Matrix2d::Identity();
+  const Eigen::MatrixXd trend = normal.ldlt().solve(turn.transpose() * coefficients);  // 2 x shapes
+  // Only a shape whose coefficient follows the turn closely (the trend holding at least 35% of its
+  // variance over the frames) loses its trend: expressions that come with a turn over a few
+  // seconds follow it by chance, less closely. On bench_retarget's sequences, whose K0 depth the
+  // identity model gets right, no shape's share went above 0.21; on the turning photo clips of
+  // bench_animation_photos.py the largest were 0.8-0.9 (docs/results.md).
+  const Eigen::MatrixXd centred = coefficients.rowwise() - coefficients.colwise().mean();
+  const Eigen::MatrixXd follows = turn * trend;
+  for (Eigen::Index j = 0; j < shapes; ++j) {
+    const double share = follows.col(j).squaredNorm() / std::max(1e-12, centred.col(j).squaredNorm());
+    if (share >= kMinTrendShare) coefficients.col(j) -= follows.col(j);
+  }
+  for (Eigen::Index i = 0; i < n; ++i) frames[static_cast<std::size_t>(i)].coefficients = coefficients.row(i).transpose();
+}
+
 // The least expressive share of the frames: those whose fitted expression moves the landmarks
 // least (as a fraction of the inter-ocular distance).
 std::vector<CalibrationFrame> least_expressive(const std::vector<CalibrationFrame>& frames, const KeyShapes& keys,
@@ -135,11 +175,15 @@ NeutralCalibration update_neutral(const std::vector<CalibrationFrame>& frames, c
       throw Error("neutral calibration: a frame's landmarks or coefficients do not match the key shapes");
   NeutralCalibration result;
   result.candidates = static_cast<int>(frames.size());
-  const std::vector<CalibrationFrame> combined = least_expressive(frames, keys, options.neutral_share);
+  std::vector<CalibrationFrame> combined = least_expressive(frames, keys, options.neutral_share);
   const Eigen::VectorXd rest = options.rest_levels ? rest_levels(combined, keys.num_shapes(), options.rest_quantile)
                                                    : Eigen::VectorXd::Zero(keys.num_shapes());
   for (const auto& f : combined) result.frames.push_back(f.frame);
-  const Points3D offsets = residual_offsets(combined, keys, options, &result.residual);
+  // The rest levels are medians, which a trend centred on the frames hardly moves; the trend is
+  // taken out for step 4 only, whose offsets are where it belongs.
+  std::vector<CalibrationFrame> detrended = combined;
+  if (options.turn_trends) remove_turn_trends(detrended);
+  const Points3D offsets = residual_offsets(detrended, keys, options, &result.residual);
   result.neutral = keys.evaluate(rest) + offsets;
   return result;
 }

@@ -131,6 +131,54 @@ TEST_CASE("neutral calibration: the residual step recovers a 3D neutral seen fro
   CHECK_NOTHROW(options.validate());
 }
 
+TEST_CASE("neutral calibration: a shape that follows the head's turn is put back into K0's depth") {
+  // K0 has the chin too far forward. Frames of the true neutral face nodding up and down, each
+  // fitted (pose fixed) by the key shapes of that K0: a "jaw" shape that moves the chin down
+  // takes up what the wrong depth shows, rising and falling with the nod. Step 3b gives that
+  // motion to step 4, which moves the chin back; without it the chin's depth stays wrong.
+  const Points3D truth = face_points();
+  Points3D jaw = Points3D::Zero(68, 3);
+  for (int p = 4; p <= 12; ++p) jaw(p, 1) = -0.5;
+  std::vector<int> landmarks(68);
+  std::iota(landmarks.begin(), landmarks.end(), 0);
+  const Avatar avatar(truth, {jaw}, {"jaw"}, landmark_triangulation(truth), landmarks, "synthetic");
+  Points3D wrong = truth;
+  for (int p = 4; p <= 12; ++p) wrong(p, 2) += 0.6;
+  const KeyShapes keys = make_key_shapes(avatar, wrong);
+  std::vector<CalibrationFrame> frames;
+  for (int k = 0; k < 24; ++k) {
+    WeakPerspectivePose pose;
+    pose.rotation = Eigen::Vector3d(0.25 * std::sin(0.7 * k), 0.1 * std::cos(1.1 * k), 0.0);
+    pose.scale = 10;
+    pose.translation = Eigen::Vector2d(300, 200);
+    const Shape2D shape = pose.project(truth);
+    // The coefficient that best explains the frame with K0's key shapes (least squares).
+    const Shape2D base = pose.project(keys.neutral), moved = pose.project(keys.evaluate(Eigen::VectorXd::Ones(1)));
+    const Eigen::VectorXd direction = (moved - base).reshaped(), residual = (shape - base).reshaped();
+    frames.push_back({k, shape, pose, Eigen::VectorXd::Constant(1, direction.dot(residual) / direction.squaredNorm())});
+  }
+  Eigen::VectorXd nod(24), fitted(24);
+  for (std::size_t k = 0; k < frames.size(); ++k) {
+    nod(static_cast<Eigen::Index>(k)) = frames[k].pose.rotation.x();
+    fitted(static_cast<Eigen::Index>(k)) = frames[k].coefficients(0);
+  }
+  nod.array() -= nod.mean();
+  fitted.array() -= fitted.mean();
+  REQUIRE(std::abs(nod.dot(fitted)) > 0.9 * nod.norm() * fitted.norm());  // the jaw follows the nod
+  NeutralCalibrationOptions options;
+  options.neutral_share = 1.0;
+  options.rest_levels = false;
+  options.prior_frames = 1e-3;
+  const auto chin_depth_error = [&](const NeutralCalibration& c) {
+    return (c.neutral.col(2).segment(4, 9) - truth.col(2).segment(4, 9)).cwiseAbs().mean();
+  };
+  const double with_trends = chin_depth_error(update_neutral(frames, keys, options));
+  options.turn_trends = false;
+  const double without = chin_depth_error(update_neutral(frames, keys, options));
+  CHECK(without > 0.3);
+  CHECK(with_trends < 0.1);
+}
+
 namespace {
 
 // The K0 errors (single frame, calibrated) on the first 5 s of synthetic sequences, averaged

@@ -11,6 +11,9 @@
 //      landmarks least);
 //   3. moves K0 along each key shape to the level it rests at in those frames (the median of its
 //      coefficients): this corrects what of K0's error the key shapes can express;
+//   3b. for step 4, takes out of those frames' coefficients what follows the head's turn (a shape
+//      that rises and falls with the turn stands in for an error of K0's depth, which step 4 can
+//      then correct);
 //   4. moves each landmark of K0 by the robust mean (Huber, in 3D through each frame's pose) of
 //      what those frames' fits leave unexplained: the rest of the error.
 // The frames' noise averages out instead of being baked in.
@@ -38,6 +41,9 @@ struct NeutralCalibrationOptions {
   bool rest_levels = true;
   // The quantile of a shape's coefficients over those frames taken as its rest level.
   double rest_quantile = 0.5;
+  // Step 3b (false: step 4 takes the coefficients as fitted). On turning photo clips of other
+  // people it took r(jawOpen) from 0.885 to 0.930 (docs/results.md, "Other people's faces").
+  bool turn_trends = true;
   // The coefficients may go this far below 0 in the calibration's fits (step 1).
   double lower_bound = -1.0;
   // Weight of the previous K0 in each landmark's least-squares update, in frames: 1 makes it

@@ -23,6 +23,8 @@ constexpr int kResiduals = 2 * kPoints;
 // A frame's fit leaves about this share of the landmark noise's variance in its residuals: the
 // pose and the active shapes absorb the rest. Turns the residuals into a noise estimate.
 constexpr double kResidualShare = 0.65;
+// The weight of the reference noise in the running noise estimate, in frames (update_noise).
+constexpr int kNoisePriorFrames = 5;
 // Added to the diagonal of the prior terms' quadratic so that it always has a Cholesky factor,
 // even with neither a ridge nor a prior (sparsity alone is linear).
 constexpr double kQuadraticFloor = 1e-9;
@@ -367,11 +369,17 @@ void Retargeter::update_noise(const RetargetResult& result) {
   // The weighted RMS residual in reference pixels, per coordinate, undone of what the fit absorbed.
   const double reference_rms = result.rms_error * options_.reference_inter_ocular / (result.pose.scale * key_iod_);
   double variance = reference_rms * reference_rms / (2.0 * kResidualShare);
-  const double current = noise_ * noise_;
-  if (noise_frames_ > 0) variance = std::min(variance, 9.0 * current);  // one bad frame is not the noise
+  // The estimate starts at the reference noise, counted as kNoisePriorFrames measurements. Taken
+  // from the first frame alone it could be 0: the live calibration's provisional K0 is the first
+  // frame's own landmarks, which it fits exactly; and with one frame's rise capped, an estimate
+  // near 0 stayed near 0 for seconds, the prior terms with it, so that every shape moved with the
+  // landmarks' noise (browDown 0.6 on a still neutral face; docs/results.md, "Other people's faces").
+  const double current = noise_frames_ > 0 ? noise_ * noise_ : options_.reference_noise * options_.reference_noise;
+  variance = std::min(variance, 9.0 * current);  // one bad frame is not the noise
   ++noise_frames_;
-  const double rate = 1.0 / std::min(static_cast<double>(noise_frames_), options_.noise_time_constant);
-  noise_ = std::sqrt(noise_frames_ == 1 ? variance : current + rate * (variance - current));
+  const double rate =
+      1.0 / std::min(static_cast<double>(noise_frames_ + kNoisePriorFrames), options_.noise_time_constant);
+  noise_ = std::sqrt(current + rate * (variance - current));
 }
 
 RetargetResult Retargeter::fit(const Shape2D& landmarks) {

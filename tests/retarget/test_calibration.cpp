@@ -282,6 +282,36 @@ TEST_CASE("retargeter: the sparsity term keeps a face at rest at 0 under landmar
   CHECK(with.noise() == Approx(expected).epsilon(0.3));
 }
 
+TEST_CASE("retargeter: a first frame that K0 fits exactly does not set the noise to 0") {
+  // The live calibration's provisional K0 is the first frame's own landmarks. Its residual is 0;
+  // the noise estimate must not follow it down, or the prior terms vanish and the next frames'
+  // noise moves every shape.
+  const Avatar avatar = landmark_avatar({"a", "b", "c", "d", "e", "f"});
+  const KeyShapes keys = make_key_shapes(avatar, avatar.landmark_neutral());
+  WeakPerspectivePose pose;
+  pose.scale = 7.0;
+  pose.translation = Eigen::Vector2d(320, 240);
+  std::mt19937 rng(8);
+  std::normal_distribution<double> noise(0.0, 0.8);
+  std::vector<Shape2D> noisy;
+  for (int t = 0; t < 30; ++t) {
+    Shape2D image = pose.project(keys.neutral);
+    for (Eigen::Index i = 0; i < image.size(); ++i) image.data()[i] += noise(rng);
+    noisy.push_back(image);
+  }
+  const auto mean_coefficient = [&](Retargeter& r) {
+    double mean = 0;
+    for (const Shape2D& image : noisy) mean += r.fit(image).coefficients.mean() / static_cast<double>(noisy.size());
+    return mean;
+  };
+  Retargeter exact_first(keys, RetargetOptions{}), noisy_only(keys, RetargetOptions{});
+  REQUIRE(exact_first.fit(pose.project(keys.neutral)).success);
+  CHECK(exact_first.noise() > 0.5 * RetargetOptions{}.reference_noise);
+  const double after_exact = mean_coefficient(exact_first), alone = mean_coefficient(noisy_only);
+  INFO("mean coefficient after an exact first frame " << after_exact << ", without it " << alone);
+  CHECK(after_exact < 1.5 * alone + 1e-3);
+}
+
 TEST_CASE("sequence retargeter, live: coefficients from the first tracked frame; K0 refined, and again on request") {
   const Avatar avatar = landmark_avatar({"a", "b", "c", "d"});
   Eigen::MatrixXd basis = Eigen::MatrixXd::Zero(204, 1);

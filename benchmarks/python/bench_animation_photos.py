@@ -60,11 +60,15 @@ import shutil
 import subprocess
 import sys
 import tempfile
+import warnings
 
 import cv2
 import numpy as np
 
 import facetrack
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from bench_moving_photos import photo_path, read_pts  # noqa: E402  (the .pts in the tracker's pixel convention)
 
 FPS = 30.0
 # The groups the script drives, and the coefficients each event sets.
@@ -77,20 +81,6 @@ INNER_LIPS = list(range(60, 68))
 
 
 # --- photos ---------------------------------------------------------------------------------
-
-def read_pts(path):
-    """The 68 points of an iBUG .pts file as 0-based pixel centres (the file's are 1-based)."""
-    lines = pathlib.Path(path).read_text().splitlines()
-    start = next(k for k, line in enumerate(lines) if line.strip() == "{")
-    return np.array([[float(v) for v in line.split()] for line in lines[start + 1:start + 69]]) - 1.0
-
-
-def photo_path(root, name):
-    for candidate in sorted(root.glob(name + ".*")):
-        if candidate.suffix.lower() in (".jpg", ".jpeg", ".png"):
-            return candidate
-    raise SystemExit(f"bench_animation_photos: {root / name}: no .jpg or .png beside the .pts")
-
 
 def outer_iod(points):
     return float(np.linalg.norm(points[36] - points[45]))
@@ -538,6 +528,8 @@ def choose_photos(args, data):
 
 
 def main():
+    # A figure no clip has (a script without smiles, say) is nan, not a warning.
+    warnings.filterwarnings("ignore", "Mean of empty slice")
     args, extra, data = parse_arguments()
     avatar = facetrack.Avatar.load(args.avatar)
     names = avatar.names

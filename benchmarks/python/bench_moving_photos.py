@@ -52,7 +52,7 @@ def photo_path(root, name):
     for candidate in sorted(root.glob(name + ".*")):
         if candidate.suffix.lower() in (".jpg", ".jpeg", ".png"):
             return candidate
-    raise SystemExit(f"bench_moving_photos: {root / name}: no .jpg or .png beside the .pts")
+    raise SystemExit(f"{pathlib.Path(sys.argv[0]).stem}: {root / name}: no .jpg or .png beside the .pts")
 
 
 def moving_clip(image, truth, frames, seed, max_roll=10.0):

@@ -96,14 +96,13 @@ Points3D residual_offsets(const std::vector<CalibrationFrame>& frames, const Key
 }
 
 // Step 3b, for step 4 alone: each coefficient less its linear trend in the head's turn over the
-// frames. Over the
-// least expressive frames no shape should rise and fall as the head turns; when one does, its key
-// shape stands in for an error of K0's depth (a chin placed too far forward climbs on the image
-// as the head tips back, and a jaw opening explains that). Without the trend in the coefficients
-// its landmark motion stays in the frames' residuals, where step 4 turns it into K0's 3D offsets
-// as each frame's pose sees them. The turn is the rotated model axis towards the camera (its x
-// and y: yaw and pitch to first order); the ridge keeps a window of frames that hardly turn (a
-// spread under a degree or so) from fitting a trend to noise.
+// frames. Over the least expressive frames no shape should rise and fall as the head turns; when
+// one does, its key shape stands in for an error of K0's depth (a chin placed too far forward
+// climbs on the image as the head tips back, and a jaw opening explains that). Without the trend in
+// the coefficients its landmark motion stays in the frames' residuals, where step 4 turns it into
+// K0's 3D offsets as each frame's pose sees them. The turn is the rotated model axis towards the
+// camera (its x and y: yaw and pitch to first order); the ridge keeps a window of frames that
+// hardly turn (a spread under a degree or so) from fitting a trend to noise.
 void remove_turn_trends(std::vector<CalibrationFrame>& frames) {
   constexpr double kTurnSpread = 0.02;  // radians: about a degree
   constexpr double kMinTrendShare = 0.35;
@@ -175,7 +174,7 @@ NeutralCalibration update_neutral(const std::vector<CalibrationFrame>& frames, c
       throw Error("neutral calibration: a frame's landmarks or coefficients do not match the key shapes");
   NeutralCalibration result;
   result.candidates = static_cast<int>(frames.size());
-  std::vector<CalibrationFrame> combined = least_expressive(frames, keys, options.neutral_share);
+  const std::vector<CalibrationFrame> combined = least_expressive(frames, keys, options.neutral_share);
   const Eigen::VectorXd rest = options.rest_levels ? rest_levels(combined, keys.num_shapes(), options.rest_quantile)
                                                    : Eigen::VectorXd::Zero(keys.num_shapes());
   for (const auto& f : combined) result.frames.push_back(f.frame);

@@ -58,8 +58,9 @@ struct RetargetOptions {
   double reference_inter_ocular = 100.0;
   // The landmark noise (standard deviation per coordinate, in those reference pixels) at which
   // the weights above apply as they are. With adapt_to_noise, the Retargeter measures the noise
-  // of its sequence and scales every prior term by (measured / reference_noise)^2; the
-  // stateless fit_frame() uses `noise` as given.
+  // of its sequence (a running estimate that starts here, as if measured over 5 frames) and
+  // scales every prior term by (measured / reference_noise)^2; the stateless fit_frame() uses
+  // `noise` as given.
   double reference_noise = 0.7;
   bool adapt_to_noise = true;
   // Time constant of the running noise estimate, frames.

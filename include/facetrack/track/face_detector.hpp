@@ -45,11 +45,11 @@ struct FaceDetectorOptions {
   // taken as it is.
   double upright_min_confidence = 0.01;
   // Where the upright cascades (frontal and profiles) find nothing, dlib's HOG frontal face
-  // detector searches the image too, and its boxes follow the rotated search's
-  // (detect_fallbacks). It finds most of the faces the cascades miss,
-  // for about 10 ms per 640-px image (docs/results.md, "The HOG fallback"); its boxes are mapped
-  // to the frontal cascade's (the model's box placement and start regressor learned from those).
-  // false: the cascades only, as before.
+  // detector searches the image too, and its boxes follow the rotated search's (detect_fallbacks).
+  // It finds most of the faces the cascades miss, for about 10 ms per 640-px image
+  // (docs/results.md, "The HOG fallback"); its boxes are mapped to the frontal cascade's (the
+  // model's box placement and start regressor learned from those). false: the cascades only, as
+  // before.
   bool hog_fallback = true;
   // The HOG detector's window is 80 px: images whose longer side (after the max_image_side
   // shrink) is at most this are searched enlarged twice over, for faces of 40-80 px, at about four
@@ -153,7 +153,6 @@ enum class FaceSearch { Complete, FrontalOnly };
 // upright_min_confidence; the first that reaches upright_min_confidence is returned. Failing
 // that, the most confident fit kept; empty when no box was found or kept. So a sure first box
 // costs one fit, as it always did. FrontalOnly fits the frontal cascade's boxes alone.
-
 template <class FitBox, class ConfidenceOf>
 auto fit_detected_face(FaceDetector& detector, const cv::Mat& gray, FitBox&& fit_box, ConfidenceOf&& confidence_of,
                        FaceSearch search = FaceSearch::Complete) -> std::optional<decltype(fit_box(FaceDetection{}))> {

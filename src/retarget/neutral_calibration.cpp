@@ -116,7 +116,8 @@ void remove_turn_trends(std::vector<CalibrationFrame>& frames) {
   turn.rowwise() -= turn.colwise().mean();
   const Eigen::Index shapes = frames.front().coefficients.size();
   Eigen::MatrixXd coefficients(n, shapes);
-  for (Eigen::Index i = 0; i < n; ++i) coefficients.row(i) = frames[static_cast<std::size_t>(i)].coefficients.transpose();
+  for (Eigen::Index i = 0; i < n; ++i)
+    coefficients.row(i) = frames[static_cast<std::size_t>(i)].coefficients.transpose();
   const Eigen::Matrix2d normal =
       turn.transpose() * turn + static_cast<double>(n) * kTurnSpread * kTurnSpread * Eigen::Matrix2d::Identity();
   const Eigen::MatrixXd trend = normal.ldlt().solve(turn.transpose() * coefficients);  // 2 x shapes
@@ -131,7 +132,8 @@ void remove_turn_trends(std::vector<CalibrationFrame>& frames) {
     const double share = follows.col(j).squaredNorm() / std::max(1e-12, centred.col(j).squaredNorm());
     if (share >= kMinTrendShare) coefficients.col(j) -= follows.col(j);
   }
-  for (Eigen::Index i = 0; i < n; ++i) frames[static_cast<std::size_t>(i)].coefficients = coefficients.row(i).transpose();
+  for (Eigen::Index i = 0; i < n; ++i)
+    frames[static_cast<std::size_t>(i)].coefficients = coefficients.row(i).transpose();
 }
 
 // The least expressive share of the frames: those whose fitted expression moves the landmarks

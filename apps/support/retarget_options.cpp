@@ -74,9 +74,9 @@ void add_retarget_options(CLI::App& app, SequenceRetargetOptions& options, const
       "The landmark noise (pixels of a face 100 px between the eyes) at which the weights apply as given");
   grouped(app.add_flag("!--fixed-noise", solve.adapt_to_noise,
                        prefix + "Do not scale the prior terms by the landmark noise measured on the sequence"));
-  add("--jaw-weight", solve.jaw_weight, "Weight of the jaw landmarks 0-16 (squared residuals)");
-  add("--brow-weight", solve.brow_weight, "Weight of the brow landmarks 17-26 (squared residuals)");
-  add("--lip-weight", solve.lip_weight, "Weight of the lip landmarks 48-67 (squared residuals)");
+  add("--jaw-weight", solve.weights.jaw, "Weight of the jaw landmarks 0-16 (squared residuals)");
+  add("--brow-weight", solve.weights.brows, "Weight of the brow landmarks 17-26 (squared residuals)");
+  add("--lip-weight", solve.weights.lips, "Weight of the lip landmarks 48-67 (squared residuals)");
   add("--alternations", solve.alternations, "Pose/coefficient alternations per frame");
   add("--pose-iterations", solve.pose_iterations, "Levenberg-Marquardt iterations of each alternation's pose step");
   add("--joint-iterations", solve.joint_iterations,

@@ -54,6 +54,7 @@
 #include "facetrack/retarget/gltf_animation.hpp"
 #include "facetrack/retarget/key_shapes.hpp"
 #include "facetrack/retarget/landmark_model_3d.hpp"
+#include "facetrack/retarget/landmark_weights.hpp"
 #include "facetrack/retarget/retargeter.hpp"
 #include "facetrack/retarget/sequence_retargeter.hpp"
 #include "facetrack/retarget/pose_fit.hpp"

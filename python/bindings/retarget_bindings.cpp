@@ -122,6 +122,12 @@ class Animator {
 };
 
 void bind_animation_options(py::module_& m) {
+  OptionsClass<RegionWeights>(m, "RegionWeights",
+                              "Weights of the squared landmark residuals by region, the nose and the eyes 1 "
+                              "(C++ facetrack::RegionWeights).")
+      .field("jaw", &RegionWeights::jaw, "The jaw, points 0-16.")
+      .field("brows", &RegionWeights::brows, "The brows, 17-26.")
+      .field("lips", &RegionWeights::lips, "The lips, 48-67.");
   OptionsClass<RetargetOptions>(m, "RetargetOptions",
                                 "The per-frame solve of pose and coefficients (C++ facetrack::RetargetOptions; "
                                 "docs/retargeting.md).")
@@ -137,9 +143,7 @@ void bind_animation_options(py::module_& m) {
       .field("adapt_to_noise", &RetargetOptions::adapt_to_noise,
              "Scale the prior terms by the landmark noise measured on the sequence.")
       .field("noise_time_constant", &RetargetOptions::noise_time_constant, "Of the noise estimate, frames.")
-      .field("jaw_weight", &RetargetOptions::jaw_weight, "Weight of the jaw landmarks 0-16.")
-      .field("brow_weight", &RetargetOptions::brow_weight, "Weight of the brow landmarks 17-26.")
-      .field("lip_weight", &RetargetOptions::lip_weight, "Weight of the lip landmarks 48-67.")
+      .field("weights", &RetargetOptions::weights, "RegionWeights of the squared residuals.")
       .field("alternations", &RetargetOptions::alternations, "Pose/coefficient alternations per frame.")
       .field("pose_iterations", &RetargetOptions::pose_iterations, "Iteration limit of each pose step.")
       .field("joint_iterations", &RetargetOptions::joint_iterations,
@@ -177,9 +181,7 @@ void bind_animation_options(py::module_& m) {
       .field("iterations", &LandmarkFitOptions::iterations, "Pose/identity alternations.")
       .field("max_modes", &LandmarkFitOptions::max_modes, "Identity modes used (0: all).")
       .field("landmark_noise", &LandmarkFitOptions::landmark_noise, "Expected landmark error / inter-ocular.")
-      .field("jaw_weight", &LandmarkFitOptions::jaw_weight, "Weight of the jaw landmarks 0-16.")
-      .field("brow_weight", &LandmarkFitOptions::brow_weight, "Weight of the brow landmarks 17-26.")
-      .field("lip_weight", &LandmarkFitOptions::lip_weight, "Weight of the lip landmarks 48-67.");
+      .field("weights", &LandmarkFitOptions::weights, "RegionWeights of the squared residuals.");
   OptionsClass<DeformationTransferOptions>(m, "DeformationTransferOptions", "The key shapes' deformation transfer.")
       .field("anchor_weight", &DeformationTransferOptions::anchor_weight, "Weight of the anchor term.");
   py::enum_<ExpressionTransfer>(m, "ExpressionTransfer", "How the avatar's expressions reach the user's face.")

@@ -42,6 +42,7 @@ from ._facetrack import (  # noqa: F401  (the public API)
     NeutralCalibrationOptions,
     NeutralFrameOptions,
     ProfileRefitOptions,
+    RegionWeights,
     ResponseApproximation,
     RetargetOptions,
     SequenceRetargetOptions,

@@ -159,6 +159,13 @@ class TrackerOptions:
     def __init__(self, **options: Any) -> None: ...
     def validate(self) -> None: ...
 
+class RegionWeights:
+    jaw: float
+    brows: float
+    lips: float
+    def __init__(self, **options: Any) -> None: ...
+    def validate(self) -> None: ...
+
 class RetargetOptions:
     prior_weight: float
     coefficient_weight: float
@@ -169,9 +176,7 @@ class RetargetOptions:
     reference_noise: float
     adapt_to_noise: bool
     noise_time_constant: float
-    jaw_weight: float
-    brow_weight: float
-    lip_weight: float
+    weights: RegionWeights
     alternations: int
     pose_iterations: int
     joint_iterations: int
@@ -207,9 +212,7 @@ class LandmarkFitOptions:
     iterations: int
     max_modes: int
     landmark_noise: float
-    jaw_weight: float
-    brow_weight: float
-    lip_weight: float
+    weights: RegionWeights
     def __init__(self, **options: Any) -> None: ...
     def validate(self) -> None: ...
 

@@ -1,5 +1,5 @@
 facetrack_add_library(NAME facetrack_retarget
-  SOURCES avatar.cpp avatar_gltf.cpp pose_fit.cpp landmark_model_3d.cpp key_shapes.cpp neutral_calibration.cpp
+  SOURCES avatar.cpp avatar_gltf.cpp pose_fit.cpp landmark_weights.cpp landmark_model_3d.cpp key_shapes.cpp neutral_calibration.cpp
           synthetic_sequence.cpp
           animation_prior.cpp animation_prior_training.cpp retargeter.cpp sequence_retargeter.cpp landmark_smoothing.cpp avatar_render.cpp gltf_animation.cpp
           sequence_timeline.cpp box_qp.cpp

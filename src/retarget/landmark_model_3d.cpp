@@ -60,21 +60,11 @@ std::vector<std::vector<double>> read_rows(const fs::path& path, std::vector<std
 
 }  // namespace
 
-Eigen::VectorXd landmark_weights(double jaw_weight, double brow_weight, double lip_weight) {
-  Eigen::VectorXd w = Eigen::VectorXd::Ones(kPoints);
-  w.head(17).setConstant(jaw_weight);          // 0-16
-  w.segment(17, 10).setConstant(brow_weight);  // 17-26
-  w.segment(48, 20).setConstant(lip_weight);   // 48-67
-  return w;
-}
-
 void LandmarkFitOptions::validate() const {
   if (iterations < 1) throw Error("landmark fit: iterations must be at least 1");
   if (max_modes < 0) throw Error("landmark fit: max_modes must be >= 0");
   if (!(landmark_noise > 0)) throw Error("landmark fit: landmark_noise must be positive");
-  if (!(jaw_weight >= 0 && jaw_weight <= 1)) throw Error("landmark fit: jaw_weight must be in [0, 1]");
-  if (!(brow_weight >= 0 && brow_weight <= 1)) throw Error("landmark fit: brow_weight must be in [0, 1]");
-  if (!(lip_weight >= 0 && lip_weight <= 1)) throw Error("landmark fit: lip_weight must be in [0, 1]");
+  weights.validate();
 }
 
 void NeutralFrameOptions::validate() const {
@@ -120,7 +110,7 @@ LandmarkFit LandmarkModel3D::fit(const Shape2D& shape, const LandmarkFitOptions&
   if (shape.rows() != kPoints)
     throw Error("3D landmark fit: the shape has " + std::to_string(shape.rows()) + " points");
   const int modes = options.max_modes > 0 ? std::min(options.max_modes, num_modes()) : num_modes();
-  const Eigen::VectorXd w = landmark_weights(options.jaw_weight, options.brow_weight, options.lip_weight);
+  const Eigen::VectorXd w = options.weights.per_landmark();
   const double iod = ibug68::inter_ocular_distance(shape);
   const double ridge = std::pow(options.landmark_noise * iod, 2);
 
@@ -241,8 +231,7 @@ NeutralFrameChoice pick_neutral_frame(const std::vector<FrameResult>& frames, co
   NeutralFrameChoice best;
   if (pool.empty()) return best;  // no candidates (a window of non-finite times)
   const double median = median_confidence(frames, pool);
-  const Eigen::VectorXd weights =
-      landmark_weights(fit_options.jaw_weight, fit_options.brow_weight, fit_options.lip_weight);
+  const Eigen::VectorXd weights = fit_options.weights.per_landmark();
   std::vector<std::pair<double, std::size_t>> rough;  // (score, index into frames)
   for (std::size_t i : pool) {
     if (frames[i].confidence < median) continue;

@@ -305,9 +305,7 @@ void RetargetOptions::validate() const {
   if (!(reference_inter_ocular > 0)) throw Error("retarget: reference_inter_ocular must be positive");
   if (!(reference_noise > 0)) throw Error("retarget: reference_noise must be positive");
   if (!(noise_time_constant >= 1)) throw Error("retarget: noise_time_constant must be at least 1 frame");
-  if (!(jaw_weight >= 0 && jaw_weight <= 1)) throw Error("retarget: jaw_weight must be in [0, 1]");
-  if (!(brow_weight >= 0 && brow_weight <= 1)) throw Error("retarget: brow_weight must be in [0, 1]");
-  if (!(lip_weight >= 0 && lip_weight <= 1)) throw Error("retarget: lip_weight must be in [0, 1]");
+  weights.validate();
   if (alternations < 0) throw Error("retarget: alternations must be >= 0");
   if (alternations == 0 && joint_iterations == 0)
     throw Error("retarget: alternations and joint_iterations cannot both be 0");
@@ -325,7 +323,7 @@ Retargeter::Retargeter(KeyShapes keys, RetargetOptions options, AnimationPrior p
   if (!(options_.prior_weight > 0)) prior_ = AnimationPrior();
   solved_ = solved_shapes(keys_, options_, prior_);
   antagonist_pairs_ = antagonist_pairs_of(keys_, solved_, options_);
-  weights_ = landmark_weights(options_.jaw_weight, options_.brow_weight, options_.lip_weight);
+  weights_ = options_.weights.per_landmark();
   prepare_basis();
 }
 

@@ -166,26 +166,26 @@ TEST_CASE("retargeter: excluded shapes are 0; a prior over other shapes and bad 
   CHECK_THROWS_WITH(Retargeter(keys, RetargetOptions{}, wrong), Catch::Contains("mouthSmileLeft"));
   CHECK_THROWS_AS(retargeter.fit(Shape2D::Zero(10, 2)), Error);
   RetargetOptions bad;
-  bad.jaw_weight = 2;
+  bad.weights.jaw = 2;
   CHECK_THROWS_AS(Retargeter(keys, bad), Error);
   bad = RetargetOptions{};
-  bad.brow_weight = -0.1;
+  bad.weights.brows = -0.1;
   CHECK_THROWS_AS(Retargeter(keys, bad), Error);
   bad = RetargetOptions{};
-  bad.lip_weight = 1.5;
+  bad.weights.lips = 1.5;
   CHECK_THROWS_AS(Retargeter(keys, bad), Error);
 }
 
 TEST_CASE("retargeter: landmark weights by region") {
-  const Eigen::VectorXd w = landmark_weights(0.17, 0.33, 0.65);
+  const Eigen::VectorXd w = RegionWeights{0.17, 0.33, 0.65}.per_landmark();
   REQUIRE(w.size() == 68);
   for (int i = 0; i < 68; ++i) {
     const double expected = i < 17 ? 0.17 : i < 27 ? 0.33 : i < 48 ? 1.0 : 0.65;  // jaw, brows, nose and eyes, lips
     CHECK(w(i) == expected);
   }
-  CHECK(landmark_weights(0.25) == landmark_weights(0.25, 1.0, 1.0));
+  CHECK(RegionWeights{}.per_landmark() == Eigen::VectorXd::Ones(68));
   LandmarkFitOptions fit;
-  fit.brow_weight = 2;
+  fit.weights.brows = 2;
   CHECK_THROWS_AS(fit.validate(), Error);
 }
 

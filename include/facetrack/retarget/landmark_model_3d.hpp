@@ -12,6 +12,7 @@
 #include "facetrack/core/geometry.hpp"
 #include "facetrack/core/tracking_csv.hpp"
 #include "facetrack/retarget/avatar.hpp"
+#include "facetrack/retarget/landmark_weights.hpp"
 #include "facetrack/retarget/pose_fit.hpp"
 
 namespace facetrack {
@@ -25,12 +26,8 @@ struct LandmarkFitOptions {
   // identity coefficients are unit-variance, so the ridge weight is (noise in pixels)^2.
   // Larger values keep the shape nearer the mean.
   double landmark_noise = 0.03;
-  // Weight of the jaw points 0-16 (squared residuals): they slide along the silhouette in
-  // images but are fixed vertices in the model.
-  double jaw_weight = 0.25;
-  // Weights of the brows 17-26 and the lips 48-67, as the retargeter's (RetargetOptions).
-  double brow_weight = 0.33;
-  double lip_weight = 0.65;
+  // The regions' weights: the retargeter's (RetargetOptions), but for a heavier jaw.
+  RegionWeights weights{0.25, 0.33, 0.65};
 
   void validate() const;  // throws Error
 };
@@ -85,10 +82,6 @@ struct ModelDistance {
 };
 // Throws Error for a shape without 68 points.
 ModelDistance distance_from_model(const LandmarkModel3D& model, const Points3D& shape, double landmark_noise = 0.03);
-
-// Per-landmark weights of the squared residuals: jaw_weight for points 0-16, brow_weight for the
-// brows 17-26, lip_weight for the lips 48-67, 1 for the nose and the eyes.
-Eigen::VectorXd landmark_weights(double jaw_weight, double brow_weight = 1.0, double lip_weight = 1.0);
 
 struct NeutralFrameOptions {
   // Look for the neutral frame among the frames with timestamp < first timestamp + this: the

@@ -33,6 +33,7 @@
 #include "facetrack/core/geometry3d.hpp"
 #include "facetrack/retarget/animation_prior.hpp"
 #include "facetrack/retarget/key_shapes.hpp"
+#include "facetrack/retarget/landmark_weights.hpp"
 
 namespace facetrack {
 
@@ -73,9 +74,7 @@ struct RetargetOptions {
   // jaw alone at 0.25, the demo video and its harder versions lost about half their asymmetric
   // brow activity and a fifth of the rare shapes' (docs/results.md, "Landmark weights from the
   // tracker's error").
-  double jaw_weight = 0.17;
-  double brow_weight = 0.33;
-  double lip_weight = 0.65;
+  RegionWeights weights{0.17, 0.33, 0.65};
   // Alternations of the pose and coefficient steps per frame (fewer when the coefficients stop
   // moving), and the pose step's iteration limit (the coefficient step is exact). Each
   // alternation renews the prior terms' quadratic forms at the current b, so more of them bring

@@ -7,7 +7,9 @@ model trained on the fit split). Each near-frontal photo with a closed mouth and
 becomes a clip in which the face makes expressions whose coefficients are known:
 
 - a script of events per clip (seeded): jaw openings, talking (the jaw opening and closing a few
-  times a second), smiles, brow raises and blinks, with neutral stretches between them;
+  times a second), smiles, brow raises and blinks, with neutral stretches between them
+  (--talkative: a short neutral start, short gaps and mostly talking, which leaves the
+  calibration few neutral frames);
 - each frame's landmarks are the photo's own moved by the avatar's landmark displacements for
   that frame's coefficients, mapped onto the photo's face by the similarity that best takes the
   avatar's frontal landmarks onto the photo's (so the displacement is the avatar's expression at
@@ -110,12 +112,15 @@ def envelope(frames, start, length):
     return np.where(inside, 0.5 - 0.5 * np.cos(2 * math.pi * np.clip(t, 0, 1)), 0.0)
 
 
-def expression_script(names, frames, rng):
-    """Truth coefficients (frames x shapes): events with neutral stretches between, blinks on top."""
+def expression_script(names, frames, rng, talkative=False):
+    """Truth coefficients (frames x shapes): events with neutral stretches between, blinks on top.
+    Talkative: a short neutral start and the events nearly back to back, talking twice as often (a
+    user who never sits still, so the calibration finds few neutral frames)."""
     column = {n: j for j, n in enumerate(names)}
     truth = np.zeros((frames, len(names)))
-    t = int(1.5 * FPS)  # a neutral start, as a user sits down
-    kinds = ["jaw", "talk", "smile", "brows"]
+    t = int((0.3 if talkative else 1.5) * FPS)  # a neutral start, as a user sits down
+    gap = (0.1, 0.4) if talkative else (0.7, 1.6)
+    kinds = ["jaw", "talk", "smile", "brows"] + (["talk"] * 4 if talkative else [])
     while True:
         kind = kinds[rng.integers(len(kinds))]
         length = int(rng.uniform(0.8, 2.0) * FPS)
@@ -135,7 +140,7 @@ def expression_script(names, frames, rng):
             level = rng.uniform(0.4, 0.9)
             for n in BROWS:
                 truth[:, column[n]] += level * np.sqrt(shape)
-        t += length + int(rng.uniform(0.7, 1.6) * FPS)  # neutral between events
+        t += length + int(rng.uniform(*gap) * FPS)  # neutral between events
     t = int(rng.uniform(0.5, 2.5) * FPS)
     while t + 8 < frames:  # blinks every 2-4 s, 0.2-0.3 s long
         blink = envelope(frames, t, int(rng.uniform(6, 9)))
@@ -488,6 +493,8 @@ def parse_arguments():
     parser.add_argument("--style", type=float, default=0.3,
                         help="how far each person's expressions stray from the avatar's (0: not at all)")
     parser.add_argument("--mirror", action="store_true", help="flip the photos left to right")
+    parser.add_argument("--talkative", action="store_true",
+                        help="a short neutral start, the events nearly back to back, mostly talking")
     parser.add_argument("--model", default="", help="ft-track --model (default: the shipped model)")
     parser.add_argument("--avatar", default="")
     parser.add_argument("--ft-track", default="build/bin/ft-track")
@@ -546,7 +553,7 @@ def main():
         style, mixed = expression_style(names, args.style, np.random.default_rng([args.seed, k, 2]))
         jobs.append({"style": style, "mixed": mixed, "args": args, "seed": [args.seed, k, 1], "photo": photo, "points": points,
                      "avatar_rest": rest, "avatar_landmarks": avatar.landmarks,
-                     "truth": expression_script(names, frames, rng),
+                     "truth": expression_script(names, frames, rng, args.talkative),
                      "video": work / f"{k:03d}-{name}.mp4", "csv": work / f"{k:03d}-{name}.csv",
                      "animation": work / f"{k:03d}-{name}{'.retarget' if args.retarget_only else ''}.csv"})
     try:

@@ -131,6 +131,16 @@ class ExpressionClipTruth(unittest.TestCase):
         self.assertEqual(truth[:, -1].max(), 0.0)
         self.assertTrue(np.all((truth >= 0) & (truth <= 1)))
 
+    def test_a_talkative_script_leaves_the_face_less_neutral(self):
+        names = ["browInnerUp", "browOuterUpLeft", "browOuterUpRight", "eyeBlinkLeft", "eyeBlinkRight", "jawOpen",
+                 "mouthSmileLeft", "mouthSmileRight"]
+        calm = bench_animation_photos.expression_script(names, 3600, np.random.default_rng(1))
+        talkative = bench_animation_photos.expression_script(names, 3600, np.random.default_rng(1), talkative=True)
+        neutral = lambda truth: np.mean(truth.max(1) < 0.02)
+        self.assertLess(neutral(talkative), 0.75 * neutral(calm))
+        self.assertGreater(talkative[9:45].max(), 0.0)  # expressive before the calm script's neutral start ends
+        self.assertTrue(np.all((talkative >= 0) & (talkative <= 1)))
+
 
 if __name__ == "__main__":
     unittest.main()

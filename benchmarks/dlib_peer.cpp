@@ -32,31 +32,39 @@ dlib::shape_predictor load_shape_predictor(const fs::path& model) {
   return predictor;
 }
 
-// The largest face the HOG detector finds, or nothing. The detector's window is 80 x 80 pixels,
-// so smaller faces are only found on an enlarged image. Note that the second argument of
+// Every face the HOG detector finds, mapped back to the image. The detector's window is 80 x 80
+// pixels, so smaller faces are only found on an enlarged image. Note that the second argument of
 // detector(image, x) is an adjustment of the score threshold, not a number of upsamplings
 // (that is a Python-API-only meaning), so the image is enlarged here with pyramid_up.
-std::optional<Detection> detect_largest_face(dlib::frontal_face_detector& detector, const RgbImage& image,
-                                             int upsample) {
+std::vector<Detection> detect_faces(dlib::frontal_face_detector& detector, const RgbImage& image, int upsample) {
   RgbImage enlarged;
   dlib::assign_image(enlarged, image);
   for (int i = 0; i < upsample; ++i) dlib::pyramid_up(enlarged);
 
   std::vector<dlib::rect_detection> detections;
   detector(enlarged, detections);
-  if (detections.empty()) return std::nullopt;
-  const auto largest = std::max_element(detections.begin(), detections.end(),
-                                        [](const auto& a, const auto& b) { return a.rect.area() < b.rect.area(); });
 
   // Back to the original image. pyramid_up makes n pixels into N = 2n + 1 or 2n + 2 with
   // resize_image, which maps the first and last pixel centres onto each other, so the exact
   // inverse is the scale (n - 1) / (N - 1), of which "divide by 2" is the approximation.
   const double sx = double(image.nc() - 1) / double(std::max<long>(enlarged.nc() - 1, 1));
   const double sy = double(image.nr() - 1) / double(std::max<long>(enlarged.nr() - 1, 1));
-  const dlib::rectangle& r = largest->rect;
-  const dlib::rectangle box(std::lround(r.left() * sx), std::lround(r.top() * sy), std::lround(r.right() * sx),
-                            std::lround(r.bottom() * sy));
-  return Detection{box, largest->detection_confidence};
+  std::vector<Detection> faces;
+  for (const dlib::rect_detection& d : detections) {
+    const dlib::rectangle& r = d.rect;
+    const dlib::rectangle box(std::lround(r.left() * sx), std::lround(r.top() * sy), std::lround(r.right() * sx),
+                              std::lround(r.bottom() * sy));
+    faces.push_back(Detection{box, d.detection_confidence});
+  }
+  return faces;
+}
+
+std::optional<Detection> detect_largest_face(dlib::frontal_face_detector& detector, const RgbImage& image,
+                                             int upsample) {
+  const std::vector<Detection> faces = detect_faces(detector, image, upsample);
+  if (faces.empty()) return std::nullopt;
+  return *std::max_element(faces.begin(), faces.end(),
+                           [](const Detection& a, const Detection& b) { return a.box.area() < b.box.area(); });
 }
 
 // dlib addresses pixel (x, y) as image[y][x] with x, y from 0, so its part(i) is already a

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <opencv2/core.hpp>
 #include <optional>
+#include <vector>
 
 #include "facetrack/core/geometry.hpp"
 
@@ -24,6 +25,9 @@ struct Detection {
   dlib::rectangle box;  // in the original image
   double confidence = 0.0;
 };
+
+// Every face found after `upsample` pyramid_up steps, mapped back to the image.
+std::vector<Detection> detect_faces(dlib::frontal_face_detector& detector, const RgbImage& image, int upsample);
 
 // The largest face found after `upsample` pyramid_up steps, mapped back to the image.
 std::optional<Detection> detect_largest_face(dlib::frontal_face_detector& detector, const RgbImage& image,

@@ -1,8 +1,21 @@
 #include "facetrack/retarget/landmark_weights.hpp"
 
+#include <sstream>
+
 #include "facetrack/core/error.hpp"
 
 namespace facetrack {
+
+namespace {
+
+void check_weight(const char* region, double weight) {
+  if (weight >= 0 && weight <= 1) return;
+  std::ostringstream message;
+  message << "landmark weights: the " << region << " weight must be in [0, 1], not " << weight;
+  throw Error(message.str());
+}
+
+}  // namespace
 
 Eigen::VectorXd RegionWeights::per_landmark() const {
   Eigen::VectorXd w = Eigen::VectorXd::Ones(68);
@@ -13,9 +26,9 @@ Eigen::VectorXd RegionWeights::per_landmark() const {
 }
 
 void RegionWeights::validate() const {
-  if (!(jaw >= 0 && jaw <= 1)) throw Error("landmark weights: the jaw's must be in [0, 1]");
-  if (!(brows >= 0 && brows <= 1)) throw Error("landmark weights: the brows' must be in [0, 1]");
-  if (!(lips >= 0 && lips <= 1)) throw Error("landmark weights: the lips' must be in [0, 1]");
+  check_weight("jaw", jaw);
+  check_weight("brow", brows);
+  check_weight("lip", lips);
 }
 
 }  // namespace facetrack

@@ -12,7 +12,9 @@
 // Each face is boxed as dlib boxes it when it predicts: by the HOG detector (the detection that
 // overlaps the truth's bounding box best), so the trained model and peer_dlib's detections agree.
 // Faces the detector misses are left out. Each face is used as it is and mirrored (the trainer
-// does not mirror). The trainer's options are dlib's defaults unless given.
+// does not mirror), the mirrored points moved by twice the labels' x offset as ft-train moves
+// them (Mirroring, measured on the list unless given; dlib's points are whole pixels, so the
+// move is rounded). The trainer's options are dlib's defaults unless given.
 
 #include <dlib/image_processing.h>
 #include <dlib/image_processing/frontal_face_detector.h>
@@ -21,6 +23,7 @@
 
 #include <CLI/CLI.hpp>
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <opencv2/core.hpp>
 #include <opencv2/imgcodecs.hpp>
@@ -29,6 +32,7 @@
 #include "dlib_peer.hpp"
 #include "facetrack/core/dataset.hpp"
 #include "facetrack/core/error.hpp"
+#include "facetrack/core/label_offset.hpp"
 #include "facetrack/core/landmarks.hpp"
 
 namespace fs = std::filesystem;
@@ -42,6 +46,7 @@ struct Options {
   fs::path out;
   int upsample = 1;
   bool mirror = true;
+  std::optional<double> label_x_offset;  // empty: measured on the list
   // dlib::shape_predictor_trainer's defaults.
   int oversampling = 20;
   int cascade_depth = 10;
@@ -97,7 +102,8 @@ TrainingFace training_face(const cv::Mat& grey, const dlib::rectangle& box, cons
   return face;
 }
 
-TrainingFace mirrored(const TrainingFace& face) {
+// The face flipped left to right, its points `shift` pixels right of the plain flip's.
+TrainingFace mirrored(const TrainingFace& face, long shift) {
   TrainingFace flipped;
   dlib::flip_image_left_right(face.crop, flipped.crop);
   const long w = face.crop.nc();
@@ -105,7 +111,7 @@ TrainingFace mirrored(const TrainingFace& face) {
   std::vector<dlib::point> points(face.parts.num_parts());
   for (std::size_t i = 0; i < points.size(); ++i) {
     const dlib::point& p = face.parts.part(index[i]);
-    points[i] = dlib::point(w - 1 - p.x(), p.y());
+    points[i] = dlib::point(w - 1 - p.x() + shift, p.y());
   }
   const dlib::rectangle& r = face.parts.get_rect();
   flipped.parts =
@@ -158,6 +164,20 @@ int run(const Options& options) {
   const Dataset dataset = load_dataset(dataset_options);
   omp_set_num_threads(options.threads);
 
+  double label_x_offset = options.label_x_offset.value_or(0.0);
+  if (options.mirror && !options.label_x_offset) {
+    const LabelOffsetEstimate measured = measure_label_x_offset(dataset.items);
+    if (measured.measured())
+      label_x_offset = measured.x_offset;
+    else
+      std::fprintf(stderr, "peer_dlib_train: warning: %s: too few faces to measure the labels' x offset on; mirrored "
+                   "at 0 (--label-x-offset gives it)\n", options.list.string().c_str());
+  }
+  const long shift = std::lround(2.0 * label_x_offset);
+  if (options.mirror)
+    std::fprintf(stderr, "peer_dlib_train: the labels %.2f px right of their content: mirrored points moved %ld px\n",
+                 label_x_offset, shift);
+
   int missed = 0;
   std::vector<TrainingFace> faces = detected_faces(dataset, options.upsample, missed);
   std::fprintf(stderr, "peer_dlib_train: %zu faces boxed by the HOG detector, %d missed (left out)\n", faces.size(),
@@ -168,7 +188,7 @@ int run(const Options& options) {
   std::vector<std::vector<dlib::full_object_detection>> parts;
   for (TrainingFace& face : faces) {
     if (options.mirror) {
-      TrainingFace flipped = mirrored(face);
+      TrainingFace flipped = mirrored(face, shift);
       images.push_back(std::move(flipped.crop));
       parts.push_back({flipped.parts});
     }
@@ -205,6 +225,11 @@ int main(int argc, char** argv) {
   app.add_option("--out", o.out, "dlib model file to write")->required();
   app.add_option("--upsample", o.upsample, "Times the image is doubled before detection")->capture_default_str();
   app.add_flag("!--no-mirror", o.mirror, "Do not add the mirrored faces");
+  app.add_option_function<double>(
+         "--label-x-offset", [&o](double pixels) { o.label_x_offset = pixels; },
+         "Pixels right of their content the images are labelled, for the mirrored faces (default: measured on "
+         "the list, as ft-train does)")
+      ->type_name("PX");
   app.add_option("--oversampling", o.oversampling, "Starts per face (dlib's oversampling_amount)")
       ->capture_default_str();
   app.add_option("--cascade-depth", o.cascade_depth, "Levels of the cascade")->capture_default_str();

@@ -64,7 +64,16 @@ int main(int argc, char** argv) {
   bind("--seed", o.patches.seed, "Seed for the random choices of training (negatives, held-out set)");
   app.add_flag("--skip-bad", dataset.skip_bad,
                "Report unusable images and train on the rest (default: stop at the first)");
-  bind.no("--no-mirror", o.add_mirrored, "Do not add mirrored copies of the training data");
+  bind.no("--no-mirror", o.mirroring.enabled, "Do not add mirrored copies of the training data");
+  app.add_option_function<double>(
+         "--label-x-offset",
+         [&o](double pixels) {
+           o.mirroring.label_x_offset = pixels;
+           o.measure_label_x_offset = false;
+         },
+         "Pixels right of their content the images are labelled, for the mirrored copies (default: measured on "
+         "the training images; 0.97 for 300-W's photos in ../shared)")
+      ->type_name("PX");
   const CLI::Option* mean_head = bind("--landmarks-3d", o.mean_head,
                                       "3D landmarks of a mean head (ICT format): the training faces' yaw for the "
                                       "profile views, and stored in the model for the head pose");
@@ -74,8 +83,8 @@ int main(int argc, char** argv) {
                  "another detector, to try their options, or to add a texture regressor to an older model)");
   app.add_option("--initialiser-from", o.initialiser_from,
                  "Take the detector-box initialiser from this model instead of running the detector over the "
-                 "training images again (it depends only on the detector and the data), and its start regressor "
-                 "when the shape models are the same");
+                 "training images again (it depends only on the detector and the data), and its start regressor; "
+                 "when the shape models differ the detector is run after all, to train a start regressor");
   apps::bind_model_options(bind, o);
   apps::bind_regressor_options(bind, o);
   return apps::run_tool("ft-train", app, argc, argv, [&] { return train(dataset, o, out, mean_head->count() > 0); });

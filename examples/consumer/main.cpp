@@ -19,7 +19,7 @@ int main() {
     shapes.push_back(base + facetrack::Shape2D::NullaryExpr(68, 2, [&] { return noise(rng); }));
 
   facetrack::ShapeModelTrainingOptions options;
-  options.add_mirrored = false;  // these are not iBUG faces
+  options.mirroring.enabled = false;  // these are not iBUG faces
   const facetrack::ShapeModel model = facetrack::train_shape_model(shapes, options);
 
   const auto path = std::filesystem::temp_directory_path() / "facetrack-consumer.ftm";

@@ -139,21 +139,21 @@ void write_pts(const std::filesystem::path& path, const Shape2D& shape) {
   write_file_atomically(path, text);
 }
 
-Shape2D mirror_shape(const Shape2D& shape, int image_width) {
+Shape2D mirror_shape(const Shape2D& shape, int image_width, double label_x_offset) {
   FACETRACK_CHECK(shape.rows() == ibug68::kNumPoints);
   const auto& index = ibug68::mirror_index();
   Shape2D mirrored(shape.rows(), 2);
   for (int i = 0; i < shape.rows(); ++i) {
-    mirrored(index[i], 0) = (image_width - 1) - shape(i, 0);
+    mirrored(index[i], 0) = (image_width - 1) - shape(i, 0) + 2.0 * label_x_offset;
     mirrored(index[i], 1) = shape(i, 1);
   }
   return mirrored;
 }
 
-std::pair<cv::Mat, Shape2D> mirror(const cv::Mat& image, const Shape2D& shape) {
+std::pair<cv::Mat, Shape2D> mirror(const cv::Mat& image, const Shape2D& shape, double label_x_offset) {
   cv::Mat flipped;
   cv::flip(image, flipped, 1);
-  return {flipped, mirror_shape(shape, image.cols)};
+  return {flipped, mirror_shape(shape, image.cols, label_x_offset)};
 }
 
 }  // namespace facetrack

@@ -59,7 +59,7 @@ std::vector<TrainingFit> training_fits(const std::vector<LabelledImage>& images,
   const Eigen::Index points = shape_model.num_points();
 
   // The fits of every face and mirror, in a fixed order whatever the threads.
-  const int copies = options.add_mirrored ? 2 : 1;
+  const int copies = options.mirroring.enabled ? 2 : 1;
   const int total = static_cast<int>(images.size());
   std::vector<std::vector<TrainingFit>> fits(images.size());
   std::atomic<int> done{0};
@@ -72,7 +72,7 @@ std::vector<TrainingFit> training_fits(const std::vector<LabelledImage>& images,
     for (int copy = 0; copy < copies; ++copy) {
       cv::Mat image = item.image;
       Shape2D truth = item.shape;
-      if (copy == 1) std::tie(image, truth) = mirror(item.image, item.shape);
+      if (copy == 1) std::tie(image, truth) = mirror(item.image, item.shape, options.mirroring.label_x_offset);
       const ShapeParameters projected = shape_model.project(truth);
       const double inter_ocular = ibug68::inter_ocular_distance(truth);
       for (int s = 0; s < options.starts_per_face; ++s) {
@@ -192,7 +192,7 @@ TextureRegressor train_texture_regressor(const std::vector<LabelledImage>& image
     throw Error("texture regressor training: the models disagree on the landmarks");
   // The frame and the mean texture A0 at the truth; the modes are not used.
   TextureModelTrainingOptions texture_options = options.texture;
-  texture_options.add_mirrored = options.add_mirrored;
+  texture_options.mirroring = options.mirroring;
   const TextureModel trained = train_texture_model(images, shape_model, texture_options);
   TextureModel texture(trained.warp(), trained.mask_pixels(), trained.mean(), Eigen::MatrixXf(trained.num_pixels(), 0),
                        Eigen::VectorXf(), 0.0, trained.training_images());

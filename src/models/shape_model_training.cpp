@@ -57,9 +57,9 @@ ShapeModel train_shape_model(const std::vector<Shape2D>& input, const ShapeModel
     if (s.rows() != points) throw Error("shape model: training shapes have different numbers of points");
 
   std::vector<Shape2D> shapes = input;
-  if (options.add_mirrored) {
+  if (options.mirroring.enabled) {
     if (points != ibug68::kNumPoints) throw Error("shape model: mirroring needs iBUG-68 shapes");
-    for (const auto& s : input) shapes.push_back(mirror_shape(s, 0));
+    for (const auto& s : input) shapes.push_back(mirror_shape(s, 0, options.mirroring.label_x_offset));
   }
 
   Shape2D mean_shape;

@@ -83,7 +83,7 @@ TextureModel train_texture_model(const std::vector<LabelledImage>& images, const
                                  const TextureModelTrainingOptions& options,
                                  const std::function<void(int, int)>& progress) {
   const TextureModel frame = make_texture_frame(shape_model, options);
-  const int copies = options.add_mirrored ? 2 : 1;
+  const int copies = options.mirroring.enabled ? 2 : 1;
   const int samples = static_cast<int>(images.size()) * copies;
   if (images.empty()) throw Error("texture model: no training images");
   for (const auto& item : images)  // checked up front: nothing may throw inside the parallel loop
@@ -95,8 +95,8 @@ TextureModel train_texture_model(const std::vector<LabelledImage>& images, const
   for (int i = 0; i < static_cast<int>(images.size()); ++i) {
     const LabelledImage& item = images[i];
     textures.col(copies * i) = frame.sample(item.image, item.shape);
-    if (options.add_mirrored) {
-      const auto [flipped, flipped_shape] = mirror(item.image, item.shape);
+    if (options.mirroring.enabled) {
+      const auto [flipped, flipped_shape] = mirror(item.image, item.shape, options.mirroring.label_x_offset);
       textures.col(copies * i + 1) = frame.sample(flipped, flipped_shape);
     }
 #pragma omp critical

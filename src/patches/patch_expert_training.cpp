@@ -153,7 +153,7 @@ cv::Mat change_appearance(const cv::Mat& frame_image, const FrameChange& c) {
 std::vector<FrameSample> warp_samples(const std::vector<LabelledImage>& images, const ShapeModel& shape_model,
                                       const ReferenceFrame& frame, const PatchTrainingOptions& options, unsigned seed) {
   const Shape2D mean = shape_model.mean_shape();
-  const int mirrors = options.add_mirrored ? 2 : 1;
+  const int mirrors = options.mirroring.enabled ? 2 : 1;
   const int copies = options.augmentation.copies;
   const int channels = options.channels;
   const bool appearance = options.augmentation.changes_appearance();
@@ -165,7 +165,7 @@ std::vector<FrameSample> warp_samples(const std::vector<LabelledImage>& images, 
     for (int m = 0; m < mirrors; ++m) {
       cv::Mat image = images[i].image;
       Shape2D shape = images[i].shape;
-      if (m == 1) std::tie(image, shape) = mirror(image, shape);
+      if (m == 1) std::tie(image, shape) = mirror(image, shape, options.mirroring.label_x_offset);
       const SimilarityTransform pose = align_similarity(mean, shape);
       for (int k = 0; k < copies; ++k) {
         // The fitter sees faces whose pose it has not found exactly yet, so the experts learn
@@ -294,7 +294,7 @@ PatchExperts train_patch_experts(const std::vector<LabelledImage>& images, const
   std::vector<LabelledImage> shuffled = images;
   std::mt19937 rng(options.seed);
   std::shuffle(shuffled.begin(), shuffled.end(), rng);
-  const int copies = (options.add_mirrored ? 2 : 1) * options.augmentation.copies;
+  const int copies = (options.mirroring.enabled ? 2 : 1) * options.augmentation.copies;
   const auto held_out =
       static_cast<std::size_t>(std::max(2.0, std::round(images.size() * options.calibration_fraction)));
   const std::size_t calibration_start = (shuffled.size() - held_out) * copies;

@@ -42,6 +42,15 @@ std::string dataset_lines(const FaceModelTrainingSummary& training) {
   std::string text = line("training images: %d used, %zu skipped", training.images, training.skipped.size());
   for (const auto& problem : training.skipped)
     text += line("  skipped %s: %s", problem.name.c_str(), problem.reason.c_str());
+  const Mirroring& mirroring = training.options.mirroring;
+  if (!mirroring.enabled)
+    text += line("mirrored copies: none");
+  else if (training.label_offset.measured())
+    text += line("mirrored copies: the labels %.2f px right of their content (measured on %d faces)",
+                 mirroring.label_x_offset, training.label_offset.faces);
+  else
+    text += line("mirrored copies: the labels %.2f px right of their content (%s)", mirroring.label_x_offset,
+                 training.options.measure_label_x_offset ? "too few faces to measure it" : "as given");
   return text;
 }
 
@@ -49,7 +58,7 @@ std::string shape_line(const ShapeModel& shape, const FaceModelTrainingSummary* 
   if (shape.num_points() == 0) return line("shape model: none");
   return line("shape model: %d points, %d modes, %.1f%% of variance kept, %d training shapes%s", shape.num_points(),
               shape.num_modes(), 100.0 * shape.variance_fraction(), shape.training_shapes(),
-              trained_here(training) && training->options.add_mirrored ? " (with mirrors)" : "");
+              trained_here(training) && training->options.mirroring.enabled ? " (with mirrors)" : "");
 }
 
 std::string texture_line(const TextureModel& texture) {

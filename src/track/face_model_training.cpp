@@ -1,5 +1,6 @@
 #include "facetrack/track/face_model_training.hpp"
 
+#include <cmath>
 #include <cstdio>
 
 #include "facetrack/core/error.hpp"
@@ -9,19 +10,41 @@ namespace facetrack {
 
 namespace {
 
-// The options with every stage's add_mirrored set from the training's.
-FaceModelTrainingOptions with_mirroring(FaceModelTrainingOptions options) {
-  options.shape.add_mirrored = options.texture.add_mirrored = options.patches.add_mirrored =
-      options.texture_regressor.add_mirrored = options.start_regressor.add_mirrored =
-          options.landmark_refiner.add_mirrored = options.add_mirrored;
-  return options;
-}
-
 // A stage's progress as a (done, total) callback.
 std::function<void(int, int)> stage_progress(const TrainingProgress& progress, const std::string& stage) {
   return [&progress, stage](int done, int total) {
     if (progress) progress(stage, done, total);
   };
+}
+
+// The options with every stage's mirroring set from the training's.
+FaceModelTrainingOptions with_mirroring(FaceModelTrainingOptions options) {
+  options.shape.mirroring = options.texture.mirroring = options.patches.mirroring =
+      options.texture_regressor.mirroring = options.start_regressor.mirroring =
+          options.landmark_refiner.mirroring = options.mirroring;
+  return options;
+}
+
+// The options the stages train with: with the labels' x offset measured on `dataset` when asked
+// (and mirroring is on), recorded in the summary.
+FaceModelTrainingOptions with_label_offset(FaceModelTrainingOptions options, const Dataset& dataset,
+                                           const TrainingProgress& progress, FaceModelTrainingSummary& summary) {
+  if (options.measure_label_x_offset && options.mirroring.enabled) {
+    const auto label_progress = stage_progress(progress, "the labels' x offset");
+    label_progress(0, 1);
+    summary.label_offset = measure_label_x_offset(dataset.items);
+    label_progress(1, 1);
+    if (summary.label_offset.measured()) {
+      options.mirroring.label_x_offset = summary.label_offset.x_offset;
+      if (!summary.label_offset.inside_range)
+        summary.warnings.push_back("the labels' x offset is at the end of the range searched; the labels may lie "
+                                   "further off their content");
+    } else {
+      summary.warnings.push_back("too few faces of 68 points to measure the labels' x offset; mirrored at " +
+                                 std::to_string(options.mirroring.label_x_offset) + " px");
+    }
+  }
+  return with_mirroring(std::move(options));
 }
 
 // The still-image experts' options: the tracker's with their own channels; nullopt for none.
@@ -95,15 +118,17 @@ bool same_matrix(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
 
 // Stage 6 (and 7) from another model: its initialiser, and its start regressor when it predicts
 // the parameters of this shape model (the placement depends on the detector and the data alone).
-void take_initialiser(const FaceModel& source, const FaceModelTrainingOptions& options, FaceModel& model,
-                      FaceModelTrainingSummary& summary) {
+// Whether the initialiser's source can give the model its start regressor too: it has one for
+// the same shape model (the start regressor predicts that model's parameters), or none is wanted.
+bool start_regressor_copyable(const FaceModel& source, const FaceModelTrainingOptions& options,
+                              const FaceModel& model) {
+  if (!options.train_start_regressor || source.start_regressor.empty()) return true;
+  return same_matrix(source.shape.mean(), model.shape.mean()) && same_matrix(source.shape.basis(), model.shape.basis());
+}
+
+void take_initialiser(const FaceModel& source, const FaceModelTrainingOptions& options, FaceModel& model) {
   model.initialiser = source.initialiser;
-  if (!options.train_start_regressor || source.start_regressor.empty()) return;
-  if (same_matrix(source.shape.mean(), model.shape.mean()) && same_matrix(source.shape.basis(), model.shape.basis()))
-    model.start_regressor = source.start_regressor;
-  else
-    summary.warnings.push_back(options.initialiser_from.string() +
-                               "'s start regressor belongs to another shape model, so none is copied");
+  if (options.train_start_regressor) model.start_regressor = source.start_regressor;
 }
 
 // Stages 6 and 7: the detector over the training images, its box placements, and the start
@@ -192,13 +217,15 @@ void FaceModelTrainingOptions::validate() const {
   detector.validate();
   start_regressor.validate();
   landmark_refiner.validate();
+  if (!(std::abs(mirroring.label_x_offset) <= 10.0))
+    throw Error("face model training: the labels' x offset must be within 10 pixels of 0");
 }
 
 std::string FaceModelTraining::report() const {
   return face_model_report(model, &summary);
 }
 
-FaceModelTrainer::FaceModelTrainer(FaceModelTrainingOptions options) : options_(with_mirroring(std::move(options))) {
+FaceModelTrainer::FaceModelTrainer(FaceModelTrainingOptions options) : options_(std::move(options)) {
   options_.validate();
   if (!options_.base_model.empty()) base_model_ = FaceModel::load(options_.base_model);
   if (!options_.initialiser_from.empty()) {
@@ -214,7 +241,8 @@ FaceModelTraining FaceModelTrainer::train(const Dataset& dataset, const Training
   FaceModelTraining result;
   FaceModel& model = result.model;
   FaceModelTrainingSummary& summary = result.summary;
-  summary.options = options_;
+  const FaceModelTrainingOptions options = with_label_offset(options_, dataset, progress, summary);
+  summary.options = options;
   summary.images = static_cast<int>(dataset.items.size());
   summary.skipped = dataset.problems;
 
@@ -229,26 +257,33 @@ FaceModelTraining FaceModelTrainer::train(const Dataset& dataset, const Training
     model = *base_model_;
     model.start_regressor = {};
     if (!mean_head.empty()) model.head_pose = mean_head;
-    summary.mean_head_source = mean_head.empty() ? options_.base_model : options_.mean_head;
+    summary.mean_head_source = mean_head.empty() ? options.base_model : options.mean_head;
   } else {
-    train_frontal_models(dataset, options_, progress, model);
-    train_views(dataset, options_, mean_head, progress, model, summary);
+    train_frontal_models(dataset, options, progress, model);
+    train_views(dataset, options, mean_head, progress, model, summary);
     model.head_pose = mean_head;
-    summary.mean_head_source = options_.mean_head;
+    summary.mean_head_source = options.mean_head;
   }
   if (model.head_pose.empty()) {
     summary.mean_head_source.clear();
-    const bool views_lost = !base_model_ && options_.train_profile_views;
+    const bool views_lost = !base_model_ && options.train_profile_views;
     summary.warnings.push_back(std::string("no mean 3D head, so the model has ") +
                                (views_lost ? "no profile views and " : "") +
                                "no head pose of its own (a tracker then needs a 3D landmark file)");
   }
-  train_regressor(dataset, options_, progress, model, summary);
-  if (initialiser_source_)
-    take_initialiser(*initialiser_source_, options_, model, summary);
-  else
-    train_initialisation(dataset, options_, progress, model, summary);
-  train_refiner(dataset, options_, progress, model, summary);
+  train_regressor(dataset, options, progress, model, summary);
+  // A start regressor of another shape model cannot be copied, and training one needs the
+  // detector's boxes of the training faces, which the source does not keep: run the detector.
+  if (initialiser_source_ && start_regressor_copyable(*initialiser_source_, options, model)) {
+    take_initialiser(*initialiser_source_, options, model);
+  } else {
+    if (initialiser_source_)
+      summary.warnings.push_back(options.initialiser_from.string() +
+                                 "'s start regressor belongs to another shape model, so the detector was run over "
+                                 "the training images to train the initialiser and a start regressor afresh");
+    train_initialisation(dataset, options, progress, model, summary);
+  }
+  train_refiner(dataset, options, progress, model, summary);
   return result;
 }
 

@@ -455,7 +455,7 @@ std::vector<RefinerTrainingFace> refiner_training_fits(const std::vector<Labelle
   options.validate();
   const Fitter fitter(model.shape, model.still_image_patches(), model.texture_or_null(),
                       model.texture_regressor_or_null(), options.fit);
-  const int copies = options.add_mirrored ? 2 : 1;
+  const int copies = options.mirroring.enabled ? 2 : 1;
   const int total = static_cast<int>(images.size());
   std::vector<RefinerTrainingFace> faces(images.size() * copies);
   std::atomic<int> done{0};
@@ -468,7 +468,7 @@ std::vector<RefinerTrainingFace> refiner_training_fits(const std::vector<Labelle
       RefinerTrainingFace& face = faces[static_cast<std::size_t>(k) * copies + copy];
       face.image = item.image;
       face.truth = item.shape;
-      if (copy == 1) std::tie(face.image, face.truth) = mirror(item.image, item.shape);
+      if (copy == 1) std::tie(face.image, face.truth) = mirror(item.image, item.shape, options.mirroring.label_x_offset);
       for (int s = 0; s < options.fits_per_face; ++s) {
         const FitResult fit = fitter.fit(face.image, perturbed_start(model.shape, face.truth, options, rng));
         if (fit.status != FitStatus::BadStart && fit.status != FitStatus::Diverged) face.fits.push_back(fit.shape);

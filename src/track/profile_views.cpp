@@ -43,7 +43,8 @@ void ProfileViewOptions::validate() const {
 }
 
 std::vector<LabelledImage> positive_yaw_faces(const std::vector<LabelledImage>& images,
-                                              const HeadPoseEstimator& head_pose, double min_yaw_degrees) {
+                                              const HeadPoseEstimator& head_pose, double min_yaw_degrees,
+                                              double label_x_offset) {
   if (head_pose.empty()) throw Error("profile views: a 3D face is needed to estimate the training faces' yaw");
   std::vector<LabelledImage> out;
   for (const auto& item : images) {
@@ -55,7 +56,7 @@ std::vector<LabelledImage> positive_yaw_faces(const std::vector<LabelledImage>& 
       out.push_back(item);
     } else if (yaw < -min_yaw_degrees) {
       LabelledImage mirrored = item;
-      std::tie(mirrored.image, mirrored.shape) = mirror(item.image, item.shape);
+      std::tie(mirrored.image, mirrored.shape) = mirror(item.image, item.shape, label_x_offset);
       mirrored.name += " (mirrored)";
       out.push_back(std::move(mirrored));
     }
@@ -68,7 +69,7 @@ ProfileViews train_profile_views(const std::vector<LabelledImage>& images, const
                                  const ProfileViewOptions& options,
                                  const std::function<void(const std::string&, int, int)>& progress) {
   options.validate();
-  const std::vector<LabelledImage> positive = positive_yaw_faces(images, head_pose, options.min_yaw_degrees);
+  const std::vector<LabelledImage> positive = positive_yaw_faces(images, head_pose, options.min_yaw_degrees, patch_options.mirroring.label_x_offset);
   ProfileViews views;
   views.training_faces = static_cast<int>(positive.size());
   if (views.training_faces < options.min_faces) return views;
@@ -76,11 +77,11 @@ ProfileViews train_profile_views(const std::vector<LabelledImage>& images, const
   negative.reserve(positive.size());
   for (const auto& item : positive) {
     LabelledImage mirrored = item;
-    std::tie(mirrored.image, mirrored.shape) = mirror(item.image, item.shape);
+    std::tie(mirrored.image, mirrored.shape) = mirror(item.image, item.shape, patch_options.mirroring.label_x_offset);
     negative.push_back(std::move(mirrored));
   }
   PatchTrainingOptions view_options = patch_options;
-  view_options.add_mirrored = false;
+  view_options.mirroring.enabled = false;
   auto tagged = [&](const char* view) {
     return [&progress, view](const std::string& stage, int done, int total) {
       if (progress) progress(std::string(view) + " " + stage, done, total);

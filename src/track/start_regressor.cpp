@@ -166,8 +166,8 @@ std::vector<TrainingView> training_views(const std::vector<StartTrainingFace>& f
     if (face.image == nullptr || face.image->image.empty())
       throw Error("start regressor: a training face has no image loaded");
     views.push_back({face.image->image, face.image->shape, face.start, held_out[i]});
-    if (options.add_mirrored) {
-      auto [image, shape] = mirror(face.image->image, face.image->shape);
+    if (options.mirroring.enabled) {
+      auto [image, shape] = mirror(face.image->image, face.image->shape, options.mirroring.label_x_offset);
       ShapeParameters start = face.start;
       // The mean is symmetric (the shape model is trained with mirrors), so the mirrored start
       // is the mirrored pose: x -> width - 1 - x flips the rotation.

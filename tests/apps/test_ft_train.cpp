@@ -72,15 +72,18 @@ TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]")
   CHECK(retrained.shape.mean() == base.shape.mean());
   CHECK(retrained.patches.num_scales() == base.patches.num_scales());
 
-  // The initialiser taken from it into a model with another shape model: its start regressor
-  // (which predicts that shape model's parameters) is not.
+  // The initialiser asked from it for a model with another shape model: its start regressor
+  // (which predicts that shape model's parameters) cannot be, so the detector is run and a start
+  // regressor trained afresh.
   REQUIRE_FALSE(base.start_regressor.empty());
   const Run other = run("ft-train --data " + data.path().string() + " --initialiser-from " + (out / "m.ftm").string() +
                         " --shape-variance 0.9 --no-profile-views --out " + (out / "m3.ftm").string());
   INFO(other.output);
   REQUIRE(other.exit_code == 0);
-  CHECK_THAT(other.output, Catch::Contains("belongs to another shape model"));
-  CHECK(FaceModel::load(out / "m3.ftm").start_regressor.empty());
+  CHECK_THAT(other.output, Catch::Contains("belongs to another shape model, so the detector was run"));
+  const FaceModel m3 = FaceModel::load(out / "m3.ftm");
+  CHECK_FALSE(m3.start_regressor.empty());
+  CHECK(m3.start_regressor.shape_modes() <= m3.shape.num_modes());
 
   // The regressor on the intensities alone, with its option.
   const Run intensities = run("ft-train --data " + data.path().string() + " --base-model " + (out / "m.ftm").string() +

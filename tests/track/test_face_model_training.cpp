@@ -47,7 +47,7 @@ Dataset turned_blob_faces(int n, unsigned seed) {
 // Small and quick stages; mirrors left out (they only double the work here).
 FaceModelTrainingOptions quick_options() {
   FaceModelTrainingOptions options;
-  options.add_mirrored = false;
+  options.mirroring.enabled = false;
   options.patches.scales = {25.0, 40.0};
   options.profile_views.min_faces = 5;
   options.texture_regressor.starts_per_face = 1;
@@ -74,7 +74,7 @@ const Sources& sources(const Dataset& dataset, const FaceModelTrainingOptions& o
   std::vector<Shape2D> shapes;
   for (const auto& item : dataset.items) shapes.push_back(item.shape);
   ShapeModelTrainingOptions shape_options = options.shape;
-  shape_options.add_mirrored = options.add_mirrored;
+  shape_options.mirroring = options.mirroring;
   source.shape = train_shape_model(shapes, shape_options);
   PatchTrainingOptions patch_options;
   patch_options.scales = {25.0};
@@ -179,7 +179,7 @@ TEST_CASE("face model training: the report says what each part is and what train
   const Trained& t = trained();
   const std::string report = t.training.report();
   INFO(report);
-  CHECK_THAT(report, Catch::StartsWith("training images: 30 used, 0 skipped\nshape model: 68 points, "));
+  CHECK_THAT(report, Catch::StartsWith("training images: 30 used, 0 skipped\nmirrored copies: none\nshape model: 68 points, "));
   CHECK_THAT(report, Catch::Contains("texture regressor: 30 training fits, on intensities + gradient histograms"));
   CHECK_THAT(report,
              Catch::Contains("\npatch experts: 68 landmarks x 2 scales (IOD 25 40 px), 11 x 11 patches, 2 feature "
@@ -229,21 +229,14 @@ TEST_CASE("face model training: a base model's parts are taken, the rest retrain
 
 TEST_CASE("face model training: what is left out, and why") {
   const Trained& t = trained();
-  SECTION("a start regressor of another shape model is not copied") {
+  SECTION("a start regressor of another shape model is not copied: the detector is run to train one") {
     FaceModelTrainingOptions options = t.options;
     options.shape.variance_fraction = 0.8;
     options.train_profile_views = false;
     options.train_texture_regressor = false;
-    const FaceModelTraining other = train_face_model(t.dataset, options);
-    CHECK(other.model.start_regressor.empty());
-    REQUIRE(other.summary.warnings.size() == 1);
-    CHECK_THAT(other.summary.warnings[0],
-               Catch::Contains("source.ftm's start regressor belongs to another shape model"));
-    CHECK(other.model.texture_regressor.empty());
-    CHECK(other.model.profiles.empty());
-    CHECK_THAT(other.report(), Catch::Contains("profile views: not trained\n") &&
-                                   Catch::Contains("texture regressor: none\n") &&
-                                   Catch::Contains("start regressor: none\n"));
+    // The detector finds no blob faces, so here that run stops the training, naming the detector;
+    // ft-train's test trains the start regressor afresh on real faces.
+    CHECK_THROWS_WITH(train_face_model(t.dataset, options), Catch::Contains("detector"));
   }
   SECTION("no still-image experts when asked for none: still images take the tracker's") {
     FaceModelTrainingOptions options = t.options;
@@ -344,6 +337,9 @@ TEST_CASE("face model training: bad options and files are refused before any ima
   options.mean_head = dir / "head.txt";
   CHECK_THROWS_WITH(FaceModelTrainer(options), Catch::Contains("head.txt: 3D landmark file not found"));
   options = {};
+  options.mirroring.label_x_offset = 20.0;
+  CHECK_THROWS_WITH(FaceModelTrainer(options), Catch::Contains("x offset"));
+  options = {};
   options.detector.frontal_cascade = dir / "no-cascade.xml";
   CHECK_THROWS_WITH(FaceModelTrainer(options), Catch::Contains("no-cascade.xml"));
   CHECK_THROWS_WITH(train_face_model(Dataset(), FaceModelTrainingOptions()), Catch::Contains("no training images"));
@@ -376,5 +372,12 @@ TEST_CASE("face model training: the detector's stages on real faces, and too few
   for (const auto& warning : training.summary.warnings)
     start_warning = start_warning || warning.find("a start regressor needs, so none is trained") != std::string::npos;
   CHECK(start_warning);
-  CHECK_THAT(training.report(), Catch::Contains("face detector: found "));
+  // Mirrored, but 12 faces are too few to measure the labels' offset on: said, and mirrored at 0.
+  CHECK_FALSE(training.summary.label_offset.measured());
+  bool offset_warning = false;
+  for (const auto& warning : training.summary.warnings)
+    offset_warning = offset_warning || warning.find("too few faces of 68 points to measure the labels' x offset") == 0;
+  CHECK(offset_warning);
+  CHECK_THAT(training.report(), Catch::Contains("face detector: found ") &&
+                                    Catch::Contains("mirrored copies: the labels 0.00 px right of their content (too few faces to measure it)"));
 }

@@ -56,7 +56,7 @@ LandmarkRefinerTrainingOptions small_options() {
   LandmarkRefinerTrainingOptions options;
   options.crop_size = 64;
   options.box_side = 48;
-  options.add_mirrored = false;  // the blob faces are not symmetric in their labels
+  options.mirroring.enabled = false;  // the blob faces are not symmetric in their labels
   options.levels = 4;
   options.trees_per_level = 20;
   options.tree_depth = 3;

@@ -48,7 +48,7 @@ StartRegressorOptions small_options() {
   options.local_stages = 1;
   options.shape_modes = 6;
   options.starts_per_face = 3;
-  options.add_mirrored = false;  // the blob faces are not symmetric in their labels
+  options.mirroring.enabled = false;  // the blob faces are not symmetric in their labels
   return options;
 }
 

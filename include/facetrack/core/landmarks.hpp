@@ -51,11 +51,29 @@ Shape2D read_pts(const std::filesystem::path& path, int expected_points = ibug68
 // Written to a temporary name and renamed, so a failure never leaves a truncated file.
 void write_pts(const std::filesystem::path& path, const Shape2D& shape);
 
-// Flips a 68-point shape left to right about the vertical axis x' = (width - 1) - x of an image
-// `image_width` pixels wide, and relabels the points with ibug68::mirror_index().
-Shape2D mirror_shape(const Shape2D& shape, int image_width);
+// How labelled training faces are mirrored: every training stage adds the flipped copy of each
+// photo, its points flipped and relabelled (ibug68::mirror_index), to double the data.
+//
+// A point at x lies at (W - 1) - x in the flipped photo only if the labels mark the pixel centres
+// they name. Labels can sit a constant distance right of the content they mark (a tool's or a
+// conversion's convention); the flip moves such labels left of theirs, so the mirrored copies
+// disagree with the originals by twice the offset, and a model trained on both learns their
+// average: on every photo labelled the same way it errs by the offset. 300-W's photos in
+// ../shared are labelled 0.97 px right of their content (measure_label_x_offset), which cost the
+// fit-split model 0.13 points of dev NME (docs/results.md, "The labels' offset under mirroring").
+struct Mirroring {
+  bool enabled = true;
+  // Pixels the labels lie right of the content they mark: a point at x flips to
+  // (W - 1) - x + 2 * label_x_offset, where the flipped content's label belongs.
+  double label_x_offset = 0.0;
+};
 
-// Flips an image and its 68-point shape together.
-std::pair<cv::Mat, Shape2D> mirror(const cv::Mat& image, const Shape2D& shape);
+// Flips a 68-point shape left to right about the vertical axis x' = (width - 1) - x of an image
+// `image_width` pixels wide, plus twice the labels' x offset (Mirroring), and relabels the points
+// with ibug68::mirror_index().
+Shape2D mirror_shape(const Shape2D& shape, int image_width, double label_x_offset = 0.0);
+
+// Flips an image and its 68-point shape together (mirror_shape).
+std::pair<cv::Mat, Shape2D> mirror(const cv::Mat& image, const Shape2D& shape, double label_x_offset = 0.0);
 
 }  // namespace facetrack

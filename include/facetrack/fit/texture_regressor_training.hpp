@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "facetrack/core/dataset.hpp"
+#include "facetrack/core/landmarks.hpp"
 #include "facetrack/fit/fitter.hpp"
 #include "facetrack/models/shape_model.hpp"
 #include "facetrack/models/texture_model_training.hpp"
@@ -46,7 +47,7 @@ struct TextureRegressorTrainingOptions {
   }();
   // What the regressor reads (facetrack/models/texture_regressor.hpp).
   TextureFeatureOptions features;
-  bool add_mirrored = true;
+  Mirroring mirroring;  // also learn from the mirror of every training face
   std::uint64_t seed = 1;
   // The fit from each start (its method is taken as the plain CLM's); the fitter's finest level
   // is the frame the texture is sampled in.

@@ -3,6 +3,7 @@
 
 #include <vector>
 
+#include "facetrack/core/landmarks.hpp"
 #include "facetrack/models/shape_model.hpp"
 
 namespace facetrack {
@@ -17,7 +18,7 @@ struct ShapeModelTrainingOptions {
   int max_modes = 0;
   // Add the left-right mirror of every shape (iBUG-68 only), which doubles the data and makes
   // the model symmetric.
-  bool add_mirrored = true;
+  Mirroring mirroring;
   // Generalised Procrustes: iterations at most, and the change of the mean that stops it.
   int procrustes_iterations = 30;
   double procrustes_tolerance = 1e-9;

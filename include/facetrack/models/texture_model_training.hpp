@@ -8,6 +8,7 @@
 
 #include "facetrack/core/dataset.hpp"
 #include "facetrack/core/enum_words.hpp"
+#include "facetrack/core/landmarks.hpp"
 #include "facetrack/models/shape_model.hpp"
 #include "facetrack/models/texture_model.hpp"
 
@@ -45,7 +46,7 @@ struct TextureModelTrainingOptions {
   double variance_fraction = 0.95;
   int max_modes = 0;  // 0: no limit
   // Also learn from the left-right mirror of every training image.
-  bool add_mirrored = true;
+  Mirroring mirroring;
 
   void validate() const;  // throws Error
 };

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "facetrack/core/dataset.hpp"
+#include "facetrack/core/landmarks.hpp"
 #include "facetrack/models/shape_model.hpp"
 #include "facetrack/patches/patch_experts.hpp"
 
@@ -73,7 +74,7 @@ struct PatchTrainingOptions {
   // Fraction of the images held out to calibrate the logistic (not used to train the SVMs).
   double calibration_fraction = 0.1;
   PatchAugmentationOptions augmentation;
-  bool add_mirrored = true;
+  Mirroring mirroring;  // also learn from the mirror of every training face
   unsigned seed = 1;
 
   void validate() const;  // throws Error

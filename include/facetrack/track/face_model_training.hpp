@@ -13,9 +13,10 @@
 //   7. the start regressor (SREG) from the detector's starts;
 //   8. the landmark refiner (LREF) from the still-image fits of the training faces.
 // The mean 3D head itself is stored too (HEAD), so that the model gives a head pose anywhere.
-// With a base model, stages 1-4 (and its mean head) are taken from it; with an initialiser
-// source, stage 6 is, and stage 7 when the two shape models are the same. Stage 8, when asked for, is always
-// trained afresh (it learns the fits of the model's own parts).
+// The labels' x offset for the mirrored copies is measured first (Mirroring). With a base model,
+// stages 1-4 (and its mean head) are taken from it; with an initialiser source, stages 6 and 7
+// are when the two shape models are the same (else both are trained). Stage 8, when asked for, is
+// always trained afresh (it learns the fits of the model's own parts).
 
 #include <filesystem>
 #include <functional>
@@ -24,6 +25,8 @@
 #include <vector>
 
 #include "facetrack/core/dataset.hpp"
+#include "facetrack/core/label_offset.hpp"
+#include "facetrack/core/landmarks.hpp"
 #include "facetrack/fit/texture_regressor_training.hpp"
 #include "facetrack/models/shape_model_training.hpp"
 #include "facetrack/models/texture_model_training.hpp"
@@ -37,7 +40,7 @@
 namespace facetrack {
 
 struct FaceModelTrainingOptions {
-  // Each stage's options. Their add_mirrored fields are set from add_mirrored below; the patch
+  // Each stage's options. Their mirroring is set from `mirroring` below; the patch
   // experts' seed is the seed of the training's random choices (negatives, held-out images).
   ShapeModelTrainingOptions shape;
   TextureModelTrainingOptions texture;
@@ -71,8 +74,15 @@ struct FaceModelTrainingOptions {
   // The landmark refiner is trained only on request (ft-train --landmark-refiner): without it
   // the fit's landmarks are the result. docs/results.md, "Refinement after the fit", says why.
   bool train_landmark_refiner = false;
-  // Add the mirror image of every training face, in every stage that takes them.
-  bool add_mirrored = true;
+  // Add the mirror image of every training face, in every stage that takes them, and how far
+  // right of their content the faces are labelled (Mirroring, facetrack/core/landmarks.hpp).
+  Mirroring mirroring;
+  // Measure mirroring.label_x_offset on the training faces first (measure_label_x_offset) and
+  // mirror with that instead: 300-W's photos in ../shared are labelled 0.97 px right of their
+  // content, which mirrored copies at offset 0 turned into a 1 px error on every photo (the
+  // fit-split model's dev NME 3.53% -> 3.40% by that shift alone; docs/results.md). False: use
+  // mirroring.label_x_offset as given.
+  bool measure_label_x_offset = true;
 
   // A 3D landmark file of a mean head (read_landmarks_3d; the ICT avatar's
   // ibug68_mean_neutral.txt): the training faces' yaw for the profile views, and the model's
@@ -86,7 +96,8 @@ struct FaceModelTrainingOptions {
   // A face model to take the detector-box initialiser from instead of running the detector over
   // the training images again (it depends only on the detector and the data), and its start
   // regressor when its shape model is the new one's (the start regressor predicts that shape
-  // model's parameters). Empty: run the detector.
+  // model's parameters). When it is not, the detector is run after all (a start regressor is
+  // trained on its boxes), with a warning. Empty: run the detector.
   std::filesystem::path initialiser_from;
 
   void validate() const;  // throws Error
@@ -94,7 +105,10 @@ struct FaceModelTrainingOptions {
 
 // What a training run did, besides the model: what ft-train reports.
 struct FaceModelTrainingSummary {
-  FaceModelTrainingOptions options;     // as used (every stage's add_mirrored set)
+  FaceModelTrainingOptions options;     // as used (every stage's mirroring set, the measured offset in)
+  // The labels' x offset as measured on the training faces (faces 0 when not measured: not
+  // asked, no mirroring, or too few faces of 68 points).
+  LabelOffsetEstimate label_offset;
   int images = 0;                       // training images
   std::vector<DatasetProblem> skipped;  // images the dataset left out (DatasetOptions::skip_bad)
   // Profile views: the faces per view found turned beyond options.profile_views.min_yaw_degrees

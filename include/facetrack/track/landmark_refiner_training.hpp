@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "facetrack/core/dataset.hpp"
+#include "facetrack/core/landmarks.hpp"
 #include "facetrack/fit/fitter.hpp"
 #include "facetrack/models/shape_model.hpp"
 #include "facetrack/track/landmark_refiner.hpp"
@@ -60,7 +61,7 @@ struct LandmarkRefinerTrainingOptions {
   // Samples per fit: the fit itself, and copies moved by a small random similarity (each crop
   // with its own degradations), more starts for the trees to learn from at no fitting cost.
   int copies_per_fit = 1;
-  bool add_mirrored = true;
+  Mirroring mirroring;  // also learn from the mirror of every training face
   // Cross-fitting (ft-train): the faces are cut into this many folds, photos kept together
   // (photo_key), and each fold is fitted by a shape model, texture model, patch experts and
   // texture regressor trained on the other folds, so that the fits' errors are those of faces

@@ -51,13 +51,15 @@ struct ProfileViewOptions {
 };
 
 // The training faces of the positive-yaw view: faces with yaw > min_yaw as they are, and the
-// mirror images of faces with yaw < -min_yaw. Images must be loaded, shapes of the mean head's 68
-// points; throws Error otherwise or when `head_pose` is empty.
+// mirror images of faces with yaw < -min_yaw (mirror(), with the labels' x offset of Mirroring).
+// Images must be loaded, shapes of the mean head's 68 points; throws Error otherwise or when
+// `head_pose` is empty.
 std::vector<LabelledImage> positive_yaw_faces(const std::vector<LabelledImage>& images,
-                                              const HeadPoseEstimator& head_pose, double min_yaw_degrees);
+                                              const HeadPoseEstimator& head_pose, double min_yaw_degrees,
+                                              double label_x_offset = 0.0);
 
-// Trains both views (patch_options.add_mirrored is ignored: the views are made by mirroring on
-// purpose). Returns empty views (with training_faces set) when there are fewer than
+// Trains both views (patch_options.mirroring.enabled is ignored: the views are made by mirroring
+// on purpose; its label_x_offset is used). Returns empty views (with training_faces set) when there are fewer than
 // options.min_faces profile faces.
 ProfileViews train_profile_views(const std::vector<LabelledImage>& images, const ShapeModel& shape_model,
                                  const HeadPoseEstimator& head_pose, const PatchTrainingOptions& patch_options,

@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "facetrack/core/dataset.hpp"
+#include "facetrack/core/landmarks.hpp"
 #include "facetrack/core/section_tag.hpp"
 #include "facetrack/models/shape_model.hpp"
 
@@ -49,7 +50,7 @@ struct StartRegressorOptions {
   double scale_sd = 0.08;
   double rotation_sd_degrees = 8.0;
   double translation_sd = 0.12;
-  bool add_mirrored = true;
+  Mirroring mirroring;  // also learn from the mirror of every training face
   // Ridge strength relative to the mean feature energy; the best of these on held-out faces
   // (a tenth of the training images) is used for each stage.
   std::vector<double> ridge_candidates{1e-3, 3e-3, 1e-2, 3e-2, 1e-1};

@@ -52,7 +52,8 @@ std::vector<FitEvaluation> fit_and_evaluate(const FitImagesOptions& options, Tru
       fit.method = method;
       RefinementOptions refinement;
       refinement.enabled = refined_rows;
-      aligners.push_back(std::make_unique<ImageAligner>(model, fit, FaceDetectorOptions{}, profile_refit, refinement));
+      aligners.push_back(std::make_unique<ImageAligner>(model, fit, FaceDetectorOptions{}, profile_refit, refinement,
+                                                               options.mirrored_fit));
     }
     return aligners;
   };

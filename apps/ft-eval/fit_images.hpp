@@ -11,6 +11,7 @@
 
 #include "evaluate.hpp"
 #include "facetrack/fit/fitter.hpp"
+#include "facetrack/track/image_aligner.hpp"
 
 namespace facetrack::eval {
 
@@ -27,6 +28,7 @@ struct FitImagesOptions {
   // With a model that has a landmark refiner: each method gives two rows, the fit alone and the
   // fit refined (what ft-track writes). False: the fit alone.
   bool refine = true;
+  MirroredFitOptions mirrored_fit;  // each photo fitted mirrored too, as ft-track does
 };
 
 struct FitEvaluation {

@@ -155,6 +155,9 @@ int main(int argc, char** argv) {
   bool no_refiner = false;
   app.add_flag("--no-refiner", no_refiner,
                "--images: only the fits, not also the fits refined by the model's landmark refiner");
+  app.add_flag("!--no-mirrored-fit", fitting.mirrored_fit.enabled,
+               "--images: fit each photo once, not also flipped left to right with the two fits averaged (as "
+               "ft-track --no-mirrored-fit)");
   app.add_option("--plot", options.plot, "Write the cumulative error curves of all CSVs to this PNG");
   app.add_option("--per-image", options.per_image, "Write every row's errors to this CSV");
   app.add_option("--threshold", options.threshold, "Failure threshold, as a fraction of the inter-ocular distance")

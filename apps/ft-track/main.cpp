@@ -123,6 +123,15 @@ void add_tracking_group(CLI::App& app, apps::ImageModeOptions& images, apps::Vid
   group.add_flag(
       "--no-refiner", shared.no_refiner,
       "Images: keep the fit's landmarks, do not refine them with the model's landmark refiner (videos never do)");
+  group.add_flag("!--no-mirrored-fit", images.mirrored_fit.enabled,
+                 "Images: fit each photo once, not also flipped left to right with the two fits averaged (the "
+                 "mirrored fit doubles the fitting time, a small part of a photo's)");
+  group
+      .add_option("--mirrored-fit-max-disagreement", images.mirrored_fit.max_disagreement,
+                  "Images: average the photo's and the mirrored photo's fits only where they are this close (their "
+                  "mean point distance over the inter-ocular distance); else keep the photo's")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   group
       .add_option("--profile-yaw", video.tracker.profile_enter_degrees,
                   "Use a profile view beyond this yaw (degrees; videos leave it again below 0.7 x this)")

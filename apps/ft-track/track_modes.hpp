@@ -9,6 +9,7 @@
 #include "facetrack/live/vmc.hpp"
 #include "facetrack/retarget/sequence_retargeter.hpp"
 #include "facetrack/track/face_detector.hpp"
+#include "facetrack/track/image_aligner.hpp"
 #include "facetrack/track/tracker.hpp"
 
 namespace facetrack::apps {
@@ -22,6 +23,7 @@ struct ImageModeOptions {
   bool profile_views = true;
   double profile_yaw = 25.0;
   RefinementOptions refinement;  // the model's landmark refiner after each fit
+  MirroredFitOptions mirrored_fit;  // each photo fitted mirrored too, and the fits averaged
   FitOptions fit;
   FaceDetectorOptions detector;
   int threads = 1;

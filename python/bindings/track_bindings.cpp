@@ -69,6 +69,12 @@ void bind_track_options(py::module_& m) {
       .field("head_pose", &ProfileRefitOptions::head_pose,
              "The mean 3D head that gives the yaw (an empty HeadPoseEstimator: the model's own).")
       .field("min_yaw_degrees", &ProfileRefitOptions::min_yaw_degrees, "Refit beyond this yaw, in (0, 90).");
+  OptionsClass<MirroredFitOptions>(m, "MirroredFitOptions",
+                                   "Each photo fitted again flipped left to right, and the two fits averaged (C++ "
+                                   "facetrack::MirroredFitOptions).")
+      .field("enabled", &MirroredFitOptions::enabled, "Fit the mirrored photo too.")
+      .field("max_disagreement", &MirroredFitOptions::max_disagreement,
+             "Average only where the fits' mean point distance is under this fraction of the inter-ocular distance.");
   OptionsClass<TrackerOptions>(
       m, "TrackerOptions", "The video tracker (C++ facetrack::TrackerOptions). The defaults are ft-track --video's.")
       .field("detection_fit", &TrackerOptions::detection_fit, "The fit after a detection (FitOptions).")
@@ -209,20 +215,24 @@ void bind_image_aligner(py::module_& m) {
           "Why the fit stopped, in a sentence; or why there is no face.")
       .def_readonly("view", &ImageAlignment::view, "The patch experts of the final fit (FaceView).")
       .def_readonly("boxes_fitted", &ImageAlignment::boxes_fitted,
-                    "How many detector boxes were fitted to choose this one (more than 1 when the first was doubted).");
+                    "How many detector boxes were fitted to choose this one (more than 1 when the first was doubted).")
+      .def_readonly("mirrored_fit_averaged", &ImageAlignment::mirrored_fit_averaged,
+                    "Whether the landmarks are the mean of the photo's fit and the mirrored photo's.");
 
   py::class_<Guarded<ImageAligner>>(m, "ImageAligner",
                                     "Landmarks in still images: detect the largest face, fit, and fit a turned head "
                                     "again with its profile view. One instance may serve many images; its calls "
                                     "run one at a time.")
       .def(py::init([](const FaceModel& model, std::optional<FitOptions> fit,
-                       std::optional<FaceDetectorOptions> detector, std::optional<ProfileRefitOptions> profile_refit) {
-             return std::make_unique<Guarded<ImageAligner>>(model, fit.value_or(FitOptions{}),
-                                                            detector.value_or(FaceDetectorOptions{}),
-                                                            profile_refit.value_or(ProfileRefitOptions{}));
+                       std::optional<FaceDetectorOptions> detector, std::optional<ProfileRefitOptions> profile_refit,
+                       std::optional<MirroredFitOptions> mirrored_fit) {
+             return std::make_unique<Guarded<ImageAligner>>(
+                 model, fit.value_or(FitOptions{}), detector.value_or(FaceDetectorOptions{}),
+                 profile_refit.value_or(ProfileRefitOptions{}), RefinementOptions{},
+                 mirrored_fit.value_or(MirroredFitOptions{}));
            }),
            py::arg("model"), py::arg("fit_options") = py::none(), py::arg("detector_options") = py::none(),
-           py::arg("profile_refit") = py::none(), py::keep_alive<1, 2>(),
+           py::arg("profile_refit") = py::none(), py::arg("mirrored_fit") = py::none(), py::keep_alive<1, 2>(),
            "With no options: ft-track --images' defaults. Raises facetrack.Error for invalid options or a cascade "
            "that cannot be loaded.")
       .def(

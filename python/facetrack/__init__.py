@@ -39,6 +39,7 @@ from ._facetrack import (  # noqa: F401  (the public API)
     KeyShapeOptions,
     LandmarkFitOptions,
     LandmarkSmoothingOptions,
+    MirroredFitOptions,
     NeutralCalibrationOptions,
     NeutralFrameOptions,
     ProfileRefitOptions,

@@ -2,16 +2,24 @@
 
 #include <unistd.h>
 
+#include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <string>
 #include <vector>
 
+#include "facetrack/core/byte_io.hpp"
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/model_file.hpp"
 
 namespace fs = std::filesystem;
 
 namespace facetrack {
+
+namespace {
+constexpr std::uint32_t kLabelOffsetVersion = 1;
+constexpr double kMaxLabelOffset = 10.0;  // pixels; FaceModelTrainingOptions::validate's bound
+}  // namespace
 
 FaceModel FaceModel::load(const fs::path& path) {
   return read(ModelFile::load(path));
@@ -60,6 +68,12 @@ FaceModel FaceModel::read(const ModelFile& file) {
     if (model.head_pose.mean_head().rows() != model.shape.num_points())
       throw Error(path + ": corrupt model (mean 3D head and shape model disagree on the landmarks)");
   }
+  if (file.has(kLabelOffsetTag)) {
+    ByteReader in = file.reader(kLabelOffsetTag, kLabelOffsetVersion);
+    model.label_x_offset = in.f64();
+    in.expect_end();
+    if (!(std::abs(model.label_x_offset) <= kMaxLabelOffset)) in.fail("corrupt (label x offset beyond 10 px)");
+  }
   if (model.patches.num_landmarks() != model.shape.num_points())
     throw Error(path + ": corrupt model (patch experts and shape model disagree on the landmarks)");
   if (!model.texture.empty() && model.texture.warp().reference().rows() != model.shape.num_points())
@@ -82,6 +96,9 @@ void FaceModel::save(const fs::path& path) const {
   if (!start_regressor.empty()) start_regressor.write(file);
   if (!refiner.empty()) refiner.write(file);
   if (!head_pose.empty()) head_pose.write(file);
+  ByteWriter label_offset;
+  label_offset.f64(label_x_offset);
+  file.add(kLabelOffsetTag, kLabelOffsetVersion, label_offset);
   file.save(path);
 }
 

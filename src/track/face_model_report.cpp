@@ -43,14 +43,13 @@ std::string dataset_lines(const FaceModelTrainingSummary& training) {
   for (const auto& problem : training.skipped)
     text += line("  skipped %s: %s", problem.name.c_str(), problem.reason.c_str());
   const Mirroring& mirroring = training.options.mirroring;
-  if (!mirroring.enabled)
-    text += line("mirrored copies: none");
-  else if (training.label_offset.measured())
-    text += line("mirrored copies: the labels %.2f px right of their content (measured on %d faces)",
-                 mirroring.label_x_offset, training.label_offset.faces);
-  else
-    text += line("mirrored copies: the labels %.2f px right of their content (%s)", mirroring.label_x_offset,
+  const std::string offset =
+      training.label_offset.measured()
+          ? line("the labels %.2f px right of their content (measured on %d faces)", mirroring.label_x_offset,
+                 training.label_offset.faces)
+          : line("the labels %.2f px right of their content (%s)", mirroring.label_x_offset,
                  training.options.measure_label_x_offset ? "too few faces to measure it" : "as given");
+  text += (mirroring.enabled ? "mirrored copies: " : "mirrored copies: none; ") + offset;
   return text;
 }
 

@@ -26,10 +26,11 @@ FaceModelTrainingOptions with_mirroring(FaceModelTrainingOptions options) {
 }
 
 // The options the stages train with: with the labels' x offset measured on `dataset` when asked
-// (and mirroring is on), recorded in the summary.
+// (also without mirrors: the model records it for mirroring its fits back), recorded in the
+// summary.
 FaceModelTrainingOptions with_label_offset(FaceModelTrainingOptions options, const Dataset& dataset,
                                            const TrainingProgress& progress, FaceModelTrainingSummary& summary) {
-  if (options.measure_label_x_offset && options.mirroring.enabled) {
+  if (options.measure_label_x_offset) {
     const auto label_progress = stage_progress(progress, "the labels' x offset");
     label_progress(0, 1);
     summary.label_offset = measure_label_x_offset(dataset.items);
@@ -40,7 +41,7 @@ FaceModelTrainingOptions with_label_offset(FaceModelTrainingOptions options, con
         summary.warnings.push_back("the labels' x offset is at the end of the range searched; the labels may lie "
                                    "further off their content");
     } else {
-      summary.warnings.push_back("too few faces of 68 points to measure the labels' x offset; mirrored at " +
+      summary.warnings.push_back("too few faces of 68 points to measure the labels' x offset; taken as " +
                                  std::to_string(options.mirroring.label_x_offset) + " px");
     }
   }
@@ -284,6 +285,7 @@ FaceModelTraining FaceModelTrainer::train(const Dataset& dataset, const Training
     train_initialisation(dataset, options, progress, model, summary);
   }
   train_refiner(dataset, options, progress, model, summary);
+  model.label_x_offset = options.mirroring.label_x_offset;
   return result;
 }
 

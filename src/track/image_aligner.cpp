@@ -1,8 +1,10 @@
 #include "facetrack/track/image_aligner.hpp"
 
 #include <chrono>
+#include <opencv2/core.hpp>
 
 #include "facetrack/core/error.hpp"
+#include "facetrack/core/landmarks.hpp"
 
 namespace facetrack {
 
@@ -11,14 +13,36 @@ void ProfileRefitOptions::validate() const {
     throw Error("image aligner: the profile refit's min_yaw_degrees must be in (0, 90)");
 }
 
+void MirroredFitOptions::validate() const {
+  if (!(max_disagreement > 0.0)) throw Error("image aligner: the mirrored fit's max_disagreement must be > 0");
+}
+
+namespace {
+
+// The detection of the same face in the image flipped left to right.
+FaceDetection mirrored_detection(const FaceDetection& detection, int image_width) {
+  FaceDetection mirrored = detection;
+  mirrored.box.x = image_width - detection.box.x - detection.box.width;
+  mirrored.rotation = -detection.rotation;
+  if (detection.view == FaceDetection::View::LeftProfile) mirrored.view = FaceDetection::View::RightProfile;
+  if (detection.view == FaceDetection::View::RightProfile) mirrored.view = FaceDetection::View::LeftProfile;
+  return mirrored;
+}
+
+}  // namespace
+
 ImageAligner::ImageAligner(const FaceModel& model, FitOptions fit_options, FaceDetectorOptions detector_options,
-                           ProfileRefitOptions profile_refit, RefinementOptions refinement)
+                           ProfileRefitOptions profile_refit, RefinementOptions refinement,
+                           MirroredFitOptions mirrored_fit)
     : model_(model),
       fitter_(model.shape, model.still_image_patches(), model.texture_or_null(), model.texture_regressor_or_null(),
               fit_options),
       detector_(std::move(detector_options)),
-      profile_refit_(std::move(profile_refit)) {
+      profile_refit_(std::move(profile_refit)),
+      mirrored_fit_(mirrored_fit) {
   profile_refit_.validate();
+  mirrored_fit_.validate();
+  if (model.shape.num_points() != ibug68::kNumPoints) mirrored_fit_.enabled = false;
   if (refinement.enabled && !model.refiner.empty()) refiner_ = &model.refiner;
   if (profile_refit_.head_pose.empty()) profile_refit_.head_pose = model.head_pose;
   if (profile_refit_.enabled && !profile_refit_.head_pose.empty() && !model.profiles.empty()) {
@@ -44,9 +68,26 @@ ImageAlignment ImageAligner::align(const cv::Mat& gray) {
   std::optional<ImageAlignment> alignment =
       fit_detected_face(detector_, gray, fit_box, [](const ImageAlignment& a) { return a.fit.confidence; });
   ImageAlignment result = alignment ? std::move(*alignment) : ImageAlignment{};
+  if (result.found && mirrored_fit_.enabled) {
+    const auto start = std::chrono::steady_clock::now();
+    add_mirrored_fit(gray, result);
+    fit_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
   result.boxes_fitted = boxes_fitted;
   result.fit_seconds = fit_seconds;
   return result;
+}
+
+void ImageAligner::add_mirrored_fit(const cv::Mat& gray, ImageAlignment& alignment) const {
+  cv::Mat flipped;
+  cv::flip(gray, flipped, 1);
+  const ImageAlignment mirrored = align_in_box(flipped, mirrored_detection(alignment.detection, gray.cols));
+  alignment.mirrored_fit_shape = mirror_shape(mirrored.fit.shape, gray.cols, model_.label_x_offset);
+  const Shape2D& own = alignment.fit.shape;
+  const double disagreement = (alignment.mirrored_fit_shape - own).rowwise().norm().mean();
+  if (disagreement > mirrored_fit_.max_disagreement * ibug68::inter_ocular_distance(own)) return;
+  alignment.fit.shape = 0.5 * (own + alignment.mirrored_fit_shape);
+  alignment.mirrored_fit_averaged = true;
 }
 
 ImageAlignment ImageAligner::align_in_box(const cv::Mat& gray, const FaceDetection& detection) const {

@@ -48,6 +48,7 @@ Dataset turned_blob_faces(int n, unsigned seed) {
 FaceModelTrainingOptions quick_options() {
   FaceModelTrainingOptions options;
   options.mirroring.enabled = false;
+  options.measure_label_x_offset = false;  // blob faces have no labelling convention to measure
   options.patches.scales = {25.0, 40.0};
   options.profile_views.min_faces = 5;
   options.texture_regressor.starts_per_face = 1;
@@ -168,6 +169,37 @@ TEST_CASE("face model training: every stage, in order, from blob faces and the f
                  model.still_patches.scale(1).experts[30].neurons[7].weights[5], cv::NORM_INF) == 0.0);
 }
 
+TEST_CASE("face model: section LABL, the labels' x offset, round-trips; older files read 0; bad ones are refused") {
+  FaceModel model = trained().training.model;
+  CHECK(model.label_x_offset == 0.0);  // trained at the offset given, 0
+  model.label_x_offset = 0.75;
+  TempDir dir;
+  model.save(dir / "m.ftm");
+  CHECK(FaceModel::load(dir / "m.ftm").label_x_offset == 0.75);
+  // Its layout (docs/model-format.md): one f64.
+  ModelFile file = ModelFile::load(dir / "m.ftm");
+  REQUIRE(file.section(FaceModel::kLabelOffsetTag).payload.size() == 8);
+  const auto with_section = [&](std::uint32_t version, double offset, const char* name) {
+    ByteWriter payload;
+    payload.f64(offset);
+    file.add(FaceModel::kLabelOffsetTag, version, payload);
+    file.save(dir / name);
+    return dir / name;
+  };
+  CHECK_THROWS_WITH(FaceModel::load(with_section(2, 0.5, "newer.ftm")),
+                    Catch::Contains("section LABL: version 2 was written by a newer facetrack"));
+  CHECK_THROWS_WITH(FaceModel::load(with_section(1, 25.0, "far.ftm")),
+                    Catch::Contains("far.ftm, section LABL: corrupt (label x offset beyond 10 px)"));
+  CHECK_THROWS_WITH(FaceModel::load(with_section(1, std::nan(""), "nan.ftm")), Catch::Contains("corrupt"));
+  // A model written before the section: its fits are mirrored back at 0.
+  ModelFile older;
+  model.shape.write(older);
+  model.patches.write(older);
+  model.initialiser.write(older);
+  older.save(dir / "older.ftm");
+  CHECK(FaceModel::load(dir / "older.ftm").label_x_offset == 0.0);
+}
+
 TEST_CASE("face model training: the same data and options give the same bytes") {
   const Trained& t = trained();
   const FaceModelTraining again = train_face_model(t.dataset, t.options);
@@ -179,7 +211,8 @@ TEST_CASE("face model training: the report says what each part is and what train
   const Trained& t = trained();
   const std::string report = t.training.report();
   INFO(report);
-  CHECK_THAT(report, Catch::StartsWith("training images: 30 used, 0 skipped\nmirrored copies: none\nshape model: 68 points, "));
+  CHECK_THAT(report, Catch::StartsWith("training images: 30 used, 0 skipped\nmirrored copies: none; the labels 0.00 px right "
+                                              "of their content (as given)\nshape model: 68 points, "));
   CHECK_THAT(report, Catch::Contains("texture regressor: 30 training fits, on intensities + gradient histograms"));
   CHECK_THAT(report,
              Catch::Contains("\npatch experts: 68 landmarks x 2 scales (IOD 25 40 px), 11 x 11 patches, 2 feature "

@@ -46,6 +46,14 @@ struct FaceModel {
   // The mean 3D head that gives a fit its head pose, and so the profile views their yaw (section
   // HEAD): empty in models trained before it, which then need a 3D landmark file for a pose.
   HeadPoseEstimator head_pose;
+  // Pixels right of their content the training photos were labelled (Mirroring,
+  // facetrack/core/landmarks.hpp), so the model's landmarks lie that far right of what they mark
+  // too: a fit of a flipped photo is mirrored back with it (ImageAligner's mirrored fit). Section
+  // LABL; 0 in models trained before it, whose mirrored copies were made at 0 and whose fits
+  // therefore lie on the content (a training without mirrors learns the labels' own offset,
+  // which ft-train measures all the same).
+  double label_x_offset = 0.0;
+  static constexpr SectionTag kLabelOffsetTag = make_tag("LABL");
 
   // The patch experts of a fit from a detection (ImageAligner, the tracker's fit after a
   // detection, and the fits the texture regressor and the landmark refiner learn from):

@@ -26,6 +26,28 @@ struct ImageAlignment {
   // time is the detector's).
   int boxes_fitted = 0;
   double fit_seconds = 0.0;
+  // align() with the mirrored fit (MirroredFitOptions): whether fit.shape is the mean of the
+  // photo's fit and the mirrored photo's (mirrored back), and the latter's shape (empty when not
+  // fitted). fit.params, fit.confidence and fitted_shape stay the photo's own fit's.
+  bool mirrored_fit_averaged = false;
+  Shape2D mirrored_fit_shape;
+};
+
+// The still image fitted a second time, flipped left to right from the flipped detection box, and
+// the two fits averaged: a fit's error is partly the fitter's own, which the flipped photo does
+// not share (each face and its mirror image are alike to the model, trained on both). The
+// mirrored fit is mirrored back with the model's labels' x offset (FaceModel::label_x_offset).
+// Only for 68-point models (the mirror relabels iBUG-68's points). On the dev split with the
+// fit-split model: 3.43% -> 3.37% mean NME for one more fit per photo (docs/results.md, "The
+// labels' offset under mirroring").
+struct MirroredFitOptions {
+  bool enabled = true;
+  // The two fits are averaged only where their landmarks are on average within this fraction of
+  // the photo's fit's inter-ocular distance of each other; farther apart, one of them has gone
+  // elsewhere and the photo's own fit is kept.
+  double max_disagreement = 0.10;
+
+  void validate() const;  // throws Error: max_disagreement must be > 0
 };
 
 // The second pass of a still-image fit for a turned head: when the model has profile views and
@@ -44,11 +66,12 @@ class ImageAligner {
  public:
   // `model` must outlive the aligner.
   explicit ImageAligner(const FaceModel& model, FitOptions fit_options = {}, FaceDetectorOptions detector_options = {},
-                        ProfileRefitOptions profile_refit = {}, RefinementOptions refinement = {});
+                        ProfileRefitOptions profile_refit = {}, RefinementOptions refinement = {},
+                        MirroredFitOptions mirrored_fit = {});
 
   // The face of an 8-bit grey image: the fit from the first of the detector's boxes that is sure
-  // of a face, the largest upright box first (fit_detected_face, face_detector.hpp). Not found
-  // when no box was found or kept.
+  // of a face, the largest upright box first (fit_detected_face, face_detector.hpp), averaged with
+  // the mirrored photo's fit (MirroredFitOptions). Not found when no box was found or kept.
   ImageAlignment align(const cv::Mat& gray);
   // Fits from a given detection box (for comparisons on the same detections), always found.
   ImageAlignment align_in_box(const cv::Mat& gray, const FaceDetection& detection) const;
@@ -56,10 +79,14 @@ class ImageAligner {
   FaceDetector& detector() { return detector_; }
 
  private:
+  // The mirrored fit of `alignment`'s box, and the two averaged when they agree.
+  void add_mirrored_fit(const cv::Mat& gray, ImageAlignment& alignment) const;
+
   const FaceModel& model_;
   Fitter fitter_;
   FaceDetector detector_;
   ProfileRefitOptions profile_refit_;
+  MirroredFitOptions mirrored_fit_;
   const LandmarkRefiner* refiner_ = nullptr;  // the model's; null when not refining
   std::unique_ptr<Fitter> positive_yaw_fitter_, negative_yaw_fitter_;
 };

@@ -131,7 +131,7 @@ void add_tracking_group(CLI::App& app, apps::ImageModeOptions& images, apps::Vid
                   "Images: average the photo's and the mirrored photo's fits only where they are this close (their "
                   "mean point distance over the inter-ocular distance); else keep the photo's")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(CLI::Range(0.001, 100.0));
   group
       .add_option("--profile-yaw", video.tracker.profile_enter_degrees,
                   "Use a profile view beyond this yaw (degrees; videos leave it again below 0.7 x this)")

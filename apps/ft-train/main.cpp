@@ -72,7 +72,7 @@ int main(int argc, char** argv) {
            o.measure_label_x_offset = false;
          },
          "Pixels right of their content the images are labelled, for the mirrored copies (default: measured on "
-         "the training images; 0.97 for 300-W's photos in ../shared)")
+         "the training images; about 1.0 for 300-W's photos in ../shared)")
       ->type_name("PX");
   const CLI::Option* mean_head = bind("--landmarks-3d", o.mean_head,
                                       "3D landmarks of a mean head (ICT format): the training faces' yaw for the "

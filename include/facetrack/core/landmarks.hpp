@@ -59,8 +59,9 @@ void write_pts(const std::filesystem::path& path, const Shape2D& shape);
 // conversion's convention); the flip moves such labels left of theirs, so the mirrored copies
 // disagree with the originals by twice the offset, and a model trained on both learns their
 // average: on every photo labelled the same way it errs by the offset. 300-W's photos in
-// ../shared are labelled 0.97 px right of their content (measure_label_x_offset), which cost the
-// fit-split model 0.13 points of dev NME (docs/results.md, "The labels' offset under mirroring").
+// ../shared are labelled about 1 px right of their content (measure_label_x_offset: 1.00 px on
+// the fit split, 1.03 on all 2,012), which cost the fit-split model 0.10 points of dev NME
+// (docs/results.md, "The labels' offset under mirroring").
 struct Mirroring {
   bool enabled = true;
   // Pixels the labels lie right of the content they mark: a point at x flips to

@@ -78,10 +78,11 @@ struct FaceModelTrainingOptions {
   // right of their content the faces are labelled (Mirroring, facetrack/core/landmarks.hpp).
   Mirroring mirroring;
   // Measure mirroring.label_x_offset on the training faces first (measure_label_x_offset) and
-  // mirror with that instead: 300-W's photos in ../shared are labelled 0.97 px right of their
+  // mirror with that instead: 300-W's photos in ../shared are labelled about 1 px right of their
   // content, which mirrored copies at offset 0 turned into a 1 px error on every photo (the
-  // fit-split model's dev NME 3.53% -> 3.40% by that shift alone; docs/results.md). False: use
-  // mirroring.label_x_offset as given.
+  // fit-split model retrained with the offset: dev NME 3.53% -> 3.43%; docs/results.md). The
+  // offset is measured also without mirroring, and kept in the model (FaceModel::
+  // label_x_offset). False: use mirroring.label_x_offset as given.
   bool measure_label_x_offset = true;
 
   // A 3D landmark file of a mean head (read_landmarks_3d; the ICT avatar's

@@ -38,7 +38,7 @@ struct ImageAlignment {
 // not share (each face and its mirror image are alike to the model, trained on both). The
 // mirrored fit is mirrored back with the model's labels' x offset (FaceModel::label_x_offset).
 // Only for 68-point models (the mirror relabels iBUG-68's points). On the dev split with the
-// fit-split model: 3.43% -> 3.37% mean NME for one more fit per photo (docs/results.md, "The
+// fit-split model: 3.43% -> 3.36% mean NME for one more fit per photo (docs/results.md, "The
 // labels' offset under mirroring").
 struct MirroredFitOptions {
   bool enabled = true;

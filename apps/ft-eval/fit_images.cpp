@@ -53,7 +53,7 @@ std::vector<FitEvaluation> fit_and_evaluate(const FitImagesOptions& options, Tru
       RefinementOptions refinement;
       refinement.enabled = refined_rows;
       aligners.push_back(std::make_unique<ImageAligner>(model, fit, FaceDetectorOptions{}, profile_refit, refinement,
-                                                               options.mirrored_fit));
+                                                        options.mirrored_fit, options.fine_texture_step));
     }
     return aligners;
   };

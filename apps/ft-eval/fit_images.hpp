@@ -28,7 +28,8 @@ struct FitImagesOptions {
   // With a model that has a landmark refiner: each method gives two rows, the fit alone and the
   // fit refined (what ft-track writes). False: the fit alone.
   bool refine = true;
-  MirroredFitOptions mirrored_fit;  // each photo fitted mirrored too, as ft-track does
+  MirroredFitOptions mirrored_fit;           // each photo fitted mirrored too, as ft-track does
+  FineTextureStepOptions fine_texture_step;  // each fit ended with the fine texture step, as ft-track does
 };
 
 struct FitEvaluation {

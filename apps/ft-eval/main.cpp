@@ -155,6 +155,9 @@ int main(int argc, char** argv) {
   bool no_refiner = false;
   app.add_flag("--no-refiner", no_refiner,
                "--images: only the fits, not also the fits refined by the model's landmark refiner");
+  app.add_flag("!--no-fine-texture-step", fitting.fine_texture_step.enabled,
+               "--images: end each fit with the texture regressor's step, not also the model's fine texture "
+               "regressor's level (as ft-track --no-fine-texture-step)");
   app.add_flag("!--no-mirrored-fit", fitting.mirrored_fit.enabled,
                "--images: fit each photo once, not also flipped left to right with the two fits averaged (as "
                "ft-track --no-mirrored-fit)");

@@ -105,11 +105,15 @@ int track_images(const ImageModeOptions& options) {
   // One aligner up front, so that a bad detector setup fails here with its message.
   const ProfileRefitOptions profile_refit =
       profile_refit_options(model, options.profile_views, options.profile_yaw, options.landmarks_3d);
-  { ImageAligner check(model, options.fit, options.detector, profile_refit, options.refinement, options.mirrored_fit); }
+  {
+    ImageAligner check(model, options.fit, options.detector, profile_refit, options.refinement, options.mirrored_fit,
+                       options.fine_texture_step);
+  }
   const int threads = std::min(options.threads, static_cast<int>(std::max<std::size_t>(1, paths.size())));
 #pragma omp parallel num_threads(threads)
   {
-    ImageAligner aligner(model, options.fit, options.detector, profile_refit, options.refinement, options.mirrored_fit);
+    ImageAligner aligner(model, options.fit, options.detector, profile_refit, options.refinement, options.mirrored_fit,
+                         options.fine_texture_step);
 #pragma omp for schedule(dynamic)
     for (int i = 0; i < static_cast<int>(paths.size()); ++i) {
       ImageJob& job = jobs[i];

@@ -22,8 +22,9 @@ struct ImageModeOptions {
   std::filesystem::path landmarks_3d;  // for the profile-view second pass (ImageAligner)
   bool profile_views = true;
   double profile_yaw = 25.0;
-  RefinementOptions refinement;  // the model's landmark refiner after each fit
-  MirroredFitOptions mirrored_fit;  // each photo fitted mirrored too, and the fits averaged
+  RefinementOptions refinement;              // the model's landmark refiner after each fit
+  MirroredFitOptions mirrored_fit;           // each photo fitted mirrored too, and the fits averaged
+  FineTextureStepOptions fine_texture_step;  // the model's fine texture regressor's level after each fit
   FitOptions fit;
   FaceDetectorOptions detector;
   int threads = 1;

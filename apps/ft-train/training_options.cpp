@@ -65,6 +65,17 @@ void bind_regressor_options(const Bind& bind, FaceModelTrainingOptions& o) {
        "Texture regressor: scale of the gradient histograms against the intensities");
   bind.no("--no-texture-regressor", o.train_texture_regressor,
           "Do not train the texture regressor (clm+aam then takes the paper's project-out step)");
+  TextureRegressorTrainingOptions& fine = o.fine_texture_regressor;
+  bind("--fine-texture-regressor-starts", fine.starts_per_face,
+       "Fine texture regressor: clm+aam fits per training face and per mirror, from starts near the truth");
+  bind("--fine-texture-regressor-ridge", fine.ridge,
+       "Fine texture regressor: ridge strength, relative to features' energy");
+  bind("--fine-texture-regressor-iod", fine.texture.frame_inter_ocular,
+       "Fine texture regressor: its texture frame's IOD (px)");
+  bind("--fine-texture-regressor-cell", fine.features.cell_size,
+       "Fine texture regressor: histogram cell side (frame px)");
+  bind.no("--no-fine-texture-regressor", o.train_fine_texture_regressor,
+          "Do not train the fine texture regressor (the still-image fit then ends with the texture regressor's step)");
   StartRegressorOptions& start = o.start_regressor;
   bind("--start-global-stages", start.global_stages, "Start regressor: stages on the HOG of the whole face crop");
   bind("--start-crop", start.crop_size, "Start regressor: global crop size in pixels (multiple of 8)");

@@ -121,6 +121,10 @@ def tracker_options(args):
         if getattr(args, "tracking_" + name) is not None:
             setattr(fit, name, getattr(args, "tracking_" + name))
     options.tracking_fit = fit
+    if getattr(args, "no_fine_texture_step", False):
+        step = options.detection_fine_texture_step
+        step.enabled = False
+        options.detection_fine_texture_step = step
     return options
 
 
@@ -145,6 +149,8 @@ def main():
     parser.add_argument("--occlude", type=float, default=0.0,
                         help="a still wall hides the face below this fraction of the way from the chin up to the "
                              "nose's base, in every frame (0: none; 0.5 hides the chin and the lower lip)")
+    parser.add_argument("--no-fine-texture-step", action="store_true",
+                        help="end the fits after a detection without the model's fine texture step")
     parser.add_argument("--cuts", action="store_true",
                         help="one tracker for all clips, played one after another with hard cuts between them")
     args = parser.parse_args()

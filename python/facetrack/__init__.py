@@ -30,6 +30,7 @@ from ._facetrack import (  # noqa: F401  (the public API)
     FaceDetectorOptions,
     FaceModel,
     FaceView,
+    FineTextureStepOptions,
     FitMethod,
     FitOptions,
     FitStatus,

@@ -145,8 +145,16 @@ class MirroredFitOptions:
     def __init__(self, **options: Any) -> None: ...
     def validate(self) -> None: ...
 
+class FineTextureStepOptions:
+    enabled: bool
+    window: int
+    texture_weight: float
+    def __init__(self, **options: Any) -> None: ...
+    def validate(self) -> None: ...
+
 class TrackerOptions:
     detection_fit: FitOptions
+    detection_fine_texture_step: FineTextureStepOptions
     tracking_fit: FitOptions
     detector: FaceDetectorOptions
     min_confidence: float
@@ -301,6 +309,8 @@ class FaceModel:
     @property
     def has_still_image_patches(self) -> bool: ...
     @property
+    def has_fine_texture_regressor(self) -> bool: ...
+    @property
     def head_pose(self) -> HeadPoseEstimator: ...
 
 class FaceDetection:
@@ -338,7 +348,8 @@ class ImageAligner:
     def __init__(self, model: FaceModel, fit_options: Optional[FitOptions] = None,
                  detector_options: Optional[FaceDetectorOptions] = None,
                  profile_refit: Optional[ProfileRefitOptions] = None,
-                 mirrored_fit: Optional[MirroredFitOptions] = None) -> None: ...
+                 mirrored_fit: Optional[MirroredFitOptions] = None,
+                 fine_texture_step: Optional[FineTextureStepOptions] = None) -> None: ...
     def align(self, image: _Image) -> ImageAlignment:
         """The landmarks of the largest face (HxW uint8 grey or HxWx3 uint8 BGR, read in place)."""
 

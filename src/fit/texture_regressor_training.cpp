@@ -45,14 +45,17 @@ Eigen::VectorXd flatten(const Shape2D& shape) {
   return v;
 }
 
-// The CLM fits of every face and mirror from starts near the truth, and their residuals.
+// The fits of every face and mirror from starts near the truth, and their residuals: the plain
+// CLM's, or with `first_stage` clm+aam's with its learned step.
 std::vector<TrainingFit> training_fits(const std::vector<LabelledImage>& images, const ShapeModel& shape_model,
                                        const TextureModel& texture_model, const PatchExperts& patch_experts,
                                        const TextureRegressorTrainingOptions& options,
+                                       const TextureRegressor* first_stage,
                                        const std::function<void(int, int)>& progress) {
   FitOptions fit_options = options.fit;
-  fit_options.method = FitMethod::Clm;
-  const Fitter fitter(shape_model, patch_experts, fit_options);
+  fit_options.method = first_stage ? FitMethod::ClmAam : FitMethod::Clm;
+  if (first_stage) fit_options.texture_descent = TextureDescent::Learned;
+  const Fitter fitter(shape_model, patch_experts, nullptr, first_stage, fit_options);
   const detail::TextureTerm term(texture_model, 0);
   const ReferenceFrame& frame = patch_experts.scale(patch_experts.num_scales() - 1).frame;
   const Shape2D mean_shape = shape_model.mean_shape();
@@ -142,15 +145,24 @@ TextureRegressor solve(TextureModel texture, const std::vector<TrainingFit>& sam
   Eigen::MatrixXd xty = Eigen::MatrixXd::Zero(features, outputs);
   double energy = 0.0;
   const double count = static_cast<double>(samples.size());
-  for (const TrainingFit& f : samples) {
-    const Eigen::VectorXd x = feature(f);
+  // In blocks of samples, so that the products run as matrix-matrix kernels: a fine frame has
+  // ten thousand features, and one rank-1 update per fit would take minutes.
+  constexpr std::size_t kBlock = 1024;
+  for (std::size_t first = 0; first < samples.size(); first += kBlock) {
+    const std::size_t rows = std::min(kBlock, samples.size() - first);
+    Eigen::MatrixXd x(features, static_cast<Eigen::Index>(rows));
+    Eigen::MatrixXd y(outputs, static_cast<Eigen::Index>(rows));
+    for (std::size_t r = 0; r < rows; ++r) {
+      x.col(static_cast<Eigen::Index>(r)) = feature(samples[first + r]);
+      y.col(static_cast<Eigen::Index>(r)) = samples[first + r].target;
+    }
     xtx.selfadjointView<Eigen::Lower>().rankUpdate(x);
-    xty.noalias() += x * f.target.transpose();
+    xty.noalias() += x * y.transpose();
     energy += x.squaredNorm();
   }
   xtx = xtx.selfadjointView<Eigen::Lower>();
   xtx.diagonal().head(features - 1).array() += options.ridge * energy / count;
-  const Eigen::MatrixXd weights = xtx.ldlt().solve(xty);
+  const Eigen::MatrixXd weights = xtx.llt().solve(xty);
   if (!weights.allFinite()) throw Error("texture regressor training: the regression is degenerate");
   // What the prediction leaves, per output: the landmarks it knows little about pull less.
   Eigen::VectorXd left = Eigen::VectorXd::Zero(outputs);
@@ -184,7 +196,8 @@ TextureRegressor train_texture_regressor(const std::vector<LabelledImage>& image
                                          const PatchExperts& patch_experts,
                                          const TextureRegressorTrainingOptions& options,
                                          TextureRegressorSummary* summary,
-                                         const std::function<void(int, int)>& progress) {
+                                         const std::function<void(int, int)>& progress,
+                                         const TextureRegressor* first_stage) {
   options.validate();
   if (shape_model.empty() || patch_experts.empty())
     throw Error("texture regressor training: needs the shape model and the patch experts");
@@ -197,7 +210,7 @@ TextureRegressor train_texture_regressor(const std::vector<LabelledImage>& image
   TextureModel texture(trained.warp(), trained.mask_pixels(), trained.mean(), Eigen::MatrixXf(trained.num_pixels(), 0),
                        Eigen::VectorXf(), 0.0, trained.training_images());
   const std::vector<TrainingFit> samples =
-      training_fits(images, shape_model, texture, patch_experts, options, progress);
+      training_fits(images, shape_model, texture, patch_experts, options, first_stage, progress);
   std::set<int> faces;
   for (const auto& f : samples) faces.insert(f.face);
   if (faces.size() < static_cast<std::size_t>(kTextureRegressorMinFaces))

@@ -92,8 +92,8 @@ Shape2D TextureRegressor::predict(const Eigen::VectorXd& residual) const {
   return correction;
 }
 
-void TextureRegressor::write(ModelFile& file) const {
-  texture_.write(file, kTextureFrameTag);
+void TextureRegressor::write(ModelFile& file, const TextureRegressorTags& tags) const {
+  texture_.write(file, tags.texture_frame);
   ByteWriter out;
   out.i32(training_fits_);
   out.i32(features_.gradient_histograms ? 1 : 0);
@@ -102,17 +102,17 @@ void TextureRegressor::write(ModelFile& file) const {
   out.f64(features_.histogram_weight);
   out.matrix_f32(weights_);
   out.matrix_f32(residual_variance_);
-  file.add(kSectionTag, kSectionVersion, out);
+  file.add(tags.regression, kSectionVersion, out);
 }
 
-TextureRegressor TextureRegressor::read(const ModelFile& file) {
-  TextureModel texture = TextureModel::read(file, kTextureFrameTag);
-  ByteReader in = file.reader(kSectionTag, kSectionVersion);
+TextureRegressor TextureRegressor::read(const ModelFile& file, const TextureRegressorTags& tags) {
+  TextureModel texture = TextureModel::read(file, tags.texture_frame);
+  ByteReader in = file.reader(tags.regression, kSectionVersion);
   const int training_fits = in.i32();
   if (training_fits < 0) in.fail("corrupt (negative training count)");
   TextureFeatureOptions features;
   features.gradient_histograms = false;  // version 1: the intensities only
-  if (file.section(kSectionTag).version >= 2) {
+  if (file.section(tags.regression).version >= 2) {
     const int histograms = in.i32();
     if (histograms != 0 && histograms != 1) in.fail("corrupt (bad feature choice)");
     features.gradient_histograms = histograms == 1;
@@ -134,7 +134,8 @@ TextureRegressor TextureRegressor::read(const ModelFile& file) {
   if (variance.cols() != 1 || variance.rows() != weights.cols() || !(variance.minCoeff() > 0.0f))
     in.fail("corrupt (bad residual variances)");
   if (weights.rows() != num_features(texture, features) + 1 || weights.cols() != 2 * texture.warp().reference().rows())
-    in.fail("corrupt (the weights do not match the features of the texture frame TXRF)");
+    in.fail("corrupt (the weights do not match the features of its texture frame " + tag_string(tags.texture_frame) +
+            ")");
   return TextureRegressor(std::move(texture), features, std::move(weights), variance.col(0), training_fits);
 }
 

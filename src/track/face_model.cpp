@@ -58,6 +58,11 @@ FaceModel FaceModel::read(const ModelFile& file) {
     if (model.texture_regressor.num_points() != model.shape.num_points())
       throw Error(path + ": corrupt model (texture regressor and shape model disagree on the landmarks)");
   }
+  if (file.has(kFineTextureRegressorTags.regression)) {
+    model.fine_texture_regressor = TextureRegressor::read(file, kFineTextureRegressorTags);
+    if (model.fine_texture_regressor.num_points() != model.shape.num_points())
+      throw Error(path + ": corrupt model (fine texture regressor and shape model disagree on the landmarks)");
+  }
   if (file.has(make_tag("LREF"))) {
     model.refiner = LandmarkRefiner::read(file);
     if (model.refiner.num_points() != model.shape.num_points())
@@ -86,6 +91,7 @@ void FaceModel::save(const fs::path& path) const {
   shape.write(file);
   if (!texture.empty()) texture.write(file);
   if (!texture_regressor.empty()) texture_regressor.write(file);
+  if (!fine_texture_regressor.empty()) fine_texture_regressor.write(file, kFineTextureRegressorTags);
   patches.write(file);
   if (!still_patches.empty()) still_patches.write(file, kStillPatchesTag);
   if (!profiles.empty()) {

@@ -70,15 +70,18 @@ std::string texture_line(const TextureModel& texture) {
       100.0 * texture.variance_fraction(), texture.training_images());
 }
 
-std::string texture_regressor_line(const TextureRegressor& regressor, const FaceModelTrainingSummary* training) {
-  if (regressor.empty()) return line("texture regressor: none");
+// `what`: "texture regressor" or "fine texture regressor"; `trained` the training's summary of it
+// (null when the model was not trained here).
+std::string texture_regressor_line(const TextureRegressor& regressor, const char* what,
+                                   const TextureRegressorSummary* trained) {
+  if (regressor.empty()) return line("%s: none", what);
   const std::string features = to_string(regressor.feature_options());
-  if (training && training->texture_regressor.training_fits > 0)
-    return line("texture regressor: %d training fits, on %s; their NME %.2f%% -> %.2f%% with the correction",
-                training->texture_regressor.training_fits, features.c_str(),
-                100.0 * training->texture_regressor.fitted_nme, 100.0 * training->texture_regressor.corrected_nme);
   const TextureModel& frame = regressor.texture();
-  return line("texture regressor: %d x %d frame, %d pixels, %d features (%s), %d landmarks, %d training fits",
+  if (trained && trained->training_fits > 0)
+    return line("%s: %d training fits, on %s in a %d x %d frame; their NME %.2f%% -> %.2f%% with the correction", what,
+                trained->training_fits, features.c_str(), frame.warp().frame_size().width,
+                frame.warp().frame_size().height, 100.0 * trained->fitted_nme, 100.0 * trained->corrected_nme);
+  return line("%s: %d x %d frame, %d pixels, %d features (%s), %d landmarks, %d training fits", what,
               frame.warp().frame_size().width, frame.warp().frame_size().height, regressor.num_pixels(),
               regressor.num_features(), features.c_str(), regressor.num_points(), regressor.training_fits());
 }
@@ -162,7 +165,10 @@ std::string face_model_report(const FaceModel& model, const FaceModelTrainingSum
   std::string text = training ? dataset_lines(*training) : std::string();
   text += shape_line(model.shape, training);
   text += texture_line(model.texture);
-  text += texture_regressor_line(model.texture_regressor, training);
+  text += texture_regressor_line(model.texture_regressor, "texture regressor",
+                                 training ? &training->texture_regressor : nullptr);
+  text += texture_regressor_line(model.fine_texture_regressor, "fine texture regressor",
+                                 training ? &training->fine_texture_regressor : nullptr);
   text += patch_line(model.patches, "patch experts");
   text += patch_line(model.still_patches, "still-image patch experts");
   text += profile_line(model.profiles, training);

@@ -20,8 +20,8 @@ std::function<void(int, int)> stage_progress(const TrainingProgress& progress, c
 // The options with every stage's mirroring set from the training's.
 FaceModelTrainingOptions with_mirroring(FaceModelTrainingOptions options) {
   options.shape.mirroring = options.texture.mirroring = options.patches.mirroring =
-      options.texture_regressor.mirroring = options.start_regressor.mirroring =
-          options.landmark_refiner.mirroring = options.mirroring;
+      options.texture_regressor.mirroring = options.fine_texture_regressor.mirroring =
+          options.start_regressor.mirroring = options.landmark_refiner.mirroring = options.mirroring;
   return options;
 }
 
@@ -38,8 +38,9 @@ FaceModelTrainingOptions with_label_offset(FaceModelTrainingOptions options, con
     if (summary.label_offset.measured()) {
       options.mirroring.label_x_offset = summary.label_offset.x_offset;
       if (!summary.label_offset.inside_range)
-        summary.warnings.push_back("the labels' x offset is at the end of the range searched; the labels may lie "
-                                   "further off their content");
+        summary.warnings.push_back(
+            "the labels' x offset is at the end of the range searched; the labels may lie "
+            "further off their content");
     } else {
       summary.warnings.push_back("too few faces of 68 points to measure the labels' x offset; taken as " +
                                  std::to_string(options.mirroring.label_x_offset) + " px");
@@ -113,6 +114,17 @@ void train_regressor(const Dataset& dataset, const FaceModelTrainingOptions& opt
       stage_progress(progress, "texture regressor: CLM fits of the training faces"));
 }
 
+// Stage 5b: the fine texture regressor, from the fits that end in the texture regressor's step.
+void train_fine_regressor(const Dataset& dataset, const FaceModelTrainingOptions& options,
+                          const TrainingProgress& progress, FaceModel& model, FaceModelTrainingSummary& summary) {
+  model.fine_texture_regressor = {};
+  if (!options.train_fine_texture_regressor || model.texture_regressor.empty()) return;
+  model.fine_texture_regressor = train_texture_regressor(
+      dataset.items, model.shape, model.still_image_patches(), options.fine_texture_regressor,
+      &summary.fine_texture_regressor,
+      stage_progress(progress, "fine texture regressor: clm+aam fits of the training faces"), &model.texture_regressor);
+}
+
 bool same_matrix(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
   return a.rows() == b.rows() && a.cols() == b.cols() && a == b;
 }
@@ -175,6 +187,7 @@ std::vector<RefinerTrainingFace> cross_fitted_faces(const Dataset& dataset, cons
     FaceModelTrainingSummary ignored;
     train_frontal_models(rest, options, fold_progress, parts);
     train_regressor(rest, options, fold_progress, parts, ignored);
+    train_fine_regressor(rest, options, fold_progress, parts, ignored);
     for (RefinerTrainingFace& face : refiner_training_fits(held_out.items, parts, options.landmark_refiner,
                                                            stage_progress(fold_progress, "fits of the held-out faces")))
       faces.push_back(std::move(face));
@@ -215,6 +228,7 @@ void FaceModelTrainingOptions::validate() const {
     throw Error("face model training: still_patch_hidden_units must be in [0, " + std::to_string(kMaxNeurons) + "]");
   profile_views.validate();
   texture_regressor.validate();
+  fine_texture_regressor.validate();
   detector.validate();
   start_regressor.validate();
   landmark_refiner.validate();
@@ -273,6 +287,7 @@ FaceModelTraining FaceModelTrainer::train(const Dataset& dataset, const Training
                                "no head pose of its own (a tracker then needs a 3D landmark file)");
   }
   train_regressor(dataset, options, progress, model, summary);
+  train_fine_regressor(dataset, options, progress, model, summary);
   // A start regressor of another shape model cannot be copied, and training one needs the
   // detector's boxes of the training faces, which the source does not keep: run the detector.
   if (initialiser_source_ && start_regressor_copyable(*initialiser_source_, options, model)) {

@@ -33,10 +33,12 @@ FaceDetection mirrored_detection(const FaceDetection& detection, int image_width
 
 ImageAligner::ImageAligner(const FaceModel& model, FitOptions fit_options, FaceDetectorOptions detector_options,
                            ProfileRefitOptions profile_refit, RefinementOptions refinement,
-                           MirroredFitOptions mirrored_fit)
+                           MirroredFitOptions mirrored_fit, FineTextureStepOptions fine_texture_step)
     : model_(model),
       fitter_(model.shape, model.still_image_patches(), model.texture_or_null(), model.texture_regressor_or_null(),
               fit_options),
+      fine_texture_step_(model.shape, model.still_image_patches(), model.fine_texture_regressor_or_null(), fit_options,
+                         fine_texture_step),
       detector_(std::move(detector_options)),
       profile_refit_(std::move(profile_refit)),
       mirrored_fit_(mirrored_fit) {
@@ -58,21 +60,23 @@ ImageAligner::ImageAligner(const FaceModel& model, FitOptions fit_options, FaceD
 ImageAlignment ImageAligner::align(const cv::Mat& gray) {
   int boxes_fitted = 0;
   double fit_seconds = 0.0;
-  const auto fit_box = [&](const FaceDetection& detection) {
+  const auto timed = [&fit_seconds](const auto& step) {
     const auto start = std::chrono::steady_clock::now();
-    ImageAlignment alignment = align_in_box(gray, detection);
+    step();
     fit_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  };
+  const auto fit_box = [&](const FaceDetection& detection) {
+    ImageAlignment alignment;
+    timed([&] { alignment = fit_in_box(gray, detection); });
     ++boxes_fitted;
     return alignment;
   };
+  // The box is chosen by its fit's own confidence; the fit is finished only then.
   std::optional<ImageAlignment> alignment =
       fit_detected_face(detector_, gray, fit_box, [](const ImageAlignment& a) { return a.fit.confidence; });
   ImageAlignment result = alignment ? std::move(*alignment) : ImageAlignment{};
-  if (result.found && mirrored_fit_.enabled) {
-    const auto start = std::chrono::steady_clock::now();
-    add_mirrored_fit(gray, result);
-    fit_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  }
+  if (result.found) timed([&] { finish_fit(gray, result); });
+  if (result.found && mirrored_fit_.enabled) timed([&] { add_mirrored_fit(gray, result); });
   result.boxes_fitted = boxes_fitted;
   result.fit_seconds = fit_seconds;
   return result;
@@ -91,6 +95,12 @@ void ImageAligner::add_mirrored_fit(const cv::Mat& gray, ImageAlignment& alignme
 }
 
 ImageAlignment ImageAligner::align_in_box(const cv::Mat& gray, const FaceDetection& detection) const {
+  ImageAlignment result = fit_in_box(gray, detection);
+  finish_fit(gray, result);
+  return result;
+}
+
+ImageAlignment ImageAligner::fit_in_box(const cv::Mat& gray, const FaceDetection& detection) const {
   ImageAlignment result;
   result.found = true;
   result.detection = detection;
@@ -102,11 +112,17 @@ ImageAlignment ImageAligner::align_in_box(const cv::Mat& gray, const FaceDetecti
     if (result.view == FaceView::NegativeYaw) result.fit = negative_yaw_fitter_->fit(gray, result.fit.params);
   }
   result.fitted_shape = result.fit.shape;
-  if (refiner_ && result.fit.status != FitStatus::BadStart && result.fit.status != FitStatus::Diverged) {
-    result.fit.shape = refiner_->refine(gray, result.fit.shape);
-    result.refined = true;
-  }
   return result;
+}
+
+void ImageAligner::finish_fit(const cv::Mat& gray, ImageAlignment& alignment) const {
+  alignment.fit = fine_texture_step_.apply(gray, alignment.fit);
+  alignment.fitted_shape = alignment.fit.shape;
+  const FitStatus status = alignment.fit.status;
+  if (refiner_ && status != FitStatus::BadStart && status != FitStatus::Diverged) {
+    alignment.fit.shape = refiner_->refine(gray, alignment.fit.shape);
+    alignment.refined = true;
+  }
 }
 
 }  // namespace facetrack

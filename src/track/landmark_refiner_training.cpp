@@ -14,6 +14,7 @@
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/evaluation.hpp"
 #include "facetrack/core/landmarks.hpp"
+#include "facetrack/fit/fine_texture_step.hpp"
 #include "facetrack/track/face_model.hpp"
 
 namespace facetrack {
@@ -455,6 +456,9 @@ std::vector<RefinerTrainingFace> refiner_training_fits(const std::vector<Labelle
   options.validate();
   const Fitter fitter(model.shape, model.still_image_patches(), model.texture_or_null(),
                       model.texture_regressor_or_null(), options.fit);
+  // The fits end as ImageAligner's do: with the fine texture step when the model has one.
+  const FineTextureStep fine_step(model.shape, model.still_image_patches(), model.fine_texture_regressor_or_null(),
+                                  options.fit);
   const int copies = options.mirroring.enabled ? 2 : 1;
   const int total = static_cast<int>(images.size());
   std::vector<RefinerTrainingFace> faces(images.size() * copies);
@@ -468,9 +472,11 @@ std::vector<RefinerTrainingFace> refiner_training_fits(const std::vector<Labelle
       RefinerTrainingFace& face = faces[static_cast<std::size_t>(k) * copies + copy];
       face.image = item.image;
       face.truth = item.shape;
-      if (copy == 1) std::tie(face.image, face.truth) = mirror(item.image, item.shape, options.mirroring.label_x_offset);
+      if (copy == 1)
+        std::tie(face.image, face.truth) = mirror(item.image, item.shape, options.mirroring.label_x_offset);
       for (int s = 0; s < options.fits_per_face; ++s) {
-        const FitResult fit = fitter.fit(face.image, perturbed_start(model.shape, face.truth, options, rng));
+        const FitResult fit =
+            fine_step.apply(face.image, fitter.fit(face.image, perturbed_start(model.shape, face.truth, options, rng)));
         if (fit.status != FitStatus::BadStart && fit.status != FitStatus::Diverged) face.fits.push_back(fit.shape);
       }
     }

@@ -9,6 +9,7 @@ namespace facetrack {
 
 void TrackerOptions::validate() const {
   detection_fit.validate();
+  detection_fine_texture_step.validate();
   tracking_fit.validate();
   detector.validate();
   if (!(min_confidence >= 0.0 && min_confidence < 1.0)) throw Error("tracker: min_confidence must be in [0, 1)");
@@ -64,6 +65,9 @@ Tracker::Tracker(const FaceModel& model, TrackerOptions options, HeadPoseEstimat
   const TextureRegressor* regressor = model_->texture_regressor_or_null();
   detection_fitter_ = std::make_unique<Fitter>(model_->shape, model_->still_image_patches(), texture, regressor,
                                                options_.detection_fit);
+  detection_fine_step_ =
+      FineTextureStep(model_->shape, model_->still_image_patches(), model_->fine_texture_regressor_or_null(),
+                      options_.detection_fit, options_.detection_fine_texture_step);
   detector_ = std::make_unique<FaceDetector>(options_.detector);
   if (options_.refinement.enabled && !model_->refiner.empty()) refiner_ = &model_->refiner;
   tracking_fitter_ =
@@ -256,7 +260,7 @@ TrackedFrame Tracker::redetect(const cv::Mat& gray, const std::string& why_lost)
     if (fit && fit->confidence >= options_.min_confidence) {
       ++statistics_.redetections;
       ++statistics_.local_redetections;
-      return accept(gray, *fit, TrackStatus::Redetected, FaceView::Frontal);
+      return accept(gray, detection_fine_step_.apply(gray, *fit), TrackStatus::Redetected, FaceView::Frontal);
     }
   }
   const int after_first = lost_searches_++ - options_.complete_searches_after_loss;
@@ -264,10 +268,7 @@ TrackedFrame Tracker::redetect(const cv::Mat& gray, const std::string& why_lost)
   const FaceSearch search = complete ? FaceSearch::Complete : FaceSearch::FrontalOnly;
   statistics_.complete_searches += complete;
   const auto fit = fit_detected_face(
-      *detector_, gray,
-      [&](const FaceDetection& detection) {
-        return detection_fitter_->fit(gray, initial_estimate(*model_, gray, detection));
-      },
+      *detector_, gray, [&](const FaceDetection& detection) { return detection_fit(gray, detection); },
       [](const FitResult& f) { return f.confidence; }, search);
   if (!fit) return lose(why_lost.empty() ? "no face detected" : why_lost + ", no face detected");
   if (fit->confidence < options_.min_confidence) {
@@ -276,7 +277,7 @@ TrackedFrame Tracker::redetect(const cv::Mat& gray, const std::string& why_lost)
     return lose(text);
   }
   if (statistics_.tracked > 0) ++statistics_.redetections;
-  return accept(gray, *fit, TrackStatus::Redetected, FaceView::Frontal);
+  return accept(gray, detection_fine_step_.apply(gray, *fit), TrackStatus::Redetected, FaceView::Frontal);
 }
 
 // The detection fit from the first of the boxes near a lost face (the largest; they are all
@@ -284,7 +285,11 @@ TrackedFrame Tracker::redetect(const cv::Mat& gray, const std::string& why_lost)
 std::optional<FitResult> Tracker::fit_near_detection(const cv::Mat& gray,
                                                      const std::vector<FaceDetection>& detections) const {
   if (detections.empty()) return std::nullopt;
-  return detection_fitter_->fit(gray, initial_estimate(*model_, gray, detections.front()));
+  return detection_fit(gray, detections.front());
+}
+
+FitResult Tracker::detection_fit(const cv::Mat& gray, const FaceDetection& detection) const {
+  return detection_fitter_->fit(gray, initial_estimate(*model_, gray, detection));
 }
 
 }  // namespace facetrack

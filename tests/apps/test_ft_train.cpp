@@ -50,6 +50,7 @@ TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]")
   CHECK(regressor.num_pixels() > TextureModel::read(file).num_pixels());
   CHECK(regressor.training_fits() > 40 * 2 * 5);
   CHECK_THAT(train.output, Catch::Contains("texture regressor: "));
+  CHECK_THAT(train.output, Catch::Contains("\nfine texture regressor: ") && Catch::Contains("training fits, on "));
   CHECK_THAT(train.output, Catch::Contains("intensities + gradient histograms (4 px cells, 9 bins, weight 3)"));
   CHECK(regressor.feature_options().gradient_histograms);
   CHECK(regressor.num_features() > regressor.num_pixels());
@@ -71,26 +72,31 @@ TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]")
   const FaceModel base = FaceModel::load(out / "m.ftm"), retrained = FaceModel::load(out / "m2.ftm");
   CHECK(retrained.shape.mean() == base.shape.mean());
   CHECK(retrained.patches.num_scales() == base.patches.num_scales());
+  CHECK_FALSE(retrained.fine_texture_regressor.empty());  // retrained with the texture regressor it follows
 
   // The initialiser asked from it for a model with another shape model: its start regressor
   // (which predicts that shape model's parameters) cannot be, so the detector is run and a start
   // regressor trained afresh.
   REQUIRE_FALSE(base.start_regressor.empty());
-  const Run other = run("ft-train --data " + data.path().string() + " --initialiser-from " + (out / "m.ftm").string() +
-                        " --shape-variance 0.9 --no-profile-views --out " + (out / "m3.ftm").string());
+  const Run other =
+      run("ft-train --data " + data.path().string() + " --initialiser-from " + (out / "m.ftm").string() +
+          " --shape-variance 0.9 --no-profile-views --no-fine-texture-regressor --out " + (out / "m3.ftm").string());
   INFO(other.output);
   REQUIRE(other.exit_code == 0);
   CHECK_THAT(other.output, Catch::Contains("belongs to another shape model, so the detector was run"));
   const FaceModel m3 = FaceModel::load(out / "m3.ftm");
   CHECK_FALSE(m3.start_regressor.empty());
   CHECK(m3.start_regressor.shape_modes() <= m3.shape.num_modes());
+  CHECK(m3.fine_texture_regressor.empty());
+  CHECK_FALSE(m3.texture_regressor.empty());
 
   // The regressor on the intensities alone, with its option.
-  const Run intensities = run("ft-train --data " + data.path().string() + " --base-model " + (out / "m.ftm").string() +
-                              " --no-texture-regressor-histograms --out " + (out / "m5.ftm").string());
+  const Run intensities =
+      run("ft-train --data " + data.path().string() + " --base-model " + (out / "m.ftm").string() +
+          " --no-texture-regressor-histograms --no-fine-texture-regressor --out " + (out / "m5.ftm").string());
   INFO(intensities.output);
   REQUIRE(intensities.exit_code == 0);
-  CHECK_THAT(intensities.output, Catch::Contains("on intensities;"));
+  CHECK_THAT(intensities.output, Catch::Contains("training fits, on intensities in a "));
   const TextureRegressor plain_features = FaceModel::load(out / "m5.ftm").texture_regressor;
   CHECK_FALSE(plain_features.feature_options().gradient_histograms);
   CHECK(plain_features.num_features() == plain_features.num_pixels());
@@ -101,7 +107,9 @@ TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]")
   INFO(plain.output);
   REQUIRE(plain.exit_code == 0);
   CHECK_THAT(plain.output, Catch::Contains("texture regressor: none"));
+  CHECK_THAT(plain.output, Catch::Contains("fine texture regressor: none"));  // it follows the first
   CHECK(FaceModel::load(out / "m4.ftm").texture_regressor.empty());
+  CHECK(FaceModel::load(out / "m4.ftm").fine_texture_regressor.empty());
 }
 
 TEST_CASE("ft-train refuses a bad --base-model before it loads any image") {

@@ -6,6 +6,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "facetrack/core/error.hpp"
+#include "facetrack/fit/fine_texture_step.hpp"
 #include "facetrack/fit/fitter.hpp"
 #include "facetrack/fit/texture_regressor_training.hpp"
 #include "facetrack/models/shape_model_training.hpp"
@@ -463,4 +464,66 @@ TEST_CASE("a texture regressor trained on the CLM's fits of synthetic faces brin
   CHECK_THROWS_AS(train_texture_regressor(few, s.model, s.experts, options), Error);
   options.ridge = 0.0;
   CHECK_THROWS_AS(options.validate(), Error);
+}
+
+TEST_CASE("a fine texture regressor trained on the learned step's fits, and its step, bring fits closer still") {
+  const auto& s = setup();
+  const auto training = synthetic_blob_faces(s.model, 40, 32);
+  TextureRegressorTrainingOptions options;
+  options.starts_per_face = 4;
+  options.fit.windows = {15, 9};
+  options.texture = {};  // the setup's texture frame
+  const TextureRegressor first = train_texture_regressor(training, s.model, s.experts, options);
+  // The second learns from the fits that end in the first one's step, in a finer frame.
+  TextureRegressorTrainingOptions fine_options = options;
+  fine_options.texture.region = TextureRegion::Face;
+  fine_options.texture.frame_inter_ocular = 30.0;
+  TextureRegressorSummary summary;
+  const TextureRegressor fine =
+      train_texture_regressor(training, s.model, s.experts, fine_options, &summary, {}, &first);
+  CHECK(summary.training_fits == 40 * 2 * 4);
+  CHECK(fine.num_pixels() > first.num_pixels());
+  INFO("training fits: " << 100 * summary.fitted_nme << "% -> " << 100 * summary.corrected_nme << "%");
+  CHECK(summary.corrected_nme < summary.fitted_nme);
+
+  FitOptions learned;
+  learned.windows = options.fit.windows;
+  learned.texture_descent = TextureDescent::Learned;
+  const Fitter fitter(s.model, s.experts, nullptr, &first, learned);
+  const FineTextureStep step(s.model, s.experts, &fine, learned);
+  REQUIRE(step.active());
+  const auto held_out = synthetic_blob_faces(s.model, 12, 34);
+  double before = 0.0, after = 0.0;
+  for (const auto& face : held_out) {
+    const FitResult fit = fitter.fit(face.image, perturbed(s.model, face.shape, 3.0, 1.04, 0.04));
+    const FitResult moved = step.apply(face.image, fit);
+    before += mean_point_error(fit.shape, face.shape);
+    after += mean_point_error(moved.shape, face.shape);
+  }
+  INFO("held-out mean point error: " << before / 12 << " px -> " << after / 12 << " px with the fine step");
+  CHECK(after < before);
+
+  // Inactive without a regressor, when disabled, and after a fit that asks for no learned step.
+  CHECK_FALSE(FineTextureStep(s.model, s.experts, nullptr, learned).active());
+  FineTextureStepOptions off;
+  off.enabled = false;
+  CHECK_FALSE(FineTextureStep(s.model, s.experts, &fine, learned, off).active());
+  FitOptions clm = learned;
+  clm.method = FitMethod::Clm;
+  CHECK_FALSE(FineTextureStep(s.model, s.experts, &fine, clm).active());
+  FitOptions project_out = learned;
+  project_out.texture_descent = TextureDescent::ProjectOut;
+  CHECK_FALSE(FineTextureStep(s.model, s.experts, &fine, project_out).active());
+  // A failed fit is returned as it is.
+  FitResult failed;
+  failed.status = FitStatus::BadStart;
+  failed.shape = held_out[0].shape;
+  CHECK(step.apply(held_out[0].image, failed).shape == failed.shape);
+  // Its options.
+  FineTextureStepOptions bad;
+  bad.window = 4;
+  CHECK_THROWS_WITH(bad.validate(), Catch::Contains("window must be odd"));
+  bad = {};
+  bad.texture_weight = 0.0;
+  CHECK_THROWS_WITH(FineTextureStep(s.model, s.experts, &fine, learned, bad), Catch::Contains("texture weight"));
 }

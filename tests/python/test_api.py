@@ -90,6 +90,16 @@ class Options(unittest.TestCase):
         fit.iterations = 1000
         with self.assertRaisesRegex(facetrack.Error, "at most 100 iterations"):
             facetrack.ImageAligner(model, fit_options=fit)
+        step = facetrack.FineTextureStepOptions()
+        step.window = 4
+        with self.assertRaisesRegex(facetrack.Error, "window must be odd"):
+            step.validate()
+        with self.assertRaisesRegex(facetrack.Error, "window must be odd"):
+            facetrack.ImageAligner(model, fine_texture_step=step)
+        options = facetrack.TrackerOptions()
+        options.detection_fine_texture_step.texture_weight = 2.0
+        with self.assertRaisesRegex(facetrack.Error, "texture weight"):
+            facetrack.Tracker(model, options)
 
     def test_nested_options_are_changed_in_place_and_copies_are_values(self):
         options = facetrack.TrackerOptions()
@@ -115,6 +125,7 @@ class Images(unittest.TestCase):
         self.assertEqual(self.model.num_landmarks, 68)
         self.assertTrue(self.model.has_profile_views)
         self.assertTrue(self.model.has_still_image_patches)
+        self.assertTrue(self.model.has_fine_texture_regressor)
         self.assertFalse(self.model.head_pose.empty)
         self.assertTrue(pathlib.Path(facetrack.FaceModel.default_path()).is_file())
 

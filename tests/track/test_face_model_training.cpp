@@ -54,6 +54,9 @@ FaceModelTrainingOptions quick_options() {
   options.texture_regressor.starts_per_face = 1;
   options.texture_regressor.fit.windows = {15, 9};
   options.texture_regressor.texture.frame_inter_ocular = 12.0;
+  options.fine_texture_regressor.starts_per_face = 1;
+  options.fine_texture_regressor.fit.windows = {15, 9};
+  options.fine_texture_regressor.texture.frame_inter_ocular = 20.0;
   return options;
 }
 
@@ -149,6 +152,10 @@ TEST_CASE("face model training: every stage, in order, from blob faces and the f
   // The texture regressor from the CLM's fits with these patch experts.
   CHECK(summary.texture_regressor.training_fits == 30);
   CHECK_FALSE(model.texture_regressor.empty());
+  // The fine texture regressor from the fits that end in that regressor's step, in its own frame.
+  CHECK(summary.fine_texture_regressor.training_fits == 30);
+  REQUIRE_FALSE(model.fine_texture_regressor.empty());
+  CHECK(model.fine_texture_regressor.num_pixels() > model.texture_regressor.num_pixels());
   // The initialiser and the start regressor of the source (same shape model).
   const FaceModel source = FaceModel::load(t.options.initialiser_from);
   CHECK(model.initialiser.frontal().scale_per_width == source.initialiser.frontal().scale_per_width);
@@ -167,6 +174,42 @@ TEST_CASE("face model training: every stage, in order, from blob faces and the f
   REQUIRE(back.still_patches.hidden_units() == 8);
   CHECK(cv::norm(back.still_patches.scale(1).experts[30].neurons[7].weights[5],
                  model.still_patches.scale(1).experts[30].neurons[7].weights[5], cv::NORM_INF) == 0.0);
+}
+
+TEST_CASE("face model: sections TXF2 and TXR2, the fine texture regressor, round-trip; bad ones are refused") {
+  const FaceModel& model = trained().training.model;
+  REQUIRE_FALSE(model.fine_texture_regressor.empty());
+  TempDir dir;
+  model.save(dir / "m.ftm");
+  const FaceModel back = FaceModel::load(dir / "m.ftm");
+  CHECK(back.fine_texture_regressor.weights() == model.fine_texture_regressor.weights());
+  CHECK(back.fine_texture_regressor.residual_variance() == model.fine_texture_regressor.residual_variance());
+  CHECK(back.fine_texture_regressor.texture().mean() == model.fine_texture_regressor.texture().mean());
+  CHECK(back.texture_regressor.weights() == model.texture_regressor.weights());
+  // The same layout as TXRG and TXRF (docs/model-format.md), under the model's own tags.
+  ModelFile file = ModelFile::load(dir / "m.ftm");
+  CHECK(file.section(make_tag("TXR2")).version == TextureRegressor::kSectionVersion);
+  CHECK(file.has(make_tag("TXF2")));
+  const auto with_section = [&](const SectionTag& tag, std::uint32_t version, const ByteWriter& payload,
+                                const char* name) {
+    ModelFile changed = file;
+    changed.add(tag, version, payload);
+    changed.save(dir / name);
+    return dir / name;
+  };
+  ByteWriter truncated;
+  truncated.i32(3);
+  CHECK_THROWS_WITH(FaceModel::load(with_section(make_tag("TXR2"), 2, truncated, "short.ftm")),
+                    Catch::Contains("short.ftm, section TXR2"));
+  CHECK_THROWS_WITH(FaceModel::load(with_section(make_tag("TXR2"), 3, truncated, "newer.ftm")),
+                    Catch::Contains("section TXR2: version 3 was written by a newer facetrack"));
+  // The first regressor's frame under the second's tag: the weights do not fit it.
+  ModelFile mixed = file;
+  model.texture_regressor.texture().write(mixed, make_tag("TXF2"));  // replaces the fine frame
+  mixed.save(dir / "mixed.ftm");
+  CHECK_THROWS_WITH(FaceModel::load(dir / "mixed.ftm"),
+                    Catch::Contains("section TXR2: corrupt (the weights do not match the features of its texture "
+                                    "frame TXF2)"));
 }
 
 TEST_CASE("face model: section LABL, the labels' x offset, round-trips; older files read 0; bad ones are refused") {
@@ -211,9 +254,12 @@ TEST_CASE("face model training: the report says what each part is and what train
   const Trained& t = trained();
   const std::string report = t.training.report();
   INFO(report);
-  CHECK_THAT(report, Catch::StartsWith("training images: 30 used, 0 skipped\nmirrored copies: none; the labels 0.00 px right "
-                                              "of their content (as given)\nshape model: 68 points, "));
+  CHECK_THAT(report,
+             Catch::StartsWith("training images: 30 used, 0 skipped\nmirrored copies: none; the labels 0.00 px right "
+                               "of their content (as given)\nshape model: 68 points, "));
   CHECK_THAT(report, Catch::Contains("texture regressor: 30 training fits, on intensities + gradient histograms"));
+  CHECK_THAT(report,
+             Catch::Contains("\nfine texture regressor: 30 training fits, on intensities + gradient histograms"));
   CHECK_THAT(report,
              Catch::Contains("\npatch experts: 68 landmarks x 2 scales (IOD 25 40 px), 11 x 11 patches, 2 feature "
                              "channels, linear\nstill-image patch experts: 68 landmarks x 2 scales (IOD 25 40 px), "
@@ -297,6 +343,21 @@ TEST_CASE("face model training: what is left out, and why") {
     CHECK_THAT(neural.report(), Catch::Contains("3 hidden units each\n"));
     options.still_patch_hidden_units = -1;
     CHECK_THROWS_WITH(train_face_model(t.dataset, options), Catch::Contains("still_patch_hidden_units must be in"));
+  }
+  SECTION("no fine texture regressor when asked for none, or without the texture regressor it follows") {
+    FaceModelTrainingOptions options = t.options;
+    options.train_profile_views = false;
+    options.train_fine_texture_regressor = false;
+    const FaceModelTraining plain = train_face_model(t.dataset, options);
+    CHECK_FALSE(plain.model.texture_regressor.empty());
+    CHECK(plain.model.fine_texture_regressor.empty());
+    CHECK(plain.summary.fine_texture_regressor.training_fits == 0);
+    CHECK_THAT(plain.report(), Catch::Contains("\nfine texture regressor: none\n"));
+    options.train_fine_texture_regressor = true;
+    options.train_texture_regressor = false;
+    CHECK(train_face_model(t.dataset, options).model.fine_texture_regressor.empty());
+    options.fine_texture_regressor.ridge = -1.0;
+    CHECK_THROWS_WITH(train_face_model(t.dataset, options), Catch::Contains("ridge must be positive"));
   }
   SECTION("too few faces for a texture regressor, too few turned ones for profile views") {
     Dataset few = turned_blob_faces(12, 6);
@@ -411,6 +472,8 @@ TEST_CASE("face model training: the detector's stages on real faces, and too few
   for (const auto& warning : training.summary.warnings)
     offset_warning = offset_warning || warning.find("too few faces of 68 points to measure the labels' x offset") == 0;
   CHECK(offset_warning);
-  CHECK_THAT(training.report(), Catch::Contains("face detector: found ") &&
-                                    Catch::Contains("mirrored copies: the labels 0.00 px right of their content (too few faces to measure it)"));
+  CHECK_THAT(
+      training.report(),
+      Catch::Contains("face detector: found ") &&
+          Catch::Contains("mirrored copies: the labels 0.00 px right of their content (too few faces to measure it)"));
 }

@@ -8,6 +8,7 @@
 
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/evaluation.hpp"
+#include "facetrack/core/landmarks.hpp"
 #include "facetrack/track/image_aligner.hpp"
 #include "facetrack/track/tracker.hpp"
 #include "track_photo.hpp"
@@ -160,11 +161,15 @@ TEST_CASE("image aligner: a false upright box is doubted and the face found by t
   // fit there is unsure: under the default doubt (0.01) with the shipped model before session 15,
   // 0.0108 with the one retrained then, which the default now keeps (docs/results.md, "The
   // labels' offset under mirroring"); a doubt at 0.012 is what this test asks of the mechanism.
+  // The box is chosen by its fit's confidence before the fine texture step, which moves this fit
+  // to where it is surer (0.015), so `before` is measured without the step.
   const auto photo = shared_photo("afw_281972218_1");
   if (!photo) return;
   FaceDetectorOptions trusting;
   trusting.upright_min_confidence = 0.0;  // as before: the upright box taken as it is
-  const ImageAlignment before = ImageAligner(shipped_model(), {}, trusting).align(photo->gray);
+  FineTextureStepOptions no_step;
+  no_step.enabled = false;
+  const ImageAlignment before = ImageAligner(shipped_model(), {}, trusting, {}, {}, {}, no_step).align(photo->gray);
   REQUIRE(before.found);
   INFO("the first upright box's fit: confidence " << before.fit.confidence);
   FaceDetectorOptions doubting;
@@ -212,6 +217,37 @@ TEST_CASE("image aligner: the mirrored fit is the mean of the photo's fit and it
   options.max_disagreement = 0.0;
   CHECK_THROWS_AS(options.validate(), Error);
   CHECK_THROWS_AS(ImageAligner(model, {}, {}, {}, {}, options), Error);
+}
+
+TEST_CASE("image aligner: every fit from a box ends with the fine texture step, when the model has it", "[shared]") {
+  const auto photo = frontal_photo();
+  if (!photo) return;
+  const FaceModel& model = shipped_model();
+  REQUIRE_FALSE(model.fine_texture_regressor.empty());
+  MirroredFitOptions once;
+  once.enabled = false;
+  FineTextureStepOptions off;
+  off.enabled = false;
+  const ImageAlignment with_step = ImageAligner(model, {}, {}, {}, {}, once).align(photo->gray);
+  const ImageAlignment without = ImageAligner(model, {}, {}, {}, {}, once, off).align(photo->gray);
+  REQUIRE(with_step.found);
+  REQUIRE(without.found);
+  // The step moves the fit by a fraction of a pixel to a pixel or two, from the same box.
+  CHECK(with_step.detection.box == without.detection.box);
+  const double moved = (with_step.fit.shape - without.fit.shape).rowwise().norm().mean();
+  CHECK(moved > 0.01);
+  CHECK(moved < 0.05 * ibug68::inter_ocular_distance(without.fit.shape));
+  CHECK(inter_ocular_nme(with_step.fit.shape, photo->truth) < 0.06);
+  // The step starts from the fit's parameters and returns its own confidence.
+  CHECK(with_step.fit.confidence > 0.0);
+  // A model without the regressor: no step, whatever the options say.
+  FaceModel without_regressor = model;
+  without_regressor.fine_texture_regressor = {};
+  const ImageAlignment plain = ImageAligner(without_regressor, {}, {}, {}, {}, once).align(photo->gray);
+  CHECK(plain.fit.shape == without.fit.shape);
+  off = {};
+  off.window = 2;
+  CHECK_THROWS_WITH(ImageAligner(model, {}, {}, {}, {}, once, off), Catch::Contains("window must be odd"));
 }
 
 TEST_CASE("image aligner: the profile refit's yaw is checked") {

@@ -67,12 +67,15 @@ struct TextureRegressorSummary {
 constexpr int kTextureRegressorMinFaces = 20;
 
 // `images` are 8-bit grey with their landmarks. `progress(done, total)` (optional) counts
-// images in the fitting pass. Throws Error if fewer than kTextureRegressorMinFaces faces are
-// usable or the models do not belong together.
+// images in the fitting pass. With `first_stage` (a regressor over the same landmarks) the fits
+// learned from are clm+aam fits with its learned step instead of the plain CLM's: the regressor
+// then learns what that step leaves (FaceModel::fine_texture_regressor, fine_texture_step.hpp). Throws Error if fewer
+// than kTextureRegressorMinFaces faces are usable or the models do not belong together.
 TextureRegressor train_texture_regressor(const std::vector<LabelledImage>& images, const ShapeModel& shape_model,
                                          const PatchExperts& patch_experts,
                                          const TextureRegressorTrainingOptions& options = {},
                                          TextureRegressorSummary* summary = nullptr,
-                                         const std::function<void(int, int)>& progress = {});
+                                         const std::function<void(int, int)>& progress = {},
+                                         const TextureRegressor* first_stage = nullptr);
 
 }  // namespace facetrack

@@ -59,6 +59,13 @@ struct TextureFeatureOptions {
 // "intensities" or "intensities + gradient histograms (4 px cells, 9 bins, weight 3)".
 std::string to_string(const TextureFeatureOptions& features);
 
+// The tags of a regressor's two sections: its regression and the texture frame it reads. A model
+// may hold more than one regressor (FaceModel's fine texture regressor is TXR2 and TXF2).
+struct TextureRegressorTags {
+  SectionTag regression = make_tag("TXRG");
+  SectionTag texture_frame = make_tag("TXRF");
+};
+
 class TextureRegressor {
  public:
   TextureRegressor() = default;
@@ -101,10 +108,11 @@ class TextureRegressor {
   static constexpr std::uint32_t kSectionVersion = 2;
   // Two sections: the regression, and the texture frame it reads (laid out as
   // TextureModel::kSectionTag, version 1).
-  static constexpr SectionTag kSectionTag = make_tag("TXRG");
-  static constexpr SectionTag kTextureFrameTag = make_tag("TXRF");
-  void write(ModelFile& file) const;
-  static TextureRegressor read(const ModelFile& file);  // throws Error if missing or malformed
+  static constexpr SectionTag kSectionTag = TextureRegressorTags{}.regression;
+  static constexpr SectionTag kTextureFrameTag = TextureRegressorTags{}.texture_frame;
+  void write(ModelFile& file, const TextureRegressorTags& tags = {}) const;
+  // Throws Error if missing or malformed.
+  static TextureRegressor read(const ModelFile& file, const TextureRegressorTags& tags = {});
 
  private:
   TextureModel texture_;

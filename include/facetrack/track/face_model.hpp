@@ -25,6 +25,13 @@ struct FaceModel {
   // What the texture says about the landmarks (sections TXRF and TXRG, with its own texture
   // frame): may be empty.
   TextureRegressor texture_regressor;
+  // A second learned texture step (sections TXF2 and TXR2): trained on the fits that the first
+  // step ends in, it reads the texture in a frame as fine as the finest patch experts' and takes
+  // a last level of the still-image fit from there (ImageAligner, the tracker's fit after a
+  // detection; docs/results.md, "A second, finer texture step"). May be empty (older models, or
+  // ft-train --no-fine-texture-regressor).
+  TextureRegressor fine_texture_regressor;
+  static constexpr TextureRegressorTags kFineTextureRegressorTags{make_tag("TXR2"), make_tag("TXF2")};
   // The patch experts of the tracker's fits (section PTCH), and of still images when the model
   // has no still-image experts.
   PatchExperts patches;
@@ -64,6 +71,9 @@ struct FaceModel {
   const TextureModel* texture_or_null() const { return texture.empty() ? nullptr : &texture; }
   const TextureRegressor* texture_regressor_or_null() const {
     return texture_regressor.empty() ? nullptr : &texture_regressor;
+  }
+  const TextureRegressor* fine_texture_regressor_or_null() const {
+    return fine_texture_regressor.empty() ? nullptr : &fine_texture_regressor;
   }
 
   // Reads and checks every section; throws Error naming the file and what is wrong (not a

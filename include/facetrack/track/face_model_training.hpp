@@ -47,6 +47,16 @@ struct FaceModelTrainingOptions {
   PatchTrainingOptions patches;
   ProfileViewOptions profile_views;
   TextureRegressorTrainingOptions texture_regressor;
+  // The fine texture regressor (FaceModel::fine_texture_regressor): trained as the texture
+  // regressor but on the fits that the texture regressor's own step ends in, and reading the face
+  // in a frame of the finest patch experts' inter-ocular distance, its gradient histograms over
+  // cells of 6 px (4 px measured the same with a third more features).
+  TextureRegressorTrainingOptions fine_texture_regressor = [] {
+    TextureRegressorTrainingOptions o;
+    o.texture.frame_inter_ocular = 50.0;
+    o.features.cell_size = 6;
+    return o;
+  }();
   FaceDetectorOptions detector;
   StartRegressorOptions start_regressor;
   LandmarkRefinerTrainingOptions landmark_refiner;
@@ -70,6 +80,8 @@ struct FaceModelTrainingOptions {
   // without the start regressor the fit starts from the box placement alone.
   bool train_profile_views = true;
   bool train_texture_regressor = true;
+  // The fine texture regressor needs the texture regressor (it learns what that one's fits miss).
+  bool train_fine_texture_regressor = true;
   bool train_start_regressor = true;
   // The landmark refiner is trained only on request (ft-train --landmark-refiner): without it
   // the fit's landmarks are the result. docs/results.md, "Refinement after the fit", says why.
@@ -106,7 +118,7 @@ struct FaceModelTrainingOptions {
 
 // What a training run did, besides the model: what ft-train reports.
 struct FaceModelTrainingSummary {
-  FaceModelTrainingOptions options;     // as used (every stage's mirroring set, the measured offset in)
+  FaceModelTrainingOptions options;  // as used (every stage's mirroring set, the measured offset in)
   // The labels' x offset as measured on the training faces (faces 0 when not measured: not
   // asked, no mirroring, or too few faces of 68 points).
   LabelOffsetEstimate label_offset;
@@ -115,9 +127,10 @@ struct FaceModelTrainingSummary {
   // Profile views: the faces per view found turned beyond options.profile_views.min_yaw_degrees
   // (also when too few to train them); -1 when not attempted or taken from the base model.
   int profile_faces = -1;
-  TextureRegressorSummary texture_regressor;  // training_fits 0 when none was trained
-  StartRegressorSummary start_regressor;      // held_out_nme empty when none was trained
-  LandmarkRefinerSummary landmark_refiner;    // training_fits 0 when none was trained
+  TextureRegressorSummary texture_regressor;       // training_fits 0 when none was trained
+  TextureRegressorSummary fine_texture_regressor;  // the same
+  StartRegressorSummary start_regressor;           // held_out_nme empty when none was trained
+  LandmarkRefinerSummary landmark_refiner;         // training_fits 0 when none was trained
   // Where the mean head came from: options.mean_head, options.base_model, or empty for none.
   std::filesystem::path mean_head_source;
   // What was left out and why (too few faces, a start regressor of another shape model, no mean

@@ -1,10 +1,13 @@
 #pragma once
-// Landmarks in a still image: detect the face, place the mean shape in the box, fit, and refine
-// the fit's landmarks (when the model has a landmark refiner).
+// Landmarks in a still image: detect the face, place the mean shape in the box, fit (the profile
+// views' experts for a turned head, then the fine texture step when the model has its regressor),
+// refine the fit's landmarks (when the model has a landmark refiner), and average the fit with the
+// mirrored photo's.
 
 #include <memory>
 #include <opencv2/core.hpp>
 
+#include "facetrack/fit/fine_texture_step.hpp"
 #include "facetrack/fit/fitter.hpp"
 #include "facetrack/track/face_detector.hpp"
 #include "facetrack/track/face_model.hpp"
@@ -67,23 +70,32 @@ class ImageAligner {
   // `model` must outlive the aligner.
   explicit ImageAligner(const FaceModel& model, FitOptions fit_options = {}, FaceDetectorOptions detector_options = {},
                         ProfileRefitOptions profile_refit = {}, RefinementOptions refinement = {},
-                        MirroredFitOptions mirrored_fit = {});
+                        MirroredFitOptions mirrored_fit = {}, FineTextureStepOptions fine_texture_step = {});
 
   // The face of an 8-bit grey image: the fit from the first of the detector's boxes that is sure
   // of a face, the largest upright box first (fit_detected_face, face_detector.hpp), averaged with
   // the mirrored photo's fit (MirroredFitOptions). Not found when no box was found or kept.
   ImageAlignment align(const cv::Mat& gray);
-  // Fits from a given detection box (for comparisons on the same detections), always found.
+  // Fits from a given detection box (for comparisons on the same detections), always found: the
+  // fit, finished as align() finishes the fit of the box it chose.
   ImageAlignment align_in_box(const cv::Mat& gray, const FaceDetection& detection) const;
 
   FaceDetector& detector() { return detector_; }
 
  private:
+  // The fit of one box (and of a turned head, the profile view's): its confidence chooses the box.
+  ImageAlignment fit_in_box(const cv::Mat& gray, const FaceDetection& detection) const;
+  // The chosen fit finished: the fine texture step, then the landmark refiner (each when the
+  // model has it). Not done for every box fitted, as the step moves a fit at a false box to where
+  // it is surer (a nose boxed as a face: confidence 0.011 -> 0.015 with the shipped model), which
+  // would keep boxes the fit's own confidence doubts.
+  void finish_fit(const cv::Mat& gray, ImageAlignment& alignment) const;
   // The mirrored fit of `alignment`'s box, and the two averaged when they agree.
   void add_mirrored_fit(const cv::Mat& gray, ImageAlignment& alignment) const;
 
   const FaceModel& model_;
   Fitter fitter_;
+  FineTextureStep fine_texture_step_;  // inactive without the model's fine texture regressor
   FaceDetector detector_;
   ProfileRefitOptions profile_refit_;
   MirroredFitOptions mirrored_fit_;

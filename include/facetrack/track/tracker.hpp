@@ -9,6 +9,7 @@
 #include <string>
 
 #include "facetrack/core/tracking_csv.hpp"
+#include "facetrack/fit/fine_texture_step.hpp"
 #include "facetrack/fit/fitter.hpp"
 #include "facetrack/track/face_detector.hpp"
 #include "facetrack/track/face_model.hpp"
@@ -29,6 +30,12 @@ struct TrackerOptions {
   // fit, and hard cuts"). The frame-to-frame fits keep the tracker's two-channel experts, which
   // cost a fraction and jitter less.
   FitOptions detection_fit;
+  // And the fine texture step after it (FineTextureStep), as on still images, when the model has
+  // its regressor: on the fit of the box chosen and accepted by the fit's own confidence (the step
+  // moves a fit at a false box somewhere it is surer of). Moving-photo clips of unseen faces, five kinds: the tracked
+  // NME lower on every one (by 0.03-0.08 points), the share within 8% from -0.48 to +0.83 points (docs/results.md, "A
+  // second, finer texture step").
+  FineTextureStepOptions detection_fine_texture_step;
   // The fit from the previous frame: the face is close, so the finest scale with a small window.
   // No pose-only step: the start is the previous fit moved by the last frame's motion, and the
   // two full steps correct the pose with the shape. With a pose-only step first, on the demo
@@ -194,6 +201,9 @@ class Tracker {
   bool is_cut(const cv::Mat& gray);
   TrackedFrame redetect(const cv::Mat& gray, const std::string& why_lost);
   std::optional<FitResult> fit_near_detection(const cv::Mat& gray, const std::vector<FaceDetection>& detections) const;
+  // The fit from a detection box (the still-image fit from the start regressor's estimate). Its
+  // confidence chooses the box and accepts the face; the fine texture step follows only then.
+  FitResult detection_fit(const cv::Mat& gray, const FaceDetection& detection) const;
   Eigen::VectorXf texture_at(const cv::Mat& gray, const FitResult& fit) const;
   void update_texture_template(const cv::Mat& gray, const FitResult& fit, TrackStatus status);
 
@@ -201,6 +211,7 @@ class Tracker {
   TrackerOptions options_;
   HeadPoseEstimator head_pose_;
   std::unique_ptr<Fitter> detection_fitter_, tracking_fitter_;
+  FineTextureStep detection_fine_step_;  // after detection_fitter_; inactive without its regressor
   std::unique_ptr<Fitter> positive_yaw_fitter_, negative_yaw_fitter_;  // set when profile views are used
   std::unique_ptr<FaceDetector> detector_;
   bool uses_own_texture_ = false;             // own_texture_weight > 0 and a project-out texture term

@@ -32,9 +32,9 @@ struct TrackerOptions {
   FitOptions detection_fit;
   // And the fine texture step after it (FineTextureStep), as on still images, when the model has
   // its regressor: on the fit of the box chosen and accepted by the fit's own confidence (the step
-  // moves a fit at a false box somewhere it is surer of). Moving-photo clips of unseen faces, five kinds: the tracked
-  // NME lower on every one (by 0.03-0.08 points), the share within 8% from -0.48 to +0.83 points (docs/results.md, "A
-  // second, finer texture step").
+  // moves a fit at a false box somewhere it is surer of). Moving-photo clips of unseen faces, five
+  // kinds: the tracked NME lower on every one (by 0.02-0.05 points), the share within 8% from
+  // -0.48 to +0.81 points (docs/results.md, "A second, finer texture step").
   FineTextureStepOptions detection_fine_texture_step;
   // The fit from the previous frame: the face is close, so the finest scale with a small window.
   // No pose-only step: the start is the previous fit moved by the last frame's motion, and the

@@ -165,7 +165,7 @@ void add_tracking_group(CLI::App& app, apps::ImageModeOptions& images, apps::Vid
 void add_animation_group(CLI::App& app, apps::VideoModeOptions& video) {
   CLI::App& group = *app.add_option_group("Animation (videos with --avatar)");
   group.add_option("--prior", video.prior, "Animation prior (default: the shipped one)");
-  apps::add_retarget_options(group, video.retarget, "");
+  apps::add_retarget_options(group, video.retarget, "", {}, apps::kAnimationPriorWeightLongName);
 }
 
 void add_live_group(CLI::App& app, apps::VideoModeOptions& video, SharedOptions& shared) {

@@ -5,7 +5,7 @@
 namespace facetrack::apps {
 
 void add_retarget_options(CLI::App& app, SequenceRetargetOptions& options, const std::string& group,
-                          const std::string& prefix) {
+                          const std::string& prefix, const std::string& prior_weight_names) {
   auto grouped = [&](CLI::Option* option) { return group.empty() ? option : option->group(group); };
   auto add = [&](const std::string& names, auto& field, const std::string& help) {
     return grouped(app.add_option(names, field, prefix + help)->capture_default_str());
@@ -63,7 +63,7 @@ void add_retarget_options(CLI::App& app, SequenceRetargetOptions& options, const
       "The white landmark noise the smoothing leaves (pixels of a face 100 px between the eyes)");
   add("--live-smoothing-radius", options.live_smoothing_radius,
       "Live calibration: the same look-ahead, frames (each adds a frame's time to the latency)");
-  add("--prior-weight,--animation-prior-weight", solve.prior_weight,
+  add(prior_weight_names, solve.prior_weight,
       "W1 of eq. 21: the weight of the animation prior -ln N(b, b_-1, b_-2)");
   add("--coefficient-weight", solve.coefficient_weight, "The ridge |b|^2 on the blendshape coefficients");
   add("--sparsity-weight", solve.sparsity_weight,

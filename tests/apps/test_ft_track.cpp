@@ -179,6 +179,9 @@ TEST_CASE("ft-track --help shows what a user needs first, the fitting knobs afte
        {"--windows", "--prior-weight", "--detection-texture-descent", "--tracking-iterations", "--min-confidence",
         "--own-texture-weight", "--rotated-search", "--no-hog-fallback", "--neutral-frame"})
     CHECK(at(knob) > first_group);
+  // --prior-weight is the still-image fit's alone; the animation prior's weight has its own name.
+  CHECK(at("--animation-prior-weight") > at("Animation (videos with --avatar)"));
+  CHECK(help.find("--prior-weight,") == std::string::npos);
 }
 
 TEST_CASE("ft-track reads its options from a --config file, and refuses a bad one", "[shared]") {
@@ -205,7 +208,7 @@ TEST_CASE("ft-track reads its options from a --config file, and refuses a bad on
   CHECK(slurp(dir / "default.csv") != slurp(dir / "given.csv"));
   // The command line wins over the file.
   const ToolRun both = run_tool(base + (dir / "both.csv").string() + " --config " + (dir / "fit.toml").string() +
-                                " --method clm+aam --windows 7 5 --prior-weight 2");
+                                " --method clm+aam --windows 7 5 --prior-weight 1.5");
   REQUIRE(both.exit_code == 0);
   CHECK(slurp(dir / "both.csv") == slurp(dir / "default.csv"));
   // A misspelt option, a bad value, a missing file, a folder, a pipe: usage errors in one line.

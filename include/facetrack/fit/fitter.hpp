@@ -119,8 +119,13 @@ struct FitOptions {
   int rigid_iterations = 1;
   int iterations = 3;
   // Weight of the shape prior ||p||^2 / Lambda against the landmark terms (1 = the paper's eq. 6;
-  // above 1 holds the shape closer to the mean).
-  double prior_weight = 2.0;
+  // above 1 holds the shape closer to the mean). 1.5 with the two learned texture steps, whose
+  // targets hold the shape too: the fit-split model's dev split 3.25% -> 3.23% mean NME against
+  // 2 (115 photos better, 84 worse; 1.25 and 1.75 3.23 and 3.24). The plain CLM fits that the
+  // texture regressors learn from keep 2 (TextureRegressorTrainingOptions::fit), and so does the
+  // tracker's detection fit (TrackerOptions::detection_fit); docs/results.md, "The shape prior's
+  // weight after the fine texture step".
+  double prior_weight = 1.5;
   // Parameters are clamped to +- clamp_sd standard deviations after every step.
   double clamp_sd = 3.0;
   // The fit moves the first this many shape modes (the largest) and leaves the others where the

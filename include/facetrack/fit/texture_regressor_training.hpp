@@ -50,8 +50,15 @@ struct TextureRegressorTrainingOptions {
   Mirroring mirroring;  // also learn from the mirror of every training face
   std::uint64_t seed = 1;
   // The fit from each start (its method is taken as the plain CLM's); the fitter's finest level
-  // is the frame the texture is sampled in.
-  FitOptions fit;
+  // is the frame the texture is sampled in. The shape prior at weight 2, the plain CLM's best,
+  // rather than the still-image fit's 1.5: the regressors trained on fits at 1.5 gave the dev
+  // split 3.24% against 3.23% (docs/results.md, "The shape prior's weight after the fine texture
+  // step").
+  FitOptions fit = [] {
+    FitOptions o;
+    o.prior_weight = 2.0;
+    return o;
+  }();
 
   void validate() const;  // throws Error
 };

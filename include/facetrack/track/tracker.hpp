@@ -19,17 +19,25 @@
 namespace facetrack {
 
 struct TrackerOptions {
-  // The fit after a detection: the still-image fit (FitOptions' defaults: the learned texture
-  // step at w = 0.4 when the model has a texture regressor), from the start regressor's
-  // estimate, with the model's still-image patch experts (FaceModel::still_image_patches). It
-  // starts from a box as a still-image fit does, so it is made as one. Moving-photo clips of
+  // The fit after a detection: the still-image fit (FitOptions' defaults but the prior's weight:
+  // the learned texture step at w = 0.4 when the model has a texture regressor), from the start
+  // regressor's estimate, with the model's still-image patch experts
+  // (FaceModel::still_image_patches). It starts from a box as a still-image fit does, so it is
+  // made as one. Moving-photo clips of
   // unseen faces: 95.7% -> 96.9% of frames within 8% (200 x 30 frames; five other kinds of clip
   // 0.8-2.1 points higher, the lower face hidden too), against the paper's project-out step at
   // w = 0.6 that the frame-to-frame fits keep; the demo video's jitter, blinks and jaw do not
   // move, as it is detected three times (docs/results.md, "The detection fit as a still-image
   // fit, and hard cuts"). The frame-to-frame fits keep the tracker's two-channel experts, which
-  // cost a fraction and jitter less.
-  FitOptions detection_fit;
+  // cost a fraction and jitter less. Its shape prior stays at weight 2 where still images take
+  // 1.5: on the clips whose chin is hidden behind a wall 1.5 lost 93.4% -> 92.5% of the frames
+  // within 8% and raised the tracked NME 4.34% -> 4.57% (docs/results.md, "The shape prior's
+  // weight after the fine texture step").
+  FitOptions detection_fit = [] {
+    FitOptions o;
+    o.prior_weight = 2.0;
+    return o;
+  }();
   // And the fine texture step after it (FineTextureStep), as on still images, when the model has
   // its regressor: on the fit of the box chosen and accepted by the fit's own confidence (the step
   // moves a fit at a false box somewhere it is surer of). Moving-photo clips of unseen faces, five

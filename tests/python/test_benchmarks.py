@@ -18,6 +18,7 @@ import support
 sys.path.insert(0, str(support.SOURCE_DIR / "benchmarks" / "python"))
 import bench_animation_photos  # noqa: E402
 import bench_moving_photos  # noqa: E402
+import error_anatomy  # noqa: E402
 
 PHOTOS = 5
 
@@ -140,6 +141,48 @@ class ExpressionClipTruth(unittest.TestCase):
         self.assertLess(neutral(talkative), 0.75 * neutral(calm))
         self.assertGreater(talkative[9:45].max(), 0.0)  # expressive before the calm script's neutral start ends
         self.assertTrue(np.all((talkative >= 0) & (talkative <= 1)))
+
+
+class ErrorAnatomy(unittest.TestCase):
+    """error_anatomy.py splits the jaw's error along and across its contour, and the mouths into open
+    and closed: known moves of the truth must come out as what they are."""
+
+    def truth(self, k=0):
+        name = support.shared("data/300w-train-dev.txt").read_text().split()[k]
+        return name, bench_moving_photos.read_pts(support.shared("data/300w-train") / (name + ".pts"))
+
+    def test_a_slide_along_the_jaw_is_along_it_and_nothing_is_left_without_it(self):
+        name, truth = self.truth()
+        before = truth[np.maximum(error_anatomy.JAW - 1, 0)]
+        after = truth[np.minimum(error_anatomy.JAW + 1, 16)]
+        tangent = (after - before) / np.linalg.norm(after - before, axis=1, keepdims=True)
+        moved = truth.copy()
+        moved[:17] += 0.02 * error_anatomy.inter_ocular(truth) * tangent
+        a = error_anatomy.anatomy({name: moved}, {name: truth}, 0.1)
+        self.assertAlmostEqual(a["jaw_along"], 0.02, places=9)
+        self.assertAlmostEqual(a["jaw_across"], 0.0, places=9)
+        self.assertAlmostEqual(a["jaw_along_left"], 0.0, places=9)
+
+    def test_a_mouth_opened_in_the_truth_is_counted_open_with_its_opening(self):
+        truths, estimates = {}, {}
+        for k in range(40):  # six dev photos with closed mouths
+            name, truth = self.truth(k)
+            if error_anatomy.inner_lip_gap(truth) < 0.05 * error_anatomy.inter_ocular(truth):
+                truths[name], estimates[name] = truth, truth.copy()
+            if len(truths) == 6:
+                break
+        self.assertEqual(len(truths), 6)
+        first = next(iter(truths))
+        opened = truths[first].copy()
+        opened[[65, 66, 67]] += [0.0, 0.3 * error_anatomy.inter_ocular(opened)]  # the lower inner lip down
+        truths[first] = opened
+        a = error_anatomy.anatomy(estimates, truths, 0.1)
+        self.assertEqual((a["faces"], a["open_faces"]), (6, 1))
+        # The estimate kept the closed mouth: its opening falls short of the truth's by what the
+        # truth moved, and only the open mouth carries an error.
+        self.assertAlmostEqual(a["open_true_gap"] - a["open_gap"], 0.3, delta=0.05)
+        self.assertGreater(a["open_inner_lips"], 0.0)
+        self.assertEqual(a["closed_nme"], 0.0)
 
 
 if __name__ == "__main__":

@@ -41,7 +41,11 @@ def read_fits(path):
     """{photo stem: 68 x 2 landmarks} of the found faces of an ft-track --images CSV."""
     fits = {}
     with open(path, newline="") as f:
-        for row in csv.DictReader(f):
+        reader = csv.DictReader(f)
+        missing = {"file", "success", "x_67", "y_67"} - set(reader.fieldnames or [])
+        if missing:
+            raise ValueError("no column " + ", ".join(sorted(missing)))
+        for row in reader:
             if row["success"] != "1":
                 continue
             points = np.array([[float(row[f"x_{i}"]), float(row[f"y_{i}"])] for i in range(68)])

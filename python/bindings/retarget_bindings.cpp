@@ -121,7 +121,8 @@ class Animator {
   FrameResult last_;
 };
 
-void bind_animation_options(py::module_& m) {
+// The per-frame solve's options.
+void bind_solve_options(py::module_& m) {
   OptionsClass<RegionWeights>(m, "RegionWeights",
                               "Weights of the squared landmark residuals by region, the nose and the eyes 1 "
                               "(C++ facetrack::RegionWeights).")
@@ -151,6 +152,10 @@ void bind_animation_options(py::module_& m) {
       .field("coefficient_lower_bound", &RetargetOptions::coefficient_lower_bound, "0 for animation.")
       .field("excluded_prefixes", &RetargetOptions::excluded_prefixes,
              "Blendshapes whose names start with these are not solved (written as 0).");
+}
+
+// The options of the neutral face's calibration and of the user's key shapes.
+void bind_calibration_options(py::module_& m) {
   OptionsClass<NeutralFrameOptions>(m, "NeutralFrameOptions", "Which frames may be the neutral face.")
       .field("search_seconds", &NeutralFrameOptions::search_seconds, "The calibration window of files (offline), seconds.")
       .field("max_rotation_degrees", &NeutralFrameOptions::max_rotation_degrees,
@@ -196,6 +201,10 @@ void bind_animation_options(py::module_& m) {
       .field("target_noise", &LandmarkSmoothingOptions::target_noise,
              "The white landmark noise left, pixels of a face 100 px between the eyes.")
       .field("noise_frames", &LandmarkSmoothingOptions::noise_frames, "The noise estimate's averaging, frames.");
+}
+
+// Retargeting a whole sequence: its options, built of the ones above, and its statistics.
+void bind_sequence_options(py::module_& m) {
   py::enum_<CalibrationMode>(m, "CalibrationMode", "How the neutral face is calibrated on a sequence.")
       .value("Offline", CalibrationMode::Offline, "Hold the window back, calibrate, then retarget (ft-retarget).")
       .value("Live", CalibrationMode::Live, "Coefficients from the first tracked frame; K0 refined in the window.");
@@ -363,7 +372,9 @@ void bind_animator(py::module_& m) {
 }  // namespace
 
 void bind_retarget(py::module_& m) {
-  bind_animation_options(m);
+  bind_solve_options(m);
+  bind_calibration_options(m);
+  bind_sequence_options(m);
   bind_avatar(m);
   bind_animator(m);
 }

@@ -23,10 +23,9 @@ struct TrackerOptions {
   // the learned texture step at w = 0.4 when the model has a texture regressor), from the start
   // regressor's estimate, with the model's still-image patch experts
   // (FaceModel::still_image_patches). It starts from a box as a still-image fit does, so it is
-  // made as one. Moving-photo clips of
-  // unseen faces: 95.7% -> 96.9% of frames within 8% (200 x 30 frames; five other kinds of clip
-  // 0.8-2.1 points higher, the lower face hidden too), against the paper's project-out step at
-  // w = 0.6 that the frame-to-frame fits keep; the demo video's jitter, blinks and jaw do not
+  // made as one. Moving-photo clips of unseen faces: 95.7% -> 96.9% of frames within 8% (200 x
+  // 30 frames; five other kinds of clip 0.8-2.1 points higher, the lower face hidden too),
+  // against the paper's project-out step at w = 0.6 that the frame-to-frame fits keep; the demo video's jitter, blinks and jaw do not
   // move, as it is detected three times (docs/results.md, "The detection fit as a still-image
   // fit, and hard cuts"). The frame-to-frame fits keep the tracker's two-channel experts, which
   // cost a fraction and jitter less. Its shape prior stays at weight 2 where still images take

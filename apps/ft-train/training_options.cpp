@@ -63,6 +63,8 @@ void bind_regressor_options(const Bind& bind, FaceModelTrainingOptions& o) {
        "Texture regressor: orientation bins of a gradient histogram (over 180 degrees)");
   bind("--texture-regressor-histogram-weight", texture.features.histogram_weight,
        "Texture regressor: scale of the gradient histograms against the intensities");
+  bind("--texture-regressor-shape-weight", texture.features.shape_weight,
+       "Texture regressor: scale of the fitted shape (in IODs) as features beside the texture; 0: not read");
   bind.no("--no-texture-regressor", o.train_texture_regressor,
           "Do not train the texture regressor (clm+aam then takes the paper's project-out step)");
   TextureRegressorTrainingOptions& fine = o.fine_texture_regressor;
@@ -74,6 +76,8 @@ void bind_regressor_options(const Bind& bind, FaceModelTrainingOptions& o) {
        "Fine texture regressor: its texture frame's IOD (px)");
   bind("--fine-texture-regressor-cell", fine.features.cell_size,
        "Fine texture regressor: histogram cell side (frame px)");
+  bind("--fine-texture-regressor-shape-weight", fine.features.shape_weight,
+       "Fine texture regressor: scale of the fitted shape (in IODs) as features beside the texture; 0: not read");
   bind.no("--no-fine-texture-regressor", o.train_fine_texture_regressor,
           "Do not train the fine texture regressor (the still-image fit then ends with the texture regressor's step)");
   StartRegressorOptions& start = o.start_regressor;

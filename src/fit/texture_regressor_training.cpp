@@ -104,7 +104,8 @@ std::vector<TrainingFit> training_fits(const std::vector<LabelledImage>& images,
         const Eigen::VectorXd residual = term.residual(texture_image, fitted_in_frame, &deviation);
         if (deviation <= 1e-6) continue;
         TrainingFit f;
-        f.features = TextureRegressor::compute_features(texture_model, options.features, residual).cast<float>();
+        f.features = TextureRegressor::compute_features(texture_model, options.features, residual, fitted_in_frame)
+                         .cast<float>();
         // The correction in the mean shape's frame of the fitted shape.
         const SimilarityTransform to_model = align_similarity(mean_shape, fit.shape).inverse();
         f.target = flatten(to_model.apply(truth)) - flatten(to_model.apply(fit.shape));

@@ -376,7 +376,7 @@ Shape2D TextureTerm::landmark_correction(const TextureImage& image, const Shape2
   if (valid) *valid = deviation > 1e-6;
   if (deviation <= 1e-6) return Shape2D::Zero(num_landmarks_, 2);
   // The regressor was trained in the mean shape's frame; its corrections turn with the face.
-  const Eigen::VectorXd flat = regressor_map_.transpose() * regressor_->features(r) + regressor_bias_;
+  const Eigen::VectorXd flat = regressor_map_.transpose() * regressor_->features(r, shape) + regressor_bias_;
   const Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, 2, Eigen::RowMajor>> correction(flat.data(),
                                                                                                num_landmarks_, 2);
   const SimilarityTransform pose = align_similarity(mean_shape_, shape);

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "facetrack/core/error.hpp"
+#include "facetrack/core/landmarks.hpp"
 #include "facetrack/core/model_file.hpp"
 #include "gradient_histograms.hpp"
 
@@ -25,13 +26,22 @@ void TextureFeatureOptions::validate() const {
     throw Error("texture features: orientation_bins must be in [2, " + std::to_string(kMaxOrientationBins) + "]");
   if (!(histogram_weight > 0.0 && std::isfinite(histogram_weight)))
     throw Error("texture features: histogram_weight must be positive");
+  if (!(shape_weight >= 0.0 && std::isfinite(shape_weight)))
+    throw Error("texture features: shape_weight must be 0 or positive");
 }
 
 std::string to_string(const TextureFeatureOptions& features) {
-  if (!features.gradient_histograms) return "intensities";
-  char text[128];
-  std::snprintf(text, sizeof text, "intensities + gradient histograms (%d px cells, %d bins, weight %g)",
-                features.cell_size, features.orientation_bins, features.histogram_weight);
+  std::string text = "intensities";
+  char part[128];
+  if (features.gradient_histograms) {
+    std::snprintf(part, sizeof part, " + gradient histograms (%d px cells, %d bins, weight %g)", features.cell_size,
+                  features.orientation_bins, features.histogram_weight);
+    text += part;
+  }
+  if (features.shape_weight > 0.0) {
+    std::snprintf(part, sizeof part, " + the fitted shape (weight %g)", features.shape_weight);
+    text += part;
+  }
   return text;
 }
 
@@ -39,6 +49,7 @@ int TextureRegressor::num_features(const TextureModel& texture, const TextureFea
   int count = texture.num_pixels();
   if (features.gradient_histograms)
     count += detail::gradient_histogram_size(texture, features.cell_size, features.orientation_bins);
+  if (features.shape_weight > 0.0) count += 2 * static_cast<int>(texture.warp().reference().rows());
   return count;
 }
 
@@ -67,20 +78,32 @@ TextureRegressor::TextureRegressor(TextureModel texture, TextureFeatureOptions f
 }
 
 Eigen::VectorXd TextureRegressor::compute_features(const TextureModel& texture, const TextureFeatureOptions& features,
-                                                   const Eigen::VectorXd& residual) {
+                                                   const Eigen::VectorXd& residual, const Shape2D& fitted) {
   if (residual.size() != texture.num_pixels())
     throw Error("texture regressor: the texture has the wrong number of pixels");
-  if (!features.gradient_histograms) return residual;
-  const Eigen::VectorXd t = residual + texture.mean().cast<double>();
-  const Eigen::VectorXd histograms =
-      detail::gradient_histograms(texture, t, features.cell_size, features.orientation_bins);
-  Eigen::VectorXd out(residual.size() + histograms.size());
-  out << residual, features.histogram_weight * histograms;
+  const Shape2D& reference = texture.warp().reference();
+  if (features.shape_weight > 0.0 && fitted.rows() != reference.rows())
+    throw Error("texture regressor: the fitted shape has the wrong number of landmarks");
+  Eigen::VectorXd histograms;
+  if (features.gradient_histograms) {
+    const Eigen::VectorXd t = residual + texture.mean().cast<double>();
+    histograms = features.histogram_weight *
+                 detail::gradient_histograms(texture, t, features.cell_size, features.orientation_bins);
+  }
+  Eigen::VectorXd shape;
+  if (features.shape_weight > 0.0) {
+    const Shape2D aligned = align_similarity(fitted, reference).apply(fitted) - reference;
+    const double unit = features.shape_weight / ibug68::inter_ocular_distance(reference);
+    shape.resize(2 * aligned.rows());
+    for (Eigen::Index i = 0; i < aligned.rows(); ++i) shape.segment<2>(2 * i) = unit * aligned.row(i).transpose();
+  }
+  Eigen::VectorXd out(residual.size() + histograms.size() + shape.size());
+  out << residual, histograms, shape;
   return out;
 }
 
-Shape2D TextureRegressor::predict(const Eigen::VectorXd& residual) const {
-  const Eigen::VectorXd x = features(residual);
+Shape2D TextureRegressor::predict(const Eigen::VectorXd& residual, const Shape2D& fitted) const {
+  const Eigen::VectorXd x = features(residual, fitted);
   const Eigen::Index count = num_features();
   const Eigen::VectorXd flat =
       weights_.topRows(count).cast<double>().transpose() * x + weights_.row(count).transpose().cast<double>();
@@ -100,6 +123,7 @@ void TextureRegressor::write(ModelFile& file, const TextureRegressorTags& tags) 
   out.i32(features_.cell_size);
   out.i32(features_.orientation_bins);
   out.f64(features_.histogram_weight);
+  out.f64(features_.shape_weight);
   out.matrix_f32(weights_);
   out.matrix_f32(residual_variance_);
   file.add(tags.regression, kSectionVersion, out);
@@ -112,6 +136,7 @@ TextureRegressor TextureRegressor::read(const ModelFile& file, const TextureRegr
   if (training_fits < 0) in.fail("corrupt (negative training count)");
   TextureFeatureOptions features;
   features.gradient_histograms = false;  // version 1: the intensities only
+  features.shape_weight = 0.0;           // versions 1 and 2: no shape features
   if (file.section(tags.regression).version >= 2) {
     const int histograms = in.i32();
     if (histograms != 0 && histograms != 1) in.fail("corrupt (bad feature choice)");
@@ -119,6 +144,7 @@ TextureRegressor TextureRegressor::read(const ModelFile& file, const TextureRegr
     features.cell_size = in.i32();
     features.orientation_bins = in.i32();
     features.histogram_weight = in.f64();
+    if (file.section(tags.regression).version >= 3) features.shape_weight = in.f64();
     try {
       features.validate();
     } catch (const Error& e) {

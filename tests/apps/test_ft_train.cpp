@@ -51,9 +51,11 @@ TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]")
   CHECK(regressor.training_fits() > 40 * 2 * 5);
   CHECK_THAT(train.output, Catch::Contains("texture regressor: "));
   CHECK_THAT(train.output, Catch::Contains("\nfine texture regressor: ") && Catch::Contains("training fits, on "));
-  CHECK_THAT(train.output, Catch::Contains("intensities + gradient histograms (4 px cells, 9 bins, weight 3)"));
+  CHECK_THAT(train.output, Catch::Contains("intensities + gradient histograms (4 px cells, 9 bins, weight 3) + the "
+                                           "fitted shape (weight 10)"));
   CHECK(regressor.feature_options().gradient_histograms);
-  CHECK(regressor.num_features() > regressor.num_pixels());
+  CHECK(regressor.feature_options().shape_weight == 10.0);
+  CHECK(regressor.num_features() > regressor.num_pixels() + 136);
 
   const Run inspect = run("ft-inspect " + (out / "m.ftm").string() + " --figures " + (out / "fig").string());
   INFO(inspect.output);
@@ -93,12 +95,14 @@ TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]")
   // The regressor on the intensities alone, with its option.
   const Run intensities =
       run("ft-train --data " + data.path().string() + " --base-model " + (out / "m.ftm").string() +
-          " --no-texture-regressor-histograms --no-fine-texture-regressor --out " + (out / "m5.ftm").string());
+          " --no-texture-regressor-histograms --texture-regressor-shape-weight 0 --no-fine-texture-regressor --out " +
+          (out / "m5.ftm").string());
   INFO(intensities.output);
   REQUIRE(intensities.exit_code == 0);
   CHECK_THAT(intensities.output, Catch::Contains("training fits, on intensities in a "));
   const TextureRegressor plain_features = FaceModel::load(out / "m5.ftm").texture_regressor;
   CHECK_FALSE(plain_features.feature_options().gradient_histograms);
+  CHECK(plain_features.feature_options().shape_weight == 0.0);
   CHECK(plain_features.num_features() == plain_features.num_pixels());
 
   // Without the texture regressor.

@@ -393,6 +393,7 @@ TEST_CASE("the learned texture term pulls each landmark by the regressor's corre
   }
   TextureFeatureOptions intensities;
   intensities.gradient_histograms = false;
+  intensities.shape_weight = 0.0;
   const TextureRegressor regressor(s.texture, intensities, weights, variance);
   const detail::TextureTerm term(s.texture, 0, &regressor, s.model.mean_shape());
   const LabelledImage& face = s.faces[0];

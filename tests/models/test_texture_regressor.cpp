@@ -1,9 +1,11 @@
 // The texture regressor's value type: its features, prediction and model file sections.
 
 #include <catch2/catch.hpp>
+#include <cmath>
 #include <limits>
 
 #include "facetrack/core/error.hpp"
+#include "facetrack/core/landmarks.hpp"
 #include "facetrack/core/model_file.hpp"
 #include "facetrack/models/shape_model_training.hpp"
 #include "facetrack/models/texture_model_training.hpp"
@@ -31,6 +33,7 @@ TextureModel small_frame() {
 TextureFeatureOptions intensities_only() {
   TextureFeatureOptions features;
   features.gradient_histograms = false;
+  features.shape_weight = 0.0;
   return features;
 }
 
@@ -63,10 +66,13 @@ TEST_CASE("texture regressor: the prediction is the linear map of the features p
     REQUIRE(regressor.num_pixels() == frame.num_pixels());
     REQUIRE(regressor.num_points() == 68);
     const Eigen::VectorXd residual = Eigen::VectorXd::LinSpaced(regressor.num_pixels(), 2.0, -1.0);
-    const Eigen::VectorXd x = regressor.features(residual);
+    // A fit away from the reference shape, so that the shape features (by default) are not zero.
+    Shape2D fitted = frame.warp().reference();
+    fitted.col(1) += 0.05 * fitted.col(0);
+    const Eigen::VectorXd x = regressor.features(residual, fitted);
     REQUIRE(x.size() == regressor.num_features());
     CHECK(x.head(residual.size()) == residual);
-    const Shape2D d = regressor.predict(residual);
+    const Shape2D d = regressor.predict(residual, fitted);
     REQUIRE(d.rows() == 68);
     for (int i : {0, 30, 67})
       for (int axis = 0; axis < 2; ++axis) {
@@ -75,7 +81,7 @@ TEST_CASE("texture regressor: the prediction is the linear map of the features p
         for (int f = 0; f < regressor.num_features(); ++f) expected += regressor.weights()(f, output) * x(f);
         CHECK(d(i, axis) == Approx(expected).margin(1e-5));
       }
-    CHECK_THROWS_AS(regressor.predict(Eigen::VectorXd::Zero(4)), Error);
+    CHECK_THROWS_AS(regressor.predict(Eigen::VectorXd::Zero(4), fitted), Error);
   }
   CHECK(TextureRegressor::num_features(frame, intensities_only()) == frame.num_pixels());
 }
@@ -84,14 +90,15 @@ TEST_CASE("texture features: the gradient histograms see an edge's direction, no
   const TextureModel frame = small_frame();
   TextureFeatureOptions features;
   features.histogram_weight = 1.0;
+  features.shape_weight = 0.0;
   const cv::Size size = frame.warp().frame_size();
   const int cells_x = (size.width + features.cell_size - 1) / features.cell_size;
   const int cells_y = (size.height + features.cell_size - 1) / features.cell_size;
   const int bins = features.orientation_bins;
   REQUIRE(TextureRegressor::num_features(frame, features) == frame.num_pixels() + cells_x * cells_y * bins);
   const auto histograms = [&](const Eigen::VectorXd& residual) {
-    return Eigen::VectorXd(
-        TextureRegressor::compute_features(frame, features, residual).tail(cells_x * cells_y * bins));
+    return Eigen::VectorXd(TextureRegressor::compute_features(frame, features, residual, frame.warp().reference())
+                               .tail(cells_x * cells_y * bins));
   };
 
   // A flat texture has no gradients at all; nor has a cell outside the mask (the frame's corner).
@@ -122,7 +129,8 @@ TEST_CASE("texture features: the gradient histograms see an edge's direction, no
   CHECK(last == Approx(first).epsilon(1e-9));
   CHECK(others == Approx(0.0).margin(1e-12));
 
-  CHECK_THROWS_AS(TextureRegressor::compute_features(frame, features, Eigen::VectorXd::Zero(3)), Error);
+  CHECK_THROWS_AS(
+      TextureRegressor::compute_features(frame, features, Eigen::VectorXd::Zero(3), frame.warp().reference()), Error);
   TextureFeatureOptions bad = features;
   bad.cell_size = 1;
   CHECK_THROWS_AS(bad.validate(), Error);
@@ -132,6 +140,40 @@ TEST_CASE("texture features: the gradient histograms see an edge's direction, no
   bad = features;
   bad.histogram_weight = 0.0;
   CHECK_THROWS_AS(bad.validate(), Error);
+  bad = features;
+  bad.shape_weight = -1.0;
+  CHECK_THROWS_AS(bad.validate(), Error);
+}
+
+TEST_CASE("texture features: the fitted shape is read in the frame's reference, whatever its pose") {
+  const TextureModel frame = small_frame();
+  TextureFeatureOptions features = intensities_only();
+  features.shape_weight = 10.0;
+  const Shape2D& reference = frame.warp().reference();
+  REQUIRE(TextureRegressor::num_features(frame, features) == frame.num_pixels() + 2 * reference.rows());
+  const Eigen::VectorXd residual = Eigen::VectorXd::Zero(frame.num_pixels());
+  const auto shape_features = [&](const Shape2D& fitted) {
+    return Eigen::VectorXd(TextureRegressor::compute_features(frame, features, residual, fitted).tail(136));
+  };
+
+  // The reference itself reads as zeros; a mouth opened by a tenth of the inter-ocular distance
+  // reads as its lower lip's points moved down by weight x 0.1, wherever the face is in the image.
+  CHECK(shape_features(reference).cwiseAbs().maxCoeff() == Approx(0.0).margin(1e-9));
+  const double iod = ibug68::inter_ocular_distance(reference);
+  Shape2D opened = reference;
+  for (int i : {56, 57, 58, 65, 66, 67}) opened(i, 1) += 0.1 * iod;
+  const SimilarityTransform pose = SimilarityTransform::from_scale_rotation(3.0, 0.4, 120.0, -35.0);
+  const Eigen::VectorXd direct = shape_features(opened);
+  const Eigen::VectorXd posed = shape_features(pose.apply(opened));
+  CHECK((posed - direct).cwiseAbs().maxCoeff() < 1e-9);
+  // The similarity that aligns the opened mouth to the reference also moves the other points a
+  // little, so the lower lip's y stands out: about 1 against about 0.
+  CHECK(direct(2 * 57 + 1) > 0.8);
+  CHECK(std::abs(direct(2 * 30 + 1)) < 0.2);
+  CHECK_THROWS_AS(TextureRegressor::compute_features(frame, features, residual, reference.topRows(10)), Error);
+  // Without shape features, the shape is not read (so any shape, even none, gives the same).
+  CHECK(TextureRegressor::compute_features(frame, intensities_only(), residual, Shape2D()).size() ==
+        frame.num_pixels());
 }
 
 TEST_CASE("texture regressor: round trip through a model file, and bad data refused") {
@@ -140,6 +182,7 @@ TEST_CASE("texture regressor: round trip through a model file, and bad data refu
   features.cell_size = 3;
   features.orientation_bins = 6;
   features.histogram_weight = 2.5;
+  features.shape_weight = 7.5;
   const TextureRegressor regressor = small_regressor(frame, features);
   TempDir dir;
   ModelFile file;
@@ -155,6 +198,7 @@ TEST_CASE("texture regressor: round trip through a model file, and bad data refu
   CHECK(back.feature_options().cell_size == 3);
   CHECK(back.feature_options().orientation_bins == 6);
   CHECK(back.feature_options().histogram_weight == 2.5);
+  CHECK(back.feature_options().shape_weight == 7.5);
 
   // Sizes and numbers the constructor refuses.
   const Eigen::Index rows = TextureRegressor::num_features(frame, features) + 1;
@@ -184,6 +228,7 @@ TEST_CASE("texture regressor: round trip through a model file, and bad data refu
     payload.i32(cell_size);
     payload.i32(features.orientation_bins);
     payload.f64(features.histogram_weight);
+    payload.f64(features.shape_weight);
     payload.matrix_f32(Eigen::MatrixXf::Zero(weight_rows, 136));
     payload.matrix_f32(Eigen::MatrixXf::Ones(variances, 1));
     f.add(TextureRegressor::kSectionTag, TextureRegressor::kSectionVersion, payload);
@@ -206,6 +251,22 @@ TEST_CASE("texture regressor: round trip through a model file, and bad data refu
   CHECK_FALSE(old.feature_options().gradient_histograms);
   CHECK(old.num_features() == frame.num_pixels());
   CHECK(old.training_fits() == 7);
+  // Version 2, from before the shape features, read without them.
+  ModelFile version_2;
+  frame.write(version_2, TextureRegressor::kTextureFrameTag);
+  ByteWriter payload_2;
+  payload_2.i32(9);
+  payload_2.i32(0);
+  payload_2.i32(4);
+  payload_2.i32(9);
+  payload_2.f64(3.0);
+  payload_2.matrix_f32(Eigen::MatrixXf::Zero(frame.num_pixels() + 1, 136));
+  payload_2.matrix_f32(Eigen::MatrixXf::Ones(136, 1));
+  version_2.add(TextureRegressor::kSectionTag, 2, payload_2);
+  const TextureRegressor v2 = TextureRegressor::read(version_2);
+  CHECK(v2.feature_options().shape_weight == 0.0);
+  CHECK(v2.num_features() == frame.num_pixels());
+  CHECK(v2.training_fits() == 9);
   // A newer section version.
   ModelFile newer;
   frame.write(newer, TextureRegressor::kTextureFrameTag);

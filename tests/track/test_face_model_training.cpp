@@ -201,8 +201,10 @@ TEST_CASE("face model: sections TXF2 and TXR2, the fine texture regressor, round
   truncated.i32(3);
   CHECK_THROWS_WITH(FaceModel::load(with_section(make_tag("TXR2"), 2, truncated, "short.ftm")),
                     Catch::Contains("short.ftm, section TXR2"));
-  CHECK_THROWS_WITH(FaceModel::load(with_section(make_tag("TXR2"), 3, truncated, "newer.ftm")),
-                    Catch::Contains("section TXR2: version 3 was written by a newer facetrack"));
+  const std::uint32_t newer = TextureRegressor::kSectionVersion + 1;
+  CHECK_THROWS_WITH(
+      FaceModel::load(with_section(make_tag("TXR2"), newer, truncated, "newer.ftm")),
+      Catch::Contains("section TXR2: version " + std::to_string(newer) + " was written by a newer facetrack"));
   // The first regressor's frame under the second's tag: the weights do not fit it.
   ModelFile mixed = file;
   model.texture_regressor.texture().write(mixed, make_tag("TXF2"));  // replaces the fine frame

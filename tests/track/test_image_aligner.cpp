@@ -160,7 +160,8 @@ TEST_CASE("image aligner: a false upright box is doubted and the face found by t
   // A training photo where the frontal cascade boxes a nose and misses the face around it. Its
   // fit there is unsure: under the default doubt (0.01) with the shipped model before session 15,
   // 0.0108 with the one retrained then, which the default now keeps (docs/results.md, "The
-  // labels' offset under mirroring"); a doubt at 0.012 is what this test asks of the mechanism.
+  // labels' offset under mirroring"), 0.0122 with the one of session 19 (the fitted shape among
+  // the texture regressor's features); a doubt at 0.013 is what this test asks of the mechanism.
   // The box is chosen by its fit's confidence before the fine texture step, which moves this fit
   // to where it is surer (0.015), so `before` is measured without the step.
   const auto photo = shared_photo("afw_281972218_1");
@@ -173,7 +174,7 @@ TEST_CASE("image aligner: a false upright box is doubted and the face found by t
   REQUIRE(before.found);
   INFO("the first upright box's fit: confidence " << before.fit.confidence);
   FaceDetectorOptions doubting;
-  doubting.upright_min_confidence = 0.012;
+  doubting.upright_min_confidence = 0.013;
   CHECK(before.fit.confidence < doubting.upright_min_confidence);
   CHECK(inter_ocular_nme(before.fit.shape, photo->truth) > 0.3);
   ImageAligner aligner(shipped_model(), {}, doubting);

@@ -9,7 +9,9 @@
 // regressor learns instead, from the CLM's own fits of the training faces, the linear
 // map from the texture residual t - A0 to the landmark correction that those fits needed:
 //
-//   d = R^T [t - A0; 1]   (2L values: x0, y0, x1, y1, ... in the mean shape's model frame)
+//   d = R^T [f(t - A0, s); 1]   (2L values: x0, y0, x1, y1, ... in the mean shape's model frame)
+//
+// where f gives the features of the residual (and of the fitted shape s, below).
 //
 // Ridge regression over thousands of fits averages the faces' own appearance away and keeps what
 // goes with a misplaced landmark. The fitter turns d into a texture term of eq. 8's form
@@ -25,7 +27,9 @@
 // oriented gradients over small cells of that frame (TextureFeatureOptions), the features of
 // HOG-AAMs (Antonakos et al., 2014): an edge's direction says which way a misplaced contour
 // lies, whatever the skin's brightness, and the linear map reads it better from histograms
-// than from the raw intensities (docs/results.md, "Its features").
+// than from the raw intensities (docs/results.md, "Its features"). By default the features also
+// hold the fitted shape (TextureFeatureOptions::shape_weight), so that the map can learn the
+// corrections that go with where a fit ends, as a shape-indexed regressor does.
 
 #include <Eigen/Core>
 #include <cstdint>
@@ -52,6 +56,15 @@ struct TextureFeatureOptions {
   int orientation_bins = 9;  // unsigned orientations, over 180 degrees
   // The histograms' scale against the intensities: both go through one ridge penalty.
   double histogram_weight = 3.0;
+  // Beside the texture, the fitted shape itself: its landmarks aligned to the frame's reference
+  // shape by a similarity, less that shape, in inter-ocular distances, times this weight (0: not
+  // read). What a fit needs depends on where it is as well as on what it sees: the CLM's errors
+  // go with the shape it ends in (it holds open mouths and long jaws towards the mean shape).
+  // At 10 for both regressors the fit-split model's dev split 3.23% -> 3.21% (113 photos better,
+  // 86 worse; the jaw and lips gain most); 5 and 30 gained less (docs/results.md, "The fitted
+  // shape as the texture regressors' features"). Regressors stored before it (TXRG version 2)
+  // read 0.
+  double shape_weight = 10.0;
 
   void validate() const;  // throws Error
 };
@@ -79,12 +92,13 @@ class TextureRegressor {
                    Eigen::VectorXf residual_variance, int training_fits = 0);
 
   // The length of the feature vector for this frame and choice of features, and the features of
-  // a normalised texture residual t - A0 (one value per pixel of the frame's mask): the residual,
-  // then the weighted gradient histograms of t if chosen. Throws Error if the residual has the
-  // wrong size.
+  // a normalised texture residual t - A0 (one value per pixel of the frame's mask) sampled at the
+  // landmarks `fitted` (in any frame: only its shape is read): the residual, then the weighted
+  // gradient histograms of t if chosen, then the weighted shape features if chosen. Throws Error
+  // if the residual has the wrong size, or `fitted` the wrong number of landmarks when it is read.
   static int num_features(const TextureModel& texture, const TextureFeatureOptions& features);
   static Eigen::VectorXd compute_features(const TextureModel& texture, const TextureFeatureOptions& features,
-                                          const Eigen::VectorXd& residual);
+                                          const Eigen::VectorXd& residual, const Shape2D& fitted);
 
   bool empty() const { return weights_.size() == 0; }
   int num_pixels() const { return texture_.num_pixels(); }
@@ -97,15 +111,17 @@ class TextureRegressor {
   int training_fits() const { return training_fits_; }
 
   // compute_features() with this regressor's frame and options.
-  Eigen::VectorXd features(const Eigen::VectorXd& residual) const {
-    return compute_features(texture_, features_, residual);
+  Eigen::VectorXd features(const Eigen::VectorXd& residual, const Shape2D& fitted) const {
+    return compute_features(texture_, features_, residual, fitted);
   }
   // The landmark correction (num_points() x 2, model frame) for a normalised texture residual
-  // t - A0 of num_pixels() values. Throws Error if the residual has the wrong size.
-  Shape2D predict(const Eigen::VectorXd& residual) const;
+  // t - A0 of num_pixels() values sampled at the landmarks `fitted`. Throws Error if the residual
+  // has the wrong size (or `fitted`, as compute_features).
+  Shape2D predict(const Eigen::VectorXd& residual, const Shape2D& fitted) const;
 
-  // Version 2 stores the feature options; version 1 (intensities only) is still read.
-  static constexpr std::uint32_t kSectionVersion = 2;
+  // Version 3 adds the shape features' weight; version 2 (feature options without it) and 1
+  // (intensities only) are still read.
+  static constexpr std::uint32_t kSectionVersion = 3;
   // Two sections: the regression, and the texture frame it reads (laid out as
   // TextureModel::kSectionTag, version 1).
   static constexpr SectionTag kSectionTag = TextureRegressorTags{}.regression;

@@ -93,9 +93,7 @@ Eigen::VectorXd TextureRegressor::compute_features(const TextureModel& texture, 
   Eigen::VectorXd shape;
   if (features.shape_weight > 0.0) {
     const Shape2D aligned = align_similarity(fitted, reference).apply(fitted) - reference;
-    const double unit = features.shape_weight / ibug68::inter_ocular_distance(reference);
-    shape.resize(2 * aligned.rows());
-    for (Eigen::Index i = 0; i < aligned.rows(); ++i) shape.segment<2>(2 * i) = unit * aligned.row(i).transpose();
+    shape = features.shape_weight / ibug68::inter_ocular_distance(reference) * as_vector(aligned);
   }
   Eigen::VectorXd out(residual.size() + histograms.size() + shape.size());
   out << residual, histograms, shape;

@@ -53,6 +53,8 @@ void bind_regressor_options(const Bind& bind, FaceModelTrainingOptions& o) {
   TextureRegressorTrainingOptions& texture = o.texture_regressor;
   bind("--texture-regressor-starts", texture.starts_per_face,
        "Texture regressor: CLM fits per training face and per mirror, from starts near the truth");
+  bind("--texture-regressor-occluded-starts", texture.occluded_starts_per_face,
+       "Texture regressor: more fits per face and mirror with the lower face behind a synthetic occluder");
   bind("--texture-regressor-ridge", texture.ridge, "Texture regressor: ridge strength, relative to features' energy");
   bind("--texture-regressor-iod", texture.texture.frame_inter_ocular,
        "Texture regressor: its texture frame's IOD (px)");
@@ -70,6 +72,8 @@ void bind_regressor_options(const Bind& bind, FaceModelTrainingOptions& o) {
   TextureRegressorTrainingOptions& fine = o.fine_texture_regressor;
   bind("--fine-texture-regressor-starts", fine.starts_per_face,
        "Fine texture regressor: clm+aam fits per training face and per mirror, from starts near the truth");
+  bind("--fine-texture-regressor-occluded-starts", fine.occluded_starts_per_face,
+       "Fine texture regressor: more fits per face and mirror with the lower face behind a synthetic occluder");
   bind("--fine-texture-regressor-ridge", fine.ridge,
        "Fine texture regressor: ridge strength, relative to features' energy");
   bind("--fine-texture-regressor-iod", fine.texture.frame_inter_ocular,

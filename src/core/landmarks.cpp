@@ -156,4 +156,37 @@ std::pair<cv::Mat, Shape2D> mirror(const cv::Mat& image, const Shape2D& shape, d
   return {flipped, mirror_shape(shape, image.cols, label_x_offset)};
 }
 
+cv::Mat occlude_lower_face(const cv::Mat& image, const Shape2D& shape, const LowerFaceOccluder& occluder,
+                           std::uint64_t noise_seed) {
+  FACETRACK_CHECK(image.type() == CV_8UC1 && shape.rows() == ibug68::kNumPoints);
+  const Eigen::Vector2d chin = shape.row(8).transpose();
+  const Eigen::Vector2d nose = shape.row(33).transpose();
+  const double length = (nose - chin).norm();
+  const double inter_ocular = ibug68::inter_ocular_distance(shape);
+  if (!(length > 0.0 && inter_ocular > 0.0)) return image.clone();
+  // `up` points from the line towards the eyes, `along` runs along the line.
+  const double tilt = occluder.tilt_degrees * M_PI / 180.0;
+  const Eigen::Vector2d face_up = (nose - chin) / length;
+  const Eigen::Vector2d up(std::cos(tilt) * face_up.x() - std::sin(tilt) * face_up.y(),
+                           std::sin(tilt) * face_up.x() + std::cos(tilt) * face_up.y());
+  const Eigen::Vector2d along(-up.y(), up.x());
+  const Eigen::Vector2d on_line = chin + occluder.height * (nose - chin);
+
+  cv::Mat noise(image.size(), CV_32F);
+  cv::RNG rng(noise_seed);
+  rng.fill(noise, cv::RNG::NORMAL, 0.0, std::max(occluder.noise, 0.0));
+  cv::Mat out = image.clone();
+  for (int y = 0; y < out.rows; ++y) {
+    std::uint8_t* row = out.ptr<std::uint8_t>(y);
+    const float* jitter = noise.ptr<float>(y);
+    for (int x = 0; x < out.cols; ++x) {
+      const Eigen::Vector2d d = Eigen::Vector2d(x, y) - on_line;
+      if (d.dot(up) > 0.0) continue;  // the eyes' side: seen
+      const double grey = occluder.level + occluder.shading * d.dot(along) / inter_ocular + jitter[x];
+      row[x] = cv::saturate_cast<std::uint8_t>(grey);
+    }
+  }
+  return out;
+}
+
 }  // namespace facetrack

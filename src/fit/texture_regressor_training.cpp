@@ -17,6 +17,8 @@ namespace facetrack {
 void TextureRegressorTrainingOptions::validate() const {
   if (starts_per_face < 1 || starts_per_face > 100)
     throw Error("texture regressor training: starts_per_face must be in [1, 100]");
+  if (occluded_starts_per_face < 0 || occluded_starts_per_face > 100)
+    throw Error("texture regressor training: occluded_starts_per_face must be in [0, 100]");
   for (double sd : {shape_sd, scale_sd, rotation_sd_degrees, translation_sd})
     if (!(sd >= 0.0 && sd < 10.0)) throw Error("texture regressor training: start errors must be in [0, 10)");
   if (!(ridge > 0.0 && std::isfinite(ridge))) throw Error("texture regressor training: ridge must be positive");
@@ -43,6 +45,19 @@ Eigen::VectorXd flatten(const Shape2D& shape) {
   Eigen::VectorXd v(shape.size());
   for (Eigen::Index i = 0; i < shape.rows(); ++i) v.segment<2>(2 * i) = shape.row(i).transpose();
   return v;
+}
+
+// The face behind an occluder of random height, tilt, grey, shading and noise
+// (TextureRegressorTrainingOptions::occluded_starts_per_face).
+cv::Mat random_occlusion(const cv::Mat& image, const Shape2D& truth, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  LowerFaceOccluder occluder;
+  occluder.height = 0.1 + 0.5 * unit(rng);
+  occluder.tilt_degrees = 40.0 * unit(rng) - 20.0;
+  occluder.level = 20.0 + 215.0 * unit(rng);
+  occluder.shading = 80.0 * unit(rng) - 40.0;
+  occluder.noise = 12.0 * unit(rng);
+  return occlude_lower_face(image, truth, occluder, rng());
 }
 
 // The fits of every face and mirror from starts near the truth, and their residuals: the plain
@@ -78,7 +93,9 @@ std::vector<TrainingFit> training_fits(const std::vector<LabelledImage>& images,
       if (copy == 1) std::tie(image, truth) = mirror(item.image, item.shape, options.mirroring.label_x_offset);
       const ShapeParameters projected = shape_model.project(truth);
       const double inter_ocular = ibug68::inter_ocular_distance(truth);
-      for (int s = 0; s < options.starts_per_face; ++s) {
+      for (int s = 0; s < options.starts_per_face + options.occluded_starts_per_face; ++s) {
+        // The occluded fits' draws follow the others', which stay as without them.
+        const cv::Mat seen = s < options.starts_per_face ? image : random_occlusion(image, truth, rng);
         ShapeParameters start = projected;
         for (Eigen::Index m = 0; m < start.params.size(); ++m)
           start.params(m) += options.shape_sd * std::sqrt(shape_model.eigenvalues()(m)) * normal(rng);
@@ -92,13 +109,13 @@ std::vector<TrainingFit> training_fits(const std::vector<LabelledImage>& images,
         start.pose = about_centre * start.pose;
         start.pose.tx += options.translation_sd * inter_ocular * normal(rng);
         start.pose.ty += options.translation_sd * inter_ocular * normal(rng);
-        const FitResult fit = fitter.fit(image, start);
+        const FitResult fit = fitter.fit(seen, start);
         if (fit.status == FitStatus::BadStart || fit.status == FitStatus::Diverged) continue;
 
         // Sampled as the fitter's finest level samples it.
         const SimilarityTransform to_frame = frame.image_to_frame(fit.params.pose);
         const detail::TextureImage texture_image =
-            detail::make_texture_image(frame.warp(image, to_frame), fit_options.texture_blur);
+            detail::make_texture_image(frame.warp(seen, to_frame), fit_options.texture_blur);
         const Shape2D fitted_in_frame = to_frame.apply(fit.shape);
         double deviation = 0.0;
         const Eigen::VectorXd residual = term.residual(texture_image, fitted_in_frame, &deviation);
@@ -204,6 +221,8 @@ TextureRegressor train_texture_regressor(const std::vector<LabelledImage>& image
     throw Error("texture regressor training: needs the shape model and the patch experts");
   if (patch_experts.num_landmarks() != shape_model.num_points())
     throw Error("texture regressor training: the models disagree on the landmarks");
+  if (options.occluded_starts_per_face > 0 && shape_model.num_points() != ibug68::kNumPoints)
+    throw Error("texture regressor training: occluded starts need the iBUG 68-point markup (the chin and the nose)");
   // The frame and the mean texture A0 at the truth; the modes are not used.
   TextureModelTrainingOptions texture_options = options.texture;
   texture_options.mirroring = options.mirroring;

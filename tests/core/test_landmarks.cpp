@@ -4,6 +4,7 @@
 
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/landmarks.hpp"
+#include "model_fixtures.hpp"
 #include "test_data.hpp"
 
 using namespace facetrack;
@@ -174,4 +175,46 @@ TEST_CASE("mirroring a real face keeps point 36 on the image's left", "[shared]"
   CHECK(m(0, 0) < m(16, 0));
   CHECK(m(48, 0) < m(54, 0));
   CHECK(ibug68::inter_ocular_distance(m) == Approx(ibug68::inter_ocular_distance(s)));
+}
+
+TEST_CASE("a lower-face occluder hides the chin's side of its line, turned with the face, and no more") {
+  const cv::Mat image(200, 200, CV_8U, cv::Scalar(77));
+  const Shape2D face = facetrack::testing::synthetic_face(100, 100);  // chin at y 150, the nose's base at 114
+  LowerFaceOccluder occluder;
+  occluder.height = 0.5;  // the line at y 132
+  occluder.level = 200.0;
+  const cv::Mat hidden = occlude_lower_face(image, face, occluder);
+  CHECK(hidden.at<std::uint8_t>(131, 100) == 77);
+  CHECK(hidden.at<std::uint8_t>(133, 100) == 200);
+  CHECK(hidden.at<std::uint8_t>(199, 0) == 200);
+  CHECK(hidden.at<std::uint8_t>(0, 0) == 77);
+  CHECK(image.at<std::uint8_t>(199, 0) == 77);  // the input is left as it was
+
+  // A face lying on its side (its chin towards +x): the occluder follows it.
+  Shape2D turned(68, 2);
+  turned.col(0) = (face.col(1).array() - 100.0 + 100.0).matrix();
+  turned.col(1) = (200.0 - face.col(0).array()).matrix();
+  const cv::Mat side = occlude_lower_face(image, turned, occluder);
+  CHECK(side.at<std::uint8_t>(100, 131) == 77);
+  CHECK(side.at<std::uint8_t>(100, 133) == 200);
+  CHECK(side.at<std::uint8_t>(199, 100) == 77);
+
+  // Tilted, the line is lower on one side of the face than on the other; shaded, the grey runs
+  // along it; with noise, the surface is no longer flat.
+  occluder.tilt_degrees = 20.0;
+  const cv::Mat tilted = occlude_lower_face(image, face, occluder);
+  int left_edge = 0, right_edge = 0;
+  while (tilted.at<std::uint8_t>(left_edge, 60) == 77) ++left_edge;
+  while (tilted.at<std::uint8_t>(right_edge, 140) == 77) ++right_edge;
+  CHECK(std::abs(std::abs(left_edge - right_edge) - 80.0 * std::tan(20.0 * M_PI / 180.0)) < 2.0);
+  occluder.tilt_degrees = 0.0;
+  occluder.shading = 40.0;
+  const cv::Mat shaded = occlude_lower_face(image, face, occluder);
+  CHECK(std::abs(shaded.at<std::uint8_t>(180, 140) - shaded.at<std::uint8_t>(180, 60)) == 80);
+  occluder.shading = 0.0;
+  occluder.noise = 8.0;
+  cv::Scalar mean, sd;
+  cv::meanStdDev(occlude_lower_face(image, face, occluder)(cv::Rect(0, 150, 200, 50)), mean, sd);
+  CHECK(mean[0] == Approx(200.0).margin(1.0));
+  CHECK(sd[0] == Approx(8.0).margin(1.0));
 }

@@ -428,6 +428,7 @@ TEST_CASE("a texture regressor trained on the CLM's fits of synthetic faces brin
   const auto training = synthetic_blob_faces(s.model, 40, 32);
   TextureRegressorTrainingOptions options;
   options.starts_per_face = 4;
+  options.occluded_starts_per_face = 0;  // the faces seen whole (occluded ones below)
   options.fit.windows = {15, 9};
   TextureRegressorSummary summary;
   options.texture = {};  // the setup's texture frame: the eyes and lips of the blob faces
@@ -460,6 +461,18 @@ TEST_CASE("a texture regressor trained on the CLM's fits of synthetic faces brin
   // (measured: 6% closer); on real faces it is 7-8% (docs/results.md).
   CHECK(texture_error < plain_error);
 
+  // With fits of the faces behind an occluder besides: one more fit per face and mirror, which
+  // the correction still brings closer.
+  TextureRegressorTrainingOptions occluded = options;
+  occluded.starts_per_face = 1;
+  occluded.occluded_starts_per_face = 1;
+  TextureRegressorSummary occluded_summary;
+  train_texture_regressor(training, s.model, s.experts, occluded, &occluded_summary);
+  CHECK(occluded_summary.training_fits == 40 * 2 * 2);
+  CHECK(occluded_summary.corrected_nme < occluded_summary.fitted_nme);
+  occluded.occluded_starts_per_face = -1;
+  CHECK_THROWS_AS(occluded.validate(), Error);
+
   // Too few faces to learn from.
   const std::vector<LabelledImage> few(training.begin(), training.begin() + 5);
   CHECK_THROWS_AS(train_texture_regressor(few, s.model, s.experts, options), Error);
@@ -472,6 +485,7 @@ TEST_CASE("a fine texture regressor trained on the learned step's fits, and its 
   const auto training = synthetic_blob_faces(s.model, 40, 32);
   TextureRegressorTrainingOptions options;
   options.starts_per_face = 4;
+  options.occluded_starts_per_face = 0;  // the faces seen whole
   options.fit.windows = {15, 9};
   options.texture = {};  // the setup's texture frame
   const TextureRegressor first = train_texture_regressor(training, s.model, s.experts, options);

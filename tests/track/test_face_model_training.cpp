@@ -52,9 +52,11 @@ FaceModelTrainingOptions quick_options() {
   options.patches.scales = {25.0, 40.0};
   options.profile_views.min_faces = 5;
   options.texture_regressor.starts_per_face = 1;
+  options.texture_regressor.occluded_starts_per_face = 0;  // tested in test_texture_term.cpp
   options.texture_regressor.fit.windows = {15, 9};
   options.texture_regressor.texture.frame_inter_ocular = 12.0;
   options.fine_texture_regressor.starts_per_face = 1;
+  options.fine_texture_regressor.occluded_starts_per_face = 0;
   options.fine_texture_regressor.fit.windows = {15, 9};
   options.fine_texture_regressor.texture.frame_inter_ocular = 20.0;
   return options;

@@ -3,6 +3,7 @@
 
 #include <array>
 #include <filesystem>
+#include <cstdint>
 #include <opencv2/core.hpp>
 #include <string>
 #include <utility>
@@ -76,5 +77,23 @@ Shape2D mirror_shape(const Shape2D& shape, int image_width, double label_x_offse
 
 // Flips an image and its 68-point shape together (mirror_shape).
 std::pair<cv::Mat, Shape2D> mirror(const cv::Mat& image, const Shape2D& shape, double label_x_offset = 0.0);
+
+// A flat surface in front of the lower face (a desk, a wall, a hand), for training on faces whose
+// chin and mouth are hidden: everything on the chin's side of a line across the face is painted
+// over. The line crosses the face `height` of the way from the chin (point 8) up to the nose's base
+// (33), square to that direction turned by `tilt_degrees`; the surface is grey `level` plus
+// `shading` grey levels per inter-ocular distance along the line, plus Gaussian noise of sd `noise`.
+struct LowerFaceOccluder {
+  double height = 0.3;
+  double tilt_degrees = 0.0;
+  double level = 128.0;
+  double shading = 0.0;
+  double noise = 0.0;
+};
+
+// `image` (8-bit grey) with `occluder` in front of the 68-point `shape`'s lower face; `noise_seed`
+// seeds the surface's noise.
+cv::Mat occlude_lower_face(const cv::Mat& image, const Shape2D& shape, const LowerFaceOccluder& occluder,
+                           std::uint64_t noise_seed = 1);
 
 }  // namespace facetrack

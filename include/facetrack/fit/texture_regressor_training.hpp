@@ -27,6 +27,15 @@ namespace facetrack {
 struct TextureRegressorTrainingOptions {
   // Fits per face and per mirror.
   int starts_per_face = 6;
+  // And this many more of the face with its lower part behind a synthetic occluder
+  // (LowerFaceOccluder: its line from 0.1 to 0.6 of the way from the chin up to the nose's base,
+  // tilted by up to 20 degrees, of any grey, a little shaded and noisy), from starts drawn alike:
+  // the regressor then learns where a hidden chin and mouth lie from the face that is seen, as
+  // the CLM's fit of such a face is pulled up to the occluder's edge. With 1 for both regressors
+  // the fit-split model's dev photos behind a flat wall 4.10% -> 4.02% and 3.95% -> 3.86% (the
+  // wall 0.3 and 0.5 of the way up), the dev split itself 3.21% -> 3.20%; 2 gained more behind
+  // the walls and lost on the dev split (docs/results.md, "Synthetic occluders").
+  int occluded_starts_per_face = 1;
   // The starts' errors: each shape parameter by this many of its mode's standard deviations,
   // the scale in log units, the rotation in degrees and the translation in inter-ocular
   // distances (standard deviations of normal draws).

@@ -1,9 +1,10 @@
 #pragma once
 // Training the texture regressor (facetrack/models/texture_regressor.hpp): its texture frame and mean
 // texture are learned from the training faces at their true landmarks, then the plain CLM fits
-// every training face (and its mirror) from a few starts near the truth, the texture is sampled
-// at each fit exactly as the fitter samples it, and ridge regression learns the landmark
-// correction each fit needed from its texture residual.
+// every training face (and its mirror) from a few starts near the truth, seen whole and once
+// behind a synthetic occluder over the lower face, the texture is sampled at each fit exactly as
+// the fitter samples it, and ridge regression learns the landmark correction each fit needed from
+// its texture residual.
 //
 // The starts are the truth moved by random pose and shape errors, so that the fits end about as
 // far from the truth as the CLM's fits of unseen faces do: the regressor then learns the errors

@@ -1,5 +1,6 @@
 #include "facetrack/core/landmarks.hpp"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
 #include <opencv2/core.hpp>
@@ -166,9 +167,7 @@ cv::Mat occlude_lower_face(const cv::Mat& image, const Shape2D& shape, const Low
   if (!(length > 0.0 && inter_ocular > 0.0)) return image.clone();
   // `up` points from the line towards the eyes, `along` runs along the line.
   const double tilt = occluder.tilt_degrees * M_PI / 180.0;
-  const Eigen::Vector2d face_up = (nose - chin) / length;
-  const Eigen::Vector2d up(std::cos(tilt) * face_up.x() - std::sin(tilt) * face_up.y(),
-                           std::sin(tilt) * face_up.x() + std::cos(tilt) * face_up.y());
+  const Eigen::Vector2d up = Eigen::Rotation2Dd(tilt) * ((nose - chin) / length);
   const Eigen::Vector2d along(-up.y(), up.x());
   const Eigen::Vector2d on_line = chin + occluder.height * (nose - chin);
 

@@ -2,8 +2,8 @@
 // The iBUG 68-point markup: reading and writing .pts files, the point groups, and mirroring.
 
 #include <array>
-#include <filesystem>
 #include <cstdint>
+#include <filesystem>
 #include <opencv2/core.hpp>
 #include <string>
 #include <utility>

@@ -120,6 +120,9 @@ void add_tracking_group(CLI::App& app, apps::ImageModeOptions& images, apps::Vid
                        "own: the head pose of videos, and choosing the profile views");
   group.add_flag("--no-profile-views", shared.no_profile_views,
                  "Use the frontal patch experts only, however turned the head");
+  group.add_flag("!--no-detection-profile-refit", video.tracker.detection_profile_refit,
+                 "Videos: fit a detection with the frontal experts only, not also again with the profile view's "
+                 "where the head is turned beyond --profile-yaw and that fit is the surer (as still images are)");
   group.add_flag(
       "--no-refiner", shared.no_refiner,
       "Images: keep the fit's landmarks, do not refine them with the model's landmark refiner (videos never do)");

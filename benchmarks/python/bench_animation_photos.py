@@ -40,7 +40,9 @@ out.csv` (the default offline calibration). Then, per clip and over all clips:
 - the landmark NME of the tracked frames against the moved truth (outer eye corner distance),
   the share of frames tracked, and r_lids, r_lips, r_brow_height: Pearson r of the tracked lid
   and inner-lip openings and of the brows' height over the eyes against the true ones (whether the
-  tracker or the retargeter loses an expression).
+  tracker or the retargeter loses an expression); gain_lids and gain_lips: the least-squares
+  slope of the tracked opening on the true one (1: the tracker opens them as far as the face
+  does; r says whether it follows them, the gain how far).
 
     PYTHONPATH=build/python python3 benchmarks/python/bench_animation_photos.py \\
         [--data ../shared] [--list data/300w-train-dev.txt] [--count 20] [--seconds 12] \\
@@ -427,6 +429,14 @@ def pearson(a, b):
     return float(np.corrcoef(a, b)[0, 1])
 
 
+def gain(estimate, truth):
+    """The least-squares slope of `estimate` on `truth` (how far the estimate moves per unit of truth)."""
+    spread = np.var(truth)
+    if spread < 1e-12:
+        return float("nan")
+    return float(np.mean((truth - truth.mean()) * (estimate - estimate.mean())) / spread)
+
+
 def score_clip(names, truth, mixed, moved_truth, tracked, landmarks, estimate):
     column = {n: j for j, n in enumerate(names)}
     ok = tracked & ~np.isnan(estimate).any(1)
@@ -448,6 +458,8 @@ def score_clip(names, truth, mixed, moved_truth, tracked, landmarks, estimate):
         "nme": float(np.mean(nme)),
         "r_lids": pearson(opening(landmarks[ok], lids), opening(moved_truth[ok], lids)),
         "r_lips": pearson(opening(landmarks[ok], lips), opening(moved_truth[ok], lips)),
+        "gain_lids": gain(opening(landmarks[ok], lids), opening(moved_truth[ok], lids)),
+        "gain_lips": gain(opening(landmarks[ok], lips), opening(moved_truth[ok], lips)),
         "r_brow_height": pearson(brow_height(landmarks[ok]), brow_height(moved_truth[ok])),
         "r_jaw": pearson(t[:, column["jawOpen"]], e[:, column["jawOpen"]]),
         "r_smile": pearson(group(t, SMILE), group(e, SMILE)),
@@ -462,7 +474,7 @@ def score_clip(names, truth, mixed, moved_truth, tracked, landmarks, estimate):
     }
 
 
-FIGURES = ("tracked", "nme", "r_lids", "r_lips", "r_brow_height", "r_jaw", "r_smile", "r_blink", "r_brows", "mae", "still", "rare", "clash", "asym",
+FIGURES = ("tracked", "nme", "r_lids", "r_lips", "gain_lids", "gain_lips", "r_brow_height", "r_jaw", "r_smile", "r_blink", "r_brows", "mae", "still", "rare", "clash", "asym",
            "busy")
 
 

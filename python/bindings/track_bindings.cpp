@@ -109,6 +109,9 @@ void bind_track_options(py::module_& m) {
              "Every own_texture_update_interval tracked frames, the own texture moved this far towards the frame's.")
       .field("own_texture_update_interval", &TrackerOptions::own_texture_update_interval,
              "Tracked frames between the own texture's updates.")
+      .field("detection_profile_refit", &TrackerOptions::detection_profile_refit,
+             "Fit a detection whose head is turned beyond profile_enter_degrees again with that side's profile "
+             "experts.")
       .field("profile_enter_degrees", &TrackerOptions::profile_enter_degrees,
              "Use a profile view beyond this yaw (degrees).")
       .field("profile_leave_degrees", &TrackerOptions::profile_leave_degrees,

@@ -165,6 +165,7 @@ class TrackerOptions:
     local_redetection: bool
     motion_prediction: bool
     profile_views: bool
+    detection_profile_refit: bool
     profile_enter_degrees: float
     profile_leave_degrees: float
     own_texture_weight: float

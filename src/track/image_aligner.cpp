@@ -107,9 +107,10 @@ ImageAlignment ImageAligner::fit_in_box(const cv::Mat& gray, const FaceDetection
   result.fit = fitter_.fit(gray, initial_estimate(model_, gray, detection));
   if (positive_yaw_fitter_) {
     const double yaw = profile_refit_.head_pose.estimate(result.fit.shape).rotation.y();
-    result.view = choose_view(yaw, FaceView::Frontal, profile_refit_.min_yaw_degrees, profile_refit_.min_yaw_degrees);
-    if (result.view == FaceView::PositiveYaw) result.fit = positive_yaw_fitter_->fit(gray, result.fit.params);
-    if (result.view == FaceView::NegativeYaw) result.fit = negative_yaw_fitter_->fit(gray, result.fit.params);
+    ViewedFit viewed = refit_turned_head(gray, std::move(result.fit), yaw, profile_refit_.min_yaw_degrees,
+                                         *positive_yaw_fitter_, *negative_yaw_fitter_);
+    result.fit = std::move(viewed.fit);
+    result.view = viewed.view;
   }
   result.fitted_shape = result.fit.shape;
   return result;

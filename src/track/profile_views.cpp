@@ -109,4 +109,15 @@ FaceView choose_view(double yaw, FaceView current, double enter_degrees, double 
   return FaceView::Frontal;
 }
 
+ViewedFit refit_turned_head(const cv::Mat& gray, FitResult frontal, double yaw, double min_yaw_degrees,
+                            const Fitter& positive_yaw, const Fitter& negative_yaw) {
+  ViewedFit result{std::move(frontal), choose_view(yaw, FaceView::Frontal, min_yaw_degrees, min_yaw_degrees)};
+  if (result.view == FaceView::Frontal) return result;
+  const Fitter& profile = result.view == FaceView::PositiveYaw ? positive_yaw : negative_yaw;
+  FitResult refit = profile.fit(gray, result.fit.params);
+  if (refit.confidence >= result.fit.confidence) return ViewedFit{std::move(refit), result.view};
+  result.view = FaceView::Frontal;
+  return result;
+}
+
 }  // namespace facetrack

@@ -77,6 +77,12 @@ Tracker::Tracker(const FaceModel& model, TrackerOptions options, HeadPoseEstimat
                                                     options_.tracking_fit);
     negative_yaw_fitter_ = std::make_unique<Fitter>(model_->shape, model_->profiles.negative_yaw, texture, regressor,
                                                     options_.tracking_fit);
+    if (options_.detection_profile_refit) {
+      detection_positive_yaw_fitter_ = std::make_unique<Fitter>(model_->shape, model_->profiles.positive_yaw, texture,
+                                                                regressor, options_.detection_fit);
+      detection_negative_yaw_fitter_ = std::make_unique<Fitter>(model_->shape, model_->profiles.negative_yaw, texture,
+                                                                regressor, options_.detection_fit);
+    }
   }
   uses_own_texture_ = options_.own_texture_weight > 0.0 && texture &&
                       tracking_fitter_->options().method == FitMethod::ClmAam &&
@@ -257,10 +263,10 @@ TrackedFrame Tracker::redetect(const cv::Mat& gray, const std::string& why_lost)
   ++statistics_.detector_runs;
   if (options_.local_redetection && last_face_) {
     const auto fit = fit_near_detection(gray, detector_->detect_near(gray, *last_face_));
-    if (fit && fit->confidence >= options_.min_confidence) {
+    if (fit && fit->fit.confidence >= options_.min_confidence) {
       ++statistics_.redetections;
       ++statistics_.local_redetections;
-      return accept(gray, detection_fine_step_.apply(gray, *fit), TrackStatus::Redetected, FaceView::Frontal);
+      return accept(gray, detection_fine_step_.apply(gray, fit->fit), TrackStatus::Redetected, fit->view);
     }
   }
   const int after_first = lost_searches_++ - options_.complete_searches_after_loss;
@@ -269,27 +275,31 @@ TrackedFrame Tracker::redetect(const cv::Mat& gray, const std::string& why_lost)
   statistics_.complete_searches += complete;
   const auto fit = fit_detected_face(
       *detector_, gray, [&](const FaceDetection& detection) { return detection_fit(gray, detection); },
-      [](const FitResult& f) { return f.confidence; }, search);
+      [](const ViewedFit& f) { return f.fit.confidence; }, search);
   if (!fit) return lose(why_lost.empty() ? "no face detected" : why_lost + ", no face detected");
-  if (fit->confidence < options_.min_confidence) {
+  if (fit->fit.confidence < options_.min_confidence) {
     char text[80];
-    std::snprintf(text, sizeof text, "detected, but the fit's confidence %.3f is too low", fit->confidence);
+    std::snprintf(text, sizeof text, "detected, but the fit's confidence %.3f is too low", fit->fit.confidence);
     return lose(text);
   }
   if (statistics_.tracked > 0) ++statistics_.redetections;
-  return accept(gray, detection_fine_step_.apply(gray, *fit), TrackStatus::Redetected, FaceView::Frontal);
+  return accept(gray, detection_fine_step_.apply(gray, fit->fit), TrackStatus::Redetected, fit->view);
 }
 
 // The detection fit from the first of the boxes near a lost face (the largest; they are all
 // upright). None without one.
-std::optional<FitResult> Tracker::fit_near_detection(const cv::Mat& gray,
+std::optional<ViewedFit> Tracker::fit_near_detection(const cv::Mat& gray,
                                                      const std::vector<FaceDetection>& detections) const {
   if (detections.empty()) return std::nullopt;
   return detection_fit(gray, detections.front());
 }
 
-FitResult Tracker::detection_fit(const cv::Mat& gray, const FaceDetection& detection) const {
-  return detection_fitter_->fit(gray, initial_estimate(*model_, gray, detection));
+ViewedFit Tracker::detection_fit(const cv::Mat& gray, const FaceDetection& detection) const {
+  FitResult frontal = detection_fitter_->fit(gray, initial_estimate(*model_, gray, detection));
+  if (!detection_positive_yaw_fitter_) return ViewedFit{std::move(frontal), FaceView::Frontal};
+  const double yaw = head_pose_.estimate(frontal.shape).rotation.y();
+  return refit_turned_head(gray, std::move(frontal), yaw, options_.profile_enter_degrees,
+                           *detection_positive_yaw_fitter_, *detection_negative_yaw_fitter_);
 }
 
 }  // namespace facetrack

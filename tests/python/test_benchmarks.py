@@ -121,6 +121,13 @@ class ExpressionClipTruth(unittest.TestCase):
         self.assertAlmostEqual(flipped[36, 0], 499 - points[45, 0])  # the right eye's outer corner
         self.assertAlmostEqual(flipped[8, 0], 499 - points[8, 0])  # the chin stays the chin
 
+    def test_the_gain_is_how_far_the_estimate_follows_the_truth(self):
+        truth = np.random.default_rng(2).uniform(0.0, 0.2, 300)
+        noise = np.random.default_rng(3).normal(0.0, 0.002, 300)
+        self.assertAlmostEqual(bench_animation_photos.gain(0.7 * truth + 0.01 + noise, truth), 0.7, delta=0.02)
+        self.assertAlmostEqual(bench_animation_photos.gain(truth, truth), 1.0)
+        self.assertTrue(np.isnan(bench_animation_photos.gain(truth, np.full(300, 0.1))))
+
     def test_the_script_has_neutral_stretches_and_every_event(self):
         names = ["browInnerUp", "browOuterUpLeft", "browOuterUpRight", "eyeBlinkLeft", "eyeBlinkRight", "jawOpen",
                  "mouthSmileLeft", "mouthSmileRight", "cheekPuff"]

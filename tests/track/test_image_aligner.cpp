@@ -23,10 +23,11 @@ TEST_CASE("image aligner: the landmarks of a frontal photo, with the default fit
   const ImageAlignment alignment = aligner.align(photo->gray);
   INFO(alignment.fit.reason);
   REQUIRE(alignment.found);
-  // The profile refit takes over only for a head turned beyond its yaw (this photo's is near it).
+  // The profile refit takes over only for a head turned beyond its yaw (this photo's is near it),
+  // and only when it is the surer fit (refit_turned_head; the tracker's test has a photo of each).
   const double yaw = std::abs(head_pose_estimator(shipped_model()).estimate(alignment.fit.shape).rotation.y());
   INFO("yaw " << yaw * 57.29577951308232 << " degrees");
-  CHECK((alignment.view == FaceView::Frontal) == (yaw * 57.29577951308232 < ProfileRefitOptions{}.min_yaw_degrees));
+  if (alignment.view != FaceView::Frontal) CHECK(yaw * 57.29577951308232 >= ProfileRefitOptions{}.min_yaw_degrees);
   CHECK(alignment.fit.status != FitStatus::BadStart);
   CHECK(alignment.fit.status != FitStatus::Diverged);
   CHECK(alignment.fit.confidence > 0.0);

@@ -115,6 +115,45 @@ TEST_CASE("tracker: bad options and frames are errors, not a crash", "[shared]")
   CHECK_THROWS_AS(tracker.track(cv::Mat(10, 10, CV_8UC3)), Error);
 }
 
+// The profile refit after a detection (TrackerOptions::detection_profile_refit, refit_turned_head):
+// two photos of heads turned about 30 degrees. The frontal fit after the detection is the same with
+// and without the refit; the refit takes over only where it is at least as confident.
+TEST_CASE("tracker: a turned head's detection is fitted again with its profile view when that is surer",
+          "[shared]") {
+  const FaceModel& model = shipped_model();
+  if (model.profiles.empty() || model.head_pose.empty()) return;
+  TrackerOptions without;
+  without.detection_profile_refit = false;
+  SECTION("the profile view's fit is surer: it is kept, and the face tracked in that view") {
+    const auto photo = shared_photo("afw_2863107962_3");  // turned to negative yaw
+    if (!photo) return;
+    Tracker frontal_only(model, without), refitting(model);
+    const TrackedFrame frontal = frontal_only.track(photo->gray);
+    const TrackedFrame refitted = refitting.track(photo->gray);
+    REQUIRE(frontal.status == TrackStatus::Redetected);
+    REQUIRE(refitted.status == TrackStatus::Redetected);
+    CHECK(frontal.view == FaceView::Frontal);
+    CHECK(refitted.view == FaceView::NegativeYaw);
+    CHECK(refitted.confidence >= frontal.confidence);
+    CHECK(inter_ocular_nme(refitted.shape, photo->truth) < 0.08);
+    const TrackedFrame next = refitting.track(photo->gray);
+    CHECK(next.status == TrackStatus::Tracked);
+    CHECK(next.view == FaceView::NegativeYaw);
+  }
+  SECTION("the frontal fit is surer: it stays, whatever the yaw") {
+    // Turned further, to negative yaw; the shipped model's frontal fit of it is the surer.
+    const auto photo = shared_photo("afw_4573422380_2");
+    if (!photo) return;
+    Tracker frontal_only(model, without), refitting(model);
+    const TrackedFrame frontal = frontal_only.track(photo->gray);
+    const TrackedFrame refitted = refitting.track(photo->gray);
+    REQUIRE(refitted.head_pose);
+    CHECK(refitted.head_pose->rotation.y() * 180.0 / M_PI < -without.profile_enter_degrees);
+    CHECK(refitted.view == FaceView::Frontal);
+    CHECK(refitted.shape.isApprox(frontal.shape));
+  }
+}
+
 // A hard cut (TrackerOptions::cut_correlation): the photo on the left of a grey frame twice its
 // width, then, from one frame to the next, on its right. The tracker takes the new shot as one
 // and looks for the face in the whole image at once, not near where the last one was.

@@ -55,7 +55,8 @@ struct MirroredFitOptions {
 
 // The second pass of a still-image fit for a turned head: when the model has profile views and
 // there is a mean 3D head, a frontal fit whose head pose is turned beyond min_yaw_degrees is
-// fitted again, from where it ended, with that side's profile experts.
+// fitted again, from where it ended, with that side's profile experts, and the refit kept when it
+// is at least as confident (refit_turned_head, profile_views.hpp).
 struct ProfileRefitOptions {
   bool enabled = true;
   // The head pose's mean 3D head; empty: the model's (without one there is no second pass).

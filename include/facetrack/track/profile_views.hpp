@@ -15,6 +15,7 @@
 #include <vector>
 
 #include "facetrack/core/dataset.hpp"
+#include "facetrack/fit/fitter.hpp"
 #include "facetrack/models/shape_model.hpp"
 #include "facetrack/patches/patch_expert_training.hpp"
 #include "facetrack/patches/patch_experts.hpp"
@@ -70,5 +71,22 @@ ProfileViews train_profile_views(const std::vector<LabelledImage>& images, const
 // beyond enter_degrees and left below leave_degrees, so that a head held near the threshold does
 // not switch experts every frame.
 FaceView choose_view(double yaw, FaceView current, double enter_degrees, double leave_degrees);
+
+// A fit and the patch experts it ended with.
+struct ViewedFit {
+  FitResult fit;
+  FaceView view = FaceView::Frontal;
+};
+
+// The second pass of a fit from a detection box (a still image's, ImageAligner; the tracker's
+// after a detection): a frontal fit whose head is turned beyond `min_yaw_degrees` (`yaw`, radians,
+// its head pose) fitted again from where it ended with that side's profile experts. The refit is
+// kept when its confidence (FitResult::confidence) is at least the frontal fit's, else the frontal
+// fit stays: always taken, it lost frames on a moving-photo clip of an unseen face turned just
+// beyond the threshold while mending one turned further; kept by its confidence, it mended that one
+// and lost none, and the dev split's photos gained 0.004 per photo (docs/results.md, "The profile
+// refit after a detection").
+ViewedFit refit_turned_head(const cv::Mat& gray, FitResult frontal, double yaw, double min_yaw_degrees,
+                            const Fitter& positive_yaw, const Fitter& negative_yaw);
 
 }  // namespace facetrack

@@ -106,9 +106,18 @@ struct TrackerOptions {
   // Profile views (when the model has them and there is a mean 3D head for the head pose): the
   // tracking fit uses the profile experts of the side the head is turned to once the yaw of the
   // previous frame is beyond profile_enter_degrees, and goes back to the frontal ones below
-  // profile_leave_degrees. The fit after a detection always uses the frontal experts, also from
-  // a box of the detector's profile cascade (the head pose is not known before that fit).
+  // profile_leave_degrees. The fit after a detection uses the frontal experts, also from a box of
+  // the detector's profile cascade (the head pose is not known before that fit); with
+  // detection_profile_refit, a detection fit whose head is turned beyond profile_enter_degrees is
+  // then fitted again, from where it ended, with that side's profile experts and the detection
+  // fit's options, as a still image's is (refit_turned_head, profile_views.hpp). A turned face's
+  // frontal fit can end wrong where the frame-to-frame fits do not mend it: without the refit, one
+  // of 60 moving-photo clips of unseen faces (afw_4573422380_2, turned 29 degrees) was tracked at
+  // 10-11% of the inter-ocular distance in every frame, which the still image's refit of its first
+  // frame puts at 4.6%; with it, 95.00% -> 96.67% of those clips' frames within 8%
+  // (docs/results.md, "The profile refit after a detection").
   bool profile_views = true;
+  bool detection_profile_refit = true;
   double profile_enter_degrees = 25.0;
   double profile_leave_degrees = 17.5;
   // Every accepted fit's landmarks refined by the model's landmark refiner (when it has one):
@@ -207,10 +216,11 @@ class Tracker {
   TrackedFrame lose(std::string reason);
   bool is_cut(const cv::Mat& gray);
   TrackedFrame redetect(const cv::Mat& gray, const std::string& why_lost);
-  std::optional<FitResult> fit_near_detection(const cv::Mat& gray, const std::vector<FaceDetection>& detections) const;
-  // The fit from a detection box (the still-image fit from the start regressor's estimate). Its
-  // confidence chooses the box and accepts the face; the fine texture step follows only then.
-  FitResult detection_fit(const cv::Mat& gray, const FaceDetection& detection) const;
+  std::optional<ViewedFit> fit_near_detection(const cv::Mat& gray, const std::vector<FaceDetection>& detections) const;
+  // The fit from a detection box (the still-image fit from the start regressor's estimate, and
+  // for a turned head the profile refit, refit_turned_head). Its confidence chooses the box and
+  // accepts the face; the fine texture step follows only then.
+  ViewedFit detection_fit(const cv::Mat& gray, const FaceDetection& detection) const;
   Eigen::VectorXf texture_at(const cv::Mat& gray, const FitResult& fit) const;
   void update_texture_template(const cv::Mat& gray, const FitResult& fit, TrackStatus status);
 
@@ -220,6 +230,8 @@ class Tracker {
   std::unique_ptr<Fitter> detection_fitter_, tracking_fitter_;
   FineTextureStep detection_fine_step_;  // after detection_fitter_; inactive without its regressor
   std::unique_ptr<Fitter> positive_yaw_fitter_, negative_yaw_fitter_;  // set when profile views are used
+  // The profile refit after a detection (TrackerOptions::detection_profile_refit); null without.
+  std::unique_ptr<Fitter> detection_positive_yaw_fitter_, detection_negative_yaw_fitter_;
   std::unique_ptr<FaceDetector> detector_;
   bool uses_own_texture_ = false;             // own_texture_weight > 0 and a project-out texture term
   const LandmarkRefiner* refiner_ = nullptr;  // the model's; null when not refining

@@ -192,7 +192,7 @@ TEST_CASE("a lower-face occluder hides the chin's side of its line, turned with 
 
   // A face lying on its side (its chin towards +x): the occluder follows it.
   Shape2D turned(68, 2);
-  turned.col(0) = (face.col(1).array() - 100.0 + 100.0).matrix();
+  turned.col(0) = face.col(1);
   turned.col(1) = (200.0 - face.col(0).array()).matrix();
   const cv::Mat side = occlude_lower_face(image, turned, occluder);
   CHECK(side.at<std::uint8_t>(100, 131) == 77);

@@ -53,7 +53,8 @@ std::vector<FitEvaluation> fit_and_evaluate(const FitImagesOptions& options, Tru
       RefinementOptions refinement;
       refinement.enabled = refined_rows;
       aligners.push_back(std::make_unique<ImageAligner>(model, fit, FaceDetectorOptions{}, profile_refit, refinement,
-                                                        options.mirrored_fit, options.fine_texture_step));
+                                                        options.mirrored_fit, options.fine_texture_step,
+                                                        options.response_map_step));
     }
     return aligners;
   };

@@ -30,6 +30,7 @@ struct FitImagesOptions {
   bool refine = true;
   MirroredFitOptions mirrored_fit;           // each photo fitted mirrored too, as ft-track does
   FineTextureStepOptions fine_texture_step;  // each fit ended with the fine texture step, as ft-track does
+  ResponseMapStepOptions response_map_step;  // and then the response maps' regressor
 };
 
 struct FitEvaluation {

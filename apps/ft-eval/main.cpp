@@ -158,6 +158,9 @@ int main(int argc, char** argv) {
   app.add_flag("!--no-fine-texture-step", fitting.fine_texture_step.enabled,
                "--images: end each fit with the texture regressor's step, not also the model's fine texture "
                "regressor's level (as ft-track --no-fine-texture-step)");
+  app.add_flag("!--no-response-map-step", fitting.response_map_step.enabled,
+               "--images: end each fit without the model's response maps' regressor (as ft-track "
+               "--no-response-map-step)");
   app.add_flag("!--no-mirrored-fit", fitting.mirrored_fit.enabled,
                "--images: fit each photo once, not also flipped left to right with the two fits averaged (as "
                "ft-track --no-mirrored-fit)");

@@ -107,13 +107,13 @@ int track_images(const ImageModeOptions& options) {
       profile_refit_options(model, options.profile_views, options.profile_yaw, options.landmarks_3d);
   {
     ImageAligner check(model, options.fit, options.detector, profile_refit, options.refinement, options.mirrored_fit,
-                       options.fine_texture_step);
+                       options.fine_texture_step, options.response_map_step);
   }
   const int threads = std::min(options.threads, static_cast<int>(std::max<std::size_t>(1, paths.size())));
 #pragma omp parallel num_threads(threads)
   {
     ImageAligner aligner(model, options.fit, options.detector, profile_refit, options.refinement, options.mirrored_fit,
-                         options.fine_texture_step);
+                         options.fine_texture_step, options.response_map_step);
 #pragma omp for schedule(dynamic)
     for (int i = 0; i < static_cast<int>(paths.size()); ++i) {
       ImageJob& job = jobs[i];

@@ -129,6 +129,9 @@ void add_tracking_group(CLI::App& app, apps::ImageModeOptions& images, apps::Vid
   group.add_flag("!--no-fine-texture-step", images.fine_texture_step.enabled,
                  "End the fits from a detection (every photo's, a video's after each detection) with the texture "
                  "regressor's step, not also the model's fine texture regressor's level");
+  group.add_flag("!--no-response-map-step", images.response_map_step.enabled,
+                 "End the fits from a detection (every photo's, a video's after each detection) without the model's "
+                 "response maps' regressor");
   group.add_flag("!--no-mirrored-fit", images.mirrored_fit.enabled,
                  "Images: fit each photo once, not also flipped left to right with the two fits averaged (the "
                  "mirrored fit doubles the fitting time, a small part of a photo's)");
@@ -227,6 +230,7 @@ int run(apps::ImageModeOptions& images, apps::VideoModeOptions& video, const Sha
   images.profile_views = video.tracker.profile_views = !shared.no_profile_views;
   images.refinement.enabled = !shared.no_refiner;  // videos: off (TrackerOptions::refinement)
   video.tracker.detection_fine_texture_step = images.fine_texture_step;
+  video.tracker.detection_response_map_step = images.response_map_step;
   images.profile_yaw = video.tracker.profile_enter_degrees;
   video.tracker.profile_leave_degrees = 0.7 * video.tracker.profile_enter_degrees;
   video.tracker.detector = images.detector;

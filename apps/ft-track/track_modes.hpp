@@ -25,6 +25,7 @@ struct ImageModeOptions {
   RefinementOptions refinement;              // the model's landmark refiner after each fit
   MirroredFitOptions mirrored_fit;           // each photo fitted mirrored too, and the fits averaged
   FineTextureStepOptions fine_texture_step;  // the model's fine texture regressor's level after each fit
+  ResponseMapStepOptions response_map_step;  // then the model's response maps' regressor
   FitOptions fit;
   FaceDetectorOptions detector;
   int threads = 1;

@@ -84,6 +84,14 @@ void bind_regressor_options(const Bind& bind, FaceModelTrainingOptions& o) {
        "Fine texture regressor: scale of the fitted shape (in IODs) as features beside the texture; 0: not read");
   bind.no("--no-fine-texture-regressor", o.train_fine_texture_regressor,
           "Do not train the fine texture regressor (the still-image fit then ends with the texture regressor's step)");
+  ResponseMapRegressorTrainingOptions& maps = o.response_map_regressor;
+  bind("--response-map-window", maps.window, "Response maps' regressor: each landmark's map side (odd, frame px)");
+  bind("--response-map-scale", maps.scale,
+       "Response maps' regressor: the still-image patch scale it reads (0 = coarsest; -1: the finest)");
+  bind("--response-map-ridge", maps.ridge,
+       "Response maps' regressor: ridge strength, relative to the mean diagonal of the features' X'X");
+  bind.no("--no-response-map-regressor", o.train_response_map_regressor,
+          "Do not train the response maps' regressor (the fits from a detection then end with the fine texture step)");
   StartRegressorOptions& start = o.start_regressor;
   bind("--start-global-stages", start.global_stages, "Start regressor: stages on the HOG of the whole face crop");
   bind("--start-crop", start.crop_size, "Start regressor: global crop size in pixels (multiple of 8)");

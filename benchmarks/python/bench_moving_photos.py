@@ -125,6 +125,10 @@ def tracker_options(args):
         step = options.detection_fine_texture_step
         step.enabled = False
         options.detection_fine_texture_step = step
+    if getattr(args, "no_response_map_step", False):
+        maps = options.detection_response_map_step
+        maps.enabled = False
+        options.detection_response_map_step = maps
     return options
 
 
@@ -151,6 +155,8 @@ def main():
                              "nose's base, in every frame (0: none; 0.5 hides the chin and the lower lip)")
     parser.add_argument("--no-fine-texture-step", action="store_true",
                         help="end the fits after a detection without the model's fine texture step")
+    parser.add_argument("--no-response-map-step", action="store_true",
+                        help="end the fits after a detection without the model's response maps' regressor")
     parser.add_argument("--cuts", action="store_true",
                         help="one tracker for all clips, played one after another with hard cuts between them")
     args = parser.parse_args()

@@ -81,11 +81,17 @@ void bind_track_options(py::module_& m) {
       .field("enabled", &FineTextureStepOptions::enabled, "Take the step (when the model has the regressor).")
       .field("window", &FineTextureStepOptions::window, "The level's search window (odd, pixels of the finest scale).")
       .field("texture_weight", &FineTextureStepOptions::texture_weight, "w of eq. 8 for the level, in (0, 1].");
+  OptionsClass<ResponseMapStepOptions>(m, "ResponseMapStepOptions",
+                                       "The last correction of a fit from a detection by the model's response maps' "
+                                       "regressor (C++ facetrack::ResponseMapStepOptions).")
+      .field("enabled", &ResponseMapStepOptions::enabled, "Correct the fit (when the model has the regressor).");
   OptionsClass<TrackerOptions>(
       m, "TrackerOptions", "The video tracker (C++ facetrack::TrackerOptions). The defaults are ft-track --video's.")
       .field("detection_fit", &TrackerOptions::detection_fit, "The fit after a detection (FitOptions).")
       .field("detection_fine_texture_step", &TrackerOptions::detection_fine_texture_step,
              "The fine texture step after it (FineTextureStepOptions).")
+      .field("detection_response_map_step", &TrackerOptions::detection_response_map_step,
+             "Then the response maps' regressor (ResponseMapStepOptions).")
       .field("tracking_fit", &TrackerOptions::tracking_fit, "The fit from the previous frame (FitOptions).")
       .field("detector", &TrackerOptions::detector, "The face detector (FaceDetectorOptions).")
       .field("min_confidence", &TrackerOptions::min_confidence, "A fit below this confidence is a lost face.")
@@ -189,6 +195,10 @@ void bind_face_model(py::module_& m) {
           "Whether the model has the fine texture regressor, whose step ends the fits from a detection "
           "(FineTextureStepOptions).")
       .def_property_readonly(
+          "has_response_map_regressor", [](const FaceModel& model) { return !model.response_map_regressor.empty(); },
+          "Whether the model has the response maps' regressor, which corrects the fits from a detection last "
+          "(ResponseMapStepOptions).")
+      .def_property_readonly(
           "head_pose", [](const FaceModel& model) { return model.head_pose; },
           "The model's mean 3D head (HeadPoseEstimator; empty in models trained before it).");
 }
@@ -241,15 +251,18 @@ void bind_image_aligner(py::module_& m) {
       .def(py::init([](const FaceModel& model, std::optional<FitOptions> fit,
                        std::optional<FaceDetectorOptions> detector, std::optional<ProfileRefitOptions> profile_refit,
                        std::optional<MirroredFitOptions> mirrored_fit,
-                       std::optional<FineTextureStepOptions> fine_texture_step) {
+                       std::optional<FineTextureStepOptions> fine_texture_step,
+                       std::optional<ResponseMapStepOptions> response_map_step) {
              return std::make_unique<Guarded<ImageAligner>>(
                  model, fit.value_or(FitOptions{}), detector.value_or(FaceDetectorOptions{}),
                  profile_refit.value_or(ProfileRefitOptions{}), RefinementOptions{},
-                 mirrored_fit.value_or(MirroredFitOptions{}), fine_texture_step.value_or(FineTextureStepOptions{}));
+                 mirrored_fit.value_or(MirroredFitOptions{}), fine_texture_step.value_or(FineTextureStepOptions{}),
+                 response_map_step.value_or(ResponseMapStepOptions{}));
            }),
            py::arg("model"), py::arg("fit_options") = py::none(), py::arg("detector_options") = py::none(),
            py::arg("profile_refit") = py::none(), py::arg("mirrored_fit") = py::none(),
-           py::arg("fine_texture_step") = py::none(), py::keep_alive<1, 2>(),
+           py::arg("fine_texture_step") = py::none(), py::arg("response_map_step") = py::none(),
+           py::keep_alive<1, 2>(),
            "With no options: ft-track --images' defaults. Raises facetrack.Error for invalid options or a cascade "
            "that cannot be loaded.")
       .def(

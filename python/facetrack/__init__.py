@@ -46,6 +46,7 @@ from ._facetrack import (  # noqa: F401  (the public API)
     ProfileRefitOptions,
     RegionWeights,
     ResponseApproximation,
+    ResponseMapStepOptions,
     RetargetOptions,
     SequenceRetargetOptions,
     SequenceRetargetStatistics,

@@ -152,9 +152,15 @@ class FineTextureStepOptions:
     def __init__(self, **options: Any) -> None: ...
     def validate(self) -> None: ...
 
+class ResponseMapStepOptions:
+    enabled: bool
+    def __init__(self, **options: Any) -> None: ...
+    def validate(self) -> None: ...
+
 class TrackerOptions:
     detection_fit: FitOptions
     detection_fine_texture_step: FineTextureStepOptions
+    detection_response_map_step: ResponseMapStepOptions
     tracking_fit: FitOptions
     detector: FaceDetectorOptions
     min_confidence: float
@@ -312,6 +318,8 @@ class FaceModel:
     @property
     def has_fine_texture_regressor(self) -> bool: ...
     @property
+    def has_response_map_regressor(self) -> bool: ...
+    @property
     def head_pose(self) -> HeadPoseEstimator: ...
 
 class FaceDetection:
@@ -350,7 +358,8 @@ class ImageAligner:
                  detector_options: Optional[FaceDetectorOptions] = None,
                  profile_refit: Optional[ProfileRefitOptions] = None,
                  mirrored_fit: Optional[MirroredFitOptions] = None,
-                 fine_texture_step: Optional[FineTextureStepOptions] = None) -> None: ...
+                 fine_texture_step: Optional[FineTextureStepOptions] = None,
+                 response_map_step: Optional[ResponseMapStepOptions] = None) -> None: ...
     def align(self, image: _Image) -> ImageAlignment:
         """The landmarks of the largest face (HxW uint8 grey or HxWx3 uint8 BGR, read in place)."""
 

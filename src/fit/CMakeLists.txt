@@ -1,5 +1,6 @@
 facetrack_add_library(NAME facetrack_fit
-  SOURCES fitter.cpp fine_texture_step.cpp response_targets.cpp texture_term.cpp texture_regressor_training.cpp
+  SOURCES fitter.cpp fine_texture_step.cpp response_map_regressor.cpp response_map_regressor_training.cpp
+          response_targets.cpp texture_term.cpp texture_regressor_training.cpp
   PUBLIC_DEPS facetrack_patches facetrack_models facetrack_core opencv_core
   PRIVATE_DEPS opencv_imgproc OpenMP::OpenMP_CXX)
 

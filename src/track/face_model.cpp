@@ -63,6 +63,12 @@ FaceModel FaceModel::read(const ModelFile& file) {
     if (model.fine_texture_regressor.num_points() != model.shape.num_points())
       throw Error(path + ": corrupt model (fine texture regressor and shape model disagree on the landmarks)");
   }
+  if (file.has(ResponseMapRegressor::kSectionTag)) {
+    model.response_map_regressor = ResponseMapRegressor::read(file);
+    if (model.response_map_regressor.num_points() != model.shape.num_points() ||
+        model.response_map_regressor.scale() >= model.still_image_patches().num_scales())
+      throw Error(path + ": corrupt model (the response maps' regressor and the patch experts disagree)");
+  }
   if (file.has(make_tag("LREF"))) {
     model.refiner = LandmarkRefiner::read(file);
     if (model.refiner.num_points() != model.shape.num_points())
@@ -100,6 +106,7 @@ void FaceModel::save(const fs::path& path) const {
   }
   initialiser.write(file);
   if (!start_regressor.empty()) start_regressor.write(file);
+  if (!response_map_regressor.empty()) response_map_regressor.write(file);
   if (!refiner.empty()) refiner.write(file);
   if (!head_pose.empty()) head_pose.write(file);
   ByteWriter label_offset;

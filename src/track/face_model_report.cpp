@@ -142,6 +142,17 @@ std::string refiner_line(const LandmarkRefiner& refiner, const FaceModelTraining
   return text + "\n";
 }
 
+std::string response_map_line(const ResponseMapRegressor& regressor, const FaceModelTrainingSummary* training) {
+  if (regressor.empty()) return line("response maps' regressor: none");
+  std::string text = format("response maps' regressor: %d x %d maps of the %d landmarks at patch scale %d",
+                            regressor.window(), regressor.window(), regressor.num_points(), regressor.scale() + 1);
+  const ResponseMapRegressorSummary* trained = training ? &training->response_map_regressor : nullptr;
+  if (trained && trained->training_fits > 0)
+    text += format("; its %d training fits (%d left out) NME %.2f%% -> %.2f%% corrected", trained->training_fits,
+                   trained->left_out, 100.0 * trained->nme_before, 100.0 * trained->nme_after);
+  return text + "\n";
+}
+
 std::string detector_line(const FaceInitialiser& initialiser, const FaceModelTrainingSummary* training) {
   if (initialiser.empty()) return line("face detector: none");
   const bool taken = training && !training->options.initialiser_from.empty();
@@ -173,6 +184,7 @@ std::string face_model_report(const FaceModel& model, const FaceModelTrainingSum
   text += patch_line(model.still_patches, "still-image patch experts");
   text += profile_line(model.profiles, training);
   text += start_line(model.start_regressor, training);
+  text += response_map_line(model.response_map_regressor, training);
   text += refiner_line(model.refiner, training);
   text += detector_line(model.initialiser, training);
   text += mean_head_line(model.head_pose, training);

@@ -2,9 +2,11 @@
 
 #include <cmath>
 #include <cstdio>
+#include <optional>
 
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/landmarks.hpp"
+#include "facetrack/track/image_aligner.hpp"
 
 namespace facetrack {
 
@@ -166,6 +168,74 @@ void train_initialisation(const Dataset& dataset, const FaceModelTrainingOptions
                                                 stage_progress(progress, "start regressor stages"));
 }
 
+// Stage 8's training rows: the still-image pipeline's own fit of every training face and of its
+// mirror (as ImageAligner fits a photo, from the detector's box, before the mirrored average:
+// where the regressor is applied), each with its features and the offsets to the truth. A face
+// the detector misses gives no row.
+std::vector<ResponseMapTrainingRow> response_map_rows(const Dataset& dataset, const FaceModelTrainingOptions& options,
+                                                      const FaceModel& model, int scale,
+                                                      const std::function<void(int, int)>& progress) {
+  const int mirrors = options.mirroring.enabled ? 2 : 1;
+  const int count = static_cast<int>(dataset.items.size()) * mirrors;
+  std::vector<std::optional<ResponseMapTrainingRow>> rows(static_cast<std::size_t>(count));
+  MirroredFitOptions own_fit_only;
+  own_fit_only.enabled = false;
+  RefinementOptions no_refiner;
+  no_refiner.enabled = false;
+  int done = 0;
+  progress(0, count);
+  ImageAligner(model, FitOptions{}, options.detector);  // a bad detector setup fails here, not in a thread
+#pragma omp parallel
+  {
+    // One aligner per thread (its detector keeps scratch buffers).
+    ImageAligner aligner(model, FitOptions{}, options.detector, ProfileRefitOptions{}, no_refiner, own_fit_only);
+#pragma omp for schedule(dynamic)
+    for (int k = 0; k < count; ++k) {
+      const LabelledImage& item = dataset.items[static_cast<std::size_t>(k / mirrors)];
+      cv::Mat gray = item.image;
+      Shape2D truth = item.shape;
+      if (k % mirrors == 1) std::tie(gray, truth) = mirror(gray, truth, options.mirroring.label_x_offset);
+      const ImageAlignment alignment = aligner.align(gray);
+      if (alignment.found)
+        rows[static_cast<std::size_t>(k)] =
+            response_map_training_row(gray, alignment.fit.shape, truth, model.still_image_patches(), model.shape, scale,
+                                      options.response_map_regressor.window);
+#pragma omp critical
+      progress(++done, count);
+    }
+  }
+  std::vector<ResponseMapTrainingRow> found;
+  for (auto& row : rows)
+    if (row) found.push_back(std::move(*row));
+  return found;
+}
+
+// Stage 8: the response maps' regressor, learned from the fits of the model's other parts.
+void train_response_maps(const Dataset& dataset, const FaceModelTrainingOptions& options,
+                         const TrainingProgress& progress, FaceModel& model, FaceModelTrainingSummary& summary) {
+  model.response_map_regressor = {};
+  if (!options.train_response_map_regressor) return;
+  if (model.shape.num_points() != ibug68::kNumPoints) {
+    summary.warnings.push_back("the response maps' regressor measures its fits by iBUG-68's eye corners, so a model of " +
+                               std::to_string(model.shape.num_points()) + " landmarks has none");
+    return;
+  }
+  const PatchExperts& experts = model.still_image_patches();
+  const int scale = options.response_map_regressor.scale < 0 ? experts.num_scales() - 1
+                                                              : options.response_map_regressor.scale;
+  if (scale >= experts.num_scales())
+    throw Error("face model training: the response maps' regressor's scale " + std::to_string(scale) +
+                " is beyond the patch experts' " + std::to_string(experts.num_scales()) + " scales");
+  const std::vector<ResponseMapTrainingRow> rows = response_map_rows(
+      dataset, options, model, scale, stage_progress(progress, "response maps' regressor: fits of the training faces"));
+  if (rows.empty()) {
+    summary.warnings.push_back("the detector found none of the training faces, so no response maps' regressor");
+    return;
+  }
+  model.response_map_regressor =
+      train_response_map_regressor(rows, scale, options.response_map_regressor, &summary.response_map_regressor);
+}
+
 // The refiner's training fits of the faces of each fold, made by the frontal parts and texture
 // regressor trained on the other folds (stages 1-3 and 5 again, without the mirrored copies'
 // warnings), so that they err as fits of unseen faces do.
@@ -229,6 +299,7 @@ void FaceModelTrainingOptions::validate() const {
   profile_views.validate();
   texture_regressor.validate();
   fine_texture_regressor.validate();
+  response_map_regressor.validate();
   detector.validate();
   start_regressor.validate();
   landmark_refiner.validate();
@@ -299,8 +370,9 @@ FaceModelTraining FaceModelTrainer::train(const Dataset& dataset, const Training
                                  "the training images to train the initialiser and a start regressor afresh");
     train_initialisation(dataset, options, progress, model, summary);
   }
-  train_refiner(dataset, options, progress, model, summary);
   model.label_x_offset = options.mirroring.label_x_offset;
+  train_response_maps(dataset, options, progress, model, summary);
+  train_refiner(dataset, options, progress, model, summary);
   return result;
 }
 

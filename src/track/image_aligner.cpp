@@ -33,7 +33,8 @@ FaceDetection mirrored_detection(const FaceDetection& detection, int image_width
 
 ImageAligner::ImageAligner(const FaceModel& model, FitOptions fit_options, FaceDetectorOptions detector_options,
                            ProfileRefitOptions profile_refit, RefinementOptions refinement,
-                           MirroredFitOptions mirrored_fit, FineTextureStepOptions fine_texture_step)
+                           MirroredFitOptions mirrored_fit, FineTextureStepOptions fine_texture_step,
+                           ResponseMapStepOptions response_map_step)
     : model_(model),
       fitter_(model.shape, model.still_image_patches(), model.texture_or_null(), model.texture_regressor_or_null(),
               fit_options),
@@ -46,6 +47,8 @@ ImageAligner::ImageAligner(const FaceModel& model, FitOptions fit_options, FaceD
   mirrored_fit_.validate();
   if (model.shape.num_points() != ibug68::kNumPoints) mirrored_fit_.enabled = false;
   if (refinement.enabled && !model.refiner.empty()) refiner_ = &model.refiner;
+  if (response_map_step.enabled && !model.response_map_regressor.empty())
+    response_map_regressor_ = &model.response_map_regressor;
   if (profile_refit_.head_pose.empty()) profile_refit_.head_pose = model.head_pose;
   if (profile_refit_.enabled && !profile_refit_.head_pose.empty() && !model.profiles.empty()) {
     const TextureModel* texture = model.texture_or_null();
@@ -118,9 +121,13 @@ ImageAlignment ImageAligner::fit_in_box(const cv::Mat& gray, const FaceDetection
 
 void ImageAligner::finish_fit(const cv::Mat& gray, ImageAlignment& alignment) const {
   alignment.fit = fine_texture_step_.apply(gray, alignment.fit);
-  alignment.fitted_shape = alignment.fit.shape;
   const FitStatus status = alignment.fit.status;
-  if (refiner_ && status != FitStatus::BadStart && status != FitStatus::Diverged) {
+  const bool failed = status == FitStatus::BadStart || status == FitStatus::Diverged;
+  if (response_map_regressor_ && !failed)
+    alignment.fit.shape =
+        response_map_regressor_->correct(gray, alignment.fit.shape, model_.still_image_patches(), model_.shape);
+  alignment.fitted_shape = alignment.fit.shape;
+  if (refiner_ && !failed) {
     alignment.fit.shape = refiner_->refine(gray, alignment.fit.shape);
     alignment.refined = true;
   }

@@ -68,6 +68,8 @@ Tracker::Tracker(const FaceModel& model, TrackerOptions options, HeadPoseEstimat
   detection_fine_step_ =
       FineTextureStep(model_->shape, model_->still_image_patches(), model_->fine_texture_regressor_or_null(),
                       options_.detection_fit, options_.detection_fine_texture_step);
+  if (options_.detection_response_map_step.enabled && !model_->response_map_regressor.empty())
+    detection_response_maps_ = &model_->response_map_regressor;
   detector_ = std::make_unique<FaceDetector>(options_.detector);
   if (options_.refinement.enabled && !model_->refiner.empty()) refiner_ = &model_->refiner;
   tracking_fitter_ =
@@ -266,7 +268,7 @@ TrackedFrame Tracker::redetect(const cv::Mat& gray, const std::string& why_lost)
     if (fit && fit->fit.confidence >= options_.min_confidence) {
       ++statistics_.redetections;
       ++statistics_.local_redetections;
-      return accept(gray, detection_fine_step_.apply(gray, fit->fit), TrackStatus::Redetected, fit->view);
+      return accept(gray, finish_detection_fit(gray, fit->fit), TrackStatus::Redetected, fit->view);
     }
   }
   const int after_first = lost_searches_++ - options_.complete_searches_after_loss;
@@ -283,7 +285,17 @@ TrackedFrame Tracker::redetect(const cv::Mat& gray, const std::string& why_lost)
     return lose(text);
   }
   if (statistics_.tracked > 0) ++statistics_.redetections;
-  return accept(gray, detection_fine_step_.apply(gray, fit->fit), TrackStatus::Redetected, fit->view);
+  return accept(gray, finish_detection_fit(gray, fit->fit), TrackStatus::Redetected, fit->view);
+}
+
+FitResult Tracker::finish_detection_fit(const cv::Mat& gray, const FitResult& fit) const {
+  FitResult finished = detection_fine_step_.apply(gray, fit);
+  if (!detection_response_maps_ || finished.status == FitStatus::BadStart || finished.status == FitStatus::Diverged)
+    return finished;
+  finished.shape =
+      detection_response_maps_->correct(gray, finished.shape, model_->still_image_patches(), model_->shape);
+  finished.params = model_->shape.project(finished.shape);
+  return finished;
 }
 
 // The detection fit from the first of the boxes near a lost face (the largest; they are all

@@ -4,6 +4,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "facetrack/core/landmarks.hpp"
+#include "facetrack/fit/response_map_regressor.hpp"
 #include "facetrack/core/model_file.hpp"
 #include "facetrack/models/shape_model.hpp"
 #include "facetrack/models/texture_model.hpp"
@@ -56,6 +57,15 @@ TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]")
   CHECK(regressor.feature_options().gradient_histograms);
   CHECK(regressor.feature_options().shape_weight == 10.0);
   CHECK(regressor.num_features() > regressor.num_pixels() + 136);
+  // The response maps' regressor, from the pipeline's own fits of the photos and their mirrors.
+  const ResponseMapRegressor maps = ResponseMapRegressor::read(file);
+  CHECK(maps.num_points() == 68);
+  CHECK(maps.window() == 7);
+  CHECK(maps.scale() == 2);
+  CHECK(maps.training_fits() > 40);
+  CHECK_THAT(train.output, Catch::Contains("response maps' regressor: 7 x 7 maps of the 68 landmarks at patch scale 3; "
+                                           "its ") &&
+                               Catch::Contains("corrected"));
 
   const Run inspect = run("ft-inspect " + (out / "m.ftm").string() + " --figures " + (out / "fig").string());
   INFO(inspect.output);
@@ -75,6 +85,7 @@ TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]")
   CHECK(retrained.shape.mean() == base.shape.mean());
   CHECK(retrained.patches.num_scales() == base.patches.num_scales());
   CHECK_FALSE(retrained.fine_texture_regressor.empty());  // retrained with the texture regressor it follows
+  CHECK_FALSE(retrained.response_map_regressor.empty());  // retrained on the fits of the new parts
 
   // The initialiser asked from it for a model with another shape model: its start regressor
   // (which predicts that shape model's parameters) cannot be, so the detector is run and a start
@@ -82,7 +93,7 @@ TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]")
   REQUIRE_FALSE(base.start_regressor.empty());
   const Run other =
       run("ft-train --data " + data.path().string() + " --initialiser-from " + (out / "m.ftm").string() +
-          " --shape-variance 0.9 --no-profile-views --no-fine-texture-regressor --out " + (out / "m3.ftm").string());
+          " --shape-variance 0.9 --no-profile-views --no-fine-texture-regressor --no-response-map-regressor --out " + (out / "m3.ftm").string());
   INFO(other.output);
   REQUIRE(other.exit_code == 0);
   CHECK_THAT(other.output, Catch::Contains("belongs to another shape model, so the detector was run"));
@@ -95,7 +106,8 @@ TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]")
   // The regressor on the intensities alone, with its option.
   const Run intensities =
       run("ft-train --data " + data.path().string() + " --base-model " + (out / "m.ftm").string() +
-          " --no-texture-regressor-histograms --texture-regressor-shape-weight 0 --no-fine-texture-regressor --out " +
+          " --no-texture-regressor-histograms --texture-regressor-shape-weight 0 --no-fine-texture-regressor "
+          "--no-response-map-regressor --out " +
           (out / "m5.ftm").string());
   INFO(intensities.output);
   REQUIRE(intensities.exit_code == 0);
@@ -107,11 +119,12 @@ TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]")
 
   // Without the texture regressor.
   const Run plain = run("ft-train --data " + data.path().string() + " --base-model " + (out / "m.ftm").string() +
-                        " --no-texture-regressor --out " + (out / "m4.ftm").string());
+                        " --no-texture-regressor --no-response-map-regressor --out " + (out / "m4.ftm").string());
   INFO(plain.output);
   REQUIRE(plain.exit_code == 0);
   CHECK_THAT(plain.output, Catch::Contains("texture regressor: none"));
   CHECK_THAT(plain.output, Catch::Contains("fine texture regressor: none"));  // it follows the first
+  CHECK_THAT(plain.output, Catch::Contains("response maps' regressor: none"));
   CHECK(FaceModel::load(out / "m4.ftm").texture_regressor.empty());
   CHECK(FaceModel::load(out / "m4.ftm").fine_texture_regressor.empty());
 }

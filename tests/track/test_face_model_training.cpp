@@ -59,6 +59,9 @@ FaceModelTrainingOptions quick_options() {
   options.fine_texture_regressor.occluded_starts_per_face = 0;
   options.fine_texture_regressor.fit.windows = {15, 9};
   options.fine_texture_regressor.texture.frame_inter_ocular = 20.0;
+  // Its fits start from the detector, which finds no blob faces: trained on photos in
+  // tests/apps/test_ft_train.cpp, its parts tested in tests/fit/test_response_map_regressor.cpp.
+  options.train_response_map_regressor = false;
   return options;
 }
 
@@ -214,6 +217,26 @@ TEST_CASE("face model: sections TXF2 and TXR2, the fine texture regressor, round
   CHECK_THROWS_WITH(FaceModel::load(dir / "mixed.ftm"),
                     Catch::Contains("section TXR2: corrupt (the weights do not match the features of its texture "
                                     "frame TXF2)"));
+}
+
+TEST_CASE("face model: section RMRG, the response maps' regressor, round-trips; one the experts lack is refused") {
+  FaceModel model = trained().training.model;
+  REQUIRE(model.response_map_regressor.empty());  // not trained on blob faces (quick_options)
+  const int window = 3, scale = model.still_image_patches().num_scales() - 1;
+  const Eigen::MatrixXf weights = Eigen::MatrixXf::Constant(
+      ResponseMapRegressor::num_features(model.shape.num_points(), window) + 1, 2 * model.shape.num_points(), 0.25f);
+  model.response_map_regressor = ResponseMapRegressor(scale, window, weights, 7);
+  TempDir dir;
+  model.save(dir / "m.ftm");
+  const FaceModel back = FaceModel::load(dir / "m.ftm");
+  CHECK(back.response_map_regressor.weights() == weights);
+  CHECK(back.response_map_regressor.scale() == scale);
+  // A regressor of a patch scale the still-image experts do not have.
+  model.response_map_regressor = ResponseMapRegressor(scale + 1, window, weights, 7);
+  model.save(dir / "beyond.ftm");
+  CHECK_THROWS_WITH(FaceModel::load(dir / "beyond.ftm"),
+                    Catch::Contains("beyond.ftm: corrupt model (the response maps' regressor and the patch experts "
+                                    "disagree)"));
 }
 
 TEST_CASE("face model: section LABL, the labels' x offset, round-trips; older files read 0; bad ones are refused") {

@@ -252,6 +252,50 @@ TEST_CASE("image aligner: every fit from a box ends with the fine texture step, 
   CHECK_THROWS_WITH(ImageAligner(model, {}, {}, {}, {}, once, off), Catch::Contains("window must be odd"));
 }
 
+TEST_CASE("image aligner and tracker: a fit from a box ends with the response maps' regressor, when the model has it",
+          "[shared]") {
+  const auto photo = frontal_photo();
+  if (!photo) return;
+  const FaceModel& model = shipped_model();
+  REQUIRE_FALSE(model.response_map_regressor.empty());
+  MirroredFitOptions once;
+  once.enabled = false;
+  ResponseMapStepOptions off;
+  off.enabled = false;
+  const ImageAlignment corrected = ImageAligner(model, {}, {}, {}, {}, once).align(photo->gray);
+  const ImageAlignment uncorrected = ImageAligner(model, {}, {}, {}, {}, once, {}, off).align(photo->gray);
+  REQUIRE(corrected.found);
+  REQUIRE(uncorrected.found);
+  CHECK(corrected.detection.box == uncorrected.detection.box);
+  // The correction is the regressor's offsets at the uncorrected fit, nothing else.
+  const Shape2D expected = model.response_map_regressor.correct(photo->gray, uncorrected.fit.shape,
+                                                                model.still_image_patches(), model.shape);
+  CHECK((corrected.fit.shape - expected).cwiseAbs().maxCoeff() < 1e-9);
+  CHECK(corrected.fitted_shape == corrected.fit.shape);
+  const double moved = (corrected.fit.shape - uncorrected.fit.shape).rowwise().norm().mean();
+  CHECK(moved > 0.01);
+  CHECK(moved < 0.05 * ibug68::inter_ocular_distance(uncorrected.fit.shape));
+  CHECK(inter_ocular_nme(corrected.fit.shape, photo->truth) < 0.06);
+  // A model without the regressor is not corrected, whatever the options say.
+  FaceModel without_regressor = model;
+  without_regressor.response_map_regressor = {};
+  CHECK(ImageAligner(without_regressor, {}, {}, {}, {}, once).align(photo->gray).fit.shape == uncorrected.fit.shape);
+
+  // The tracker's fit after a detection takes the same correction, and tracks on from it.
+  TrackerOptions options, uncorrected_options;
+  uncorrected_options.detection_response_map_step = off;
+  Tracker tracker(model, options), plain_tracker(model, uncorrected_options);
+  const TrackedFrame first = tracker.track(photo->gray), plain_first = plain_tracker.track(photo->gray);
+  REQUIRE(first.status == TrackStatus::Redetected);
+  REQUIRE(plain_first.status == TrackStatus::Redetected);
+  const double tracker_moved = (first.shape - plain_first.shape).rowwise().norm().mean();
+  CHECK(tracker_moved > 0.01);
+  CHECK(tracker_moved < 0.05 * ibug68::inter_ocular_distance(plain_first.shape));
+  // Its parameters are the corrected landmarks' (the next frame starts there).
+  CHECK(mean_point_error(model.shape.instance(first.params.params, first.params.pose), first.shape) <
+        0.02 * ibug68::inter_ocular_distance(first.shape));
+}
+
 TEST_CASE("image aligner: the profile refit's yaw is checked") {
   ProfileRefitOptions options;
   options.min_yaw_degrees = 95.0;

@@ -1,10 +1,12 @@
 #pragma once
 // Everything ft-train learns, in one file: the shape model, the texture model and its regressor,
 // the patch experts and profile views, the detector-box initialiser, the start regressor, the
-// landmark refiner and the mean 3D head of the head pose (docs/model-format.md lists the sections).
+// response maps' regressor, the landmark refiner and the mean 3D head of the head pose
+// (docs/model-format.md lists the sections).
 
 #include <filesystem>
 
+#include "facetrack/fit/response_map_regressor.hpp"
 #include "facetrack/models/shape_model.hpp"
 #include "facetrack/models/texture_model.hpp"
 #include "facetrack/models/texture_regressor.hpp"
@@ -46,6 +48,11 @@ struct FaceModel {
   FaceInitialiser initialiser;
   ProfileViews profiles;           // may be empty (sections PTVP and PTVN, both or neither)
   StartRegressor start_regressor;  // may be empty (section SREG): the box placement alone
+  // The last correction of a fit from a detection, from the still-image experts' response maps
+  // around it (section RMRG): after the fine texture step of the photo's fit and of the mirrored
+  // photo's, before they are averaged, and after the tracker's fit after a detection. May be
+  // empty (older models, or ft-train --no-response-map-regressor).
+  ResponseMapRegressor response_map_regressor;
   // The regression trees that refine still-image fits (section LREF; the tracker's only when
   // TrackerOptions::refinement asks): may be empty (older models, or trained without it), and
   // the fit's landmarks are then the result.

@@ -11,12 +11,14 @@
 //   5. the texture regressor (TXRF, TXRG) from the CLM's fits with the still-image experts;
 //   6. the detector-box initialiser (INIT) from the detector run over the images;
 //   7. the start regressor (SREG) from the detector's starts;
-//   8. the landmark refiner (LREF) from the still-image fits of the training faces.
+//   8. the response maps' regressor (RMRG) from the still-image pipeline's fits of the training
+//      faces and their mirrors (each found by the detector and fitted as ImageAligner fits it);
+//   9. the landmark refiner (LREF) from the still-image fits of the training faces.
 // The mean 3D head itself is stored too (HEAD), so that the model gives a head pose anywhere.
 // The labels' x offset for the mirrored copies is measured first (Mirroring). With a base model,
 // stages 1-4 (and its mean head) are taken from it; with an initialiser source, stages 6 and 7
-// are when the two shape models are the same (else both are trained). Stage 8, when asked for, is
-// always trained afresh (it learns the fits of the model's own parts).
+// are when the two shape models are the same (else both are trained). Stages 8 and 9 (the latter
+// when asked for) are always trained afresh (they learn the fits of the model's own parts).
 
 #include <filesystem>
 #include <functional>
@@ -27,6 +29,7 @@
 #include "facetrack/core/dataset.hpp"
 #include "facetrack/core/label_offset.hpp"
 #include "facetrack/core/landmarks.hpp"
+#include "facetrack/fit/response_map_regressor_training.hpp"
 #include "facetrack/fit/texture_regressor_training.hpp"
 #include "facetrack/models/shape_model_training.hpp"
 #include "facetrack/models/texture_model_training.hpp"
@@ -59,6 +62,7 @@ struct FaceModelTrainingOptions {
   }();
   FaceDetectorOptions detector;
   StartRegressorOptions start_regressor;
+  ResponseMapRegressorTrainingOptions response_map_regressor;
   LandmarkRefinerTrainingOptions landmark_refiner;
 
   // The still-image patch experts (FaceModel::still_patches): the patch experts trained again
@@ -83,6 +87,9 @@ struct FaceModelTrainingOptions {
   // The fine texture regressor needs the texture regressor (it learns what that one's fits miss).
   bool train_fine_texture_regressor = true;
   bool train_start_regressor = true;
+  // The response maps' regressor (FaceModel::response_map_regressor): the fit-split model's dev
+  // split 3.20% -> 3.15% mean NME for one more set of response maps per fit (docs/results.md).
+  bool train_response_map_regressor = true;
   // The landmark refiner is trained only on request (ft-train --landmark-refiner): without it
   // the fit's landmarks are the result. docs/results.md, "Refinement after the fit", says why.
   bool train_landmark_refiner = false;
@@ -130,6 +137,7 @@ struct FaceModelTrainingSummary {
   TextureRegressorSummary texture_regressor;       // training_fits 0 when none was trained
   TextureRegressorSummary fine_texture_regressor;  // the same
   StartRegressorSummary start_regressor;           // held_out_nme empty when none was trained
+  ResponseMapRegressorSummary response_map_regressor;  // training_fits 0 when none was trained
   LandmarkRefinerSummary landmark_refiner;         // training_fits 0 when none was trained
   // Where the mean head came from: options.mean_head, options.base_model, or empty for none.
   std::filesystem::path mean_head_source;

@@ -20,7 +20,8 @@ struct ImageAlignment {
   bool found = false;  // false: no face detected (fit is then empty)
   FaceDetection detection;
   // The fit; with a landmark refiner, fit.shape is the refined landmarks and fitted_shape the
-  // fit's own (fit.params stay the fit's).
+  // fit's own, finished by the fine texture step and the response maps' regressor (fit.params
+  // stay the fit's, before that regressor).
   FitResult fit;
   Shape2D fitted_shape;
   bool refined = false;
@@ -71,7 +72,8 @@ class ImageAligner {
   // `model` must outlive the aligner.
   explicit ImageAligner(const FaceModel& model, FitOptions fit_options = {}, FaceDetectorOptions detector_options = {},
                         ProfileRefitOptions profile_refit = {}, RefinementOptions refinement = {},
-                        MirroredFitOptions mirrored_fit = {}, FineTextureStepOptions fine_texture_step = {});
+                        MirroredFitOptions mirrored_fit = {}, FineTextureStepOptions fine_texture_step = {},
+                        ResponseMapStepOptions response_map_step = {});
 
   // The face of an 8-bit grey image: the fit from the first of the detector's boxes that is sure
   // of a face, the largest upright box first (fit_detected_face, face_detector.hpp), averaged with
@@ -86,10 +88,10 @@ class ImageAligner {
  private:
   // The fit of one box (and of a turned head, the profile view's): its confidence chooses the box.
   ImageAlignment fit_in_box(const cv::Mat& gray, const FaceDetection& detection) const;
-  // The chosen fit finished: the fine texture step, then the landmark refiner (each when the
-  // model has it). Not done for every box fitted, as the step moves a fit at a false box to where
-  // it is surer (a nose boxed as a face: confidence 0.011 -> 0.015 with the shipped model), which
-  // would keep boxes the fit's own confidence doubts.
+  // The chosen fit finished: the fine texture step, the response maps' regressor, then the
+  // landmark refiner (each when the model has it). Not done for every box fitted, as the step
+  // moves a fit at a false box to where it is surer (a nose boxed as a face: confidence 0.011 ->
+  // 0.015 with the shipped model), which would keep boxes the fit's own confidence doubts.
   void finish_fit(const cv::Mat& gray, ImageAlignment& alignment) const;
   // The mirrored fit of `alignment`'s box, and the two averaged when they agree.
   void add_mirrored_fit(const cv::Mat& gray, ImageAlignment& alignment) const;
@@ -100,7 +102,8 @@ class ImageAligner {
   FaceDetector detector_;
   ProfileRefitOptions profile_refit_;
   MirroredFitOptions mirrored_fit_;
-  const LandmarkRefiner* refiner_ = nullptr;  // the model's; null when not refining
+  const ResponseMapRegressor* response_map_regressor_ = nullptr;  // the model's; null when not correcting
+  const LandmarkRefiner* refiner_ = nullptr;                       // the model's; null when not refining
   std::unique_ptr<Fitter> positive_yaw_fitter_, negative_yaw_fitter_;
 };
 

@@ -43,6 +43,9 @@ struct TrackerOptions {
   // kinds: the tracked NME lower on every one (by 0.02-0.05 points), the share within 8% from
   // -0.48 to +0.81 points (docs/results.md, "A second, finer texture step").
   FineTextureStepOptions detection_fine_texture_step;
+  // Then the model's response maps' regressor (FaceModel::response_map_regressor), as on still
+  // images; the frames after start from the corrected landmarks.
+  ResponseMapStepOptions detection_response_map_step;
   // The fit from the previous frame: the face is close, so the finest scale with a small window.
   // No pose-only step: the start is the previous fit moved by the last frame's motion, and the
   // two full steps correct the pose with the shape. With a pose-only step first, on the demo
@@ -212,6 +215,9 @@ class Tracker {
 
  private:
   TrackedFrame accept(const cv::Mat& gray, const FitResult& fit, TrackStatus status, FaceView view);
+  // An accepted detection fit finished: the fine texture step, then the response maps' regressor
+  // (its parameters projected from the corrected landmarks, so the next frame starts there).
+  FitResult finish_detection_fit(const cv::Mat& gray, const FitResult& fit) const;
   const Fitter& tracking_fitter(FaceView view) const;
   TrackedFrame lose(std::string reason);
   bool is_cut(const cv::Mat& gray);
@@ -229,6 +235,8 @@ class Tracker {
   HeadPoseEstimator head_pose_;
   std::unique_ptr<Fitter> detection_fitter_, tracking_fitter_;
   FineTextureStep detection_fine_step_;  // after detection_fitter_; inactive without its regressor
+  // The model's, after detection_fine_step_; null when not correcting.
+  const ResponseMapRegressor* detection_response_maps_ = nullptr;
   std::unique_ptr<Fitter> positive_yaw_fitter_, negative_yaw_fitter_;  // set when profile views are used
   // The profile refit after a detection (TrackerOptions::detection_profile_refit); null without.
   std::unique_ptr<Fitter> detection_positive_yaw_fitter_, detection_negative_yaw_fitter_;

@@ -4,6 +4,7 @@
 #include "facetrack/fit/fitter.hpp"
 #include "facetrack/models/shape_model_training.hpp"
 #include "facetrack/patches/patch_expert_training.hpp"
+#include "fit_fixtures.hpp"
 #include "model_fixtures.hpp"
 #include "response_targets.hpp"
 #include "synthetic_faces.hpp"
@@ -22,23 +23,6 @@ ResponseMap gaussian_blob_map(int window, double cx, double cy, double sigma) {
           static_cast<float>(std::exp(-((c - cx) * (c - cx) + (r - cy) * (r - cy)) / (2 * sigma * sigma)));
   map.origin = Eigen::Vector2d(100, 200);
   return map;
-}
-
-struct SyntheticSetup {
-  ShapeModel model;
-  PatchExperts experts;
-};
-
-const SyntheticSetup& setup() {
-  static const SyntheticSetup s = [] {
-    SyntheticSetup out;
-    out.model = synthetic_shape_model(200, 31);
-    PatchTrainingOptions options;
-    options.scales = {25.0, 40.0};
-    out.experts = train_patch_experts(synthetic_blob_faces(out.model, 40, 32), out.model, options);
-    return out;
-  }();
-  return s;
 }
 
 }  // namespace
@@ -64,7 +48,7 @@ TEST_CASE("the mean-shift target moves towards the density") {
 }
 
 TEST_CASE("fitting a synthetic face from a perturbed start recovers the truth") {
-  const auto& s = setup();
+  const auto& s = synthetic_setup();
   const auto faces = synthetic_blob_faces(s.model, 5, 33);
   for (auto approximation : {ResponseApproximation::Gaussian, ResponseApproximation::KdeMeanShift}) {
     FitOptions options;
@@ -95,7 +79,7 @@ TEST_CASE("fitting a synthetic face from a perturbed start recovers the truth") 
 }
 
 TEST_CASE("a fit that moves the largest shape modes leaves the others where the start put them") {
-  const auto& s = setup();
+  const auto& s = synthetic_setup();
   REQUIRE(s.model.num_modes() >= 3);
   const auto faces = synthetic_blob_faces(s.model, 3, 35);
   FitOptions all;
@@ -142,7 +126,7 @@ TEST_CASE("fit options are validated") {
   CHECK_THROWS_AS(options.validate(), Error);
   options.iterations = 2000000000;  // would look like a hang
   CHECK_THROWS_AS(options.validate(), Error);
-  const auto& s = setup();
+  const auto& s = synthetic_setup();
   FitOptions clm;
   clm.method = FitMethod::Clm;
   CHECK_THROWS_AS(Fitter(s.model, PatchExperts(), clm), Error);
@@ -166,7 +150,7 @@ TEST_CASE("the fit options' words are defined once and parse back") {
 }
 
 TEST_CASE("the confidence is the patch experts' probability at the returned landmarks") {
-  const auto& s = setup();
+  const auto& s = synthetic_setup();
   const auto faces = synthetic_blob_faces(s.model, 3, 41);
   // One level, so that its frame is the start pose's: the fit warps the image into the level's
   // frame once, at the pose the level starts from.
@@ -197,7 +181,7 @@ TEST_CASE("the confidence is the patch experts' probability at the returned land
 }
 
 TEST_CASE("a degenerate step is its own status, not 'all iterations used'") {
-  const auto& s = setup();
+  const auto& s = synthetic_setup();
   // A shape model with a mode of no variance: its prior term is infinite, so the full
   // Gauss-Newton steps have no finite solution.
   Eigen::VectorXd eigenvalues = s.model.eigenvalues();
@@ -219,7 +203,7 @@ TEST_CASE("a degenerate step is its own status, not 'all iterations used'") {
 }
 
 TEST_CASE("a start pose of no scale or not finite is a failed fit, not a crash") {
-  const auto& s = setup();
+  const auto& s = synthetic_setup();
   const auto faces = synthetic_blob_faces(s.model, 1, 5);
   FitOptions clm;
   clm.method = FitMethod::Clm;

@@ -6,9 +6,7 @@
 #include "facetrack/core/error.hpp"
 #include "facetrack/core/model_file.hpp"
 #include "facetrack/fit/response_map_regressor_training.hpp"
-#include "facetrack/patches/patch_expert_training.hpp"
-#include "model_fixtures.hpp"
-#include "synthetic_faces.hpp"
+#include "fit_fixtures.hpp"
 #include "test_data.hpp"
 
 using namespace facetrack;
@@ -29,23 +27,6 @@ std::vector<ResponseMapTrainingRow> linear_rows(const Eigen::MatrixXf& map, cons
     row.fit_error = 0.01;
   }
   return rows;
-}
-
-struct BlobSetup {
-  ShapeModel model;
-  PatchExperts experts;
-};
-
-const BlobSetup& blob_setup() {
-  static const BlobSetup s = [] {
-    BlobSetup out;
-    out.model = synthetic_shape_model(200, 41);
-    PatchTrainingOptions options;
-    options.scales = {25.0, 40.0};
-    out.experts = train_patch_experts(synthetic_blob_faces(out.model, 40, 42), out.model, options);
-    return out;
-  }();
-  return s;
 }
 
 // `shape` with every landmark moved by `shift` (image pixels).
@@ -94,7 +75,7 @@ TEST_CASE("the response maps' regression recovers a known affine map and leaves 
 }
 
 TEST_CASE("the response maps' regressor moves shifted fits of synthetic faces back to the truth") {
-  const BlobSetup& s = blob_setup();
+  const SyntheticSetup& s = synthetic_setup();
   const int scale = 1, window = 7;
   // Fits off by a shift of the kind a fitter leaves (1.5 px right, 1 px down, each face its own
   // jitter about it), and the same faces well fitted: the regressor must tell them apart from the

@@ -300,6 +300,10 @@ void FaceModelTrainingOptions::validate() const {
   texture_regressor.validate();
   fine_texture_regressor.validate();
   response_map_regressor.validate();
+  // (With a base model its experts' scales count; the stage checks those.)
+  if (base_model.empty() && response_map_regressor.scale >= static_cast<int>(patches.scales.size()))
+    throw Error("face model training: the response maps' regressor's scale must be below the " +
+                std::to_string(patches.scales.size()) + " patch scales (or -1, the finest)");
   detector.validate();
   start_regressor.validate();
   landmark_refiner.validate();
@@ -314,10 +318,16 @@ std::string FaceModelTraining::report() const {
 FaceModelTrainer::FaceModelTrainer(FaceModelTrainingOptions options) : options_(std::move(options)) {
   options_.validate();
   if (!options_.base_model.empty()) base_model_ = FaceModel::load(options_.base_model);
-  if (!options_.initialiser_from.empty()) {
-    initialiser_source_ = FaceModel::load(options_.initialiser_from);
-  } else {
-    const FaceDetector check(options_.detector);  // a cascade that does not load fails here
+  const int map_scale = options_.response_map_regressor.scale;
+  if (base_model_ && options_.train_response_map_regressor &&
+      map_scale >= base_model_->still_image_patches().num_scales())
+    throw Error(options_.base_model.string() + ": its patch experts have no scale " + std::to_string(map_scale) +
+                " for the response maps' regressor");
+  if (!options_.initialiser_from.empty()) initialiser_source_ = FaceModel::load(options_.initialiser_from);
+  // A cascade that does not load fails here (the detector runs over the training images for the
+  // initialiser, and for the response maps' regressor's fits).
+  if (options_.initialiser_from.empty() || options_.train_response_map_regressor) {
+    const FaceDetector check(options_.detector);
   }
   if (!options_.mean_head.empty()) mean_head_ = HeadPoseEstimator::load_landmarks_3d(options_.mean_head);
 }

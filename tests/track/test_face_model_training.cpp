@@ -461,6 +461,11 @@ TEST_CASE("face model training: bad options and files are refused before any ima
   options.mirroring.label_x_offset = 20.0;
   CHECK_THROWS_WITH(FaceModelTrainer(options), Catch::Contains("x offset"));
   options = {};
+  options.response_map_regressor.scale = 3;  // the default experts have 3 scales: 0, 1, 2
+  CHECK_THROWS_WITH(FaceModelTrainer(options), Catch::Contains("response maps' regressor's scale must be below"));
+  options.response_map_regressor.scale = -2;
+  CHECK_THROWS_WITH(FaceModelTrainer(options), Catch::Contains("scale must be -1"));
+  options = {};
   options.detector.frontal_cascade = dir / "no-cascade.xml";
   CHECK_THROWS_WITH(FaceModelTrainer(options), Catch::Contains("no-cascade.xml"));
   CHECK_THROWS_WITH(train_face_model(Dataset(), FaceModelTrainingOptions()), Catch::Contains("no training images"));

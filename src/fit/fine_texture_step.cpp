@@ -15,10 +15,6 @@ void FineTextureStepOptions::validate() const {
 
 namespace {
 
-bool failed(const FitResult& fit) {
-  return fit.status == FitStatus::BadStart || fit.status == FitStatus::Diverged;
-}
-
 // The still-image fit's options for one more level at the finest scale, with the learned step.
 FitOptions fine_level_options(FitOptions still_fit, const FineTextureStepOptions& options) {
   still_fit.windows = {options.window};
@@ -44,9 +40,9 @@ FineTextureStep::FineTextureStep(const ShapeModel& shape_model, const PatchExper
 }
 
 FitResult FineTextureStep::apply(const cv::Mat& gray, const FitResult& fit) const {
-  if (!fitter_ || failed(fit)) return fit;
+  if (!fitter_ || fit.failed()) return fit;
   FitResult fine = fitter_->fit(gray, fit.params);
-  return failed(fine) ? fit : fine;
+  return fine.failed() ? fit : fine;
 }
 
 }  // namespace facetrack

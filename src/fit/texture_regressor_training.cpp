@@ -110,7 +110,7 @@ std::vector<TrainingFit> training_fits(const std::vector<LabelledImage>& images,
         start.pose.tx += options.translation_sd * inter_ocular * normal(rng);
         start.pose.ty += options.translation_sd * inter_ocular * normal(rng);
         const FitResult fit = fitter.fit(seen, start);
-        if (fit.status == FitStatus::BadStart || fit.status == FitStatus::Diverged) continue;
+        if (fit.failed()) continue;
 
         // Sampled as the fitter's finest level samples it.
         const SimilarityTransform to_frame = frame.image_to_frame(fit.params.pose);

@@ -216,8 +216,8 @@ void train_response_maps(const Dataset& dataset, const FaceModelTrainingOptions&
   model.response_map_regressor = {};
   if (!options.train_response_map_regressor) return;
   if (model.shape.num_points() != ibug68::kNumPoints) {
-    summary.warnings.push_back("the response maps' regressor measures its fits by iBUG-68's eye corners, so a model of " +
-                               std::to_string(model.shape.num_points()) + " landmarks has none");
+    summary.warnings.push_back("the response maps' regressor measures its fits by iBUG-68's eye corners, so a "
+                               "model of " + std::to_string(model.shape.num_points()) + " landmarks has none");
     return;
   }
   const PatchExperts& experts = model.still_image_patches();

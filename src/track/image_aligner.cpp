@@ -121,8 +121,7 @@ ImageAlignment ImageAligner::fit_in_box(const cv::Mat& gray, const FaceDetection
 
 void ImageAligner::finish_fit(const cv::Mat& gray, ImageAlignment& alignment) const {
   alignment.fit = fine_texture_step_.apply(gray, alignment.fit);
-  const FitStatus status = alignment.fit.status;
-  const bool failed = status == FitStatus::BadStart || status == FitStatus::Diverged;
+  const bool failed = alignment.fit.failed();
   if (response_map_regressor_ && !failed)
     alignment.fit.shape =
         response_map_regressor_->correct(gray, alignment.fit.shape, model_.still_image_patches(), model_.shape);

@@ -477,7 +477,7 @@ std::vector<RefinerTrainingFace> refiner_training_fits(const std::vector<Labelle
       for (int s = 0; s < options.fits_per_face; ++s) {
         const FitResult fit =
             fine_step.apply(face.image, fitter.fit(face.image, perturbed_start(model.shape, face.truth, options, rng)));
-        if (fit.status != FitStatus::BadStart && fit.status != FitStatus::Diverged) face.fits.push_back(fit.shape);
+        if (!fit.failed()) face.fits.push_back(fit.shape);
       }
     }
     const int now = ++done;

@@ -290,8 +290,7 @@ TrackedFrame Tracker::redetect(const cv::Mat& gray, const std::string& why_lost)
 
 FitResult Tracker::finish_detection_fit(const cv::Mat& gray, const FitResult& fit) const {
   FitResult finished = detection_fine_step_.apply(gray, fit);
-  if (!detection_response_maps_ || finished.status == FitStatus::BadStart || finished.status == FitStatus::Diverged)
-    return finished;
+  if (!detection_response_maps_ || finished.failed()) return finished;
   finished.shape =
       detection_response_maps_->correct(gray, finished.shape, model_->still_image_patches(), model_->shape);
   finished.params = model_->shape.project(finished.shape);

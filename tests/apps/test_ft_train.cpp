@@ -93,7 +93,8 @@ TEST_CASE("ft-train trains a model that ft-inspect reads and draws", "[shared]")
   REQUIRE_FALSE(base.start_regressor.empty());
   const Run other =
       run("ft-train --data " + data.path().string() + " --initialiser-from " + (out / "m.ftm").string() +
-          " --shape-variance 0.9 --no-profile-views --no-fine-texture-regressor --no-response-map-regressor --out " + (out / "m3.ftm").string());
+          " --shape-variance 0.9 --no-profile-views --no-fine-texture-regressor --no-response-map-regressor --out " +
+          (out / "m3.ftm").string());
   INFO(other.output);
   REQUIRE(other.exit_code == 0);
   CHECK_THAT(other.output, Catch::Contains("belongs to another shape model, so the detector was run"));

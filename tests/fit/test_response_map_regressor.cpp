@@ -108,8 +108,8 @@ TEST_CASE("a response maps' regressor round-trips through a model file; a bad se
   std::mt19937 rng(11);
   std::uniform_real_distribution<float> u(-1.0f, 1.0f);
   const int points = 68, window = 3;
-  const Eigen::MatrixXf weights =
-      Eigen::MatrixXf::NullaryExpr(ResponseMapRegressor::num_features(points, window) + 1, 2 * points, [&] { return u(rng); });
+  const Eigen::MatrixXf weights = Eigen::MatrixXf::NullaryExpr(
+      ResponseMapRegressor::num_features(points, window) + 1, 2 * points, [&] { return u(rng); });
   const ResponseMapRegressor regressor(2, window, weights, 123);
   TempDir dir;
   ModelFile file;

@@ -225,6 +225,9 @@ struct FitResult {
   // The mean calibrated patch probability (eq. 3) at the returned landmarks, with the patch
   // experts of the finest level, in [0, 1]; 0 for BadStart and Diverged.
   double confidence = 0.0;
+
+  // No landmarks to use: the start was not a face's pose, or the fit diverged.
+  bool failed() const { return status == FitStatus::BadStart || status == FitStatus::Diverged; }
 };
 
 class Fitter {

@@ -23,8 +23,9 @@ struct ResponseMapRegressorTrainingOptions {
   // training fits (3.20% without; docs/results.md).
   double ridge = 10.0;
   // Training fits with a mean landmark error beyond this fraction of the inter-ocular distance
-  // (ResponseMapTrainingRow::fit_error) are left out: a fit of the wrong face (a box on a shoulder) teaches nothing about the maps and
-  // its squared error outweighs hundreds of others in the least squares.
+  // (ResponseMapTrainingRow::fit_error) are left out: a fit of the wrong face (a box on a
+  // shoulder) teaches nothing about the maps, and its squared error outweighs hundreds of others
+  // in the least squares.
   double max_fit_error = 0.08;
 
   void validate() const;  // throws Error
